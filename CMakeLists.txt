@@ -1,0 +1,49 @@
+# SPDX-License-Identifier: BSD-3-Clause
+cmake_minimum_required(VERSION 3.16)
+project(haptic-mcl VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+option(HMCL_BUILD_TESTS "Build unit and end-to-end tests" ON)
+option(HMCL_BUILD_BENCH "Build Google Benchmark programs" ON)
+
+find_package(MRPT 2.5 REQUIRED COMPONENTS slam maps obs bayes poses opengl img
+  serialization io config rtti system math random containers)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(Threads REQUIRED)
+
+include(cmake/HmclWarnings.cmake)
+
+if(HMCL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# Source-tree paths the tests need (committed rawlogs, configs, maps).
+set(HMCL_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_subdirectory(libs/common)
+add_subdirectory(libs/obs)
+add_subdirectory(libs/maps)
+add_subdirectory(libs/eval)
+add_subdirectory(libs/pf)
+add_subdirectory(libs/sim)
+add_subdirectory(apps)
+if(HMCL_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(HMCL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,19 @@
+# SPDX-License-Identifier: BSD-3-Clause
+add_library(hmcl_apps STATIC
+  lib/src/rawlog_source.cpp
+  lib/src/CLocalizeApp.cpp
+  lib/src/simulate_app.cpp
+  lib/src/eval_app.cpp)
+add_library(hmcl::apps ALIAS hmcl_apps)
+target_include_directories(hmcl_apps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/lib/include)
+target_link_libraries(hmcl_apps
+  PUBLIC hmcl_pf hmcl_eval hmcl_sim hmcl_maps hmcl_obs
+  PRIVATE hmcl_common mrpt::io mrpt::serialization mrpt::config hmcl_warnings)
+# MRPT bundles TCLAP as a header-only copy outside the component include paths.
+find_path(HMCL_TCLAP_INCLUDE mrpt/3rdparty/tclap/CmdLine.h PATHS /usr/include/mrpt/tclap/include REQUIRED)
+target_include_directories(hmcl_apps PRIVATE ${HMCL_TCLAP_INCLUDE})
+
+foreach(prog localize simulate eval)
+  add_executable(haptic-${prog} haptic-${prog}/main.cpp)
+  target_link_libraries(haptic-${prog} PRIVATE hmcl_apps hmcl_warnings)
+endforeach()

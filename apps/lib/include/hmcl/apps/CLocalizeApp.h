@@ -1,0 +1,43 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <hmcl/eval/trajectory.h>
+#include <hmcl/pf/CHapticLocalizer.h>
+
+#include <iosfwd>
+#include <map>
+#include <string>
+
+namespace hmcl::apps
+{
+/** Results of one offline localization run. */
+struct TLocalizeResult
+{
+  std::size_t steps = 0;
+  hmcl::eval::Trajectory estimate, best, odometry, ground_truth;
+  bool has_ground_truth = false;
+  std::map<std::string, hmcl::eval::AteResult> ate;  ///< "estimate", "odometry", "best", "estimate@course", ...
+  double seconds = 0;
+};
+
+/** haptic-localize: runs the haptic filter over a rawlog as configured by an ini file. */
+class CLocalizeApp
+{
+ public:
+  struct TParams
+  {
+    std::string config, rawlog, out_dir, maps_ini;
+    uint32_t seed = 1;
+    int particles = 0;  ///< > 0 overrides [PF_options] sampleSize
+    bool quiet = false;
+  };
+
+  explicit CLocalizeApp(TParams p) : m_p(std::move(p)) {}
+  /** Runs and writes the outputs into out_dir; throws on bad input. */
+  TLocalizeResult run(std::ostream& log);
+
+ private:
+  TParams m_p;
+};
+
+}  // namespace hmcl::apps

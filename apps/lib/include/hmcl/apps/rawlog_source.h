@@ -1,0 +1,33 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CObservationRobotPose.h>
+#include <mrpt/obs/CSensoryFrame.h>
+
+#include <string>
+#include <vector>
+
+namespace hmcl::apps
+{
+/** One step of a rawlog in MRPT's actions + sensory-frame format. */
+struct RawlogStep
+{
+  mrpt::obs::CActionCollection::Ptr acts;  ///< may be empty (no motion)
+  mrpt::obs::CSensoryFrame::Ptr sf;
+};
+
+/** Reads every step of a rawlog. Throws std::runtime_error naming the file and the
+ *  entry on a missing, truncated or corrupt file, an unregistered class (missing
+ *  plugin) or an observation-only rawlog. Never returns a silently shortened log. */
+std::vector<RawlogStep> read_rawlog(const std::string& file);
+
+/** The CObservationRobotPose with this sensor label in `sf`, or nullptr. */
+mrpt::obs::CObservationRobotPose::Ptr find_pose(const mrpt::obs::CSensoryFrame& sf,
+                                                const std::string& label);
+
+/** Checks every value of a step (odometry mean and covariance, foot contacts) is finite
+ *  and well formed; throws "rawlog F, step k: ...". */
+void validate_step(const RawlogStep& s, const std::string& file, std::size_t k);
+
+}  // namespace hmcl::apps

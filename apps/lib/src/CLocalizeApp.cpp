@@ -1,0 +1,235 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/apps/CLocalizeApp.h>
+#include <hmcl/apps/apps.h>
+#include <hmcl/apps/rawlog_source.h>
+#include <hmcl/common/ini.h>
+#include <hmcl/common/progress.h>
+#include <hmcl/maps/load_maps.h>
+#include <hmcl/obs/CObservationFootContacts.h>
+#include <mrpt/3rdparty/tclap/CmdLine.h>
+#include <mrpt/config/CConfigFile.h>
+#include <mrpt/obs/CActionRobotMovement3D.h>
+#include <mrpt/system/datetime.h>
+#include <mrpt/system/filesystem.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+namespace hmcl::apps
+{
+namespace
+{
+std::unique_ptr<mrpt::config::CConfigFile> openIni(const std::string& f)
+{
+  if (!mrpt::system::fileExists(f)) throw std::runtime_error("config file '" + f + "' not found");
+  return std::make_unique<mrpt::config::CConfigFile>(f);
+}
+
+void writeAteJson(std::ostream& o, const std::map<std::string, hmcl::eval::AteResult>& m)
+{
+  o << "{";
+  bool first = true;
+  for (const auto& [k, a] : m)
+  {
+    o << (first ? "" : ",") << "\n  \"" << k << "\": {\"ate\": " << a.ate << ", \"ate_x\": " << a.ate_x
+      << ", \"ate_y\": " << a.ate_y << ", \"ate_z\": " << a.ate_z << ", \"ate_xy\": " << a.ate_xy
+      << ", \"yaw_deg\": " << a.yaw_deg << ", \"max\": " << a.max << ", \"matched\": " << a.matched
+      << "}";
+    first = false;
+  }
+  o << "\n}\n";
+}
+}  // namespace
+
+TLocalizeResult CLocalizeApp::run(std::ostream& log)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  auto ini = openIni(m_p.config);
+  hmcl::pf::TLocalizerOptions opts;
+  opts.loadFromConfigFile(*ini);
+  if (m_p.particles > 0) opts.pf.sampleSize = m_p.particles;
+
+  // [Evaluation] region_<name> = xmin,xmax,ymin,ymax: ATE also reported inside each box.
+  std::map<std::string, hmcl::eval::Box2D> regions;
+  {
+    std::vector<std::string> keys;
+    if (ini->sectionExists("Evaluation")) ini->getAllKeys("Evaluation", keys);
+    for (const auto& k : keys)
+    {
+      if (k.rfind("region_", 0) != 0)
+        throw std::runtime_error("file " + m_p.config + ", section [Evaluation]: unknown key '" + k +
+                                 "' (expected region_<name> = xmin,xmax,ymin,ymax)");
+      try
+      {
+        regions[k.substr(7)] = hmcl::eval::parse_box(ini->read_string("Evaluation", k, ""));
+      }
+      catch (const std::exception& e)
+      {
+        throw std::runtime_error("file " + m_p.config + ", section [Evaluation], key '" + k + "': " + e.what());
+      }
+    }
+  }
+
+  std::unique_ptr<mrpt::config::CConfigFile> mapsIni;
+  if (!m_p.maps_ini.empty()) mapsIni = openIni(m_p.maps_ini);
+  log << "haptic-localize: config " << m_p.config << ", seed " << m_p.seed << "\n";
+  opts.dumpToTextStream(log);
+  auto maps = hmcl::maps::load_maps(mapsIni ? *mapsIni : *ini, "MAPS", &log);
+
+  log << "Reading rawlog " << m_p.rawlog << " ...\n";
+  const auto steps = read_rawlog(m_p.rawlog);
+  log << "  " << steps.size() << " steps\n";
+  for (std::size_t k = 0; k < steps.size(); ++k) validate_step(steps[k], m_p.rawlog, k);
+
+  std::error_code ec;
+  std::filesystem::create_directories(m_p.out_dir, ec);
+  if (!mrpt::system::directoryExists(m_p.out_dir))
+    throw std::runtime_error("cannot create output directory '" + m_p.out_dir + "'");
+
+  TLocalizeResult res;
+  res.steps = steps.size();
+  mrpt::poses::CPose3D x0 = opts.init.pose();
+  if (opts.init.from_ground_truth)
+  {
+    auto gt0 = find_pose(*steps.front().sf, "ground_truth");
+    if (!gt0)
+      throw std::runtime_error("file " + m_p.config +
+                               ", section [Initialization]: from_ground_truth=true but step 0 of '" +
+                               m_p.rawlog + "' has no ground_truth pose; give x, y, z, yaw_deg instead");
+    x0 = gt0->pose.mean;
+  }
+
+  hmcl::pf::CHapticLocalizer loc(opts, maps, m_p.seed);
+  loc.initialize(x0);
+
+  std::ofstream stats(m_p.out_dir + "/stats.csv");
+  stats << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,contacts\n";
+  hmcl::common::ProgressLine prog("localize", steps.size(), m_p.quiet ? std::clog : std::cerr,
+                                  m_p.quiet ? 1e9 : 1.0);
+  mrpt::poses::CPose3D odo = x0;
+  std::size_t resamplings = 0, zonly = 0;
+  std::vector<double> stamps;
+  for (std::size_t k = 0; k < steps.size(); ++k)
+  {
+    const auto& s = steps[k];
+    static const mrpt::obs::CActionCollection kNoMotion;
+    const auto& acts = s.acts ? *s.acts : kNoMotion;
+    const auto r = loc.step(acts, *s.sf);
+    if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
+      odo = odo + a->poseChange.mean;
+
+    double t = double(k);
+    std::size_t contacts = 0;
+    if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
+    {
+      t = mrpt::Clock::toDouble(fc->timestamp);
+      contacts = fc->numContacts();
+    }
+    if (auto gt = find_pose(*s.sf, "ground_truth"))
+    {
+      res.has_ground_truth = true;
+      res.ground_truth.push_back({t, gt->pose.mean});
+    }
+    stamps.push_back(t);
+    res.estimate.push_back({t, r.estimate});
+    res.odometry.push_back({t, odo});
+    resamplings += r.resampled;
+    zonly += r.zonly;
+    stats << k << "," << std::fixed << std::setprecision(3) << t << std::setprecision(6) << ","
+          << r.ess << "," << r.weights_variance << "," << int(r.resampled) << "," << int(r.zonly)
+          << "," << r.std_x << "," << r.std_y << "," << r.std_z << "," << r.std_yaw_deg << ","
+          << r.std_xy << "," << contacts << "\n";
+    if (!m_p.quiet)
+    {
+      std::ostringstream ex;
+      ex << std::fixed << std::setprecision(3) << "ESS " << r.ess << ", std_xy " << r.std_xy << " m";
+      prog.update(k + 1, ex.str());
+    }
+  }
+  if (!m_p.quiet) prog.finish();
+
+  const auto bestPoses = loc.bestTrajectory();
+  for (std::size_t k = 0; k < bestPoses.size() && k < stamps.size(); ++k)
+    res.best.push_back({stamps[k], bestPoses[bestPoses.size() - stamps.size() + k]});
+
+  hmcl::eval::save_tum(m_p.out_dir + "/estimate.tum", res.estimate);
+  hmcl::eval::save_tum(m_p.out_dir + "/best_trajectory.tum", res.best);
+  hmcl::eval::save_tum(m_p.out_dir + "/odometry.tum", res.odometry);
+  if (res.has_ground_truth) hmcl::eval::save_tum(m_p.out_dir + "/ground_truth.tum", res.ground_truth);
+
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log << "Done: " << steps.size() << " steps, " << resamplings << " resamplings, " << zonly
+      << " z-only steps, " << std::fixed << std::setprecision(1) << res.seconds << " s\n";
+  if (res.has_ground_truth)
+  {
+    const std::pair<const char*, const hmcl::eval::Trajectory*> named[] = {
+        {"estimate", &res.estimate}, {"best", &res.best}, {"odometry", &res.odometry}};
+    for (const auto& [name, traj] : named)
+    {
+      res.ate[name] = hmcl::eval::compute_ate(res.ground_truth, *traj);
+      for (const auto& [rn, box] : regions)
+        res.ate[std::string(name) + "@" + rn] = hmcl::eval::compute_ate(
+            res.ground_truth, *traj, 0.05,
+            [b = box](const mrpt::poses::CPose3D& p) { return b.contains(p.x(), p.y()); });
+    }
+    log << std::setprecision(3) << "ATE [m]  (mean translation error, no alignment)\n";
+    for (const auto& [k, a] : res.ate)
+      log << "  " << std::left << std::setw(22) << k << std::right << " ATE " << a.ate << "  (x "
+          << a.ate_x << ", y " << a.ate_y << ", z " << a.ate_z << ", yaw " << a.yaw_deg
+          << " deg, n " << a.matched << ")\n";
+    std::ofstream j(m_p.out_dir + "/ate.json");
+    writeAteJson(j, res.ate);
+  }
+  log << "Outputs in " << m_p.out_dir
+      << ": estimate.tum best_trajectory.tum odometry.tum stats.csv"
+      << (res.has_ground_truth ? " ground_truth.tum ate.json" : "") << "\n";
+  return res;
+}
+
+int localize_main(int argc, char** argv)
+{
+  try
+  {
+    TCLAP::CmdLine cmd("haptic-localize: haptic Monte Carlo localization of a rawlog", ' ', "0.1");
+    TCLAP::ValueArg<std::string> cfg("c", "config", "ini file (filter, maps, evaluation)", true, "",
+                                     "FILE", cmd);
+    TCLAP::ValueArg<std::string> rawlog("r", "rawlog", "input rawlog", true, "", "FILE", cmd);
+    TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
+    TCLAP::ValueArg<unsigned> seed("s", "seed", "random seed (default 1)", false, 1, "N", cmd);
+    TCLAP::ValueArg<std::string> mapsIni("m", "maps-ini",
+                                         "read the [MAPS] section from this ini instead of --config "
+                                         "(e.g. the map_elevation.ini haptic-simulate writes)",
+                                         false, "", "FILE", cmd);
+    TCLAP::ValueArg<int> particles("n", "particles", "override [PF_options] sampleSize", false, 0,
+                                   "N", cmd);
+    TCLAP::SwitchArg quiet("q", "quiet", "no progress line", cmd);
+    cmd.parse(argc, argv);
+    CLocalizeApp::TParams p;
+    p.config = cfg.getValue();
+    p.rawlog = rawlog.getValue();
+    p.out_dir = out.getValue();
+    p.maps_ini = mapsIni.getValue();
+    p.seed = seed.getValue();
+    p.particles = particles.getValue();
+    p.quiet = quiet.getValue();
+    CLocalizeApp app(p);
+    app.run(std::cout);
+    return 0;
+  }
+  catch (const TCLAP::ArgException& e)
+  {
+    std::cerr << "haptic-localize: error: " << e.error() << " (" << e.argId() << ")\n";
+    return 2;
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "haptic-localize: error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace hmcl::apps

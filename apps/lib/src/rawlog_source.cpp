@@ -1,0 +1,131 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/apps/rawlog_source.h>
+#include <hmcl/obs/CObservationFootContacts.h>
+#include <mrpt/io/CFileGZInputStream.h>
+#include <mrpt/obs/CActionRobotMovement3D.h>
+#include <mrpt/serialization/CArchive.h>
+#include <mrpt/system/filesystem.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace hmcl::apps
+{
+namespace
+{
+/** MRPT exceptions carry a call stack: keep the message line only. */
+std::string short_what(const std::exception& e)
+{
+  std::string w = e.what();
+  const auto m = w.find("Message:");
+  if (m != std::string::npos)
+  {
+    w = w.substr(m + 8);
+    const auto nl = w.find('\n');
+    if (nl != std::string::npos) w.resize(nl);
+  }
+  const auto b = w.find_first_not_of(" \t\n"), e2 = w.find_last_not_of(" \t\n");
+  return b == std::string::npos ? w : w.substr(b, e2 - b + 1);
+}
+}  // namespace
+
+std::vector<RawlogStep> read_rawlog(const std::string& file)
+{
+  if (!mrpt::system::fileExists(file))
+    throw std::runtime_error("rawlog '" + file + "' not found");
+  mrpt::io::CFileGZInputStream in;
+  if (!in.open(file)) throw std::runtime_error("cannot open rawlog '" + file + "'");
+  auto arch = mrpt::serialization::archiveFrom(in);
+  std::vector<RawlogStep> steps;
+  mrpt::obs::CActionCollection::Ptr pending;
+  std::size_t entry = 0;
+  for (;;)
+  {
+    mrpt::serialization::CSerializable::Ptr obj;
+    const auto posBefore = in.getPosition();
+    try
+    {
+      obj = arch.ReadObject();
+    }
+    catch (const std::exception& e)
+    {
+      // A clean end of file: nothing of a new object could be read.
+      if (in.getPosition() == posBefore && in.checkEOF()) break;
+      const std::string why = short_what(e);
+      const bool unregistered = why.find("not registered") != std::string::npos;
+      throw std::runtime_error(
+          "rawlog '" + file + "': cannot read entry " + std::to_string(entry) + " (after " +
+          std::to_string(steps.size()) + " complete steps): " +
+          (unregistered ? "unknown object class (is a plugin library missing?): "
+                        : "truncated or corrupt file: ") +
+          why);
+    }
+    ++entry;
+    if (auto a = std::dynamic_pointer_cast<mrpt::obs::CActionCollection>(obj))
+    {
+      if (pending)
+        throw std::runtime_error("rawlog '" + file + "': entry " + std::to_string(entry - 1) +
+                                 ": two action collections in a row");
+      pending = a;
+    }
+    else if (auto sf = std::dynamic_pointer_cast<mrpt::obs::CSensoryFrame>(obj))
+    {
+      steps.push_back({pending, sf});
+      pending.reset();
+    }
+    else if (std::dynamic_pointer_cast<mrpt::obs::CObservation>(obj))
+      throw std::runtime_error("rawlog '" + file + "': entry " + std::to_string(entry - 1) +
+                               " is a bare observation; haptic-mcl reads the actions + "
+                               "sensory-frame rawlog format");
+    else
+      throw std::runtime_error("rawlog '" + file + "': entry " + std::to_string(entry - 1) +
+                               " has unexpected class " + obj->GetRuntimeClass()->className);
+  }
+  if (pending)
+    throw std::runtime_error("rawlog '" + file + "': truncated: the last action collection has "
+                             "no sensory frame");
+  if (steps.empty()) throw std::runtime_error("rawlog '" + file + "' holds no steps");
+  return steps;
+}
+
+mrpt::obs::CObservationRobotPose::Ptr find_pose(const mrpt::obs::CSensoryFrame& sf,
+                                                const std::string& label)
+{
+  for (const auto& o : sf)
+    if (auto p = std::dynamic_pointer_cast<mrpt::obs::CObservationRobotPose>(o))
+      if (p->sensorLabel == label) return p;
+  return nullptr;
+}
+
+void validate_step(const RawlogStep& s, const std::string& file, std::size_t k)
+{
+  const std::string where = "rawlog '" + file + "', step " + std::to_string(k) + ": ";
+  if (s.acts)
+    if (auto a = s.acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>())
+    {
+      const auto& m = a->poseChange.mean;
+      for (double v : {m.x(), m.y(), m.z(), m.yaw(), m.pitch(), m.roll()})
+        if (!std::isfinite(v)) throw std::runtime_error(where + "non-finite odometry increment");
+      for (int i = 0; i < 6; ++i)
+        for (int j = 0; j < 6; ++j)
+          if (!std::isfinite(a->poseChange.cov(i, j)))
+            throw std::runtime_error(where + "non-finite odometry covariance");
+      for (int i = 0; i < 6; ++i)
+        if (a->poseChange.cov(i, i) < 0)
+          throw std::runtime_error(where + "negative odometry variance");
+    }
+  for (const auto& o : *s.sf)
+    if (auto fc = std::dynamic_pointer_cast<hmcl::obs::CObservationFootContacts>(o))
+    {
+      try
+      {
+        fc->validate();
+      }
+      catch (const std::exception& e)
+      {
+        throw std::runtime_error(where + e.what());
+      }
+    }
+}
+
+}  // namespace hmcl::apps

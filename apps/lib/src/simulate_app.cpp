@@ -1,0 +1,69 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/apps/apps.h>
+#include <hmcl/sim/Simulator.h>
+#include <mrpt/3rdparty/tclap/CmdLine.h>
+#include <mrpt/config/CConfigFile.h>
+#include <mrpt/system/filesystem.h>
+
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+
+namespace hmcl::apps
+{
+int simulate_main(int argc, char** argv)
+{
+  try
+  {
+    TCLAP::CmdLine cmd(
+        "haptic-simulate: simulates a quadruped walking a terrain course (the paper's "
+        "Experiment 1) and writes a rawlog, ground truth, odometry and the prior map",
+        ' ', "0.1");
+    TCLAP::ValueArg<std::string> cfg("c", "config", "simulation ini (e.g. config_ini/exp1_sim.ini)",
+                                     true, "", "FILE", cmd);
+    TCLAP::ValueArg<int> trial("t", "trial", "trial number: section [Trial<N>] of the ini", false, 1,
+                               "N", cmd);
+    TCLAP::ValueArg<unsigned> seed("s", "seed", "random seed (default 1)", false, 1, "S", cmd);
+    TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
+    TCLAP::ValueArg<double> dist("d", "distance", "override the trial's distance [m] (duration "
+                                 "scaled to keep its speed)", false, 0, "M", cmd);
+    cmd.parse(argc, argv);
+
+    if (!mrpt::system::fileExists(cfg.getValue()))
+      throw std::runtime_error("config file '" + cfg.getValue() + "' not found");
+    mrpt::config::CConfigFile ini(cfg.getValue());
+    hmcl::sim::TSimulationOptions o;
+    o.loadFromConfigFile(ini, trial.getValue());
+    if (dist.getValue() > 0)
+    {
+      o.trial.duration *= dist.getValue() / o.trial.distance;
+      o.trial.distance = dist.getValue();
+    }
+    std::cout << "haptic-simulate: config " << cfg.getValue() << ", trial " << trial.getValue()
+              << ", seed " << seed.getValue() << "\n";
+    o.dumpToTextStream(std::cout);
+    hmcl::sim::Simulator sim(o, seed.getValue());
+    const auto s = sim.run(out.getValue(), &std::cerr);
+    std::cout << std::fixed << std::setprecision(2) << "Simulated " << s.steps << " steps, "
+              << s.distance << " m in " << s.duration << " s; odometry ATE " << std::setprecision(3)
+              << s.odometry_ate << " m, final odometry error " << s.odometry_final_error << " m\n"
+              << "Wrote " << out.getValue()
+              << "/{run.rawlog, ground_truth.tum, odometry.tum, map_elevation.png, map_elevation.ini}\n";
+    std::ofstream j(out.getValue() + "/sim_summary.json");
+    j << "{\"trial\": " << trial.getValue() << ", \"seed\": " << seed.getValue()
+      << ", \"steps\": " << s.steps << ", \"distance\": " << s.distance
+      << ", \"duration\": " << s.duration << ", \"odometry_ate\": " << s.odometry_ate << "}\n";
+    return 0;
+  }
+  catch (const TCLAP::ArgException& e)
+  {
+    std::cerr << "haptic-simulate: error: " << e.error() << " (" << e.argId() << ")\n";
+    return 2;
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "haptic-simulate: error: " << e.what() << "\n";
+    return 1;
+  }
+}
+}  // namespace hmcl::apps

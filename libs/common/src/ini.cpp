@@ -1,0 +1,126 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/common/ini.h>
+#include <mrpt/config/CConfigFile.h>
+#include <mrpt/system/filesystem.h>
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace hmcl::common
+{
+std::string configFileName(const mrpt::config::CConfigFileBase& cfg)
+{
+  if (const auto* f = dynamic_cast<const mrpt::config::CConfigFile*>(&cfg))
+    return f->getAssociatedFile();
+  return "<memory>";
+}
+
+std::string configBaseDir(const mrpt::config::CConfigFileBase& cfg)
+{
+  if (const auto* f = dynamic_cast<const mrpt::config::CConfigFile*>(&cfg))
+  {
+    const std::string dir = mrpt::system::extractFileDirectory(f->getAssociatedFile());
+    return dir.empty() ? std::string("./") : dir;
+  }
+  return "./";
+}
+
+std::string resolvePath(const std::string& baseDir, const std::string& path)
+{
+  if (path.empty() || path.front() == '/' || baseDir.empty()) return path;
+  std::string b = baseDir;
+  if (b.back() != '/') b.push_back('/');
+  return b + path;
+}
+
+namespace
+{
+std::size_t editDistance(const std::string& a, const std::string& b)
+{
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i)
+  {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+    {
+      const std::size_t sub = prev[j - 1] + (std::tolower(a[i - 1]) == std::tolower(b[j - 1]) ? 0 : 1);
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string where(const mrpt::config::CConfigFileBase& cfg, const std::string& section)
+{
+  return "file " + configFileName(cfg) + ", section [" + section + "]";
+}
+}  // namespace
+
+std::string closestMatch(const std::string& s, const std::set<std::string>& candidates)
+{
+  std::string best;
+  std::size_t bestD = std::max<std::size_t>(2, s.size() / 3) + 1;
+  for (const auto& c : candidates)
+  {
+    const auto d = editDistance(s, c);
+    if (d < bestD)
+    {
+      bestD = d;
+      best = c;
+    }
+  }
+  return best;
+}
+
+void checkKnownKeys(const mrpt::config::CConfigFileBase& cfg, const std::string& section,
+                    const std::set<std::string>& allowed)
+{
+  if (!cfg.sectionExists(section)) return;
+  std::vector<std::string> keys;
+  cfg.getAllKeys(section, keys);
+  for (const auto& k : keys)
+  {
+    if (allowed.count(k)) continue;
+    std::string msg = where(cfg, section) + ": unknown key '" + k + "'";
+    const auto hint = closestMatch(k, allowed);
+    if (!hint.empty()) msg += " (did you mean '" + hint + "'?)";
+    throw std::runtime_error(msg);
+  }
+}
+
+void requireKey(const mrpt::config::CConfigFileBase& cfg, const std::string& section,
+                const std::string& key)
+{
+  if (!cfg.keyExists(section, key))
+    throw std::runtime_error(where(cfg, section) + ": missing required key '" + key + "'");
+}
+
+double readDoubleInRange(const mrpt::config::CConfigFileBase& cfg, const std::string& section,
+                         const std::string& key, double defaultValue, double lo, double hi)
+{
+  double v = defaultValue;
+  if (cfg.keyExists(section, key))
+  {
+    const std::string s = cfg.read_string(section, key, "");
+    try
+    {
+      std::size_t used = 0;
+      v = std::stod(s, &used);
+      if (s.find_first_not_of(" \t", used) != std::string::npos) throw std::invalid_argument(s);
+    }
+    catch (const std::exception&)
+    {
+      throw std::runtime_error(where(cfg, section) + ": key '" + key + "' is not a number: '" + s +
+                               "'");
+    }
+  }
+  if (!(v >= lo && v <= hi))
+    throw std::runtime_error(where(cfg, section) + ": key '" + key + "' = " + std::to_string(v) +
+                             " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                             "]");
+  return v;
+}
+
+}  // namespace hmcl::common

@@ -1,0 +1,28 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <hmcl/eval/trajectory.h>
+
+#include <string>
+#include <vector>
+
+namespace hmcl::eval
+{
+struct NamedTrajectory
+{
+  std::string name;
+  Trajectory traj;
+};
+
+/** x, y, z and yaw against time (paper Fig. 9) and a top view (Fig. 8), as PNG files
+ *  `<prefix>_xyz_yaw.png` and `<prefix>_top.png`, drawn with gnuplot. The first
+ *  trajectory is the ground truth. Returns the files written; throws if gnuplot fails. */
+std::vector<std::string> plot_trajectories(const std::string& prefix,
+                                           const std::vector<NamedTrajectory>& trajs,
+                                           const std::string& title);
+
+/** Translation error against time for each estimate vs the ground truth (first). */
+std::string plot_errors(const std::string& prefix, const std::vector<NamedTrajectory>& trajs,
+                        const std::string& title);
+
+}  // namespace hmcl::eval

@@ -1,0 +1,170 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <hmcl/obs/CObservationFootContacts.h>
+#include <mrpt/config/CLoadableOptions.h>
+#include <mrpt/maps/CMetricMap.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hmcl::maps
+{
+/** Which foot contacts a map weighs. */
+enum class ContactSelection : uint8_t
+{
+  Standing = 0,  ///< contact && !probe (floor maps)
+  Probe = 1,     ///< contact && probe (3D maps)
+  All = 2        ///< every contact
+};
+ContactSelection parseContactSelection(const std::string& s, const std::string& where);
+const char* toString(ContactSelection s);
+inline bool selects(ContactSelection s, const hmcl::obs::TFootState& f)
+{
+  return f.contact && (s == ContactSelection::All || (s == ContactSelection::Probe) == f.probe);
+}
+
+/** Options of the 2.5D foot-contact likelihood (paper eqs. 2-3 with the rho floor). */
+struct TElevationLikelihoodOptions : public mrpt::config::CLoadableOptions
+{
+  /** Std. dev. of the height residual z = d_z - M(d_x, d_y) [m]. Paper: 1 cm. */
+  double sigma_z = 0.01;
+  /** Floor of the per-foot likelihood [1/m]: p = max(rho, N(z; 0, sigma_z)). The paper
+   *  writes min(), but describes a floor: a bad contact must not zero a particle.
+   *  Default = N(3 sigma; 0, sigma) for sigma = 1 cm. */
+  double rho = 0.4432;
+  /** Per-foot likelihood [1/m] when the foot falls outside the grid. Default: rho. */
+  double outside_likelihood = 0.4432;
+  /** Which contacts this map weighs. */
+  ContactSelection contacts = ContactSelection::Standing;
+  /** Radius of the foot sole [m]: at load, heights are averaged over a disc of this
+   *  radius, the surface a foot actually feels (0 = use the raw cells). It also filters
+   *  the survey's per-cell noise, which the filter would otherwise fit as texture. */
+  double foot_radius = 0.0;
+
+  void loadFromConfigFile(const mrpt::config::CConfigFileBase& source,
+                          const std::string& section) override;
+  void dumpToTextStream(std::ostream& out) const override;
+  /** Per-foot likelihood for a height residual z [m]. */
+  double footLikelihood(double z) const;
+};
+
+/** Prior map M: a 2.5D elevation grid (heights at cell centres, bilinear lookup) that
+ *  weighs `CObservationFootContacts` with the paper's height likelihood.
+ *
+ *  Grid convention: cell (ix, iy) has its centre at (x_min + ix*res, y_min + iy*res).
+ *  Image convention (PNG IO): column = ix, row 0 = the highest iy (a top view, north up);
+ *  height = height_offset + pixel * height_scale, pixel in a 16-bit grey PNG.
+ *
+ *  Declared in ini files like any MRPT map:
+ *  \code
+ *  [MAPS]
+ *  elevationGridMap_count = 1
+ *  [MAPS_elevationGridMap_00_creationOpts]
+ *  file = elevation.png     ; relative to the ini's directory
+ *  resolution = 0.02        ; [m]
+ *  x_min = -3.0             ; centre of column 0 [m]
+ *  y_min = -8.0             ; centre of the bottom row [m]
+ *  height_scale = 0.0001    ; [m per PNG unit]
+ *  height_offset = -0.5     ; [m] height of PNG value 0
+ *  [MAPS_elevationGridMap_00_likelihoodOpts]
+ *  sigma_z = 0.01
+ *  \endcode */
+class CElevationGridMap : public mrpt::maps::CMetricMap
+{
+  DEFINE_SERIALIZABLE(CElevationGridMap, hmcl::maps)
+
+ public:
+  CElevationGridMap() = default;
+  /** A flat grid of nx x ny cells at height z0. */
+  CElevationGridMap(double xMin, double yMin, double resolution, std::size_t nx, std::size_t ny,
+                    float z0 = 0.0f);
+
+  TElevationLikelihoodOptions likelihoodOptions;
+
+  /** PNG IO parameters, kept from the last load (used again by save). */
+  struct TImageParams
+  {
+    double height_scale = 1e-4;
+    double height_offset = 0.0;
+  };
+
+  // --- grid -------------------------------------------------------------------------
+  void resize(double xMin, double yMin, double resolution, std::size_t nx, std::size_t ny,
+              float z0 = 0.0f);
+  std::size_t sizeX() const { return m_nx; }
+  std::size_t sizeY() const { return m_ny; }
+  double resolution() const { return m_res; }
+  double xMin() const { return m_xMin; }
+  double yMin() const { return m_yMin; }
+  double xMax() const { return m_xMin + double(m_nx - 1) * m_res; }
+  double yMax() const { return m_yMin + double(m_ny - 1) * m_res; }
+  float& cell(std::size_t ix, std::size_t iy) { return m_z[iy * m_nx + ix]; }
+  float cell(std::size_t ix, std::size_t iy) const { return m_z[iy * m_nx + ix]; }
+  const std::vector<float>& data() const { return m_z; }
+
+  /** Replaces each height by its mean over a disc of `radius` metres (edges replicate). */
+  void smoothDisc(double radius);
+
+  /** Bilinear height at (x, y); false when outside the grid. */
+  bool height(double x, double y, double& z) const;
+
+  // --- IO ---------------------------------------------------------------------------
+  /** Loads a 16-bit (or 8-bit) grey PNG. Throws std::runtime_error naming the file. */
+  void loadFromPNG(const std::string& file, double resolution, double xMin, double yMin,
+                   const TImageParams& p);
+  /** Saves a 16-bit PNG; the scale/offset are chosen to cover the height range unless
+   *  given. Returns the parameters used. */
+  TImageParams saveToPNG(const std::string& file) const;
+  /** Writes `<dir>/<name>.png` and `<dir>/<name>.ini` with a [MAPS] section that
+   *  declares this map (so haptic-localize can read it). */
+  void saveWithIni(const std::string& dir, const std::string& name) const;
+
+  // --- likelihood -------------------------------------------------------------------
+  /** Sum over selected feet of log max(rho, N(z; 0, sigma_z)). */
+  double footContactsLogLikelihood(const hmcl::obs::CObservationFootContacts& obs,
+                                   const mrpt::poses::CPose3D& robotPose) const;
+
+  /** Robust vertical offset of the robot w.r.t. this map: the mean height residual
+   *  d_z - M(d_x, d_y) over the selected feet inside the map, recomputed once without
+   *  feet farther than 3 sigma_z from it. Returns false if no foot is inside the map. */
+  bool verticalOffset(const hmcl::obs::CObservationFootContacts& obs,
+                      const mrpt::poses::CPose3D& robotPose, double& offset) const;
+
+  /** Corrects z, roll and pitch of `pose` (about its own origin, keeping x, y, yaw) so
+   *  that the selected feet best fit the map in least squares (two Gauss-Newton
+   *  iterations). Needs >= 3 feet inside the map; with 1-2 feet only z is corrected.
+   *  Returns false (pose untouched) if no foot is inside the map. */
+  bool fitContactPlane(const hmcl::obs::CObservationFootContacts& obs,
+                       mrpt::poses::CPose3D& pose) const;
+
+  // --- CMetricMap -------------------------------------------------------------------
+  bool isEmpty() const override { return m_z.empty(); }
+  void saveMetricMapRepresentationToFile(const std::string& filNamePrefix) const override;
+  std::string asString() const override;
+  void getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj) const override;
+
+  MAP_DEFINITION_START(CElevationGridMap)
+  std::string file;  ///< resolved path of the PNG
+  double resolution = 0.02, x_min = 0, y_min = 0;
+  TImageParams image;
+  TElevationLikelihoodOptions likelihoodOpts;
+  MAP_DEFINITION_END(CElevationGridMap)
+
+ private:
+  double m_xMin = 0, m_yMin = 0, m_res = 0.02;
+  std::size_t m_nx = 0, m_ny = 0;
+  std::vector<float> m_z;
+  TImageParams m_image;
+
+  void internal_clear() override;
+  bool internal_insertObservation(
+      const mrpt::obs::CObservation& obs,
+      const std::optional<const mrpt::poses::CPose3D>& robotPose) override;
+  double internal_computeObservationLikelihood(const mrpt::obs::CObservation& obs,
+                                               const mrpt::poses::CPose3D& takenFrom) const override;
+  bool internal_canComputeObservationLikelihood(const mrpt::obs::CObservation& obs) const override;
+};
+
+}  // namespace hmcl::maps

@@ -1,0 +1,444 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/common/ini.h>
+#include <hmcl/maps/CElevationGridMap.h>
+#include <mrpt/config/CConfigFileBase.h>
+#include <mrpt/img/color_maps.h>
+#include <mrpt/opengl/CPointCloudColoured.h>
+#include <mrpt/opengl/CSetOfObjects.h>
+#include <mrpt/serialization/CArchive.h>
+#include <mrpt/system/filesystem.h>
+
+#include <Eigen/Dense>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace hmcl::maps
+{
+IMPLEMENTS_SERIALIZABLE(CElevationGridMap, mrpt::maps::CMetricMap, hmcl::maps)
+
+MAP_DEFINITION_REGISTER("hmcl::maps::CElevationGridMap,elevationGridMap", hmcl::maps::CElevationGridMap)
+
+namespace
+{
+constexpr double kInvSqrt2Pi = 0.39894228040143267794;
+}
+
+// ---------------------------------------------------------------------------------------
+ContactSelection parseContactSelection(const std::string& s, const std::string& where)
+{
+  if (s == "standing") return ContactSelection::Standing;
+  if (s == "probe") return ContactSelection::Probe;
+  if (s == "all") return ContactSelection::All;
+  throw std::runtime_error(where + ": key 'contacts' must be standing, probe or all, not '" + s +
+                           "'");
+}
+
+const char* toString(ContactSelection s)
+{
+  switch (s)
+  {
+    case ContactSelection::Standing: return "standing";
+    case ContactSelection::Probe: return "probe";
+    default: return "all";
+  }
+}
+
+void TElevationLikelihoodOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
+                                                     const std::string& s)
+{
+  hmcl::common::checkKnownKeys(c, s,
+                               {"sigma_z", "rho", "outside_likelihood", "contacts", "foot_radius"});
+  sigma_z = hmcl::common::readDoubleInRange(c, s, "sigma_z", sigma_z, 1e-6, 10.0);
+  rho = hmcl::common::readDoubleInRange(c, s, "rho", rho, 0.0, 1e9);
+  outside_likelihood =
+      hmcl::common::readDoubleInRange(c, s, "outside_likelihood", rho, 0.0, 1e9);
+  foot_radius = hmcl::common::readDoubleInRange(c, s, "foot_radius", foot_radius, 0.0, 1.0);
+  contacts = parseContactSelection(c.read_string(s, "contacts", toString(contacts)),
+                                   "file " + hmcl::common::configFileName(c) + ", section [" + s + "]");
+}
+
+void TElevationLikelihoodOptions::dumpToTextStream(std::ostream& o) const
+{
+  o << "  sigma_z            = " << sigma_z << " m\n";
+  o << "  rho                = " << rho << " 1/m (per-foot likelihood floor)\n";
+  o << "  outside_likelihood = " << outside_likelihood << " 1/m\n";
+  o << "  contacts           = " << toString(contacts) << "\n";
+  o << "  foot_radius        = " << foot_radius << " m\n";
+}
+
+double TElevationLikelihoodOptions::footLikelihood(double z) const
+{
+  const double u = z / sigma_z;
+  return std::max(rho, kInvSqrt2Pi / sigma_z * std::exp(-0.5 * u * u));
+}
+
+// ---------------------------------------------------------------------------------------
+CElevationGridMap::TMapDefinition::TMapDefinition() = default;
+
+void CElevationGridMap::TMapDefinition::loadFromConfigFile_map_specific(
+    const mrpt::config::CConfigFileBase& src, const std::string& prefix)
+{
+  const std::string sc = prefix + "_creationOpts";
+  hmcl::common::checkKnownKeys(
+      src, sc,
+      {"file", "resolution", "x_min", "y_min", "height_scale", "height_offset",
+       "enableSaveAs3DObject", "enableObservationLikelihood", "enableObservationInsertion"});
+  hmcl::common::requireKey(src, sc, "file");
+  file = hmcl::common::resolvePath(hmcl::common::configBaseDir(src), src.read_string(sc, "file", ""));
+  resolution = hmcl::common::readDoubleInRange(src, sc, "resolution", resolution, 1e-4, 100.0);
+  x_min = hmcl::common::readDoubleInRange(src, sc, "x_min", x_min, -1e7, 1e7);
+  y_min = hmcl::common::readDoubleInRange(src, sc, "y_min", y_min, -1e7, 1e7);
+  image.height_scale =
+      hmcl::common::readDoubleInRange(src, sc, "height_scale", image.height_scale, 1e-9, 1e3);
+  image.height_offset =
+      hmcl::common::readDoubleInRange(src, sc, "height_offset", image.height_offset, -1e6, 1e6);
+  likelihoodOpts.loadFromConfigFile(src, prefix + "_likelihoodOpts");
+}
+
+void CElevationGridMap::TMapDefinition::dumpToTextStream_map_specific(std::ostream& o) const
+{
+  o << "  file               = " << file << "\n";
+  o << "  resolution         = " << resolution << " m\n";
+  o << "  x_min, y_min       = " << x_min << ", " << y_min << " m\n";
+  o << "  height_scale       = " << image.height_scale << " m/unit\n";
+  o << "  height_offset      = " << image.height_offset << " m\n";
+  likelihoodOpts.dumpToTextStream(o);
+}
+
+mrpt::maps::CMetricMap* CElevationGridMap::internal_CreateFromMapDefinition(
+    const mrpt::maps::TMetricMapInitializer& def_)
+{
+  const auto& def = dynamic_cast<const CElevationGridMap::TMapDefinition&>(def_);
+  auto m = std::make_unique<CElevationGridMap>();
+  m->likelihoodOptions = def.likelihoodOpts;
+  m->loadFromPNG(def.file, def.resolution, def.x_min, def.y_min, def.image);
+  if (def.likelihoodOpts.foot_radius > 0) m->smoothDisc(def.likelihoodOpts.foot_radius);
+  return m.release();
+}
+
+// ---------------------------------------------------------------------------------------
+CElevationGridMap::CElevationGridMap(double xMin, double yMin, double resolution,
+                                     std::size_t nx, std::size_t ny, float z0)
+{
+  resize(xMin, yMin, resolution, nx, ny, z0);
+}
+
+void CElevationGridMap::resize(double xMin, double yMin, double resolution, std::size_t nx,
+                               std::size_t ny, float z0)
+{
+  if (!(resolution > 0)) throw std::invalid_argument("CElevationGridMap: resolution must be > 0");
+  if (nx < 2 || ny < 2) throw std::invalid_argument("CElevationGridMap: need at least 2x2 cells");
+  m_xMin = xMin;
+  m_yMin = yMin;
+  m_res = resolution;
+  m_nx = nx;
+  m_ny = ny;
+  m_z.assign(nx * ny, z0);
+}
+
+void CElevationGridMap::smoothDisc(double radius)
+{
+  const int r = int(std::round(radius / m_res));
+  if (r < 1 || m_z.empty()) return;
+  cv::Mat k(2 * r + 1, 2 * r + 1, CV_32F, cv::Scalar(0));
+  for (int i = -r; i <= r; ++i)
+    for (int j = -r; j <= r; ++j)
+      if (i * i + j * j <= r * r) k.at<float>(i + r, j + r) = 1.0f;
+  k /= cv::sum(k)[0];
+  cv::Mat src(int(m_ny), int(m_nx), CV_32F, m_z.data()), dst;
+  cv::filter2D(src, dst, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  std::copy(dst.begin<float>(), dst.end<float>(), m_z.begin());
+}
+
+bool CElevationGridMap::height(double x, double y, double& z) const
+{
+  if (m_z.empty()) return false;
+  const double fx = (x - m_xMin) / m_res, fy = (y - m_yMin) / m_res;
+  if (!(fx >= 0 && fy >= 0 && fx <= double(m_nx - 1) && fy <= double(m_ny - 1))) return false;
+  const auto ix = std::min<std::size_t>(static_cast<std::size_t>(fx), m_nx - 2);
+  const auto iy = std::min<std::size_t>(static_cast<std::size_t>(fy), m_ny - 2);
+  const double ax = fx - double(ix), ay = fy - double(iy);
+  const float* r0 = &m_z[iy * m_nx + ix];
+  const float* r1 = r0 + m_nx;
+  z = (1 - ay) * ((1 - ax) * r0[0] + ax * r0[1]) + ay * ((1 - ax) * r1[0] + ax * r1[1]);
+  return true;
+}
+
+void CElevationGridMap::loadFromPNG(const std::string& file, double resolution, double xMin,
+                                    double yMin, const TImageParams& p)
+{
+  if (!mrpt::system::fileExists(file))
+    throw std::runtime_error("CElevationGridMap: map file not found: '" + file + "'");
+  const cv::Mat img = cv::imread(file, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
+  if (img.empty())
+    throw std::runtime_error("CElevationGridMap: cannot decode image '" + file + "'");
+  if (img.depth() != CV_16U && img.depth() != CV_8U)
+    throw std::runtime_error("CElevationGridMap: '" + file + "' must be an 8- or 16-bit grey PNG");
+  if (img.cols < 2 || img.rows < 2)
+    throw std::runtime_error("CElevationGridMap: '" + file + "' is smaller than 2x2 pixels");
+  resize(xMin, yMin, resolution, std::size_t(img.cols), std::size_t(img.rows));
+  m_image = p;
+  for (int r = 0; r < img.rows; ++r)
+  {
+    const std::size_t iy = std::size_t(img.rows - 1 - r);
+    for (int c = 0; c < img.cols; ++c)
+    {
+      const double v = img.depth() == CV_16U ? img.at<uint16_t>(r, c) : img.at<uint8_t>(r, c);
+      cell(std::size_t(c), iy) = static_cast<float>(p.height_offset + v * p.height_scale);
+    }
+  }
+}
+
+CElevationGridMap::TImageParams CElevationGridMap::saveToPNG(const std::string& file) const
+{
+  if (m_z.empty()) throw std::runtime_error("CElevationGridMap: cannot save an empty map");
+  const auto [lo, hi] = std::minmax_element(m_z.begin(), m_z.end());
+  TImageParams p;
+  p.height_scale = 1e-4;  // 0.1 mm per unit
+  p.height_offset = std::floor(double(*lo) * 100.0) / 100.0 - 0.01;
+  if ((*hi - p.height_offset) / p.height_scale > 65535.0)
+    p.height_scale = (double(*hi) - p.height_offset) / 65535.0;
+  cv::Mat img(int(m_ny), int(m_nx), CV_16UC1);
+  for (std::size_t iy = 0; iy < m_ny; ++iy)
+    for (std::size_t ix = 0; ix < m_nx; ++ix)
+    {
+      const double v = std::round((double(cell(ix, iy)) - p.height_offset) / p.height_scale);
+      img.at<uint16_t>(int(m_ny - 1 - iy), int(ix)) =
+          static_cast<uint16_t>(std::clamp(v, 0.0, 65535.0));
+    }
+  if (!cv::imwrite(file, img)) throw std::runtime_error("CElevationGridMap: cannot write " + file);
+  return p;
+}
+
+void CElevationGridMap::saveWithIni(const std::string& dir, const std::string& name) const
+{
+  const auto p = saveToPNG(dir + "/" + name + ".png");
+  std::ofstream f(dir + "/" + name + ".ini");
+  if (!f) throw std::runtime_error("CElevationGridMap: cannot write " + dir + "/" + name + ".ini");
+  f.precision(10);
+  f << "# Prior elevation map M (2.5D), written by haptic-mcl.\n"
+    << "# Heights [m] = height_offset + PNG value * height_scale; row 0 of the PNG is y max.\n"
+    << "[MAPS]\nelevationGridMap_count = 1\n\n"
+    << "[MAPS_elevationGridMap_00_creationOpts]\n"
+    << "file          = " << name << ".png\n"
+    << "resolution    = " << m_res << "   // [m]\n"
+    << "x_min         = " << m_xMin << "   // [m] x of column 0 (cell centre)\n"
+    << "y_min         = " << m_yMin << "   // [m] y of the bottom row (cell centre)\n"
+    << "height_scale  = " << p.height_scale << "   // [m per PNG unit]\n"
+    << "height_offset = " << p.height_offset << "   // [m]\n\n"
+    << "[MAPS_elevationGridMap_00_likelihoodOpts]\n"
+    << "sigma_z = " << likelihoodOptions.sigma_z << "   // [m]\n"
+    << "rho     = " << likelihoodOptions.rho << "   // [1/m] per-foot likelihood floor\n";
+}
+
+// ---------------------------------------------------------------------------------------
+double CElevationGridMap::footContactsLogLikelihood(const hmcl::obs::CObservationFootContacts& o,
+                                                    const mrpt::poses::CPose3D& robotPose) const
+{
+  const auto& sp = o.sensorPose;
+  const bool identitySensor = sp.x() == 0 && sp.y() == 0 && sp.z() == 0 && sp.yaw() == 0 &&
+                              sp.pitch() == 0 && sp.roll() == 0;
+  const mrpt::poses::CPose3D sensorPose = identitySensor ? robotPose : robotPose + o.sensorPose;
+  double logLik = 0;
+  for (const auto& f : o.feet)
+  {
+    if (!selects(likelihoodOptions.contacts, f)) continue;
+    double gx, gy, gz, h;
+    sensorPose.composePoint(f.position.x, f.position.y, f.position.z, gx, gy, gz);
+    const double l = height(gx, gy, h) ? likelihoodOptions.footLikelihood(gz - h)
+                                       : likelihoodOptions.outside_likelihood;
+    logLik += std::log(l);
+  }
+  return logLik;
+}
+
+bool CElevationGridMap::verticalOffset(const hmcl::obs::CObservationFootContacts& o,
+                                       const mrpt::poses::CPose3D& robotPose, double& offset) const
+{
+  double r[hmcl::obs::kNumFeet];
+  std::size_t n = 0;
+  for (const auto& f : o.feet)
+  {
+    if (!selects(likelihoodOptions.contacts, f)) continue;
+    double gx, gy, gz, h;
+    robotPose.composePoint(f.position.x, f.position.y, f.position.z, gx, gy, gz);
+    if (height(gx, gy, h)) r[n++] = gz - h;
+  }
+  if (n == 0) return false;
+  double m = 0;
+  for (std::size_t i = 0; i < n; ++i) m += r[i];
+  m /= double(n);
+  double m2 = 0;
+  std::size_t n2 = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (std::abs(r[i] - m) <= 3 * likelihoodOptions.sigma_z)
+    {
+      m2 += r[i];
+      ++n2;
+    }
+  offset = n2 ? m2 / double(n2) : m;
+  return true;
+}
+
+bool CElevationGridMap::fitContactPlane(const hmcl::obs::CObservationFootContacts& o,
+                                        mrpt::poses::CPose3D& pose) const
+{
+  for (int it = 0; it < 2; ++it)
+  {
+    // Residuals r_f and lever arms (world x, y of each foot relative to the base).
+    double A[hmcl::obs::kNumFeet][3], r[hmcl::obs::kNumFeet];
+    std::size_t n = 0;
+    for (const auto& f : o.feet)
+    {
+      if (!selects(likelihoodOptions.contacts, f)) continue;
+      double gx, gy, gz, h;
+      pose.composePoint(f.position.x, f.position.y, f.position.z, gx, gy, gz);
+      if (!height(gx, gy, h)) continue;
+      A[n][0] = 1;
+      A[n][1] = gy - pose.y();     // dz per rad about world x
+      A[n][2] = -(gx - pose.x());  // dz per rad about world y
+      r[n] = gz - h;
+      ++n;
+    }
+    if (n == 0) return it > 0;
+    double dz = 0, da = 0, db = 0;
+    if (n >= 3)
+    {
+      Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d b = Eigen::Vector3d::Zero();
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        const Eigen::Vector3d a(A[i][0], A[i][1], A[i][2]);
+        N += a * a.transpose();
+        b -= a * r[i];
+      }
+      const Eigen::Vector3d x = N.ldlt().solve(b);
+      if (!x.allFinite()) return false;
+      dz = x[0], da = x[1], db = x[2];
+    }
+    else
+    {
+      for (std::size_t i = 0; i < n; ++i) dz -= r[i];
+      dz /= double(n);
+    }
+    // Small rotation about the world x and y axes through the base origin.
+    const Eigen::Matrix3d Rd =
+        (Eigen::AngleAxisd(da, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(db, Eigen::Vector3d::UnitY()))
+            .toRotationMatrix();
+    const Eigen::Matrix3d R = Rd * pose.getRotationMatrix().asEigen();
+    const double x = pose.x(), y = pose.y(), z = pose.z() + dz;
+    pose.setRotationMatrix(mrpt::math::CMatrixDouble33(R));
+    pose.x(x);
+    pose.y(y);
+    pose.z(z);
+    if (n < 3) break;
+  }
+  return true;
+}
+
+bool CElevationGridMap::internal_canComputeObservationLikelihood(
+    const mrpt::obs::CObservation& obs) const
+{
+  return IS_CLASS(obs, hmcl::obs::CObservationFootContacts);
+}
+
+double CElevationGridMap::internal_computeObservationLikelihood(
+    const mrpt::obs::CObservation& obs, const mrpt::poses::CPose3D& takenFrom) const
+{
+  // MRPT asks every map about every observation: unknown types contribute nothing.
+  if (!IS_CLASS(obs, hmcl::obs::CObservationFootContacts)) return 0.0;
+  return footContactsLogLikelihood(static_cast<const hmcl::obs::CObservationFootContacts&>(obs),
+                                   takenFrom);
+}
+
+void CElevationGridMap::internal_clear() { m_z.assign(m_z.size(), 0.0f); }
+
+bool CElevationGridMap::internal_insertObservation(const mrpt::obs::CObservation&,
+                                                   const std::optional<const mrpt::poses::CPose3D>&)
+{
+  return false;  // a prior map: nothing is inserted at run time
+}
+
+void CElevationGridMap::saveMetricMapRepresentationToFile(const std::string& prefix) const
+{
+  const std::string dir = mrpt::system::extractFileDirectory(prefix);
+  saveWithIni(dir.empty() ? "." : dir, mrpt::system::extractFileName(prefix));
+}
+
+std::string CElevationGridMap::asString() const
+{
+  std::ostringstream s;
+  s << "CElevationGridMap " << m_nx << "x" << m_ny << " cells @ " << m_res << " m, x=[" << m_xMin
+    << ", " << xMax() << "] y=[" << m_yMin << ", " << yMax() << "]";
+  return s.str();
+}
+
+void CElevationGridMap::getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj) const
+{
+  if (!genericMapParams.enableSaveAs3DObject || m_z.empty()) return;
+  auto pts = mrpt::opengl::CPointCloudColoured::Create();
+  const auto [lo, hi] = std::minmax_element(m_z.begin(), m_z.end());
+  const float span = std::max(1e-3f, *hi - *lo);
+  const std::size_t step = std::max<std::size_t>(1, std::size_t(0.04 / m_res));
+  for (std::size_t iy = 0; iy < m_ny; iy += step)
+    for (std::size_t ix = 0; ix < m_nx; ix += step)
+    {
+      const float z = cell(ix, iy);
+      float r, g, b;
+      mrpt::img::colormap(mrpt::img::cmJET, (z - *lo) / span, r, g, b);
+      pts->push_back(float(m_xMin + double(ix) * m_res), float(m_yMin + double(iy) * m_res), z, r,
+                     g, b);
+    }
+  outObj.insert(pts);
+}
+
+// ---------------------------------------------------------------------------------------
+uint8_t CElevationGridMap::serializeGetVersion() const { return 0; }
+
+void CElevationGridMap::serializeTo(mrpt::serialization::CArchive& out) const
+{
+  out << genericMapParams;
+  out << m_xMin << m_yMin << m_res << uint64_t(m_nx) << uint64_t(m_ny);
+  out << likelihoodOptions.sigma_z << likelihoodOptions.rho << likelihoodOptions.outside_likelihood
+      << uint8_t(likelihoodOptions.contacts);
+  out << m_image.height_scale << m_image.height_offset;
+  out.WriteAs<uint64_t>(m_z.size());
+  if (!m_z.empty()) out.WriteBufferFixEndianness(m_z.data(), m_z.size());
+}
+
+void CElevationGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint8_t version)
+{
+  switch (version)
+  {
+    case 0:
+    {
+      in >> genericMapParams;
+      uint64_t nx, ny;
+      in >> m_xMin >> m_yMin >> m_res >> nx >> ny;
+      uint8_t sel;
+      in >> likelihoodOptions.sigma_z >> likelihoodOptions.rho >>
+          likelihoodOptions.outside_likelihood >> sel;
+      if (sel > 2) throw std::runtime_error("CElevationGridMap: corrupt contact selection");
+      likelihoodOptions.contacts = ContactSelection(sel);
+      in >> m_image.height_scale >> m_image.height_offset;
+      const auto n = in.ReadAs<uint64_t>();
+      if (n != nx * ny || n > (uint64_t(1) << 32))
+        throw std::runtime_error("CElevationGridMap: corrupt grid size");
+      m_nx = nx;
+      m_ny = ny;
+      m_z.resize(n);
+      if (n) in.ReadBufferFixEndianness(m_z.data(), n);
+    }
+    break;
+    default:
+      MRPT_THROW_UNKNOWN_SERIALIZATION_VERSION(version);
+  }
+}
+
+}  // namespace hmcl::maps

@@ -1,0 +1,100 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <hmcl/pf/CHapticPF.h>
+#include <mrpt/bayes/CParticleFilter.h>
+#include <mrpt/maps/CMultiMetricMap.h>
+
+#include <optional>
+#include <vector>
+
+namespace hmcl::pf
+{
+/** Initial belief x_0^i ~ N(x_0, Sigma_0) (paper: 20 cm). */
+struct TInitOptions : public mrpt::config::CLoadableOptions
+{
+  /** Take x_0 from the first ground-truth pose of the log (the paper bootstraps the
+   *  robot-map pose with motion capture); otherwise from x, y, z, *_deg below. */
+  bool from_ground_truth = true;
+  double x = 0, y = 0, z = 0, yaw_deg = 0, pitch_deg = 0, roll_deg = 0;
+  double std_xy = 0.20;           ///< [m]
+  double std_z = 0.20;            ///< [m]
+  double std_yaw_deg = 2.0;       ///< [deg]
+  double std_rollpitch_deg = 0.5; ///< [deg]
+
+  mrpt::poses::CPose3D pose() const;
+  mrpt::math::CMatrixDouble66 covTangent() const;
+  void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
+  void dumpToTextStream(std::ostream& out) const override;
+};
+
+/** How the reported pose x*_k is formed (paper Sec. 5.1). */
+struct TEstimateOptions : public mrpt::config::CLoadableOptions
+{
+  /** When the particles' horizontal std sqrt((var_x + var_y)/2) exceeds this [m], only
+   *  z of the reported pose is corrected; x, y and rotation follow the odometry. */
+  double zonly_xy_std = 0.10;
+
+  void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
+  void dumpToTextStream(std::ostream& out) const override;
+};
+
+/** Every tunable of the localizer, as read from an ini file. */
+struct TLocalizerOptions
+{
+  mrpt::bayes::CParticleFilter::TParticleFilterOptions pf;  ///< [PF_options]
+  TMotionModelOptions motion;                               ///< [MotionModel]
+  TInitOptions init;                                        ///< [Initialization]
+  TEstimateOptions estimate;                                ///< [Estimate]
+
+  /** Loads and validates all sections; throws naming the file/section/key. */
+  void loadFromConfigFile(const mrpt::config::CConfigFileBase& c);
+  void dumpToTextStream(std::ostream& out) const;
+};
+
+/** What one step produced. */
+struct TStepResult
+{
+  mrpt::poses::CPose3D estimate;  ///< reported pose x*_k
+  mrpt::poses::CPose3D mean;      ///< weighted mean of the particles
+  double std_x = 0, std_y = 0, std_z = 0, std_yaw_deg = 0;
+  double std_xy = 0;              ///< sqrt((var_x + var_y) / 2)
+  double ess = 0;                 ///< normalized ESS before resampling, in (0, 1]
+  double weights_variance = 0;    ///< variance of the linear weights before resampling
+  bool resampled = false;
+  bool zonly = false;             ///< the z-only policy was applied
+};
+
+/** The haptic localizer: a CHapticPF run by mrpt::bayes::CParticleFilter, plus the
+ *  paper's estimate policy and the best particle's trajectory X*_k. */
+class CHapticLocalizer
+{
+ public:
+  CHapticLocalizer(const TLocalizerOptions& opts, std::shared_ptr<const mrpt::maps::CMetricMap> map,
+                   uint32_t seed);
+
+  /** Samples the initial particles around x0 and resets the trajectory. */
+  void initialize(const mrpt::poses::CPose3D& x0);
+  bool initialized() const { return m_initialized; }
+
+  /** One four-point-support step: prediction with the odometry increment in `acts`,
+   *  update with every observation in `sf`, resampling, estimate. */
+  TStepResult step(const mrpt::obs::CActionCollection& acts, const mrpt::obs::CSensoryFrame& sf);
+
+  /** X*_k: the past trajectory of the currently most likely particle, poses per step
+   *  0..k (kept through resampling by the shared lineage). */
+  std::vector<mrpt::poses::CPose3D> bestTrajectory() const;
+
+  const CHapticPF& particles() const { return m_pdf; }
+  const TLocalizerOptions& options() const { return m_opts; }
+
+ private:
+  TLocalizerOptions m_opts;
+  std::shared_ptr<const mrpt::maps::CMetricMap> m_map;
+  CHapticPF m_pdf;
+  mrpt::bayes::CParticleFilter m_pf;
+  mrpt::poses::CPose3D m_lastEstimate;
+  bool m_initialized = false;
+};
+
+}  // namespace hmcl::pf

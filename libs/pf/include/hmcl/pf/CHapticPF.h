@@ -1,0 +1,122 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <hmcl/maps/CElevationGridMap.h>
+#include <mrpt/bayes/CParticleFilterCapable.h>
+#include <mrpt/bayes/CParticleFilterData.h>
+#include <mrpt/config/CLoadableOptions.h>
+#include <mrpt/maps/CMetricMap.h>
+#include <mrpt/math/CMatrixFixed.h>
+#include <mrpt/math/TPose3D.h>
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/poses/CPose3D.h>
+#include <mrpt/random/RandomGenerators.h>
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace hmcl::pf
+{
+/** One node of the shared trajectory ancestry: a particle's pose at one step and a link
+ *  to its parent's history. Resampled copies share their past, so memory grows with
+ *  the number of distinct ancestors, not with particles x steps. */
+struct TLineageNode
+{
+  mrpt::math::TPose3D pose;
+  uint32_t step = 0;
+  mutable std::shared_ptr<const TLineageNode> parent;
+  TLineageNode(const mrpt::math::TPose3D& p, uint32_t s, std::shared_ptr<const TLineageNode> par)
+      : pose(p), step(s), parent(std::move(par))
+  {
+  }
+  /** Releases long chains iteratively (no recursion depth proportional to the steps). */
+  ~TLineageNode();
+};
+
+/** A 6-DoF pose hypothesis with its trajectory lineage. */
+struct THapticParticle
+{
+  mrpt::poses::CPose3D pose;
+  std::shared_ptr<const TLineageNode> history;
+};
+
+/** Prediction x_k^i ~ N(dx_k * x_{k-1}^i, Sigma_k) (paper eq. 1), sampled in the SE(3)
+ *  tangent space: x_k = x_{k-1} (+) dx_k (+) Exp(eps), eps ~ N(0, Sigma'), where Sigma'
+ *  is the action's 6x6 covariance (MRPT order x y z yaw pitch roll, mapped to the
+ *  tangent order x y z rx ry rz) scaled by `cov_scale`, plus the extra std's below. */
+struct TMotionModelOptions : public mrpt::config::CLoadableOptions
+{
+  double cov_scale = 1.0;             ///< multiplies the odometry covariance
+  double extra_std_xy = 0.0;          ///< [m] per step, added in quadrature
+  double extra_std_z = 0.0;           ///< [m] per step
+  double extra_std_yaw_deg = 0.0;     ///< [deg] per step
+  double extra_std_rollpitch_deg = 0.05;  ///< [deg] per step: small roll/pitch noise
+  /** Contact proposal (doc/filter.md): after the odometry prediction, the components
+   *  the standing feet determine are fitted to the elevation map per particle:
+   *  - none:  keep the odometry's z, roll, pitch (the plain eq. 1 proposal);
+   *  - z:     z from the robust mean height residual of the feet;
+   *  - plane: z, roll and pitch from a least-squares fit of the feet to the map.
+   *  The odometry drifts upward and the kinematics tilt the foot plane, so sampling
+   *  those from the odometry and pruning by weight wastes particles and, worse, makes
+   *  resampling select on them and collapse the unobserved x, y, yaw. */
+  enum class ContactProposal : uint8_t
+  {
+    None = 0,
+    Z = 1,
+    Plane = 2
+  };
+  ContactProposal contact_proposal = ContactProposal::Plane;
+
+  void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
+  void dumpToTextStream(std::ostream& out) const override;
+};
+
+/** Maps MRPT's [x y z yaw pitch roll] covariance to tangent order [x y z rx ry rz]. */
+mrpt::math::CMatrixDouble66 covToTangent(const mrpt::math::CMatrixDouble66& cov);
+
+using THapticParticleData =
+    mrpt::bayes::CParticleFilterData<THapticParticle, mrpt::bayes::particle_storage_mode::VALUE>;
+
+/** The haptic particle filter's particle set, run by mrpt::bayes::CParticleFilter
+ *  (pfStandardProposal): odometry-driven prediction in the tangent space and weights
+ *  from a CMetricMap (a CMultiMetricMap sums every map's log-likelihood, so HL-G /
+ *  HL-GC / 3D probing are chosen by the maps declared in the ini). */
+class CHapticPF : public THapticParticleData,
+                  public mrpt::bayes::CParticleFilterDataImpl<CHapticPF, THapticParticleData::CParticleList>
+{
+ public:
+  CHapticPF() = default;
+
+  /** The map that weighs observations (not owned). */
+  const mrpt::maps::CMetricMap* map = nullptr;
+  TMotionModelOptions motion;
+
+  /** Seeds the prediction noise stream (resampling uses MRPT's global generator). */
+  void seed(uint32_t s) { m_rng.randomize(s); }
+
+  /** N particles from N(mean, cov) with cov in tangent order [x y z rx ry rz], equal
+   *  weights, lineage restarted at step 0. */
+  void resetGaussian(const mrpt::poses::CPose3D& mean, const mrpt::math::CMatrixDouble66& covTangent,
+                     std::size_t N);
+
+  /** Number of prediction/update steps done since the reset. */
+  uint32_t stepCount() const { return m_step; }
+
+  /** Log-likelihood of every observation in `sf` at `pose`, summed (0 if no map). */
+  double observationLogLikelihood(const mrpt::obs::CSensoryFrame& sf,
+                                  const mrpt::poses::CPose3D& pose) const;
+
+ protected:
+  void prediction_and_update_pfStandardProposal(
+      const mrpt::obs::CActionCollection* action, const mrpt::obs::CSensoryFrame* observation,
+      const mrpt::bayes::CParticleFilter::TParticleFilterOptions& PF_options) override;
+
+ private:
+  mrpt::random::CRandomGenerator m_rng{0u};
+  const hmcl::maps::CElevationGridMap* elevationMap() const;
+  uint32_t m_step = 0;
+};
+
+}  // namespace hmcl::pf

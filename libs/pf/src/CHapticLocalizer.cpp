@@ -1,0 +1,221 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/common/ini.h>
+#include <hmcl/pf/CHapticLocalizer.h>
+#include <mrpt/math/wrap2pi.h>
+#include <mrpt/obs/CActionRobotMovement3D.h>
+#include <mrpt/poses/SO_SE_average.h>
+#include <mrpt/random/RandomGenerators.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace hmcl::pf
+{
+namespace
+{
+constexpr double kD2R = M_PI / 180.0;
+}
+
+// --- options ---------------------------------------------------------------------------
+mrpt::poses::CPose3D TInitOptions::pose() const
+{
+  return mrpt::poses::CPose3D(x, y, z, yaw_deg * kD2R, pitch_deg * kD2R, roll_deg * kD2R);
+}
+
+mrpt::math::CMatrixDouble66 TInitOptions::covTangent() const
+{
+  mrpt::math::CMatrixDouble66 c;
+  c.setZero();
+  c(0, 0) = c(1, 1) = std_xy * std_xy;
+  c(2, 2) = std_z * std_z;
+  c(3, 3) = c(4, 4) = std::pow(std_rollpitch_deg * kD2R, 2);
+  c(5, 5) = std::pow(std_yaw_deg * kD2R, 2);
+  return c;
+}
+
+void TInitOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s)
+{
+  using hmcl::common::readDoubleInRange;
+  hmcl::common::checkKnownKeys(c, s, {"from_ground_truth", "x", "y", "z", "yaw_deg", "pitch_deg",
+                                      "roll_deg", "std_xy", "std_z", "std_yaw_deg",
+                                      "std_rollpitch_deg"});
+  from_ground_truth = c.read_bool(s, "from_ground_truth", from_ground_truth);
+  x = readDoubleInRange(c, s, "x", x, -1e7, 1e7);
+  y = readDoubleInRange(c, s, "y", y, -1e7, 1e7);
+  z = readDoubleInRange(c, s, "z", z, -1e7, 1e7);
+  yaw_deg = readDoubleInRange(c, s, "yaw_deg", yaw_deg, -360, 360);
+  pitch_deg = readDoubleInRange(c, s, "pitch_deg", pitch_deg, -90, 90);
+  roll_deg = readDoubleInRange(c, s, "roll_deg", roll_deg, -180, 180);
+  std_xy = readDoubleInRange(c, s, "std_xy", std_xy, 0, 100);
+  std_z = readDoubleInRange(c, s, "std_z", std_z, 0, 100);
+  std_yaw_deg = readDoubleInRange(c, s, "std_yaw_deg", std_yaw_deg, 0, 180);
+  std_rollpitch_deg = readDoubleInRange(c, s, "std_rollpitch_deg", std_rollpitch_deg, 0, 90);
+}
+
+void TInitOptions::dumpToTextStream(std::ostream& o) const
+{
+  o << "  from_ground_truth = " << (from_ground_truth ? "true" : "false") << "\n";
+  if (!from_ground_truth)
+    o << "  x0 = [" << x << " " << y << " " << z << "] m, ypr = [" << yaw_deg << " " << pitch_deg
+      << " " << roll_deg << "] deg\n";
+  o << "  std_xy = " << std_xy << " m, std_z = " << std_z << " m, std_yaw = " << std_yaw_deg
+    << " deg, std_rollpitch = " << std_rollpitch_deg << " deg\n";
+}
+
+void TEstimateOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
+                                          const std::string& s)
+{
+  hmcl::common::checkKnownKeys(c, s, {"zonly_xy_std"});
+  zonly_xy_std = hmcl::common::readDoubleInRange(c, s, "zonly_xy_std", zonly_xy_std, 0, 1e6);
+}
+
+void TEstimateOptions::dumpToTextStream(std::ostream& o) const
+{
+  o << "  zonly_xy_std = " << zonly_xy_std << " m\n";
+}
+
+void TLocalizerOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c)
+{
+  const std::string file = hmcl::common::configFileName(c);
+  hmcl::common::checkKnownKeys(
+      c, "PF_options",
+      {"PF_algorithm", "resamplingMethod", "adaptiveSampleSize", "BETA", "sampleSize", "powFactor",
+       "max_loglikelihood_dyn_range", "pfAuxFilterOptimal_MaximumSearchSamples",
+       "pfAuxFilterStandard_FirstStageWeightsMonteCarlo", "pfAuxFilterOptimal_MLE"});
+  if (!c.sectionExists("PF_options"))
+    throw std::runtime_error("file " + file + ": missing section [PF_options]");
+  for (const char* k : {"adaptiveSampleSize", "BETA", "sampleSize"})
+    hmcl::common::requireKey(c, "PF_options", k);
+  try
+  {
+    pf.loadFromConfigFile(c, "PF_options");
+  }
+  catch (const std::exception& e)
+  {
+    throw std::runtime_error("file " + file + ", section [PF_options]: " + e.what());
+  }
+  if (pf.adaptiveSampleSize)
+    throw std::runtime_error("file " + file +
+                             ", section [PF_options]: adaptiveSampleSize=true (KLD) is not "
+                             "supported by the haptic filter; use a fixed sampleSize");
+  if (pf.PF_algorithm != mrpt::bayes::CParticleFilter::pfStandardProposal)
+    throw std::runtime_error("file " + file +
+                             ", section [PF_options]: PF_algorithm must be pfStandardProposal");
+  if (pf.sampleSize < 1)
+    throw std::runtime_error("file " + file + ", section [PF_options]: sampleSize must be >= 1");
+  if (!(pf.BETA >= 0 && pf.BETA <= 1))
+    throw std::runtime_error("file " + file + ", section [PF_options]: BETA must be in [0, 1]");
+  motion.loadFromConfigFile(c, "MotionModel");
+  init.loadFromConfigFile(c, "Initialization");
+  estimate.loadFromConfigFile(c, "Estimate");
+}
+
+void TLocalizerOptions::dumpToTextStream(std::ostream& o) const
+{
+  o << "[PF_options]\n"
+    << "  PF_algorithm     = pfStandardProposal\n"
+    << "  resamplingMethod = "
+    << mrpt::typemeta::TEnumType<mrpt::bayes::CParticleFilter::TParticleResamplingAlgorithm>::value2name(
+           pf.resamplingMethod)
+    << "\n  sampleSize       = " << pf.sampleSize << "\n  BETA             = " << pf.BETA
+    << " (resample when ESS/N < BETA)\n  powFactor        = " << pf.powFactor << "\n";
+  o << "[MotionModel]\n";
+  motion.dumpToTextStream(o);
+  o << "[Initialization]\n";
+  init.dumpToTextStream(o);
+  o << "[Estimate]\n";
+  estimate.dumpToTextStream(o);
+}
+
+// --- localizer -------------------------------------------------------------------------
+CHapticLocalizer::CHapticLocalizer(const TLocalizerOptions& opts,
+                                   std::shared_ptr<const mrpt::maps::CMetricMap> map, uint32_t seed)
+    : m_opts(opts), m_map(std::move(map))
+{
+  m_pf.m_options = m_opts.pf;
+  m_pdf.map = m_map.get();
+  m_pdf.motion = m_opts.motion;
+  m_pdf.seed(seed);
+  // Resampling draws from MRPT's global generator: seed it too, for reproducible runs.
+  mrpt::random::getRandomGenerator().randomize(seed + 0x9e3779b9u);
+}
+
+void CHapticLocalizer::initialize(const mrpt::poses::CPose3D& x0)
+{
+  m_pdf.resetGaussian(x0, m_opts.init.covTangent(), std::size_t(m_opts.pf.sampleSize));
+  m_lastEstimate = x0;
+  m_initialized = true;
+}
+
+TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
+                                   const mrpt::obs::CSensoryFrame& sf)
+{
+  if (!m_initialized) throw std::logic_error("CHapticLocalizer::step() before initialize()");
+  mrpt::bayes::CParticleFilter::TParticleFilterStats stats;
+  m_pf.executeOn(m_pdf, &acts, &sf, &stats);
+
+  TStepResult r;
+  r.ess = stats.ESS_beforeResample;
+  r.weights_variance = stats.weightsVariance_beforeResample;
+  r.resampled = r.ess < m_opts.pf.BETA;
+
+  // Weighted statistics (weights are normalized in log space: max log_w = 0).
+  mrpt::poses::SE_average<3> avg;
+  double sw = 0, mx = 0, my = 0, mz = 0;
+  for (const auto& p : m_pdf.m_particles)
+  {
+    const double w = std::exp(p.log_w);
+    avg.append(p.d.pose, w);
+    sw += w;
+    mx += w * p.d.pose.x();
+    my += w * p.d.pose.y();
+    mz += w * p.d.pose.z();
+  }
+  mx /= sw;
+  my /= sw;
+  mz /= sw;
+  avg.get_average(r.mean);
+  double vx = 0, vy = 0, vz = 0, vyaw = 0;
+  for (const auto& p : m_pdf.m_particles)
+  {
+    const double w = std::exp(p.log_w) / sw;
+    vx += w * mrpt::square(p.d.pose.x() - mx);
+    vy += w * mrpt::square(p.d.pose.y() - my);
+    vz += w * mrpt::square(p.d.pose.z() - mz);
+    vyaw += w * mrpt::square(mrpt::math::wrapToPi(p.d.pose.yaw() - r.mean.yaw()));
+  }
+  r.std_x = std::sqrt(vx);
+  r.std_y = std::sqrt(vy);
+  r.std_z = std::sqrt(vz);
+  r.std_yaw_deg = std::sqrt(vyaw) / kD2R;
+  r.std_xy = std::sqrt(0.5 * (vx + vy));
+
+  // Estimate policy (paper Sec. 5.1): full update when the xy spread is small, else
+  // propagate the previous estimate with the odometry and correct z only.
+  if (r.std_xy <= m_opts.estimate.zonly_xy_std)
+    r.estimate = r.mean;
+  else
+  {
+    r.zonly = true;
+    mrpt::poses::CPose3D delta;
+    if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
+      delta = a->poseChange.mean;
+    r.estimate = m_lastEstimate + delta;
+    r.estimate.z(r.mean.z());
+  }
+  m_lastEstimate = r.estimate;
+  return r;
+}
+
+std::vector<mrpt::poses::CPose3D> CHapticLocalizer::bestTrajectory() const
+{
+  std::vector<mrpt::poses::CPose3D> out;
+  if (m_pdf.m_particles.empty()) return out;
+  const auto* best = m_pdf.getMostLikelyParticle();
+  for (const TLineageNode* n = best->d.history.get(); n; n = n->parent.get())
+    out.emplace_back(n->pose);
+  std::reverse(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace hmcl::pf

@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <hmcl/maps/CElevationGridMap.h>
+
+#include <string>
+#include <vector>
+
+namespace hmcl::sim
+{
+/** A terrain course as data: a list of height primitives read from a course file,
+ *  applied in order over flat ground (height 0). The true terrain is the exact
+ *  piecewise function; the prior map is a rasterized survey of it.
+ *
+ *  Course file (one primitive per line, '#' comments, lengths in metres):
+ *  \code
+ *  bounds      xmin xmax ymin ymax        # extent of the surveyed map
+ *  resolution  r                          # survey grid resolution
+ *  region NAME xmin xmax ymin ymax        # a named evaluation region (e.g. course)
+ *  ramp        x0 x1 ymin ymax z0 z1      # set: plane rising linearly from z0 at x0 to z1 at x1
+ *  box         xmin xmax ymin ymax z      # set: height z
+ *  addbox      xmin xmax ymin ymax dz     # add dz
+ *  polygon     z  x1 y1 x2 y2 ...         # set: height z inside the polygon
+ *  addpolygon  dz x1 y1 x2 y2 ...         # add dz inside the polygon
+ *  \endcode */
+class TerrainCourse
+{
+ public:
+  struct Region
+  {
+    std::string name;
+    double x_min, x_max, y_min, y_max;
+  };
+
+  /** Parses a course file; throws "file:line: reason". */
+  static TerrainCourse load(const std::string& file);
+  /** Parses course text (`origin` names it in error messages). */
+  static TerrainCourse parse(const std::string& text, const std::string& origin);
+
+  /** Exact terrain height at (x, y). */
+  double height(double x, double y) const;
+  /** Max minus min height within `radius` of (x, y) (sampled), for foothold choice. */
+  double roughness(double x, double y, double radius) const;
+
+  /** The survey: heights at cell centres plus N(0, noise_std) per cell (seeded). */
+  hmcl::maps::CElevationGridMap survey(double noise_std, uint32_t seed) const;
+
+  double x_min = -1, x_max = 1, y_min = -1, y_max = 1, resolution = 0.02;
+  std::vector<Region> regions;
+  const Region* region(const std::string& name) const;
+
+ private:
+  enum class Kind
+  {
+    Ramp,
+    Box,
+    Polygon
+  };
+  struct Primitive
+  {
+    Kind kind;
+    bool add;
+    double x0, x1, y0, y1, z0, z1;      // bbox (and ramp ends)
+    std::vector<double> px, py;         // polygon
+    bool inside(double x, double y) const;
+    double value(double x) const;
+  };
+  std::vector<Primitive> m_prims;
+};
+
+}  // namespace hmcl::sim

@@ -1,0 +1,392 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/common/ini.h>
+#include <hmcl/common/progress.h>
+#include <hmcl/eval/trajectory.h>
+#include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/sim/Simulator.h>
+#include <mrpt/math/wrap2pi.h>
+#include <mrpt/io/CFileGZOutputStream.h>
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CActionRobotMovement3D.h>
+#include <mrpt/obs/CObservationRobotPose.h>
+#include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/random/RandomGenerators.h>
+#include <mrpt/serialization/CArchive.h>
+#include <mrpt/system/filesystem.h>
+
+#include <Eigen/Dense>
+
+#include <array>
+#include <mrpt/config/CConfigFileMemory.h>
+#include <set>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+
+namespace hmcl::sim
+{
+namespace
+{
+constexpr double kD2R = M_PI / 180.0;
+constexpr double kG = 9.81;
+constexpr double kT0 = 1.6e9;  // fixed epoch of simulated runs [s]
+
+struct PlanarPose
+{
+  double x, y, yaw;
+};
+
+/** Follows the closed waypoint loop: turn in place at corners, then walk straight. */
+std::vector<PlanarPose> planWalk(const std::vector<mrpt::math::TPoint2D>& wp, double distance,
+                                 double stepLength, double turnPerStep)
+{
+  std::vector<PlanarPose> out;
+  const std::size_t n = wp.size();
+  PlanarPose p{wp[0].x, wp[0].y, std::atan2(wp[1].y - wp[0].y, wp[1].x - wp[0].x)};
+  out.push_back(p);
+  double walked = 0;
+  std::size_t seg = 0;
+  while (walked < distance - 1e-9)
+  {
+    const auto& b = wp[(seg + 1) % n];
+    const double h = std::atan2(b.y - p.y, b.x - p.x);
+    const double dh = mrpt::math::wrapToPi(h - p.yaw);
+    const double rem = std::hypot(b.x - p.x, b.y - p.y);
+    if (rem < 1e-9)
+    {
+      seg = (seg + 1) % n;
+      continue;
+    }
+    if (std::abs(dh) > 1e-6)
+    {
+      p.yaw = mrpt::math::wrapToPi(p.yaw + std::clamp(dh, -turnPerStep, turnPerStep));
+    }
+    else
+    {
+      const double adv = std::min({stepLength, rem, distance - walked});
+      p.x += adv * std::cos(h);
+      p.y += adv * std::sin(h);
+      walked += adv;
+      if (adv >= rem - 1e-9)
+      {
+        p.x = b.x;
+        p.y = b.y;
+        seg = (seg + 1) % n;
+      }
+    }
+    out.push_back(p);
+  }
+  return out;
+}
+
+const std::array<double, 4> kSx = {+1, +1, -1, -1};  // LF RF LH RH
+const std::array<double, 4> kSy = {+1, -1, +1, -1};
+const std::array<int, 4> kCrawl = {3, 1, 2, 0};  // RH, RF, LH, LF
+
+mrpt::math::TPoint3D worldFoothold(const PlanarPose& p, int foot, const TRobotOptions& r)
+{
+  const double lx = kSx[foot] * r.foot_x, ly = kSy[foot] * r.foot_y;
+  const double c = std::cos(p.yaw), s = std::sin(p.yaw);
+  return {p.x + c * lx - s * ly, p.y + s * lx + c * ly, 0};
+}
+}  // namespace
+
+// --- options ---------------------------------------------------------------------------
+void TRobotOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s)
+{
+  using hmcl::common::readDoubleInRange;
+  hmcl::common::checkKnownKeys(
+      c, s, {"foot_x", "foot_y", "base_height", "step_length", "turn_per_step_deg",
+             "foothold_search", "kin_noise", "kin_jitter", "contact_outlier_prob", "contact_outlier_std",
+             "slip_prob", "slip_min", "slip_max", "force_std", "mass"});
+  foot_x = readDoubleInRange(c, s, "foot_x", foot_x, 0.05, 2);
+  foot_y = readDoubleInRange(c, s, "foot_y", foot_y, 0.05, 2);
+  base_height = readDoubleInRange(c, s, "base_height", base_height, 0.1, 3);
+  step_length = readDoubleInRange(c, s, "step_length", step_length, 0.005, 1);
+  turn_per_step_deg = readDoubleInRange(c, s, "turn_per_step_deg", turn_per_step_deg, 0.1, 90);
+  foothold_search = readDoubleInRange(c, s, "foothold_search", foothold_search, 0, 0.5);
+  kin_noise = readDoubleInRange(c, s, "kin_noise", kin_noise, 0, 0.5);
+  kin_jitter = readDoubleInRange(c, s, "kin_jitter", kin_jitter, 0, 0.5);
+  contact_outlier_prob = readDoubleInRange(c, s, "contact_outlier_prob", contact_outlier_prob, 0, 1);
+  contact_outlier_std = readDoubleInRange(c, s, "contact_outlier_std", contact_outlier_std, 0, 1);
+  slip_prob = readDoubleInRange(c, s, "slip_prob", slip_prob, 0, 1);
+  slip_min = readDoubleInRange(c, s, "slip_min", slip_min, 0, 1);
+  slip_max = readDoubleInRange(c, s, "slip_max", slip_max, slip_min, 1);
+  force_std = readDoubleInRange(c, s, "force_std", force_std, 0, 1000);
+  mass = readDoubleInRange(c, s, "mass", mass, 1, 1000);
+}
+
+void TRobotOptions::dumpToTextStream(std::ostream& o) const
+{
+  o << "  feet at (+-" << foot_x << ", +-" << foot_y << ") m, base_height " << base_height
+    << " m, step " << step_length << " m, turn " << turn_per_step_deg << " deg/step\n"
+    << "  kin_noise " << kin_noise << " m per stance + " << kin_jitter << " m per step, outliers " << contact_outlier_prob << " x "
+    << contact_outlier_std << " m, slips " << slip_prob << " x [" << slip_min << ", " << slip_max
+    << "] m\n";
+}
+
+void TSimulationOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, int trialId)
+{
+  const std::string file = hmcl::common::configFileName(c);
+  hmcl::common::checkKnownKeys(c, "Experiment", {"course_file", "waypoints"});
+  hmcl::common::requireKey(c, "Experiment", "course_file");
+  hmcl::common::requireKey(c, "Experiment", "waypoints");
+  course_file = hmcl::common::resolvePath(hmcl::common::configBaseDir(c),
+                                          c.read_string("Experiment", "course_file", ""));
+  {
+    std::istringstream s(c.read_string("Experiment", "waypoints", ""));
+    double x, y;
+    waypoints.clear();
+    while (s >> x >> y) waypoints.push_back({x, y});
+    if (!s.eof() || waypoints.size() < 2)
+      throw std::runtime_error("file " + file +
+                               ", section [Experiment]: key 'waypoints' needs >= 2 'x y' pairs");
+  }
+  robot.loadFromConfigFile(c, "Robot");
+  reported_cov.loadFromConfigFile(c, "ReportedCovariance");
+  hmcl::common::checkKnownKeys(c, "Survey", {"noise_std", "seed"});
+  survey_noise = hmcl::common::readDoubleInRange(c, "Survey", "noise_std", survey_noise, 0, 1);
+  survey_seed = static_cast<uint32_t>(
+      hmcl::common::readDoubleInRange(c, "Survey", "seed", survey_seed, 0, 4294967295.0));
+
+  TOdometryDriftOptions odo;
+  odo.loadFromConfigFile(c, "Odometry");
+  const std::string ts = "Trial" + std::to_string(trialId);
+  if (!c.sectionExists(ts))
+    throw std::runtime_error("file " + file + ": no section [" + ts + "] for --trial " +
+                             std::to_string(trialId));
+  // A trial section holds its length and duration, and may override any [Odometry] key
+  // (e.g. the gyro's turn-on bias, which differs from run to run).
+  std::vector<std::string> keys;
+  c.getAllKeys(ts, keys);
+  std::set<std::string> allowed = {"distance", "duration", "gyro_bias_deg_s", "gyro_bias_rw_deg_s",
+                                   "yaw_rw_deg", "xy_scale_error", "xy_rw", "z_drift_per_m",
+                                   "z_drift_per_s", "z_rw", "rollpitch_std_deg", "rollpitch_tau_s",
+                                   "slip_error_gain"};
+  hmcl::common::checkKnownKeys(c, ts, allowed);
+  hmcl::common::requireKey(c, ts, "distance");
+  hmcl::common::requireKey(c, ts, "duration");
+  trial.id = trialId;
+  trial.distance = hmcl::common::readDoubleInRange(c, ts, "distance", 0, 0.1, 1e6);
+  trial.duration = hmcl::common::readDoubleInRange(c, ts, "duration", 0, 1, 1e8);
+  trial.odometry = odo;
+  {
+    // re-read the overridable keys from the trial section on top of [Odometry]
+    mrpt::config::CConfigFileMemory merged;
+    std::vector<std::string> okeys;
+    c.getAllKeys("Odometry", okeys);
+    for (const auto& k : okeys) merged.write("Odometry", k, c.read_string("Odometry", k, ""));
+    for (const auto& k : keys)
+      if (k != "distance" && k != "duration") merged.write("Odometry", k, c.read_string(ts, k, ""));
+    try
+    {
+      trial.odometry.loadFromConfigFile(merged, "Odometry");
+    }
+    catch (const std::exception& e)
+    {
+      throw std::runtime_error("file " + file + ", section [" + ts + "]: " + e.what());
+    }
+  }
+}
+
+void TSimulationOptions::dumpToTextStream(std::ostream& o) const
+{
+  o << "[Experiment]\n  course_file = " << course_file << "\n  waypoints =";
+  for (const auto& w : waypoints) o << " (" << w.x << ", " << w.y << ")";
+  o << "\n[Robot]\n";
+  robot.dumpToTextStream(o);
+  o << "[ReportedCovariance]\n";
+  reported_cov.dumpToTextStream(o);
+  o << "[Survey]\n  noise_std = " << survey_noise << " m, seed = " << survey_seed << "\n";
+  o << "[Trial" << trial.id << "]\n  distance = " << trial.distance
+    << " m, duration = " << trial.duration << " s\n";
+  trial.odometry.dumpToTextStream(o);
+}
+
+// --- simulator -------------------------------------------------------------------------
+Simulator::Simulator(const TSimulationOptions& o, uint32_t seed) : m_o(o), m_seed(seed) {}
+
+TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progress) const
+{
+  const auto& R = m_o.robot;
+  const TerrainCourse course = TerrainCourse::load(m_o.course_file);
+  std::error_code ec;
+  std::filesystem::create_directories(outDir, ec);
+  if (!mrpt::system::directoryExists(outDir))
+    throw std::runtime_error("cannot create output directory '" + outDir + "'");
+
+  // The prior map: one survey of the course, independent of the run's seed.
+  course.survey(m_o.survey_noise, m_o.survey_seed).saveWithIni(outDir, "map_elevation");
+
+  const auto walk =
+      planWalk(m_o.waypoints, m_o.trial.distance, R.step_length, R.turn_per_step_deg * kD2R);
+  const std::size_t K = walk.size();
+  const double dt = m_o.trial.duration / double(K - 1);
+
+  mrpt::random::CRandomGenerator rng(m_seed * 2654435761u + 1u);
+  OdometryDrift odo(m_o.trial.odometry, m_seed * 2654435761u + 2u);
+
+  std::array<mrpt::math::TPoint3D, 4> feet;
+  std::array<std::array<double, 3>, 4> kinBias{};
+  for (int f = 0; f < 4; ++f)
+  {
+    feet[f] = worldFoothold(walk[0], f, R);
+    feet[f].z = course.height(feet[f].x, feet[f].y);
+  }
+
+  auto basePose = [&](const PlanarPose& p) {
+    // Base attitude from a least-squares plane through the four feet.
+    Eigen::Matrix<double, 4, 3> A;
+    Eigen::Vector4d b;
+    const double c = std::cos(p.yaw), s = std::sin(p.yaw);
+    for (int f = 0; f < 4; ++f)
+    {
+      const double dx = feet[f].x - p.x, dy = feet[f].y - p.y;
+      A(f, 0) = 1;
+      A(f, 1) = c * dx + s * dy;   // forward
+      A(f, 2) = -s * dx + c * dy;  // left
+      b(f) = feet[f].z;
+    }
+    const Eigen::Vector3d k = A.colPivHouseholderQr().solve(b);
+    return mrpt::poses::CPose3D(p.x, p.y, k(0) + R.base_height, p.yaw, -std::atan(k(1)),
+                                std::atan(k(2)));
+  };
+
+  const std::string rawlogFile = outDir + "/run.rawlog";
+  mrpt::io::CFileGZOutputStream fout;
+  if (!fout.open(rawlogFile)) throw std::runtime_error("cannot write '" + rawlogFile + "'");
+  auto arch = mrpt::serialization::archiveFrom(fout);
+
+  hmcl::eval::Trajectory gtTraj, odoTraj;
+  hmcl::common::ProgressLine prog("simulate", K, progress ? *progress : std::cerr);
+  mrpt::poses::CPose3D prevOdo;
+  double walked = 0;
+  for (std::size_t k = 0; k < K; ++k)
+  {
+    double slipX = 0, slipY = 0;
+    int landing = -1;
+    if (k > 0)
+    {
+      landing = kCrawl[(k - 1) % 4];
+      const auto& target = walk[std::min(k + 2, K - 1)];
+      const auto nominal = worldFoothold(target, landing, R);
+      // Foothold choice: the flattest spot near the nominal one (a careful planner).
+      double best = 1e9;
+      mrpt::math::TPoint3D chosen = nominal;
+      const int ns = R.foothold_search > 0 ? 2 : 0;
+      for (int i = -ns; i <= ns; ++i)
+        for (int j = -ns; j <= ns; ++j)
+        {
+          const double x = nominal.x + R.foothold_search * i / 2.0;
+          const double y = nominal.y + R.foothold_search * j / 2.0;
+          const double cost = course.roughness(x, y, 0.04) + 0.05 * std::hypot(x - nominal.x, y - nominal.y);
+          if (cost < best - 1e-9)
+          {
+            best = cost;
+            chosen = {x, y, 0};
+          }
+        }
+      // Slip on slopes: the foot slides downhill after touchdown.
+      const double e = 0.01;
+      const double gx = (course.height(chosen.x + e, chosen.y) - course.height(chosen.x - e, chosen.y)) / (2 * e);
+      const double gy = (course.height(chosen.x, chosen.y + e) - course.height(chosen.x, chosen.y - e)) / (2 * e);
+      const double slope = std::hypot(gx, gy);
+      if (slope > std::tan(5 * kD2R) && rng.drawUniform(0.0, 1.0) < R.slip_prob)
+      {
+        const double d = rng.drawUniform(R.slip_min, R.slip_max);
+        chosen.x -= d * gx / slope;
+        chosen.y -= d * gy / slope;
+        slipX = -d * gx / slope;
+        slipY = -d * gy / slope;
+      }
+      chosen.z = course.height(chosen.x, chosen.y);
+      feet[landing] = chosen;
+      walked += std::hypot(walk[k].x - walk[k - 1].x, walk[k].y - walk[k - 1].y);
+    }
+    const mrpt::poses::CPose3D truth = basePose(walk[k]);
+    if (k == 0)
+      odo.reset(truth);
+    else
+      odo.step(truth, dt, slipX, slipY);
+    const mrpt::poses::CPose3D& odom = odo.pose();
+    const double t = kT0 + double(k) * dt;
+    const auto stamp = mrpt::Clock::fromDouble(t);
+
+    // Observation: the four feet in the base frame, from (noisy) kinematics.
+    auto fc = hmcl::obs::CObservationFootContacts::Create();
+    fc->timestamp = stamp;
+    fc->sensorLabel = "feet";
+    fc->touchdownFoot = static_cast<int8_t>(landing);
+    fc->signalRateHz = 400.0f;
+    const mrpt::poses::CPose3D inv = -truth;
+    for (int f = 0; f < 4; ++f)
+    {
+      mrpt::math::TPoint3D local;
+      inv.composePoint(feet[f], local);
+      // Kinematic error: a leg-model error drawn at touchdown and kept for the stance,
+      // plus encoder jitter at every step, plus rare contact outliers.
+      if (f == landing || k == 0)
+        for (double& e : kinBias[f]) e = R.kin_noise * rng.drawGaussian1D_normalized();
+      double ez = kinBias[f][2] + R.kin_jitter * rng.drawGaussian1D_normalized();
+      if (rng.drawUniform(0.0, 1.0) < R.contact_outlier_prob)
+        ez += R.contact_outlier_std * rng.drawGaussian1D_normalized();
+      auto& fs = fc->feet[f];
+      fs.position = mrpt::math::TPoint3Df(
+          float(local.x + kinBias[f][0] + R.kin_jitter * rng.drawGaussian1D_normalized()),
+          float(local.y + kinBias[f][1] + R.kin_jitter * rng.drawGaussian1D_normalized()),
+          float(local.z + ez));
+      fs.contact = true;
+      fs.probe = false;
+      const double share = (f == landing ? 0.15 : (landing >= 0 ? 0.85 / 3 : 0.25));
+      const double fz = share * R.mass * kG + R.force_std * rng.drawGaussian1D_normalized();
+      // express the vertical load in the base frame
+      const mrpt::math::TVector3D fb = truth.inverseRotateVector(mrpt::math::TVector3D(0, 0, fz));
+      fs.force = mrpt::math::TPoint3Df(float(fb.x), float(fb.y), float(fb.z));
+    }
+
+    // Action: the odometry increment with the covariance the estimator reports.
+    mrpt::obs::CActionCollection acts;
+    mrpt::obs::CActionRobotMovement3D mv;
+    mv.timestamp = stamp;
+    mv.estimationMethod = mrpt::obs::CActionRobotMovement3D::emOdometry;
+    const mrpt::poses::CPose3D inc = k == 0 ? mrpt::poses::CPose3D() : odom - prevOdo;
+    mv.poseChange.mean = inc;
+    mv.poseChange.cov = m_o.reported_cov.covariance(k == 0 ? 0.0 : inc.norm());
+    if (k == 0) mv.poseChange.cov *= 1e-6;
+    acts.insert(mv);
+    prevOdo = odom;
+
+    mrpt::obs::CSensoryFrame sf;
+    sf.insert(fc);
+    for (const auto& [label, pose] : {std::pair{"ground_truth", truth}, std::pair{"odometry", odom}})
+    {
+      auto rp = mrpt::obs::CObservationRobotPose::Create();
+      rp->timestamp = stamp;
+      rp->sensorLabel = label;
+      rp->pose.mean = pose;
+      rp->pose.cov.setIdentity();
+      rp->pose.cov *= 1e-8;
+      sf.insert(rp);
+    }
+    arch << acts << sf;
+    gtTraj.push_back({t, truth});
+    odoTraj.push_back({t, odom});
+    prog.update(k + 1);
+  }
+  fout.close();
+  prog.finish();
+  hmcl::eval::save_tum(outDir + "/ground_truth.tum", gtTraj);
+  hmcl::eval::save_tum(outDir + "/odometry.tum", odoTraj);
+
+  TSimulationSummary sum;
+  sum.steps = K;
+  sum.distance = walked;
+  sum.duration = m_o.trial.duration;
+  sum.odometry_ate = hmcl::eval::compute_ate(gtTraj, odoTraj).ate;
+  sum.odometry_final_error = gtTraj.back().pose.distanceTo(odoTraj.back().pose);
+  return sum;
+}
+
+}  // namespace hmcl::sim

@@ -1,0 +1,172 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/sim/TerrainCourse.h>
+#include <mrpt/random/RandomGenerators.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace hmcl::sim
+{
+bool TerrainCourse::Primitive::inside(double x, double y) const
+{
+  if (x < x0 || x > x1 || y < y0 || y > y1) return false;
+  if (kind != Kind::Polygon) return true;
+  bool in = false;  // even-odd rule
+  for (std::size_t i = 0, j = px.size() - 1; i < px.size(); j = i++)
+  {
+    if (((py[i] > y) != (py[j] > y)) && (x < (px[j] - px[i]) * (y - py[i]) / (py[j] - py[i]) + px[i]))
+      in = !in;
+  }
+  return in;
+}
+
+double TerrainCourse::Primitive::value(double x) const
+{
+  if (kind == Kind::Ramp) return z0 + (x - x0) / (x1 - x0) * (z1 - z0);
+  return z0;
+}
+
+double TerrainCourse::height(double x, double y) const
+{
+  double h = 0;
+  for (const auto& p : m_prims)
+  {
+    if (!p.inside(x, y)) continue;
+    h = p.add ? h + p.value(x) : p.value(x);
+  }
+  return h;
+}
+
+double TerrainCourse::roughness(double x, double y, double r) const
+{
+  double lo = 1e9, hi = -1e9;
+  for (int i = -2; i <= 2; ++i)
+    for (int j = -2; j <= 2; ++j)
+    {
+      if (i * i + j * j > 4) continue;
+      const double h = height(x + r * i / 2.0, y + r * j / 2.0);
+      lo = std::min(lo, h);
+      hi = std::max(hi, h);
+    }
+  return hi - lo;
+}
+
+const TerrainCourse::Region* TerrainCourse::region(const std::string& name) const
+{
+  for (const auto& r : regions)
+    if (r.name == name) return &r;
+  return nullptr;
+}
+
+TerrainCourse TerrainCourse::load(const std::string& file)
+{
+  std::ifstream f(file);
+  if (!f) throw std::runtime_error("cannot open course file '" + file + "'");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse(ss.str(), file);
+}
+
+TerrainCourse TerrainCourse::parse(const std::string& text, const std::string& origin)
+{
+  TerrainCourse c;
+  std::istringstream in(text);
+  std::string line;
+  std::size_t n = 0;
+  bool haveBounds = false;
+  while (std::getline(in, line))
+  {
+    ++n;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream s(line);
+    std::string kw;
+    if (!(s >> kw)) continue;
+    const std::string where = origin + ":" + std::to_string(n) + ": ";
+    auto nums = [&](std::size_t count) {
+      std::vector<double> v;
+      double x;
+      while (s >> x) v.push_back(x);
+      if (!s.eof()) throw std::runtime_error(where + "'" + kw + "': expected numbers");
+      if (count && v.size() != count)
+        throw std::runtime_error(where + "'" + kw + "' takes " + std::to_string(count) +
+                                 " numbers, got " + std::to_string(v.size()));
+      return v;
+    };
+    auto checkBox = [&](double a, double b, double cc, double d) {
+      if (!(a < b) || !(cc < d)) throw std::runtime_error(where + "empty box (need min < max)");
+    };
+    if (kw == "bounds")
+    {
+      const auto v = nums(4);
+      checkBox(v[0], v[1], v[2], v[3]);
+      c.x_min = v[0], c.x_max = v[1], c.y_min = v[2], c.y_max = v[3];
+      haveBounds = true;
+    }
+    else if (kw == "resolution")
+    {
+      const auto v = nums(1);
+      if (!(v[0] > 0)) throw std::runtime_error(where + "resolution must be > 0");
+      c.resolution = v[0];
+    }
+    else if (kw == "region")
+    {
+      Region r;
+      if (!(s >> r.name)) throw std::runtime_error(where + "region needs a name");
+      const auto v = nums(4);
+      checkBox(v[0], v[1], v[2], v[3]);
+      r.x_min = v[0], r.x_max = v[1], r.y_min = v[2], r.y_max = v[3];
+      c.regions.push_back(r);
+    }
+    else if (kw == "ramp")
+    {
+      const auto v = nums(6);
+      checkBox(v[0], v[1], v[2], v[3]);
+      c.m_prims.push_back({Kind::Ramp, false, v[0], v[1], v[2], v[3], v[4], v[5], {}, {}});
+    }
+    else if (kw == "box" || kw == "addbox")
+    {
+      const auto v = nums(5);
+      checkBox(v[0], v[1], v[2], v[3]);
+      c.m_prims.push_back({Kind::Box, kw == "addbox", v[0], v[1], v[2], v[3], v[4], v[4], {}, {}});
+    }
+    else if (kw == "polygon" || kw == "addpolygon")
+    {
+      const auto v = nums(0);
+      if (v.size() < 7 || v.size() % 2 == 0)
+        throw std::runtime_error(where + "'" + kw + "' takes a height and at least 3 x y pairs");
+      Primitive p{Kind::Polygon, kw == "addpolygon", 1e9, -1e9, 1e9, -1e9, v[0], v[0], {}, {}};
+      for (std::size_t i = 1; i < v.size(); i += 2)
+      {
+        p.px.push_back(v[i]);
+        p.py.push_back(v[i + 1]);
+        p.x0 = std::min(p.x0, v[i]), p.x1 = std::max(p.x1, v[i]);
+        p.y0 = std::min(p.y0, v[i + 1]), p.y1 = std::max(p.y1, v[i + 1]);
+      }
+      c.m_prims.push_back(p);
+    }
+    else
+      throw std::runtime_error(where + "unknown primitive '" + kw + "'");
+  }
+  if (!haveBounds) throw std::runtime_error(origin + ": missing 'bounds' line");
+  return c;
+}
+
+hmcl::maps::CElevationGridMap TerrainCourse::survey(double noise_std, uint32_t seed) const
+{
+  const auto nx = std::size_t(std::floor((x_max - x_min) / resolution)) + 1;
+  const auto ny = std::size_t(std::floor((y_max - y_min) / resolution)) + 1;
+  hmcl::maps::CElevationGridMap m(x_min, y_min, resolution, nx, ny);
+  mrpt::random::CRandomGenerator rng(seed);
+  for (std::size_t iy = 0; iy < ny; ++iy)
+    for (std::size_t ix = 0; ix < nx; ++ix)
+      m.cell(ix, iy) = static_cast<float>(
+          height(x_min + double(ix) * resolution, y_min + double(iy) * resolution) +
+          noise_std * rng.drawGaussian1D_normalized());
+  return m;
+}
+
+}  // namespace hmcl::sim
