@@ -8,7 +8,6 @@
 #include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 
-#include <Eigen/Dense>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -258,88 +257,29 @@ double CElevationGridMap::footContactsLogLikelihood(const hmcl::obs::CObservatio
   return logLik;
 }
 
-bool CElevationGridMap::verticalOffset(const hmcl::obs::CObservationFootContacts& o,
-                                       const mrpt::poses::CPose3D& robotPose, double& offset) const
+std::size_t CElevationGridMap::contactResiduals(const hmcl::obs::CObservationFootContacts& o,
+                                                const mrpt::poses::CPose3D& pose, double r[4],
+                                                double J[4][3], std::size_t* outside) const
 {
-  double r[hmcl::obs::kNumFeet];
-  std::size_t n = 0;
+  std::size_t n = 0, out = 0;
   for (const auto& f : o.feet)
   {
     if (!selects(likelihoodOptions.contacts, f)) continue;
     double gx, gy, gz, h;
-    robotPose.composePoint(f.position.x, f.position.y, f.position.z, gx, gy, gz);
-    if (height(gx, gy, h)) r[n++] = gz - h;
+    pose.composePoint(f.position.x, f.position.y, f.position.z, gx, gy, gz);
+    if (!height(gx, gy, h))
+    {
+      ++out;
+      continue;
+    }
+    r[n] = gz - h;
+    J[n][0] = 1;
+    J[n][1] = gy - pose.y();
+    J[n][2] = -(gx - pose.x());
+    ++n;
   }
-  if (n == 0) return false;
-  double m = 0;
-  for (std::size_t i = 0; i < n; ++i) m += r[i];
-  m /= double(n);
-  double m2 = 0;
-  std::size_t n2 = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    if (std::abs(r[i] - m) <= 3 * likelihoodOptions.sigma_z)
-    {
-      m2 += r[i];
-      ++n2;
-    }
-  offset = n2 ? m2 / double(n2) : m;
-  return true;
-}
-
-bool CElevationGridMap::fitContactPlane(const hmcl::obs::CObservationFootContacts& o,
-                                        mrpt::poses::CPose3D& pose) const
-{
-  for (int it = 0; it < 2; ++it)
-  {
-    // Residuals r_f and lever arms (world x, y of each foot relative to the base).
-    double A[hmcl::obs::kNumFeet][3], r[hmcl::obs::kNumFeet];
-    std::size_t n = 0;
-    for (const auto& f : o.feet)
-    {
-      if (!selects(likelihoodOptions.contacts, f)) continue;
-      double gx, gy, gz, h;
-      pose.composePoint(f.position.x, f.position.y, f.position.z, gx, gy, gz);
-      if (!height(gx, gy, h)) continue;
-      A[n][0] = 1;
-      A[n][1] = gy - pose.y();     // dz per rad about world x
-      A[n][2] = -(gx - pose.x());  // dz per rad about world y
-      r[n] = gz - h;
-      ++n;
-    }
-    if (n == 0) return it > 0;
-    double dz = 0, da = 0, db = 0;
-    if (n >= 3)
-    {
-      Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
-      Eigen::Vector3d b = Eigen::Vector3d::Zero();
-      for (std::size_t i = 0; i < n; ++i)
-      {
-        const Eigen::Vector3d a(A[i][0], A[i][1], A[i][2]);
-        N += a * a.transpose();
-        b -= a * r[i];
-      }
-      const Eigen::Vector3d x = N.ldlt().solve(b);
-      if (!x.allFinite()) return false;
-      dz = x[0], da = x[1], db = x[2];
-    }
-    else
-    {
-      for (std::size_t i = 0; i < n; ++i) dz -= r[i];
-      dz /= double(n);
-    }
-    // Small rotation about the world x and y axes through the base origin.
-    const Eigen::Matrix3d Rd =
-        (Eigen::AngleAxisd(da, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(db, Eigen::Vector3d::UnitY()))
-            .toRotationMatrix();
-    const Eigen::Matrix3d R = Rd * pose.getRotationMatrix().asEigen();
-    const double x = pose.x(), y = pose.y(), z = pose.z() + dz;
-    pose.setRotationMatrix(mrpt::math::CMatrixDouble33(R));
-    pose.x(x);
-    pose.y(y);
-    pose.z(z);
-    if (n < 3) break;
-  }
-  return true;
+  if (outside) *outside = out;
+  return n;
 }
 
 bool CElevationGridMap::internal_canComputeObservationLikelihood(

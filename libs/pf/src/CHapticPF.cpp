@@ -7,6 +7,8 @@
 #include <mrpt/poses/Lie/SE.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
 
 #include <cmath>
 #include <stdexcept>
@@ -29,7 +31,7 @@ void TMotionModelOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase
   using hmcl::common::readDoubleInRange;
   hmcl::common::checkKnownKeys(c, s, {"cov_scale", "extra_std_xy", "extra_std_z",
                                       "extra_std_yaw_deg", "extra_std_rollpitch_deg",
-                                      "contact_proposal"});
+                                      "vertical"});
   cov_scale = readDoubleInRange(c, s, "cov_scale", cov_scale, 0.0, 1e6);
   extra_std_xy = readDoubleInRange(c, s, "extra_std_xy", extra_std_xy, 0.0, 10.0);
   extra_std_z = readDoubleInRange(c, s, "extra_std_z", extra_std_z, 0.0, 10.0);
@@ -37,13 +39,12 @@ void TMotionModelOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase
   extra_std_rollpitch_deg =
       readDoubleInRange(c, s, "extra_std_rollpitch_deg", extra_std_rollpitch_deg, 0.0, 180.0);
   {
-    const std::string v = c.read_string(s, "contact_proposal", "plane");
-    if (v == "none") contact_proposal = ContactProposal::None;
-    else if (v == "z") contact_proposal = ContactProposal::Z;
-    else if (v == "plane") contact_proposal = ContactProposal::Plane;
+    const std::string v = c.read_string(s, "vertical", "marginalized");
+    if (v == "sampled") vertical = VerticalModel::Sampled;
+    else if (v == "marginalized") vertical = VerticalModel::Marginalized;
     else
       throw std::runtime_error("file " + hmcl::common::configFileName(c) + ", section [" + s +
-                               "]: key 'contact_proposal' must be none, z or plane, not '" + v + "'");
+                               "]: key 'vertical' must be sampled or marginalized, not '" + v + "'");
   }
 }
 
@@ -54,10 +55,8 @@ void TMotionModelOptions::dumpToTextStream(std::ostream& o) const
     << "  extra_std_z             = " << extra_std_z << " m/step\n"
     << "  extra_std_yaw_deg       = " << extra_std_yaw_deg << " deg/step\n"
     << "  extra_std_rollpitch_deg = " << extra_std_rollpitch_deg << " deg/step\n"
-    << "  contact_proposal        = "
-    << (contact_proposal == ContactProposal::None ? "none"
-                                                   : contact_proposal == ContactProposal::Z ? "z" : "plane")
-    << "\n";
+    << "  vertical                = "
+    << (vertical == VerticalModel::Marginalized ? "marginalized" : "sampled") << "\n";
 }
 
 mrpt::math::CMatrixDouble66 covToTangent(const mrpt::math::CMatrixDouble66& cov)
@@ -112,7 +111,19 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
                               const mrpt::math::CMatrixDouble66& covTangent, std::size_t N)
 {
   if (N == 0) throw std::invalid_argument("CHapticPF: particle count must be > 0");
-  const Eigen::Matrix<double, 6, 6> L = choleskyL(covTangent.asEigen());
+  Eigen::Matrix<double, 6, 6> C0 = covTangent.asEigen();
+  Eigen::Matrix3d V0 = Eigen::Matrix3d::Zero();
+  if (motion.vertical == TMotionModelOptions::VerticalModel::Marginalized)
+  {
+    // z, rx, ry are carried as a Gaussian per particle instead of being sampled.
+    V0.diagonal() << std::max(C0(2, 2), 1e-12), std::max(C0(3, 3), 1e-14), std::max(C0(4, 4), 1e-14);
+    for (int i : {2, 3, 4})
+    {
+      C0.row(i).setZero();
+      C0.col(i).setZero();
+    }
+  }
+  const Eigen::Matrix<double, 6, 6> L = C0.isZero(0.0) ? C0 : choleskyL(C0);
   m_particles.clear();
   m_particles.resize(N);
   m_step = 0;
@@ -130,6 +141,7 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
     x.z(mean.z() + eps[2]);
     p.d.pose = x;
     p.d.history = std::make_shared<const TLineageNode>(x.asTPose(), 0u, nullptr);
+    p.d.vcov = V0;
     p.log_w = 0;
   }
 }
@@ -144,15 +156,32 @@ double CHapticPF::observationLogLikelihood(const mrpt::obs::CSensoryFrame& sf,
   return l;
 }
 
+namespace
+{
+/** Applies a world-frame correction (dz, rotation da about world x, db about world y,
+ *  both through the base origin) to a pose. */
+void applyVerticalCorrection(mrpt::poses::CPose3D& pose, double dz, double da, double db)
+{
+  const Eigen::Matrix3d Rd = (Eigen::AngleAxisd(da, Eigen::Vector3d::UnitX()) *
+                              Eigen::AngleAxisd(db, Eigen::Vector3d::UnitY()))
+                                 .toRotationMatrix();
+  const double x = pose.x(), y = pose.y(), z = pose.z() + dz;
+  pose.setRotationMatrix(
+      mrpt::math::CMatrixDouble33((Rd * pose.getRotationMatrix().asEigen()).eval()));
+  pose.x(x);
+  pose.y(y);
+  pose.z(z);
+}
+}  // namespace
+
 void CHapticPF::prediction_and_update_pfStandardProposal(
     const mrpt::obs::CActionCollection* action, const mrpt::obs::CSensoryFrame* observation,
     const mrpt::bayes::CParticleFilter::TParticleFilterOptions& PF_options)
 {
   ++m_step;
-  // --- prediction ---------------------------------------------------------------------
+  // --- odometry increment and its covariance in the tangent space -----------------------
   mrpt::obs::CActionRobotMovement3D::Ptr act;
-  if (action)
-    act = action->getActionByClass<mrpt::obs::CActionRobotMovement3D>();
+  if (action) act = action->getActionByClass<mrpt::obs::CActionRobotMovement3D>();
   mrpt::poses::CPose3D delta;
   Eigen::Matrix<double, 6, 6> C = Eigen::Matrix<double, 6, 6>::Zero();
   if (act)
@@ -167,12 +196,44 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   C(3, 3) += std::pow(motion.extra_std_rollpitch_deg * d2r, 2);
   C(4, 4) += std::pow(motion.extra_std_rollpitch_deg * d2r, 2);
   C(5, 5) += std::pow(motion.extra_std_yaw_deg * d2r, 2);
+
+  const hmcl::maps::CElevationGridMap* em = nullptr;
+  hmcl::obs::CObservationFootContacts::Ptr fc;
+  const bool marginal = motion.vertical == TMotionModelOptions::VerticalModel::Marginalized;
+  if (marginal)
+  {
+    em = elevationMap();
+    if (observation) fc = observation->getObservationByClass<hmcl::obs::CObservationFootContacts>();
+  }
+
+  // Marginalized: z/rx/ry noise (tangent 2, 3, 4) goes into each particle's Gaussian.
+  Eigen::Matrix3d Q = Eigen::Matrix3d::Zero();
+  if (marginal)
+  {
+    Q.diagonal() << C(2, 2), 0.5 * (C(3, 3) + C(4, 4)), 0.5 * (C(3, 3) + C(4, 4));
+    for (int i : {2, 3, 4})
+    {
+      C.row(i).setZero();
+      C.col(i).setZero();
+    }
+  }
   const bool noNoise = C.isZero(0.0);
   const Eigen::Matrix<double, 6, 6> L = noNoise ? C : choleskyL(C);
+
+  double sigma2 = 0, logRho = 0, logOutside = 0;
+  if (em)
+  {
+    const auto& lo = em->likelihoodOptions;
+    sigma2 = lo.sigma_z * lo.sigma_z;
+    logRho = std::log(std::max(lo.rho, 1e-300));
+    logOutside = std::log(std::max(lo.outside_likelihood, 1e-300));
+  }
+  const double pw = PF_options.powFactor;
 
   mrpt::poses::Lie::SE<3>::tangent_vector eps;
   for (auto& p : m_particles)
   {
+    // --- prediction x_k = x_{k-1} (+) dx_k (+) Exp(eps) ---------------------------------
     if (noNoise)
       p.d.pose = p.d.pose + delta;
     else
@@ -180,33 +241,74 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
       sampleTangent(m_rng, L, eps);
       p.d.pose = p.d.pose + delta + mrpt::poses::Lie::SE<3>::exp(eps);
     }
-  }
+    if (!marginal) continue;
+    p.d.vcov += Q;
+    if (!em || !fc) continue;
 
-  // --- z proposal from the contacts ---------------------------------------------------
-  if (motion.contact_proposal != TMotionModelOptions::ContactProposal::None && observation)
-  {
-    const auto* em = elevationMap();
-    const auto fc = observation->getObservationByClass<hmcl::obs::CObservationFootContacts>();
-    if (em && fc)
+    // --- Kalman update of the vertical components, marginal likelihood weight ------------
+    double r[4], J[4][3];
+    std::size_t outside = 0;
+    std::size_t n = em->contactResiduals(*fc, p.d.pose, r, J, &outside);
+    double logw = double(outside) * logOutside;
+    // Gate: a foot whose predicted likelihood is below the rho floor counts as rho.
+    for (std::size_t i = 0; i < n;)
     {
-      const bool plane = motion.contact_proposal == TMotionModelOptions::ContactProposal::Plane;
-      for (auto& p : m_particles)
+      const Eigen::Vector3d a(J[i][0], J[i][1], J[i][2]);
+      const double s2 = a.dot(p.d.vcov * a) + sigma2;
+      const double logN = -0.5 * (r[i] * r[i] / s2 + std::log(2 * M_PI * s2));
+      if (logN < logRho)
       {
-        double dz;
-        if (plane)
-          em->fitContactPlane(*fc, p.d.pose);
-        else if (em->verticalOffset(*fc, p.d.pose, dz))
-          p.d.pose.z(p.d.pose.z() - dz);
+        logw += logRho;
+        --n;
+        r[i] = r[n];
+        for (int j = 0; j < 3; ++j) J[i][j] = J[n][j];
       }
+      else
+        ++i;
     }
+    if (n > 0)
+    {
+      Eigen::Matrix<double, 4, 3> H = Eigen::Matrix<double, 4, 3>::Zero();
+      Eigen::Vector4d rv = Eigen::Vector4d::Zero();
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        H.row(Eigen::Index(i)) << J[i][0], J[i][1], J[i][2];
+        rv[Eigen::Index(i)] = r[i];
+      }
+      const auto Hn = H.topRows(Eigen::Index(n));
+      const auto rn = rv.head(Eigen::Index(n));
+      const Eigen::MatrixXd S = Hn * p.d.vcov * Hn.transpose() +
+                                sigma2 * Eigen::MatrixXd::Identity(Eigen::Index(n), Eigen::Index(n));
+      const Eigen::LLT<Eigen::MatrixXd> llt(S);
+      const Eigen::VectorXd Sr = llt.solve(rn);
+      const double logDetS = 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
+      logw += -0.5 * (rn.dot(Sr) + logDetS + double(n) * std::log(2 * M_PI));
+      const Eigen::MatrixXd K = p.d.vcov * Hn.transpose() * llt.solve(Eigen::MatrixXd::Identity(Eigen::Index(n), Eigen::Index(n)));
+      const Eigen::Vector3d dlt = -K * rn;
+      p.d.vcov = ((Eigen::Matrix3d::Identity() - K * Hn) * p.d.vcov).eval();
+      p.d.vcov = (0.5 * (p.d.vcov + p.d.vcov.transpose())).eval();
+      applyVerticalCorrection(p.d.pose, dlt[0], dlt[1], dlt[2]);
+    }
+    p.log_w += pw * logw;
   }
 
-  // --- update ---------------------------------------------------------------------------
+  // --- update: w *= p(z | x) from every map (the elevation map is already in the marginal
+  // when the vertical components are marginalized) ------------------------------------------
   if (observation && map)
   {
-    const double pw = PF_options.powFactor;
+    const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map);
     for (auto& p : m_particles)
-      p.log_w += pw * observationLogLikelihood(*observation, p.d.pose);
+    {
+      double l = 0;
+      if (!marginal || !em)
+        l = observationLogLikelihood(*observation, p.d.pose);
+      else if (mm)
+        for (const auto& m : mm->maps)
+          if (m.get() != em)
+            for (const auto& o : *observation)
+              if (o) l += m->computeObservationLikelihood(*o, p.d.pose);
+      p.log_w += pw * l;
+    }
   }
   for (auto& p : m_particles)
     p.d.history = std::make_shared<const TLineageNode>(p.d.pose.asTPose(), m_step,

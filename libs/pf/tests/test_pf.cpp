@@ -65,3 +65,29 @@ TEST(HapticLocalizer, FlatGroundKeepsHorizontalSpread)
   EXPECT_GT(r.std_xy, 0.15);
   EXPECT_NEAR(r.mean.z(), 0.45, 0.01);
 }
+
+TEST(HapticPF, MarginalizedVerticalWeightIsTheSameForEqualPoses)
+{
+  // Flat map, perfect feet, particles that differ only in the prediction noise of their
+  // vertical components: with those marginalized, every particle gets the same weight.
+  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  hmcl::pf::CHapticPF pdf;
+  pdf.map = map.get();
+  pdf.seed(5);
+  mrpt::math::CMatrixDouble66 tiny;
+  tiny.setIdentity();
+  tiny *= 1e-16;
+  pdf.resetGaussian(mrpt::poses::CPose3D(0, 0, 0.46, 0, 0.01, -0.01), tiny, 500);
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(standingFeet());
+  auto acts = motion(mrpt::poses::CPose3D(), 0.0, 0.02, 0.0);
+  mrpt::bayes::CParticleFilter::TParticleFilterOptions o;
+  pdf.prediction_and_update(&acts, &sf, o);
+  double lo = 1e9, hi = -1e9;
+  for (std::size_t i = 0; i < pdf.particlesCount(); ++i)
+  {
+    lo = std::min(lo, pdf.getW(i));
+    hi = std::max(hi, pdf.getW(i));
+  }
+  EXPECT_LT(hi - lo, 0.05);
+}

@@ -126,18 +126,15 @@ class CElevationGridMap : public mrpt::maps::CMetricMap
   double footContactsLogLikelihood(const hmcl::obs::CObservationFootContacts& obs,
                                    const mrpt::poses::CPose3D& robotPose) const;
 
-  /** Robust vertical offset of the robot w.r.t. this map: the mean height residual
-   *  d_z - M(d_x, d_y) over the selected feet inside the map, recomputed once without
-   *  feet farther than 3 sigma_z from it. Returns false if no foot is inside the map. */
-  bool verticalOffset(const hmcl::obs::CObservationFootContacts& obs,
-                      const mrpt::poses::CPose3D& robotPose, double& offset) const;
-
-  /** Corrects z, roll and pitch of `pose` (about its own origin, keeping x, y, yaw) so
-   *  that the selected feet best fit the map in least squares (two Gauss-Newton
-   *  iterations). Needs >= 3 feet inside the map; with 1-2 feet only z is corrected.
-   *  Returns false (pose untouched) if no foot is inside the map. */
-  bool fitContactPlane(const hmcl::obs::CObservationFootContacts& obs,
-                       mrpt::poses::CPose3D& pose) const;
+  /** Linearized contact model for the filter's contact proposal: for each selected foot
+   *  inside the map, the height residual r = d_z - M(d_x, d_y) at `robotPose` and its
+   *  derivatives w.r.t. a world-frame correction (dz, rotation about world x, rotation
+   *  about world y through the base origin): J = [1, d_y - p_y, -(d_x - p_x)].
+   *  Returns the number of feet written (at most 4); `outside` (optional) receives the
+   *  number of selected feet that fell outside the grid. */
+  std::size_t contactResiduals(const hmcl::obs::CObservationFootContacts& obs,
+                               const mrpt::poses::CPose3D& robotPose, double r[4],
+                               double J[4][3], std::size_t* outside = nullptr) const;
 
   // --- CMetricMap -------------------------------------------------------------------
   bool isEmpty() const override { return m_z.empty(); }

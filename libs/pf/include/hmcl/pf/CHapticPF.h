@@ -13,6 +13,8 @@
 #include <mrpt/poses/CPose3D.h>
 #include <mrpt/random/RandomGenerators.h>
 
+#include <Eigen/Core>
+
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -40,6 +42,9 @@ struct THapticParticle
 {
   mrpt::poses::CPose3D pose;
   std::shared_ptr<const TLineageNode> history;
+  /** Covariance of the marginalized vertical components (z, rotation about world x,
+   *  rotation about world y) when TMotionModelOptions::vertical is Marginalized. */
+  Eigen::Matrix3d vcov = Eigen::Matrix3d::Zero();
 };
 
 /** Prediction x_k^i ~ N(dx_k * x_{k-1}^i, Sigma_k) (paper eq. 1), sampled in the SE(3)
@@ -53,21 +58,22 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
   double extra_std_z = 0.0;           ///< [m] per step
   double extra_std_yaw_deg = 0.0;     ///< [deg] per step
   double extra_std_rollpitch_deg = 0.05;  ///< [deg] per step: small roll/pitch noise
-  /** Contact proposal (doc/filter.md): after the odometry prediction, the components
-   *  the standing feet determine are fitted to the elevation map per particle:
-   *  - none:  keep the odometry's z, roll, pitch (the plain eq. 1 proposal);
-   *  - z:     z from the robust mean height residual of the feet;
-   *  - plane: z, roll and pitch from a least-squares fit of the feet to the map.
-   *  The odometry drifts upward and the kinematics tilt the foot plane, so sampling
-   *  those from the odometry and pruning by weight wastes particles and, worse, makes
-   *  resampling select on them and collapse the unobserved x, y, yaw. */
-  enum class ContactProposal : uint8_t
+  /** How the components the standing feet observe (z, roll, pitch) are handled
+   *  (doc/filter.md):
+   *  - Sampled: sampled from the odometry like x, y, yaw and weighted by the elevation
+   *    map's likelihood (the plain eq. 1 proposal).
+   *  - Marginalized (default): Rao-Blackwellized. Each particle keeps a Gaussian over
+   *    its vertical components, predicted with the odometry and updated by a Kalman
+   *    step on the linearized foot heights; the particle is weighted by the marginal
+   *    likelihood of the feet (rho floor applied by gating each foot). Weights then no
+   *    longer vary with each particle's own vertical noise, so resampling stops
+   *    selecting on it and stops collapsing x, y, yaw on featureless ground. */
+  enum class VerticalModel : uint8_t
   {
-    None = 0,
-    Z = 1,
-    Plane = 2
+    Sampled = 0,
+    Marginalized = 1
   };
-  ContactProposal contact_proposal = ContactProposal::Plane;
+  VerticalModel vertical = VerticalModel::Marginalized;
 
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
   void dumpToTextStream(std::ostream& out) const override;
