@@ -6,6 +6,7 @@
 #include <mrpt/poses/SO_SE_average.h>
 #include <mrpt/random/RandomGenerators.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -157,7 +158,10 @@ TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
   TStepResult r;
   r.ess = stats.ESS_beforeResample;
   r.weights_variance = stats.weightsVariance_beforeResample;
-  r.resampled = r.ess < m_opts.pf.BETA;
+  // MRPT resets every log-weight to exactly 0 when it resamples.
+  r.resampled = r.ess < m_opts.pf.BETA &&
+                std::all_of(m_pdf.m_particles.begin(), m_pdf.m_particles.end(),
+                            [](const auto& p) { return p.log_w == 0.0; });
 
   // Weighted statistics (weights are normalized in log space: max log_w = 0).
   mrpt::poses::SE_average<3> avg;

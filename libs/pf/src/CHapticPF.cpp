@@ -146,6 +146,12 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
   }
 }
 
+void CHapticPF::performSubstitution(const std::vector<size_t>& indx)
+{
+  mrpt::bayes::CParticleFilterDataImpl<CHapticPF, THapticParticleData::CParticleList>::performSubstitution(indx);
+  for (auto& p : m_particles) p.log_w = 0;
+}
+
 double CHapticPF::observationLogLikelihood(const mrpt::obs::CSensoryFrame& sf,
                                            const mrpt::poses::CPose3D& pose) const
 {

@@ -91,3 +91,127 @@ TEST(HapticPF, MarginalizedVerticalWeightIsTheSameForEqualPoses)
   }
   EXPECT_LT(hi - lo, 0.05);
 }
+
+TEST(HapticPF, MotionModelSampleMeanAndCovariance)
+{
+  // No map: prediction only. 20k particles from the origin, one increment.
+  hmcl::pf::CHapticPF pdf;
+  pdf.seed(11);
+  pdf.motion.vertical = hmcl::pf::TMotionModelOptions::VerticalModel::Sampled;
+  pdf.motion.extra_std_rollpitch_deg = 0;
+  mrpt::math::CMatrixDouble66 zero;
+  zero.setIdentity();
+  zero *= 1e-18;
+  pdf.resetGaussian(mrpt::poses::CPose3D(), zero, 20000);
+  const mrpt::poses::CPose3D d(0.1, 0.02, 0.0, 0.05, 0, 0);
+  auto acts = motion(d, 0.01, 0.005, 1.0);
+  mrpt::bayes::CParticleFilter::TParticleFilterOptions o;
+  pdf.prediction_and_update(&acts, nullptr, o);
+  double mx = 0, my = 0, mz = 0, myaw = 0;
+  for (const auto& p : pdf.m_particles)
+  {
+    mx += p.d.pose.x();
+    my += p.d.pose.y();
+    mz += p.d.pose.z();
+    myaw += p.d.pose.yaw();
+  }
+  const double n = double(pdf.m_particles.size());
+  mx /= n, my /= n, mz /= n, myaw /= n;
+  double vx = 0, vz = 0, vyaw = 0;
+  for (const auto& p : pdf.m_particles)
+  {
+    vx += std::pow(p.d.pose.x() - mx, 2);
+    vz += std::pow(p.d.pose.z() - mz, 2);
+    vyaw += std::pow(p.d.pose.yaw() - myaw, 2);
+  }
+  // Mean within 4 standard errors, std within 3 % (20k samples: ~0.5 % std error).
+  EXPECT_NEAR(mx, 0.1, 4 * 0.01 / std::sqrt(n));
+  EXPECT_NEAR(my, 0.02, 4 * 0.01 / std::sqrt(n));
+  EXPECT_NEAR(mz, 0.0, 4 * 0.005 / std::sqrt(n));
+  EXPECT_NEAR(myaw, 0.05, 4 * (M_PI / 180) / std::sqrt(n));
+  EXPECT_NEAR(std::sqrt(vx / n), 0.01, 0.03 * 0.01);
+  EXPECT_NEAR(std::sqrt(vz / n), 0.005, 0.03 * 0.005);
+  EXPECT_NEAR(std::sqrt(vyaw / n), M_PI / 180, 0.03 * M_PI / 180);
+}
+
+TEST(HapticLocalizer, ResamplesOnlyWhenEssFallsBelowBeta)
+{
+  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(standingFeet());
+  for (double beta : {0.0, 1.0})
+  {
+    auto opts = defaultOptions(500);
+    opts.pf.BETA = beta;
+    // sampled vertical components with a 5 cm prior: the weights are far from uniform
+    opts.motion.vertical = hmcl::pf::TMotionModelOptions::VerticalModel::Sampled;
+    opts.init.std_z = 0.05;
+    CHapticLocalizer loc(opts, map, 1);
+    loc.initialize(mrpt::poses::CPose3D(0, 0, 0.45, 0, 0, 0));
+    const auto r = loc.step(motion(mrpt::poses::CPose3D(), 0.005, 0.005, 0.1), sf);
+    EXPECT_EQ(r.resampled, beta > 0.5) << "beta " << beta << " ess " << r.ess;
+    EXPECT_LT(r.ess, 0.5);
+    // after a resampling all weights are equal
+    if (r.resampled)
+      for (std::size_t i = 1; i < loc.particles().particlesCount(); ++i)
+        EXPECT_DOUBLE_EQ(loc.particles().getW(i), loc.particles().getW(0));
+  }
+}
+
+TEST(HapticLocalizer, SameSeedSameTrajectory)
+{
+  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  for (std::size_t ix = 250; ix < 300; ++ix)
+    for (std::size_t iy = 0; iy < 501; ++iy) map->cell(ix, iy) = 0.1f;  // a step to weigh
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(standingFeet());
+  auto run = [&](uint32_t seed) {
+    CHapticLocalizer loc(defaultOptions(300), map, seed);
+    loc.initialize(mrpt::poses::CPose3D(0, 0, 0.45, 0, 0, 0));
+    std::vector<mrpt::poses::CPose3D> out;
+    for (int k = 0; k < 15; ++k)
+      out.push_back(loc.step(motion(mrpt::poses::CPose3D(0.05, 0, 0, 0, 0, 0), 0.005, 0.003, 0.2), sf).estimate);
+    return out;
+  };
+  const auto a = run(4), b = run(4), c = run(5);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].asString(), b[k].asString());
+  EXPECT_NE(a.back().asString(), c.back().asString());
+}
+
+TEST(HapticLocalizer, BestTrajectoryHasOnePosePerStepAndSurvivesResampling)
+{
+  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(standingFeet());
+  auto opts = defaultOptions(200);
+  opts.pf.BETA = 1.0;  // resample every step
+  CHapticLocalizer loc(opts, map, 2);
+  loc.initialize(mrpt::poses::CPose3D(0, 0, 0.45, 0, 0, 0));
+  for (int k = 0; k < 40; ++k) loc.step(motion(mrpt::poses::CPose3D(0.05, 0, 0, 0, 0, 0), 0.002, 0.002, 0.05), sf);
+  const auto traj = loc.bestTrajectory();
+  ASSERT_EQ(traj.size(), 41u);
+  // the ancestry is a walk of 0.05 m steps from the start
+  EXPECT_NEAR(traj.back().x() - traj.front().x(), 40 * 0.05, 0.2);
+  for (std::size_t k = 1; k < traj.size(); ++k) EXPECT_NEAR(traj[k].x() - traj[k - 1].x(), 0.05, 0.03);
+}
+
+TEST(HapticLocalizer, ZOnlyUpdateWhenSpreadIsLarge)
+{
+  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(standingFeet());
+  auto opts = defaultOptions(1000);
+  opts.init.std_xy = 0.5;  // flat ground: the spread stays above 10 cm
+  CHapticLocalizer loc(opts, map, 3);
+  const mrpt::poses::CPose3D x0(1.0, 2.0, 0.40, 0.3, 0, 0);  // 5 cm too low
+  loc.initialize(x0);
+  const mrpt::poses::CPose3D d(0.05, 0, 0, 0, 0, 0);
+  const auto r = loc.step(motion(d, 0.005, 0.005, 0.1), sf);
+  ASSERT_TRUE(r.zonly);
+  const auto expect = x0 + d;
+  EXPECT_NEAR(r.estimate.x(), expect.x(), 1e-9);
+  EXPECT_NEAR(r.estimate.y(), expect.y(), 1e-9);
+  EXPECT_NEAR(r.estimate.yaw(), expect.yaw(), 1e-9);
+  EXPECT_NEAR(r.estimate.z(), 0.45, 0.01);  // z corrected from the contacts
+}

@@ -110,6 +110,13 @@ class CHapticPF : public THapticParticleData,
   /** Number of prediction/update steps done since the reset. */
   uint32_t stepCount() const { return m_step; }
 
+  /** Replaces the particles by the copies in `indx` and resets every weight to equal.
+   *  MRPT 2.5.8's CParticleFilterCapable::performResampling() resets the weights only
+   *  for an explicit output count, so with the default the survivors kept their old
+   *  weights: counted twice, they collapsed the cloud. Resetting here is always right:
+   *  substitution is only used by resampling. */
+  void performSubstitution(const std::vector<size_t>& indx) override;
+
   /** Log-likelihood of every observation in `sf` at `pose`, summed (0 if no map). */
   double observationLogLikelihood(const mrpt::obs::CSensoryFrame& sf,
                                   const mrpt::poses::CPose3D& pose) const;
