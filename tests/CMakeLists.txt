@@ -1,1 +1,3 @@
-# e2e tests
+# SPDX-License-Identifier: BSD-3-Clause
+hmcl_add_test(NAME test_e2e SOURCES test_e2e.cpp LIBS hmcl_apps hmcl_obs)
+add_dependencies(test_e2e haptic-localize haptic-simulate haptic-eval)

@@ -207,7 +207,7 @@ int localize_main(int argc, char** argv)
     TCLAP::ValueArg<int> particles("n", "particles", "override [PF_options] sampleSize", false, 0,
                                    "N", cmd);
     TCLAP::SwitchArg quiet("q", "quiet", "no progress line", cmd);
-    cmd.parse(argc, argv);
+    if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
     CLocalizeApp::TParams p;
     p.config = cfg.getValue();
     p.rawlog = rawlog.getValue();

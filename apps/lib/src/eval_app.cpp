@@ -30,7 +30,7 @@ int eval_main(int argc, char** argv)
     TCLAP::ValueArg<std::string> title("", "title", "plot title", false, "haptic-mcl", "TEXT", cmd);
     TCLAP::ValueArg<double> maxDt("", "max-dt", "time-stamp matching tolerance [s]", false, 0.05,
                                   "S", cmd);
-    cmd.parse(argc, argv);
+    if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
 
     std::vector<hmcl::eval::NamedTrajectory> all;
     all.push_back({"ground truth", hmcl::eval::load_tum(gt.getValue())});

@@ -13,19 +13,21 @@ namespace hmcl::apps
 {
 namespace
 {
-/** MRPT exceptions carry a call stack: keep the message line only. */
+/** MRPT exceptions carry call stacks and nest: keep the message lines, outermost first. */
 std::string short_what(const std::exception& e)
 {
-  std::string w = e.what();
-  const auto m = w.find("Message:");
-  if (m != std::string::npos)
+  const std::string w = e.what();
+  std::string out;
+  std::size_t pos = 0;
+  while ((pos = w.find("Message:", pos)) != std::string::npos)
   {
-    w = w.substr(m + 8);
-    const auto nl = w.find('\n');
-    if (nl != std::string::npos) w.resize(nl);
+    pos += 8;
+    const auto nl = w.find('\n', pos);
+    std::string m = w.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos);
+    const auto b = m.find_first_not_of(" \t"), e2 = m.find_last_not_of(" \t\r");
+    if (b != std::string::npos) out += (out.empty() ? "" : " <- ") + m.substr(b, e2 - b + 1);
   }
-  const auto b = w.find_first_not_of(" \t\n"), e2 = w.find_last_not_of(" \t\n");
-  return b == std::string::npos ? w : w.substr(b, e2 - b + 1);
+  return out.empty() ? w : out;
 }
 }  // namespace
 

@@ -27,7 +27,7 @@ int simulate_main(int argc, char** argv)
     TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
     TCLAP::ValueArg<double> dist("d", "distance", "override the trial's distance [m] (duration "
                                  "scaled to keep its speed)", false, 0, "M", cmd);
-    cmd.parse(argc, argv);
+    if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
 
     if (!mrpt::system::fileExists(cfg.getValue()))
       throw std::runtime_error("config file '" + cfg.getValue() + "' not found");

@@ -3,6 +3,7 @@
 #include <mrpt/system/filesystem.h>
 
 #include <cmath>
+#include <filesystem>
 #include <cstdlib>
 #include <fstream>
 #include <stdexcept>
@@ -13,6 +14,8 @@ namespace
 {
 std::string writeData(const std::string& prefix, std::size_t i, const Trajectory& t)
 {
+  const std::string dir = mrpt::system::extractFileDirectory(prefix);
+  if (!dir.empty()) std::filesystem::create_directories(dir);
   const std::string f = prefix + "_data" + std::to_string(i) + ".txt";
   std::ofstream o(f);
   if (!o) throw std::runtime_error("cannot write plot data '" + f + "'");

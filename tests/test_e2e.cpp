@@ -1,0 +1,232 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// End-to-end tests: the programs on the committed rawlogs and on bad input.
+#include <gtest/gtest.h>
+#include <hmcl/apps/rawlog_source.h>
+#include <hmcl/obs/registration.h>
+#include <mrpt/io/CFileGZInputStream.h>
+#include <mrpt/io/CFileOutputStream.h>
+#include <mrpt/system/filesystem.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+namespace
+{
+const std::string kSrc = HMCL_SOURCE_DIR;
+const std::string kBin = HMCL_BIN_DIR;
+const std::string kRawlog = kSrc + "/rawlogs/exp1_short/run.rawlog";
+const std::string kIni = kSrc + "/config_ini/exp1_hlg.ini";
+
+struct RunResult
+{
+  int code;
+  std::string out;
+};
+
+RunResult run(const std::string& cmd)
+{
+  RunResult r{0, {}};
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return {-1, "popen failed"};
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), int(buf.size()), p)) r.out += buf.data();
+  const int st = ::pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::string tmpDir(const std::string& name)
+{
+  const std::string d = mrpt::system::getTempFileName() + "_" + name;
+  mrpt::system::createDirectory(d);
+  return d;
+}
+
+double ateOf(const std::string& out, const std::string& name)
+{
+  std::smatch m;
+  const std::regex re("\\s" + name + "\\s+ATE ([0-9.]+)");
+  if (!std::regex_search(out, m, re)) return -1;
+  return std::stod(m[1]);
+}
+
+/** The rawlog's bytes, uncompressed. */
+std::string rawBytes(const std::string& file)
+{
+  mrpt::io::CFileGZInputStream in(file);
+  std::string s;
+  char buf[65536];
+  for (;;)
+  {
+    const auto n = in.Read(buf, sizeof(buf));
+    if (n == 0) break;
+    s.append(buf, n);
+  }
+  return s;
+}
+
+void writeBytes(const std::string& file, const std::string& bytes)
+{
+  std::ofstream f(file, std::ios::binary);
+  f.write(bytes.data(), std::streamsize(bytes.size()));
+}
+}  // namespace
+
+TEST(HapticLocalize, HlgHalvesOdometryErrorOnCommittedRawlog)
+{
+  const auto out = tmpDir("loc");
+  const auto r = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + kRawlog +
+                     " --out-dir " + out + " --seed 1 --particles 1000 -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const double est = ateOf(r.out, "estimate"), odo = ateOf(r.out, "odometry");
+  ASSERT_GT(est, 0) << r.out;
+  ASSERT_GT(odo, 0) << r.out;
+  EXPECT_LT(est, 0.5 * odo) << r.out;
+  for (const char* f : {"estimate.tum", "best_trajectory.tum", "odometry.tum", "ground_truth.tum",
+                        "stats.csv", "ate.json"})
+    EXPECT_TRUE(mrpt::system::fileExists(out + "/" + f)) << f;
+}
+
+TEST(HapticLocalize, SameSeedSameOutput)
+{
+  const auto a = tmpDir("a"), b = tmpDir("b");
+  for (const auto& d : {a, b})
+    ASSERT_EQ(run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + kRawlog +
+                  " --out-dir " + d + " --seed 7 --particles 300 -q")
+                  .code,
+              0);
+  std::ifstream fa(a + "/estimate.tum"), fb(b + "/estimate.tum");
+  std::stringstream sa, sb;
+  sa << fa.rdbuf();
+  sb << fb.rdbuf();
+  EXPECT_FALSE(sa.str().empty());
+  EXPECT_EQ(sa.str(), sb.str());
+}
+
+TEST(HapticLocalize, TruncatedRawlogIsAnErrorNamingTheFile)
+{
+  const auto bytes = rawBytes(kRawlog);
+  const std::string f = tmpDir("trunc") + "/truncated.rawlog";
+  writeBytes(f, bytes.substr(0, bytes.size() * 6 / 10));
+  const auto r = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + f +
+                     " --out-dir " + tmpDir("o") + " -q");
+  EXPECT_NE(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("truncated.rawlog"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("truncated or corrupt"), std::string::npos) << r.out;
+}
+
+TEST(HapticLocalize, UnknownObjectClassIsAnError)
+{
+  auto bytes = rawBytes(kRawlog);
+  const std::string from = "hmcl::obs::CObservationFootContacts";
+  const auto pos = bytes.find(from);
+  ASSERT_NE(pos, std::string::npos);
+  bytes.replace(pos, from.size(), "hmcl::obs::CObservationFootContactX");
+  const std::string f = tmpDir("unk") + "/unknown.rawlog";
+  writeBytes(f, bytes);
+  const auto r = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + f +
+                     " --out-dir " + tmpDir("o") + " -q");
+  EXPECT_NE(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("unknown object class"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("CObservationFootContactX"), std::string::npos) << r.out;
+}
+
+TEST(HapticLocalize, MissingMapFileIsAnError)
+{
+  const std::string dir = tmpDir("ini");
+  std::ifstream in(kIni);
+  std::stringstream s;
+  s << in.rdbuf();
+  std::string ini = std::regex_replace(s.str(), std::regex("file\\s*=.*"), "file = missing.png");
+  writeBytes(dir + "/bad.ini", ini);
+  const auto r = run(kBin + "/haptic-localize --config " + dir + "/bad.ini --rawlog " + kRawlog +
+                     " --out-dir " + tmpDir("o") + " -q");
+  EXPECT_NE(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("missing.png"), std::string::npos) << r.out;
+}
+
+TEST(HapticLocalize, MisspeltIniKeyIsAnError)
+{
+  const std::string dir = tmpDir("ini2");
+  std::ifstream in(kIni);
+  std::stringstream s;
+  s << in.rdbuf();
+  std::string ini = std::regex_replace(s.str(), std::regex("zonly_xy_std"), "zonly_xy_sdt");
+  writeBytes(dir + "/bad.ini", ini);
+  const auto r = run(kBin + "/haptic-localize --config " + dir + "/bad.ini --rawlog " + kRawlog +
+                     " --out-dir " + tmpDir("o") + " -q");
+  EXPECT_NE(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("unknown key 'zonly_xy_sdt'"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("[Estimate]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("did you mean 'zonly_xy_std'"), std::string::npos) << r.out;
+}
+
+TEST(HapticLocalize, MissingRawlogIsAnError)
+{
+  const auto r = run(kBin + "/haptic-localize --config " + kIni + " --rawlog /nonexistent.rawlog" +
+                     " --out-dir " + tmpDir("o") + " -q");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("/nonexistent.rawlog"), std::string::npos) << r.out;
+}
+
+TEST(RawlogEdit, MrptToolReadsEveryObjectWithOurPlugin)
+{
+  // rawlog-edit exits 0 even when it stops early: count the objects it reports.
+  if (run("command -v rawlog-edit").code != 0) GTEST_SKIP() << "rawlog-edit (mrpt-apps) not installed";
+  const auto steps = hmcl::apps::read_rawlog(kRawlog);
+  const auto r = run("rawlog-edit -p " + std::string(HMCL_LIB_DIR) + "/libhmcl_obs.so --info -i " +
+                     kRawlog);
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("Overall number of objects\\s*:\\s*([0-9]+)")))
+      << r.out;
+  EXPECT_EQ(std::stoul(m[1]), 2 * steps.size()) << r.out;  // one action + one frame per step
+  EXPECT_EQ(r.out.find("not registered"), std::string::npos) << r.out;
+}
+
+TEST(HapticSimulate, WritesOutputsAndTheCommittedSurveyMap)
+{
+  const auto out = tmpDir("sim");
+  const auto r = run(kBin + "/haptic-simulate --config " + kSrc +
+                     "/config_ini/exp1_sim.ini --trial 1 --seed 3 --distance 3 --out-dir " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* f : {"run.rawlog", "ground_truth.tum", "odometry.tum", "map_elevation.png",
+                        "map_elevation.ini"})
+    EXPECT_TRUE(mrpt::system::fileExists(out + "/" + f)) << f;
+  // The committed survey (maps/exp1/survey) is what the simulator writes: not stale.
+  std::ifstream a(out + "/map_elevation.png", std::ios::binary),
+      b(kSrc + "/maps/exp1/survey/map_elevation.png", std::ios::binary);
+  std::stringstream sa, sb;
+  sa << a.rdbuf();
+  sb << b.rdbuf();
+  EXPECT_TRUE(sa.str() == sb.str()) << "maps/exp1/survey is stale: regenerate it (doc/simulator.md)";
+}
+
+TEST(HapticSimulate, BadCourseFileIsAnErrorWithLine)
+{
+  const std::string dir = tmpDir("course");
+  writeBytes(dir + "/c.txt", "bounds 0 1 0 1\nramp 0 1 0\n");
+  std::ifstream in(kSrc + "/config_ini/exp1_sim.ini");
+  std::stringstream s;
+  s << in.rdbuf();
+  writeBytes(dir + "/sim.ini", std::regex_replace(s.str(), std::regex("course_file = .*"), "course_file = c.txt"));
+  const auto r = run(kBin + "/haptic-simulate --config " + dir + "/sim.ini --out-dir " + dir + "/o");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("c.txt:2"), std::string::npos) << r.out;
+}
+
+TEST(HapticEval, PrintsTableAndWritesPlots)
+{
+  const auto out = tmpDir("eval");
+  const std::string d = kSrc + "/rawlogs/exp1_short/";
+  const auto r = run(kBin + "/haptic-eval --gt " + d + "ground_truth.tum --est " + d +
+                     "odometry.tum --label odometry --region -0.2,4.4,-0.9,0.9 --plot-prefix " +
+                     out + "/p");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("odometry"), std::string::npos);
+  for (const char* f : {"p_xyz_yaw.png", "p_top.png", "p_error.png"})
+    EXPECT_TRUE(mrpt::system::fileExists(out + "/" + f)) << f;
+}
