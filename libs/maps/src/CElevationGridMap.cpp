@@ -233,7 +233,8 @@ void CElevationGridMap::saveWithIni(const std::string& dir, const std::string& n
     << "height_offset = " << p.height_offset << "   // [m]\n\n"
     << "[MAPS_elevationGridMap_00_likelihoodOpts]\n"
     << "sigma_z = " << likelihoodOptions.sigma_z << "   // [m]\n"
-    << "rho     = " << likelihoodOptions.rho << "   // [1/m] per-foot likelihood floor\n";
+    << "rho     = " << likelihoodOptions.rho << "   // [1/m] per-foot likelihood floor\n"
+    << "foot_radius = " << likelihoodOptions.foot_radius << "   // [m] map averaged over the sole\n";
 }
 
 // ---------------------------------------------------------------------------------------

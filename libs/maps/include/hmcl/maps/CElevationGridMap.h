@@ -41,7 +41,7 @@ struct TElevationLikelihoodOptions : public mrpt::config::CLoadableOptions
   /** Radius of the foot sole [m]: at load, heights are averaged over a disc of this
    *  radius, the surface a foot actually feels (0 = use the raw cells). It also filters
    *  the survey's per-cell noise, which the filter would otherwise fit as texture. */
-  double foot_radius = 0.0;
+  double foot_radius = 0.031;  // ANYmal sole radius
 
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& source,
                           const std::string& section) override;
