@@ -102,6 +102,7 @@ TEST(CElevationGridMap, OtherObservationTypesContributeNothing)
 TEST(CElevationGridMap, PngRoundTripKeepsHeightsToPngResolution)
 {
   auto m = planeMap();
+  m.likelihoodOptions.foot_radius = 0;  // raw cells: no sole smoothing at load
   const auto dir = tmpDir();
   m.saveWithIni(dir, "plane");
   mrpt::config::CConfigFile ini(dir + "/plane.ini");
