@@ -3,16 +3,18 @@
 # The main job: installs missing packages, builds, simulates the paper's Experiment 1
 # (five trials of Table 1), localizes each with HL-G, prints the Table 1 layout with the
 # paper's numbers beside ours, and writes the plots.
-#   scripts/demo.sh [--seed S] [--out DIR] [--particles N]
+#   scripts/demo.sh [--seed S] [--out DIR] [--particles N] [--set Section.key=value ...]
+#   (--set is passed to haptic-localize: e.g. --set MotionModel.vertical=sampled)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-seed=1; out="$root/out"; particles=0
+seed=1; out="$root/out"; particles=0; sets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --seed) seed="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --particles) particles="$2"; shift 2 ;;
-    -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
+    --set) sets+=(--set "$2"); shift 2 ;;
+    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -40,7 +42,7 @@ for t in 1 2 3 4 5; do
       --out-dir "$d/sim" > "$d.sim.log" 2>&1 || { cat "$d.sim.log"; exit 1; }
   grep "^Simulated" "$d.sim.log"
   "$bin/haptic-localize" --config "$root/config_ini/exp1_hlg.ini" --rawlog "$d/sim/run.rawlog" \
-      --maps-ini "$d/sim/map_elevation.ini" --seed "$seed" --out-dir "$d/hlg" "${pargs[@]}" \
+      --maps-ini "$d/sim/map_elevation.ini" --seed "$seed" --out-dir "$d/hlg" "${pargs[@]}" "${sets[@]}" \
       > "$d.loc.log" || { cat "$d.loc.log"; exit 1; }
   grep -E "^Done|  (estimate|odometry) " "$d.loc.log"
   "$bin/haptic-eval" --gt "$d/sim/ground_truth.tum" --est "$d/hlg/odometry.tum" \
@@ -49,7 +51,7 @@ for t in 1 2 3 4 5; do
 done
 
 echo
-echo "Experiment 1 (paper Table 1): mean ATE [m], ours (paper). Seed $seed."
+echo "Experiment 1 (paper Table 1): mean ATE [m], ours (paper). Seed $seed. ${sets[*]}"
 printf "%-5s %-17s %-15s %-15s %-15s %-12s\n" "Trial" "Dist. [m]" "Time [s]" "Odometry" "HL-G" "HL-G course"
 for t in 1 2 3 4 5; do
   d="$out/exp1/trial$t"

@@ -23,11 +23,6 @@ namespace hmcl::apps
 {
 namespace
 {
-std::unique_ptr<mrpt::config::CConfigFile> openIni(const std::string& f)
-{
-  if (!mrpt::system::fileExists(f)) throw std::runtime_error("config file '" + f + "' not found");
-  return std::make_unique<mrpt::config::CConfigFile>(f);
-}
 
 void writeAteJson(std::ostream& o, const std::map<std::string, hmcl::eval::AteResult>& m)
 {
@@ -48,7 +43,7 @@ void writeAteJson(std::ostream& o, const std::map<std::string, hmcl::eval::AteRe
 TLocalizeResult CLocalizeApp::run(std::ostream& log)
 {
   const auto t0 = std::chrono::steady_clock::now();
-  auto ini = openIni(m_p.config);
+  auto ini = std::make_unique<hmcl::common::IniFile>(m_p.config, m_p.overrides);
   hmcl::pf::TLocalizerOptions opts;
   opts.loadFromConfigFile(*ini);
   if (m_p.particles > 0) opts.pf.sampleSize = m_p.particles;
@@ -74,8 +69,8 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
     }
   }
 
-  std::unique_ptr<mrpt::config::CConfigFile> mapsIni;
-  if (!m_p.maps_ini.empty()) mapsIni = openIni(m_p.maps_ini);
+  std::unique_ptr<hmcl::common::IniFile> mapsIni;
+  if (!m_p.maps_ini.empty()) mapsIni = std::make_unique<hmcl::common::IniFile>(m_p.maps_ini);
   log << "haptic-localize: config " << m_p.config << ", seed " << m_p.seed << "\n";
   opts.dumpToTextStream(log);
   auto maps = hmcl::maps::load_maps(mapsIni ? *mapsIni : *ini, "MAPS", &log);
@@ -206,6 +201,10 @@ int localize_main(int argc, char** argv)
                                          false, "", "FILE", cmd);
     TCLAP::ValueArg<int> particles("n", "particles", "override [PF_options] sampleSize", false, 0,
                                    "N", cmd);
+    TCLAP::MultiArg<std::string> set("", "set",
+                                     "override an ini value, e.g. --set PF_options.sampleSize=5000 "
+                                     "(repeatable; the file is not modified)",
+                                     false, "Section.key=value", cmd);
     TCLAP::SwitchArg quiet("q", "quiet", "no progress line", cmd);
     if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
     CLocalizeApp::TParams p;
@@ -216,6 +215,7 @@ int localize_main(int argc, char** argv)
     p.seed = seed.getValue();
     p.particles = particles.getValue();
     p.quiet = quiet.getValue();
+    p.overrides = set.getValue();
     CLocalizeApp app(p);
     app.run(std::cout);
     return 0;

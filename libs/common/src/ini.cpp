@@ -4,12 +4,32 @@
 #include <mrpt/system/filesystem.h>
 
 #include <algorithm>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace hmcl::common
 {
+IniFile::IniFile(const std::string& path, const std::vector<std::string>& overrides) : m_path(path)
+{
+  if (!mrpt::system::fileExists(path))
+    throw std::runtime_error("config file '" + path + "' not found");
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  setContent(ss.str());
+  for (const auto& o : overrides)
+  {
+    const auto dot = o.find('.'), eq = o.find('=');
+    if (dot == std::string::npos || eq == std::string::npos || dot == 0 || eq < dot + 2)
+      throw std::runtime_error("bad override '" + o + "': expected Section.key=value");
+    write(o.substr(0, dot), o.substr(dot + 1, eq - dot - 1), o.substr(eq + 1));
+  }
+}
+
 std::string configFileName(const mrpt::config::CConfigFileBase& cfg)
 {
+  if (const auto* m = dynamic_cast<const IniFile*>(&cfg)) return m->path();
   if (const auto* f = dynamic_cast<const mrpt::config::CConfigFile*>(&cfg))
     return f->getAssociatedFile();
   return "<memory>";
@@ -17,6 +37,11 @@ std::string configFileName(const mrpt::config::CConfigFileBase& cfg)
 
 std::string configBaseDir(const mrpt::config::CConfigFileBase& cfg)
 {
+  if (const auto* m = dynamic_cast<const IniFile*>(&cfg))
+  {
+    const std::string dir = mrpt::system::extractFileDirectory(m->path());
+    return dir.empty() ? std::string("./") : dir;
+  }
   if (const auto* f = dynamic_cast<const mrpt::config::CConfigFile*>(&cfg))
   {
     const std::string dir = mrpt::system::extractFileDirectory(f->getAssociatedFile());

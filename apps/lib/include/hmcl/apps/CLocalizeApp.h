@@ -7,6 +7,7 @@
 #include <iosfwd>
 #include <map>
 #include <string>
+#include <vector>
 
 namespace hmcl::apps
 {
@@ -30,6 +31,7 @@ class CLocalizeApp
     uint32_t seed = 1;
     int particles = 0;  ///< > 0 overrides [PF_options] sampleSize
     bool quiet = false;
+    std::vector<std::string> overrides;  ///< "Section.key=value", applied over --config
   };
 
   explicit CLocalizeApp(TParams p) : m_p(std::move(p)) {}

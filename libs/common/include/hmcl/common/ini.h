@@ -7,8 +7,25 @@
 #include <string>
 #include <vector>
 
+#include <mrpt/config/CConfigFileMemory.h>
+
+#include <memory>
+
 namespace hmcl::common
 {
+/** An ini file read into memory, remembering its path (for messages and relative paths),
+ *  with optional `Section.key=value` overrides applied on top. Never writes the file. */
+class IniFile : public mrpt::config::CConfigFileMemory
+{
+ public:
+  /** Throws "config file 'F' not found" or names a malformed override. */
+  explicit IniFile(const std::string& path, const std::vector<std::string>& overrides = {});
+  const std::string& path() const { return m_path; }
+
+ private:
+  std::string m_path;
+};
+
 /** Name of the file behind a config source, or "<memory>" for in-memory sources. */
 std::string configFileName(const mrpt::config::CConfigFileBase& cfg);
 
