@@ -274,24 +274,28 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     }
     if (n > 0)
     {
-      Eigen::Matrix<double, 4, 3> H = Eigen::Matrix<double, 4, 3>::Zero();
-      Eigen::Vector4d rv = Eigen::Vector4d::Zero();
-      for (std::size_t i = 0; i < n; ++i)
+      // At most 4 feet: fixed-capacity matrices, no heap allocation per particle.
+      using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 4, 4>;
+      using MatN3 = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, 4, 3>;
+      using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1>;
+      const auto N = Eigen::Index(n);
+      MatN3 H(N, 3);
+      VecN rn(N);
+      for (Eigen::Index i = 0; i < N; ++i)
       {
-        H.row(Eigen::Index(i)) << J[i][0], J[i][1], J[i][2];
-        rv[Eigen::Index(i)] = r[i];
+        H.row(i) << J[i][0], J[i][1], J[i][2];
+        rn[i] = r[i];
       }
-      const auto Hn = H.topRows(Eigen::Index(n));
-      const auto rn = rv.head(Eigen::Index(n));
-      const Eigen::MatrixXd S = Hn * p.d.vcov * Hn.transpose() +
-                                sigma2 * Eigen::MatrixXd::Identity(Eigen::Index(n), Eigen::Index(n));
-      const Eigen::LLT<Eigen::MatrixXd> llt(S);
-      const Eigen::VectorXd Sr = llt.solve(rn);
-      const double logDetS = 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
+      const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 4> PHt = p.d.vcov * H.transpose();
+      MatN S = H * PHt;
+      S.diagonal().array() += sigma2;
+      const Eigen::LLT<MatN> llt(S);
+      const VecN Sr = llt.solve(rn);
+      const double logDetS = 2.0 * MatN(llt.matrixL()).diagonal().array().log().sum();
       logw += -0.5 * (rn.dot(Sr) + logDetS + double(n) * std::log(2 * M_PI));
-      const Eigen::MatrixXd K = p.d.vcov * Hn.transpose() * llt.solve(Eigen::MatrixXd::Identity(Eigen::Index(n), Eigen::Index(n)));
+      const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 4> K = llt.solve(PHt.transpose()).transpose();
       const Eigen::Vector3d dlt = -K * rn;
-      p.d.vcov = ((Eigen::Matrix3d::Identity() - K * Hn) * p.d.vcov).eval();
+      p.d.vcov = ((Eigen::Matrix3d::Identity() - K * H) * p.d.vcov).eval();
       p.d.vcov = (0.5 * (p.d.vcov + p.d.vcov.transpose())).eval();
       applyVerticalCorrection(p.d.pose, dlt[0], dlt[1], dlt[2]);
     }
