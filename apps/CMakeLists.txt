@@ -3,7 +3,8 @@ add_library(hmcl_apps STATIC
   lib/src/rawlog_source.cpp
   lib/src/CLocalizeApp.cpp
   lib/src/simulate_app.cpp
-  lib/src/eval_app.cpp)
+  lib/src/eval_app.cpp
+  lib/src/run_program.cpp)
 add_library(hmcl::apps ALIAS hmcl_apps)
 target_include_directories(hmcl_apps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/lib/include)
 target_link_libraries(hmcl_apps

@@ -73,6 +73,17 @@ void writeBytes(const std::string& file, const std::string& bytes)
   std::ofstream f(file, std::ios::binary);
   f.write(bytes.data(), std::streamsize(bytes.size()));
 }
+
+/** Copies `ini` to DIR/bad.ini with `pattern` replaced, returns the new path. */
+std::string editedIni(const std::string& ini, const std::string& pattern, const std::string& repl,
+                      const std::string& dir)
+{
+  std::ifstream in(ini);
+  std::stringstream s;
+  s << in.rdbuf();
+  writeBytes(dir + "/bad.ini", std::regex_replace(s.str(), std::regex(pattern), repl));
+  return dir + "/bad.ini";
+}
 }  // namespace
 
 TEST(HapticLocalize, HlgHalvesOdometryErrorOnCommittedRawlog)
@@ -136,13 +147,8 @@ TEST(HapticLocalize, UnknownObjectClassIsAnError)
 
 TEST(HapticLocalize, MissingMapFileIsAnError)
 {
-  const std::string dir = tmpDir("ini");
-  std::ifstream in(kIni);
-  std::stringstream s;
-  s << in.rdbuf();
-  std::string ini = std::regex_replace(s.str(), std::regex("file\\s*=.*"), "file = missing.png");
-  writeBytes(dir + "/bad.ini", ini);
-  const auto r = run(kBin + "/haptic-localize --config " + dir + "/bad.ini --rawlog " + kRawlog +
+  const auto ini = editedIni(kIni, "file\\s*=.*", "file = missing.png", tmpDir("ini"));
+  const auto r = run(kBin + "/haptic-localize --config " + ini + " --rawlog " + kRawlog +
                      " --out-dir " + tmpDir("o") + " -q");
   EXPECT_NE(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("missing.png"), std::string::npos) << r.out;
@@ -150,13 +156,8 @@ TEST(HapticLocalize, MissingMapFileIsAnError)
 
 TEST(HapticLocalize, MisspeltIniKeyIsAnError)
 {
-  const std::string dir = tmpDir("ini2");
-  std::ifstream in(kIni);
-  std::stringstream s;
-  s << in.rdbuf();
-  std::string ini = std::regex_replace(s.str(), std::regex("zonly_xy_std"), "zonly_xy_sdt");
-  writeBytes(dir + "/bad.ini", ini);
-  const auto r = run(kBin + "/haptic-localize --config " + dir + "/bad.ini --rawlog " + kRawlog +
+  const auto ini = editedIni(kIni, "zonly_xy_std", "zonly_xy_sdt", tmpDir("ini2"));
+  const auto r = run(kBin + "/haptic-localize --config " + ini + " --rawlog " + kRawlog +
                      " --out-dir " + tmpDir("o") + " -q");
   EXPECT_NE(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("unknown key 'zonly_xy_sdt'"), std::string::npos) << r.out;
@@ -209,11 +210,8 @@ TEST(HapticSimulate, BadCourseFileIsAnErrorWithLine)
 {
   const std::string dir = tmpDir("course");
   writeBytes(dir + "/c.txt", "bounds 0 1 0 1\nramp 0 1 0\n");
-  std::ifstream in(kSrc + "/config_ini/exp1_sim.ini");
-  std::stringstream s;
-  s << in.rdbuf();
-  writeBytes(dir + "/sim.ini", std::regex_replace(s.str(), std::regex("course_file = .*"), "course_file = c.txt"));
-  const auto r = run(kBin + "/haptic-simulate --config " + dir + "/sim.ini --out-dir " + dir + "/o");
+  const auto ini = editedIni(kSrc + "/config_ini/exp1_sim.ini", "course_file = .*", "course_file = c.txt", dir);
+  const auto r = run(kBin + "/haptic-simulate --config " + ini + " --out-dir " + dir + "/o");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("c.txt:2"), std::string::npos) << r.out;
 }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/CLocalizeApp.h>
 #include <hmcl/apps/apps.h>
+#include <hmcl/apps/run_program.h>
 #include <hmcl/apps/rawlog_source.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
@@ -187,8 +188,7 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
 
 int localize_main(int argc, char** argv)
 {
-  try
-  {
+  return run_program("haptic-localize", [&]() -> int {
     TCLAP::CmdLine cmd("haptic-localize: haptic Monte Carlo localization of a rawlog", ' ', "0.1");
     TCLAP::ValueArg<std::string> cfg("c", "config", "ini file (filter, maps, evaluation)", true, "",
                                      "FILE", cmd);
@@ -219,17 +219,7 @@ int localize_main(int argc, char** argv)
     CLocalizeApp app(p);
     app.run(std::cout);
     return 0;
-  }
-  catch (const TCLAP::ArgException& e)
-  {
-    std::cerr << "haptic-localize: error: " << e.error() << " (" << e.argId() << ")\n";
-    return 2;
-  }
-  catch (const std::exception& e)
-  {
-    std::cerr << "haptic-localize: error: " << e.what() << "\n";
-    return 1;
-  }
+  });
 }
 
 }  // namespace hmcl::apps

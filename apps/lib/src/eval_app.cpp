@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/apps.h>
+#include <hmcl/apps/run_program.h>
 #include <hmcl/eval/plots.h>
 #include <hmcl/eval/trajectory.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
@@ -12,8 +13,7 @@ namespace hmcl::apps
 {
 int eval_main(int argc, char** argv)
 {
-  try
-  {
+  return run_program("haptic-eval", [&]() -> int {
     TCLAP::CmdLine cmd("haptic-eval: ATE of trajectories against ground truth, with plots", ' ',
                        "0.1");
     TCLAP::ValueArg<std::string> gt("g", "gt", "ground truth (TUM)", true, "", "FILE", cmd);
@@ -75,16 +75,6 @@ int eval_main(int argc, char** argv)
       std::cout << "\n";
     }
     return 0;
-  }
-  catch (const TCLAP::ArgException& e)
-  {
-    std::cerr << "haptic-eval: error: " << e.error() << " (" << e.argId() << ")\n";
-    return 2;
-  }
-  catch (const std::exception& e)
-  {
-    std::cerr << "haptic-eval: error: " << e.what() << "\n";
-    return 1;
-  }
+  });
 }
 }  // namespace hmcl::apps

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/apps.h>
+#include <hmcl/apps/run_program.h>
 #include <hmcl/sim/Simulator.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
 #include <mrpt/config/CConfigFile.h>
@@ -13,8 +14,7 @@ namespace hmcl::apps
 {
 int simulate_main(int argc, char** argv)
 {
-  try
-  {
+  return run_program("haptic-simulate", [&]() -> int {
     TCLAP::CmdLine cmd(
         "haptic-simulate: simulates a quadruped walking a terrain course (the paper's "
         "Experiment 1) and writes a rawlog, ground truth, odometry and the prior map",
@@ -54,16 +54,6 @@ int simulate_main(int argc, char** argv)
       << ", \"steps\": " << s.steps << ", \"distance\": " << s.distance
       << ", \"duration\": " << s.duration << ", \"odometry_ate\": " << s.odometry_ate << "}\n";
     return 0;
-  }
-  catch (const TCLAP::ArgException& e)
-  {
-    std::cerr << "haptic-simulate: error: " << e.error() << " (" << e.argId() << ")\n";
-    return 2;
-  }
-  catch (const std::exception& e)
-  {
-    std::cerr << "haptic-simulate: error: " << e.what() << "\n";
-    return 1;
-  }
+  });
 }
 }  // namespace hmcl::apps
