@@ -92,9 +92,10 @@ void pf_step_HLG_stock(benchmark::State& st)
   mrpt::slam::CMonteCarloLocalization3D pdf;
   pdf.options.metricMap = s.map;
   const auto p = s.x0.asTPose();
-  pdf.resetUniform(mrpt::math::TPose3D(p.x - 0.2, p.y - 0.2, p.z - 0.02, p.yaw - 0.03, p.pitch, p.roll),
-                   mrpt::math::TPose3D(p.x + 0.2, p.y + 0.2, p.z + 0.02, p.yaw + 0.03, p.pitch, p.roll),
-                   int(st.range(0)));
+  pdf.resetUniform(
+      mrpt::math::TPose3D(p.x - 0.2, p.y - 0.2, p.z - 0.02, p.yaw - 0.03, p.pitch, p.roll),
+      mrpt::math::TPose3D(p.x + 0.2, p.y + 0.2, p.z + 0.02, p.yaw + 0.03, p.pitch, p.roll),
+      int(st.range(0)));
   mrpt::bayes::CParticleFilter pf;
   pf.m_options = pfOptions(std::size_t(st.range(0)));
   for (auto _ : st) pf.executeOn(pdf, &s.acts, &s.sf);
@@ -103,8 +104,23 @@ void pf_step_HLG_stock(benchmark::State& st)
 }
 }  // namespace
 
-BENCHMARK(pf_step_HLG_ours)->Name("pf_step/HLG/ours")->RangeMultiplier(10)->Range(1000, 100000)->Unit(benchmark::kMillisecond)->Complexity(benchmark::oN);
-BENCHMARK(pf_step_HLG_ours_sampled)->Name("pf_step/HLG/ours_sampled")->RangeMultiplier(10)->Range(1000, 100000)->Unit(benchmark::kMillisecond)->Complexity(benchmark::oN);
-BENCHMARK(pf_step_HLG_stock)->Name("pf_step/HLG/stock")->RangeMultiplier(10)->Range(1000, 100000)->Unit(benchmark::kMillisecond)->Complexity(benchmark::oN);
+BENCHMARK(pf_step_HLG_ours)
+    ->Name("pf_step/HLG/ours")
+    ->RangeMultiplier(10)
+    ->Range(1000, 100000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oN);
+BENCHMARK(pf_step_HLG_ours_sampled)
+    ->Name("pf_step/HLG/ours_sampled")
+    ->RangeMultiplier(10)
+    ->Range(1000, 100000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oN);
+BENCHMARK(pf_step_HLG_stock)
+    ->Name("pf_step/HLG/stock")
+    ->RangeMultiplier(10)
+    ->Range(1000, 100000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oN);
 
 BENCHMARK_MAIN();

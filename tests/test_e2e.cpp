@@ -122,8 +122,8 @@ TEST(HapticLocalize, TruncatedRawlogIsAnErrorNamingTheFile)
   const auto bytes = rawBytes(kRawlog);
   const std::string f = tmpDir("trunc") + "/truncated.rawlog";
   writeBytes(f, bytes.substr(0, bytes.size() * 6 / 10));
-  const auto r = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + f +
-                     " --out-dir " + tmpDir("o") + " -q");
+  const auto r = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + f + " --out-dir " +
+                     tmpDir("o") + " -q");
   EXPECT_NE(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("truncated.rawlog"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("truncated or corrupt"), std::string::npos) << r.out;
@@ -138,8 +138,8 @@ TEST(HapticLocalize, UnknownObjectClassIsAnError)
   bytes.replace(pos, from.size(), "hmcl::obs::CObservationFootContactX");
   const std::string f = tmpDir("unk") + "/unknown.rawlog";
   writeBytes(f, bytes);
-  const auto r = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + f +
-                     " --out-dir " + tmpDir("o") + " -q");
+  const auto r = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + f + " --out-dir " +
+                     tmpDir("o") + " -q");
   EXPECT_NE(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("unknown object class"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("CObservationFootContactX"), std::string::npos) << r.out;
@@ -176,10 +176,11 @@ TEST(HapticLocalize, MissingRawlogIsAnError)
 TEST(RawlogEdit, MrptToolReadsEveryObjectWithOurPlugin)
 {
   // rawlog-edit exits 0 even when it stops early: count the objects it reports.
-  if (run("command -v rawlog-edit").code != 0) GTEST_SKIP() << "rawlog-edit (mrpt-apps) not installed";
+  if (run("command -v rawlog-edit").code != 0)
+    GTEST_SKIP() << "rawlog-edit (mrpt-apps) not installed";
   const auto steps = hmcl::apps::read_rawlog(kRawlog);
-  const auto r = run("rawlog-edit -p " + std::string(HMCL_LIB_DIR) + "/libhmcl_obs.so --info -i " +
-                     kRawlog);
+  const auto r =
+      run("rawlog-edit -p " + std::string(HMCL_LIB_DIR) + "/libhmcl_obs.so --info -i " + kRawlog);
   ASSERT_EQ(r.code, 0) << r.out;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex("Overall number of objects\\s*:\\s*([0-9]+)")))
@@ -194,8 +195,8 @@ TEST(HapticSimulate, WritesOutputsAndTheCommittedSurveyMap)
   const auto r = run(kBin + "/haptic-simulate --config " + kSrc +
                      "/config_ini/exp1_sim.ini --trial 1 --seed 3 --distance 3 --out-dir " + out);
   ASSERT_EQ(r.code, 0) << r.out;
-  for (const char* f : {"run.rawlog", "ground_truth.tum", "odometry.tum", "map_elevation.png",
-                        "map_elevation.ini"})
+  for (const char* f :
+       {"run.rawlog", "ground_truth.tum", "odometry.tum", "map_elevation.png", "map_elevation.ini"})
     EXPECT_TRUE(mrpt::system::fileExists(out + "/" + f)) << f;
   // The committed survey (maps/exp1/survey) is what the simulator writes: not stale.
   std::ifstream a(out + "/map_elevation.png", std::ios::binary),
@@ -203,14 +204,16 @@ TEST(HapticSimulate, WritesOutputsAndTheCommittedSurveyMap)
   std::stringstream sa, sb;
   sa << a.rdbuf();
   sb << b.rdbuf();
-  EXPECT_TRUE(sa.str() == sb.str()) << "maps/exp1/survey is stale: regenerate it (doc/simulator.md)";
+  EXPECT_TRUE(sa.str() == sb.str())
+      << "maps/exp1/survey is stale: regenerate it (doc/simulator.md)";
 }
 
 TEST(HapticSimulate, BadCourseFileIsAnErrorWithLine)
 {
   const std::string dir = tmpDir("course");
   writeBytes(dir + "/c.txt", "bounds 0 1 0 1\nramp 0 1 0\n");
-  const auto ini = editedIni(kSrc + "/config_ini/exp1_sim.ini", "course_file = .*", "course_file = c.txt", dir);
+  const auto ini =
+      editedIni(kSrc + "/config_ini/exp1_sim.ini", "course_file = .*", "course_file = c.txt", dir);
   const auto r = run(kBin + "/haptic-simulate --config " + ini + " --out-dir " + dir + "/o");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("c.txt:2"), std::string::npos) << r.out;
@@ -220,9 +223,9 @@ TEST(HapticEval, PrintsTableAndWritesPlots)
 {
   const auto out = tmpDir("eval");
   const std::string d = kSrc + "/rawlogs/exp1_short/";
-  const auto r = run(kBin + "/haptic-eval --gt " + d + "ground_truth.tum --est " + d +
-                     "odometry.tum --label odometry --region -0.2,4.4,-0.9,0.9 --plot-prefix " +
-                     out + "/p");
+  const auto r =
+      run(kBin + "/haptic-eval --gt " + d + "ground_truth.tum --est " + d +
+          "odometry.tum --label odometry --region -0.2,4.4,-0.9,0.9 --plot-prefix " + out + "/p");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("odometry"), std::string::npos);
   for (const char* f : {"p_xyz_yaw.png", "p_top.png", "p_error.png"})

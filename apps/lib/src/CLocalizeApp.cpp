@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/CLocalizeApp.h>
 #include <hmcl/apps/apps.h>
-#include <hmcl/apps/run_program.h>
 #include <hmcl/apps/rawlog_source.h>
+#include <hmcl/apps/run_program.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
 #include <hmcl/maps/load_maps.h>
@@ -31,10 +31,10 @@ void writeAteJson(std::ostream& o, const std::map<std::string, hmcl::eval::AteRe
   bool first = true;
   for (const auto& [k, a] : m)
   {
-    o << (first ? "" : ",") << "\n  \"" << k << "\": {\"ate\": " << a.ate << ", \"ate_x\": " << a.ate_x
-      << ", \"ate_y\": " << a.ate_y << ", \"ate_z\": " << a.ate_z << ", \"ate_xy\": " << a.ate_xy
-      << ", \"yaw_deg\": " << a.yaw_deg << ", \"max\": " << a.max << ", \"matched\": " << a.matched
-      << "}";
+    o << (first ? "" : ",") << "\n  \"" << k << "\": {\"ate\": " << a.ate
+      << ", \"ate_x\": " << a.ate_x << ", \"ate_y\": " << a.ate_y << ", \"ate_z\": " << a.ate_z
+      << ", \"ate_xy\": " << a.ate_xy << ", \"yaw_deg\": " << a.yaw_deg << ", \"max\": " << a.max
+      << ", \"matched\": " << a.matched << "}";
     first = false;
   }
   o << "\n}\n";
@@ -57,15 +57,16 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
     for (const auto& k : keys)
     {
       if (k.rfind("region_", 0) != 0)
-        throw std::runtime_error("file " + m_p.config + ", section [Evaluation]: unknown key '" + k +
-                                 "' (expected region_<name> = xmin,xmax,ymin,ymax)");
+        throw std::runtime_error("file " + m_p.config + ", section [Evaluation]: unknown key '" +
+                                 k + "' (expected region_<name> = xmin,xmax,ymin,ymax)");
       try
       {
         regions[k.substr(7)] = hmcl::eval::parse_box(ini->read_string("Evaluation", k, ""));
       }
       catch (const std::exception& e)
       {
-        throw std::runtime_error("file " + m_p.config + ", section [Evaluation], key '" + k + "': " + e.what());
+        throw std::runtime_error("file " + m_p.config + ", section [Evaluation], key '" + k +
+                                 "': " + e.what());
       }
     }
   }
@@ -93,9 +94,10 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   {
     auto gt0 = find_pose(*steps.front().sf, "ground_truth");
     if (!gt0)
-      throw std::runtime_error("file " + m_p.config +
-                               ", section [Initialization]: from_ground_truth=true but step 0 of '" +
-                               m_p.rawlog + "' has no ground_truth pose; give x, y, z, yaw_deg instead");
+      throw std::runtime_error(
+          "file " + m_p.config +
+          ", section [Initialization]: from_ground_truth=true but step 0 of '" + m_p.rawlog +
+          "' has no ground_truth pose; give x, y, z, yaw_deg instead");
     x0 = gt0->pose.mean;
   }
 
@@ -103,7 +105,8 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   loc.initialize(x0);
 
   std::ofstream stats(m_p.out_dir + "/stats.csv");
-  stats << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,contacts\n";
+  stats << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,"
+           "contacts\n";
   hmcl::common::ProgressLine prog("localize", steps.size(), m_p.quiet ? std::clog : std::cerr,
                                   m_p.quiet ? 1e9 : 1.0);
   mrpt::poses::CPose3D odo = x0;
@@ -142,7 +145,8 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
     if (!m_p.quiet)
     {
       std::ostringstream ex;
-      ex << std::fixed << std::setprecision(3) << "ESS " << r.ess << ", std_xy " << r.std_xy << " m";
+      ex << std::fixed << std::setprecision(3) << "ESS " << r.ess << ", std_xy " << r.std_xy
+         << " m";
       prog.update(k + 1, ex.str());
     }
   }
@@ -155,7 +159,8 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   hmcl::eval::save_tum(m_p.out_dir + "/estimate.tum", res.estimate);
   hmcl::eval::save_tum(m_p.out_dir + "/best_trajectory.tum", res.best);
   hmcl::eval::save_tum(m_p.out_dir + "/odometry.tum", res.odometry);
-  if (res.has_ground_truth) hmcl::eval::save_tum(m_p.out_dir + "/ground_truth.tum", res.ground_truth);
+  if (res.has_ground_truth)
+    hmcl::eval::save_tum(m_p.out_dir + "/ground_truth.tum", res.ground_truth);
 
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log << "Done: " << steps.size() << " steps, " << resamplings << " resamplings, " << zonly
@@ -180,46 +185,51 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
     std::ofstream j(m_p.out_dir + "/ate.json");
     writeAteJson(j, res.ate);
   }
-  log << "Outputs in " << m_p.out_dir
-      << ": estimate.tum best_trajectory.tum odometry.tum stats.csv"
+  log << "Outputs in " << m_p.out_dir << ": estimate.tum best_trajectory.tum odometry.tum stats.csv"
       << (res.has_ground_truth ? " ground_truth.tum ate.json" : "") << "\n";
   return res;
 }
 
 int localize_main(int argc, char** argv)
 {
-  return run_program("haptic-localize", [&]() -> int {
-    TCLAP::CmdLine cmd("haptic-localize: haptic Monte Carlo localization of a rawlog", ' ', "0.1");
-    TCLAP::ValueArg<std::string> cfg("c", "config", "ini file (filter, maps, evaluation)", true, "",
-                                     "FILE", cmd);
-    TCLAP::ValueArg<std::string> rawlog("r", "rawlog", "input rawlog", true, "", "FILE", cmd);
-    TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
-    TCLAP::ValueArg<unsigned> seed("s", "seed", "random seed (default 1)", false, 1, "N", cmd);
-    TCLAP::ValueArg<std::string> mapsIni("m", "maps-ini",
-                                         "read the [MAPS] section from this ini instead of --config "
-                                         "(e.g. the map_elevation.ini haptic-simulate writes)",
-                                         false, "", "FILE", cmd);
-    TCLAP::ValueArg<int> particles("n", "particles", "override [PF_options] sampleSize", false, 0,
-                                   "N", cmd);
-    TCLAP::MultiArg<std::string> set("", "set",
-                                     "override an ini value, e.g. --set PF_options.sampleSize=5000 "
-                                     "(repeatable; the file is not modified)",
-                                     false, "Section.key=value", cmd);
-    TCLAP::SwitchArg quiet("q", "quiet", "no progress line", cmd);
-    if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
-    CLocalizeApp::TParams p;
-    p.config = cfg.getValue();
-    p.rawlog = rawlog.getValue();
-    p.out_dir = out.getValue();
-    p.maps_ini = mapsIni.getValue();
-    p.seed = seed.getValue();
-    p.particles = particles.getValue();
-    p.quiet = quiet.getValue();
-    p.overrides = set.getValue();
-    CLocalizeApp app(p);
-    app.run(std::cout);
-    return 0;
-  });
+  return run_program(
+      "haptic-localize",
+      [&]() -> int
+      {
+        TCLAP::CmdLine cmd("haptic-localize: haptic Monte Carlo localization of a rawlog", ' ',
+                           "0.1");
+        TCLAP::ValueArg<std::string> cfg("c", "config", "ini file (filter, maps, evaluation)", true,
+                                         "", "FILE", cmd);
+        TCLAP::ValueArg<std::string> rawlog("r", "rawlog", "input rawlog", true, "", "FILE", cmd);
+        TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
+        TCLAP::ValueArg<unsigned> seed("s", "seed", "random seed (default 1)", false, 1, "N", cmd);
+        TCLAP::ValueArg<std::string> mapsIni(
+            "m", "maps-ini",
+            "read the [MAPS] section from this ini instead of --config "
+            "(e.g. the map_elevation.ini haptic-simulate writes)",
+            false, "", "FILE", cmd);
+        TCLAP::ValueArg<int> particles("n", "particles", "override [PF_options] sampleSize", false,
+                                       0, "N", cmd);
+        TCLAP::MultiArg<std::string> set(
+            "", "set",
+            "override an ini value, e.g. --set PF_options.sampleSize=5000 "
+            "(repeatable; the file is not modified)",
+            false, "Section.key=value", cmd);
+        TCLAP::SwitchArg quiet("q", "quiet", "no progress line", cmd);
+        if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
+        CLocalizeApp::TParams p;
+        p.config = cfg.getValue();
+        p.rawlog = rawlog.getValue();
+        p.out_dir = out.getValue();
+        p.maps_ini = mapsIni.getValue();
+        p.seed = seed.getValue();
+        p.particles = particles.getValue();
+        p.quiet = quiet.getValue();
+        p.overrides = set.getValue();
+        CLocalizeApp app(p);
+        app.run(std::cout);
+        return 0;
+      });
 }
 
 }  // namespace hmcl::apps

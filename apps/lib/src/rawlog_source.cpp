@@ -33,8 +33,7 @@ std::string short_what(const std::exception& e)
 
 std::vector<RawlogStep> read_rawlog(const std::string& file)
 {
-  if (!mrpt::system::fileExists(file))
-    throw std::runtime_error("rawlog '" + file + "' not found");
+  if (!mrpt::system::fileExists(file)) throw std::runtime_error("rawlog '" + file + "' not found");
   mrpt::io::CFileGZInputStream in;
   if (!in.open(file)) throw std::runtime_error("cannot open rawlog '" + file + "'");
   auto arch = mrpt::serialization::archiveFrom(in);
@@ -55,12 +54,12 @@ std::vector<RawlogStep> read_rawlog(const std::string& file)
       if (in.getPosition() == posBefore && in.checkEOF()) break;
       const std::string why = short_what(e);
       const bool unregistered = why.find("not registered") != std::string::npos;
-      throw std::runtime_error(
-          "rawlog '" + file + "': cannot read entry " + std::to_string(entry) + " (after " +
-          std::to_string(steps.size()) + " complete steps): " +
-          (unregistered ? "unknown object class (is a plugin library missing?): "
-                        : "truncated or corrupt file: ") +
-          why);
+      throw std::runtime_error("rawlog '" + file + "': cannot read entry " + std::to_string(entry) +
+                               " (after " + std::to_string(steps.size()) + " complete steps): " +
+                               (unregistered
+                                    ? "unknown object class (is a plugin library missing?): "
+                                    : "truncated or corrupt file: ") +
+                               why);
     }
     ++entry;
     if (auto a = std::dynamic_pointer_cast<mrpt::obs::CActionCollection>(obj))
@@ -84,7 +83,8 @@ std::vector<RawlogStep> read_rawlog(const std::string& file)
                                " has unexpected class " + obj->GetRuntimeClass()->className);
   }
   if (pending)
-    throw std::runtime_error("rawlog '" + file + "': truncated: the last action collection has "
+    throw std::runtime_error("rawlog '" + file +
+                             "': truncated: the last action collection has "
                              "no sensory frame");
   if (steps.empty()) throw std::runtime_error("rawlog '" + file + "' holds no steps");
   return steps;

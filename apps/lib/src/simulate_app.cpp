@@ -14,46 +14,53 @@ namespace hmcl::apps
 {
 int simulate_main(int argc, char** argv)
 {
-  return run_program("haptic-simulate", [&]() -> int {
-    TCLAP::CmdLine cmd(
-        "haptic-simulate: simulates a quadruped walking a terrain course (the paper's "
-        "Experiment 1) and writes a rawlog, ground truth, odometry and the prior map",
-        ' ', "0.1");
-    TCLAP::ValueArg<std::string> cfg("c", "config", "simulation ini (e.g. config_ini/exp1_sim.ini)",
-                                     true, "", "FILE", cmd);
-    TCLAP::ValueArg<int> trial("t", "trial", "trial number: section [Trial<N>] of the ini", false, 1,
-                               "N", cmd);
-    TCLAP::ValueArg<unsigned> seed("s", "seed", "random seed (default 1)", false, 1, "S", cmd);
-    TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
-    TCLAP::ValueArg<double> dist("d", "distance", "override the trial's distance [m] (duration "
-                                 "scaled to keep its speed)", false, 0, "M", cmd);
-    if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
+  return run_program(
+      "haptic-simulate",
+      [&]() -> int
+      {
+        TCLAP::CmdLine cmd(
+            "haptic-simulate: simulates a quadruped walking a terrain course (the paper's "
+            "Experiment 1) and writes a rawlog, ground truth, odometry and the prior map",
+            ' ', "0.1");
+        TCLAP::ValueArg<std::string> cfg(
+            "c", "config", "simulation ini (e.g. config_ini/exp1_sim.ini)", true, "", "FILE", cmd);
+        TCLAP::ValueArg<int> trial("t", "trial", "trial number: section [Trial<N>] of the ini",
+                                   false, 1, "N", cmd);
+        TCLAP::ValueArg<unsigned> seed("s", "seed", "random seed (default 1)", false, 1, "S", cmd);
+        TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
+        TCLAP::ValueArg<double> dist("d", "distance",
+                                     "override the trial's distance [m] (duration "
+                                     "scaled to keep its speed)",
+                                     false, 0, "M", cmd);
+        if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
 
-    if (!mrpt::system::fileExists(cfg.getValue()))
-      throw std::runtime_error("config file '" + cfg.getValue() + "' not found");
-    mrpt::config::CConfigFile ini(cfg.getValue());
-    hmcl::sim::TSimulationOptions o;
-    o.loadFromConfigFile(ini, trial.getValue());
-    if (dist.getValue() > 0)
-    {
-      o.trial.duration *= dist.getValue() / o.trial.distance;
-      o.trial.distance = dist.getValue();
-    }
-    std::cout << "haptic-simulate: config " << cfg.getValue() << ", trial " << trial.getValue()
-              << ", seed " << seed.getValue() << "\n";
-    o.dumpToTextStream(std::cout);
-    hmcl::sim::Simulator sim(o, seed.getValue());
-    const auto s = sim.run(out.getValue(), &std::cerr);
-    std::cout << std::fixed << std::setprecision(2) << "Simulated " << s.steps << " steps, "
-              << s.distance << " m in " << s.duration << " s; odometry ATE " << std::setprecision(3)
-              << s.odometry_ate << " m, final odometry error " << s.odometry_final_error << " m\n"
-              << "Wrote " << out.getValue()
-              << "/{run.rawlog, ground_truth.tum, odometry.tum, map_elevation.png, map_elevation.ini}\n";
-    std::ofstream j(out.getValue() + "/sim_summary.json");
-    j << "{\"trial\": " << trial.getValue() << ", \"seed\": " << seed.getValue()
-      << ", \"steps\": " << s.steps << ", \"distance\": " << s.distance
-      << ", \"duration\": " << s.duration << ", \"odometry_ate\": " << s.odometry_ate << "}\n";
-    return 0;
-  });
+        if (!mrpt::system::fileExists(cfg.getValue()))
+          throw std::runtime_error("config file '" + cfg.getValue() + "' not found");
+        mrpt::config::CConfigFile ini(cfg.getValue());
+        hmcl::sim::TSimulationOptions o;
+        o.loadFromConfigFile(ini, trial.getValue());
+        if (dist.getValue() > 0)
+        {
+          o.trial.duration *= dist.getValue() / o.trial.distance;
+          o.trial.distance = dist.getValue();
+        }
+        std::cout << "haptic-simulate: config " << cfg.getValue() << ", trial " << trial.getValue()
+                  << ", seed " << seed.getValue() << "\n";
+        o.dumpToTextStream(std::cout);
+        hmcl::sim::Simulator sim(o, seed.getValue());
+        const auto s = sim.run(out.getValue(), &std::cerr);
+        std::cout << std::fixed << std::setprecision(2) << "Simulated " << s.steps << " steps, "
+                  << s.distance << " m in " << s.duration << " s; odometry ATE "
+                  << std::setprecision(3) << s.odometry_ate << " m, final odometry error "
+                  << s.odometry_final_error << " m\n"
+                  << "Wrote " << out.getValue()
+                  << "/{run.rawlog, ground_truth.tum, odometry.tum, map_elevation.png, "
+                     "map_elevation.ini}\n";
+        std::ofstream j(out.getValue() + "/sim_summary.json");
+        j << "{\"trial\": " << trial.getValue() << ", \"seed\": " << seed.getValue()
+          << ", \"steps\": " << s.steps << ", \"distance\": " << s.distance
+          << ", \"duration\": " << s.duration << ", \"odometry_ate\": " << s.odometry_ate << "}\n";
+        return 0;
+      });
 }
 }  // namespace hmcl::apps

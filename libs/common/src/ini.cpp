@@ -69,7 +69,8 @@ std::size_t editDistance(const std::string& a, const std::string& b)
     cur[0] = i;
     for (std::size_t j = 1; j <= b.size(); ++j)
     {
-      const std::size_t sub = prev[j - 1] + (std::tolower(a[i - 1]) == std::tolower(b[j - 1]) ? 0 : 1);
+      const std::size_t sub =
+          prev[j - 1] + (std::tolower(a[i - 1]) == std::tolower(b[j - 1]) ? 0 : 1);
       cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
     }
     std::swap(prev, cur);

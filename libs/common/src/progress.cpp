@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/common/progress.h>
-
 #include <unistd.h>
 
 #include <cstdio>
@@ -16,7 +15,8 @@ ProgressLine::ProgressLine(std::string label, std::size_t total, std::ostream& o
       m_total(total),
       m_out(out),
       m_minPeriod(minPeriodSec),
-      m_tty(&out == &std::cerr ? ::isatty(STDERR_FILENO) : (&out == &std::cout && ::isatty(STDOUT_FILENO))),
+      m_tty(&out == &std::cerr ? ::isatty(STDERR_FILENO)
+                               : (&out == &std::cout && ::isatty(STDOUT_FILENO))),
       m_start(Clock::now()),
       m_last(m_start)
 {

@@ -3,8 +3,8 @@
 #include <mrpt/system/filesystem.h>
 
 #include <cmath>
-#include <filesystem>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
@@ -26,7 +26,7 @@ std::string writeData(const std::string& prefix, std::size_t i, const Trajectory
   return f;
 }
 
-const char* kStyles[] = {"lw 2 lc rgb '#1a9850'", "lw 1.5 dt 2 lc rgb '#d01c8b'",
+const char* kStyles[] = {"lw 2 lc rgb '#1a9850'",   "lw 1.5 dt 2 lc rgb '#d01c8b'",
                          "lw 1.5 lc rgb '#2166ac'", "lw 1.5 lc rgb '#d73027'",
                          "lw 1.5 lc rgb '#fdae61'", "lw 1.5 lc rgb '#542788'"};
 
@@ -50,7 +50,8 @@ std::vector<std::string> plot_trajectories(const std::string& prefix,
                                            const std::string& title)
 {
   std::vector<std::string> files;
-  for (std::size_t i = 0; i < trajs.size(); ++i) files.push_back(writeData(prefix, i, trajs[i].traj));
+  for (std::size_t i = 0; i < trajs.size(); ++i)
+    files.push_back(writeData(prefix, i, trajs[i].traj));
   const std::string axes = prefix + "_xyz_yaw.png", top = prefix + "_top.png";
   const std::string script = prefix + "_plot.gp";
   std::ofstream g(script);
@@ -60,7 +61,8 @@ std::vector<std::string> plot_trajectories(const std::string& prefix,
   const char* labels[] = {"x [m]", "y [m]", "z [m]", "yaw [deg]"};
   for (int a = 0; a < 4; ++a)
   {
-    g << "set ylabel '" << labels[a] << "'\n" << (a == 3 ? "set xlabel 'time [s]'\n" : "unset xlabel\n");
+    g << "set ylabel '" << labels[a] << "'\n"
+      << (a == 3 ? "set xlabel 'time [s]'\n" : "unset xlabel\n");
     g << "plot ";
     for (std::size_t i = 0; i < trajs.size(); ++i)
       g << (i ? ", " : "") << "'" << files[i] << "' u 1:" << cols[a] << " w l " << kStyles[i % 6]

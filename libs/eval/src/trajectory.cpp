@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/eval/trajectory.h>
-#include <mrpt/math/wrap2pi.h>
 #include <mrpt/math/CQuaternion.h>
+#include <mrpt/math/wrap2pi.h>
 
 #include <algorithm>
 #include <cmath>
@@ -21,9 +21,9 @@ void save_tum(const std::string& file, const Trajectory& traj)
   {
     mrpt::math::CQuaternionDouble q;
     p.pose.getAsQuaternion(q);
-    f << std::setprecision(6) << p.t << " " << p.pose.x() << " " << p.pose.y() << " "
-      << p.pose.z() << " " << std::setprecision(9) << q.x() << " " << q.y() << " " << q.z()
-      << " " << q.r() << "\n";
+    f << std::setprecision(6) << p.t << " " << p.pose.x() << " " << p.pose.y() << " " << p.pose.z()
+      << " " << std::setprecision(9) << q.x() << " " << q.y() << " " << q.z() << " " << q.r()
+      << "\n";
   }
   if (!f) throw std::runtime_error("error writing trajectory file '" + file + "'");
 }

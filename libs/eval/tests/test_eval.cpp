@@ -23,7 +23,8 @@ TEST(Eval, AteIsMeanTranslationErrorWithoutAlignment)
   EXPECT_NEAR(a.ate_x, 0.0, 1e-12);
   EXPECT_NEAR(a.yaw_deg, 0.1 * 180 / M_PI, 1e-9);
   EXPECT_NEAR(a.max, 3.0, 1e-12);
-  const auto b = compute_ate(gt, est, 0.05, [](const mrpt::poses::CPose3D& p) { return p.x() >= 2; });
+  const auto b =
+      compute_ate(gt, est, 0.05, [](const mrpt::poses::CPose3D& p) { return p.x() >= 2; });
   EXPECT_EQ(b.matched, 2u);
   EXPECT_NEAR(b.ate, 2.5, 1e-12);
 }

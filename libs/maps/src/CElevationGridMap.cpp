@@ -8,12 +8,11 @@
 #include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
 
@@ -21,7 +20,8 @@ namespace hmcl::maps
 {
 IMPLEMENTS_SERIALIZABLE(CElevationGridMap, mrpt::maps::CMetricMap, hmcl::maps)
 
-MAP_DEFINITION_REGISTER("hmcl::maps::CElevationGridMap,elevationGridMap", hmcl::maps::CElevationGridMap)
+MAP_DEFINITION_REGISTER("hmcl::maps::CElevationGridMap,elevationGridMap",
+                        hmcl::maps::CElevationGridMap)
 
 namespace
 {
@@ -42,9 +42,12 @@ const char* toString(ContactSelection s)
 {
   switch (s)
   {
-    case ContactSelection::Standing: return "standing";
-    case ContactSelection::Probe: return "probe";
-    default: return "all";
+    case ContactSelection::Standing:
+      return "standing";
+    case ContactSelection::Probe:
+      return "probe";
+    default:
+      return "all";
   }
 }
 
@@ -55,11 +58,11 @@ void TElevationLikelihoodOptions::loadFromConfigFile(const mrpt::config::CConfig
                                {"sigma_z", "rho", "outside_likelihood", "contacts", "foot_radius"});
   sigma_z = hmcl::common::readDoubleInRange(c, s, "sigma_z", sigma_z, 1e-6, 10.0);
   rho = hmcl::common::readDoubleInRange(c, s, "rho", rho, 0.0, 1e9);
-  outside_likelihood =
-      hmcl::common::readDoubleInRange(c, s, "outside_likelihood", rho, 0.0, 1e9);
+  outside_likelihood = hmcl::common::readDoubleInRange(c, s, "outside_likelihood", rho, 0.0, 1e9);
   foot_radius = hmcl::common::readDoubleInRange(c, s, "foot_radius", foot_radius, 0.0, 1.0);
-  contacts = parseContactSelection(c.read_string(s, "contacts", toString(contacts)),
-                                   "file " + hmcl::common::configFileName(c) + ", section [" + s + "]");
+  contacts =
+      parseContactSelection(c.read_string(s, "contacts", toString(contacts)),
+                            "file " + hmcl::common::configFileName(c) + ", section [" + s + "]");
 }
 
 void TElevationLikelihoodOptions::dumpToTextStream(std::ostream& o) const
@@ -89,7 +92,8 @@ void CElevationGridMap::TMapDefinition::loadFromConfigFile_map_specific(
       {"file", "resolution", "x_min", "y_min", "height_scale", "height_offset",
        "enableSaveAs3DObject", "enableObservationLikelihood", "enableObservationInsertion"});
   hmcl::common::requireKey(src, sc, "file");
-  file = hmcl::common::resolvePath(hmcl::common::configBaseDir(src), src.read_string(sc, "file", ""));
+  file =
+      hmcl::common::resolvePath(hmcl::common::configBaseDir(src), src.read_string(sc, "file", ""));
   resolution = hmcl::common::readDoubleInRange(src, sc, "resolution", resolution, 1e-4, 100.0);
   x_min = hmcl::common::readDoubleInRange(src, sc, "x_min", x_min, -1e7, 1e7);
   y_min = hmcl::common::readDoubleInRange(src, sc, "y_min", y_min, -1e7, 1e7);
@@ -122,8 +126,8 @@ mrpt::maps::CMetricMap* CElevationGridMap::internal_CreateFromMapDefinition(
 }
 
 // ---------------------------------------------------------------------------------------
-CElevationGridMap::CElevationGridMap(double xMin, double yMin, double resolution,
-                                     std::size_t nx, std::size_t ny, float z0)
+CElevationGridMap::CElevationGridMap(double xMin, double yMin, double resolution, std::size_t nx,
+                                     std::size_t ny, float z0)
 {
   resize(xMin, yMin, resolution, nx, ny, z0);
 }
@@ -234,7 +238,8 @@ void CElevationGridMap::saveWithIni(const std::string& dir, const std::string& n
     << "[MAPS_elevationGridMap_00_likelihoodOpts]\n"
     << "sigma_z = " << likelihoodOptions.sigma_z << "   // [m]\n"
     << "rho     = " << likelihoodOptions.rho << "   // [1/m] per-foot likelihood floor\n"
-    << "foot_radius = " << likelihoodOptions.foot_radius << "   // [m] map averaged over the sole\n";
+    << "foot_radius = " << likelihoodOptions.foot_radius
+    << "   // [m] map averaged over the sole\n";
 }
 
 // ---------------------------------------------------------------------------------------
@@ -298,7 +303,10 @@ double CElevationGridMap::internal_computeObservationLikelihood(
                                    takenFrom);
 }
 
-void CElevationGridMap::internal_clear() { m_z.assign(m_z.size(), 0.0f); }
+void CElevationGridMap::internal_clear()
+{
+  m_z.assign(m_z.size(), 0.0f);
+}
 
 bool CElevationGridMap::internal_insertObservation(const mrpt::obs::CObservation&,
                                                    const std::optional<const mrpt::poses::CPose3D>&)
@@ -340,7 +348,10 @@ void CElevationGridMap::getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj
 }
 
 // ---------------------------------------------------------------------------------------
-uint8_t CElevationGridMap::serializeGetVersion() const { return 0; }
+uint8_t CElevationGridMap::serializeGetVersion() const
+{
+  return 0;
+}
 
 void CElevationGridMap::serializeTo(mrpt::serialization::CArchive& out) const
 {

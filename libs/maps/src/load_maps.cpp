@@ -15,12 +15,14 @@ mrpt::maps::CMultiMetricMap::Ptr load_maps(const mrpt::config::CConfigFileBase& 
                                            const std::string& section, std::ostream* log)
 {
   registerAllClasses();
-  const std::string where = "file " + hmcl::common::configFileName(cfg) + ", section [" + section + "]";
+  const std::string where =
+      "file " + hmcl::common::configFileName(cfg) + ", section [" + section + "]";
   if (!cfg.sectionExists(section)) throw std::runtime_error(where + ": section not found");
 
   // MRPT silently ignores a misspelt "<map>_count" key: check each against the registry.
   std::set<std::string> allowed;
-  for (const auto& kv : mrpt::maps::internal::TMetricMapTypesRegistry::Instance().getAllRegistered())
+  for (const auto& kv :
+       mrpt::maps::internal::TMetricMapTypesRegistry::Instance().getAllRegistered())
   {
     std::string name = kv.first;
     const auto pos = name.rfind("::");

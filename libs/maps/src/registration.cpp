@@ -13,4 +13,7 @@ void registerAllClasses()
 }
 }  // namespace hmcl::maps
 
-MRPT_INITIALIZER(hmcl_maps_register) { hmcl::maps::registerAllClasses(); }
+MRPT_INITIALIZER(hmcl_maps_register)
+{
+  hmcl::maps::registerAllClasses();
+}

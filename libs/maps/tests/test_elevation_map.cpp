@@ -23,7 +23,8 @@ CElevationGridMap planeMap()
 {
   CElevationGridMap m(0.0, 0.0, 0.01, 101, 101);
   for (std::size_t iy = 0; iy < 101; ++iy)
-    for (std::size_t ix = 0; ix < 101; ++ix) m.cell(ix, iy) = float(0.1 * 0.01 * ix + 0.2 * 0.01 * iy);
+    for (std::size_t ix = 0; ix < 101; ++ix)
+      m.cell(ix, iy) = float(0.1 * 0.01 * ix + 0.2 * 0.01 * iy);
   return m;
 }
 
@@ -63,7 +64,7 @@ TEST(CElevationGridMap, BilinearMidCell)
 
 TEST(CElevationGridMap, FootLikelihoodAgainstHandComputedValues)
 {
-  hmcl::maps::TElevationLikelihoodOptions o;  // sigma 1 cm, rho = N(3 sigma)
+  hmcl::maps::TElevationLikelihoodOptions o;             // sigma 1 cm, rho = N(3 sigma)
   EXPECT_NEAR(o.footLikelihood(0.0), 39.894228, 1e-5);   // 1/(0.01 sqrt(2 pi))
   EXPECT_NEAR(o.footLikelihood(0.01), 24.197072, 1e-5);  // peak * exp(-1/2)
   EXPECT_NEAR(o.footLikelihood(-0.02), 5.399097, 1e-5);  // peak * exp(-2)
@@ -141,7 +142,8 @@ TEST(CElevationGridMap, MissingMapFileIsNamed)
   }
   catch (const std::exception& e)
   {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/heights.png"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/heights.png"), std::string::npos)
+        << e.what();
   }
 }
 

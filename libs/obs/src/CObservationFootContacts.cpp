@@ -40,8 +40,8 @@ void CObservationFootContacts::validate() const
   for (std::size_t i = 0; i < kNumFeet; ++i)
   {
     if (!finite3(feet[i].position))
-      throw std::runtime_error(std::string("CObservationFootContacts: non-finite position of foot ") +
-                               footName(i));
+      throw std::runtime_error(
+          std::string("CObservationFootContacts: non-finite position of foot ") + footName(i));
     if (!finite3(feet[i].force))
       throw std::runtime_error(std::string("CObservationFootContacts: non-finite force of foot ") +
                                footName(i));
@@ -58,7 +58,10 @@ void CObservationFootContacts::validate() const
                                  std::to_string(k));
 }
 
-uint8_t CObservationFootContacts::serializeGetVersion() const { return 0; }
+uint8_t CObservationFootContacts::serializeGetVersion() const
+{
+  return 0;
+}
 
 void CObservationFootContacts::serializeTo(mrpt::serialization::CArchive& out) const
 {

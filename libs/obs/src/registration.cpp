@@ -12,4 +12,7 @@ void registerAllClasses()
 }
 }  // namespace hmcl::obs
 
-MRPT_INITIALIZER(hmcl_obs_register) { hmcl::obs::registerAllClasses(); }
+MRPT_INITIALIZER(hmcl_obs_register)
+{
+  hmcl::obs::registerAllClasses();
+}

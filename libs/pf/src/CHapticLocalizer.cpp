@@ -37,9 +37,9 @@ mrpt::math::CMatrixDouble66 TInitOptions::covTangent() const
 void TInitOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s)
 {
   using hmcl::common::readDoubleInRange;
-  hmcl::common::checkKnownKeys(c, s, {"from_ground_truth", "x", "y", "z", "yaw_deg", "pitch_deg",
-                                      "roll_deg", "std_xy", "std_z", "std_yaw_deg",
-                                      "std_rollpitch_deg"});
+  hmcl::common::checkKnownKeys(c, s,
+                               {"from_ground_truth", "x", "y", "z", "yaw_deg", "pitch_deg",
+                                "roll_deg", "std_xy", "std_z", "std_yaw_deg", "std_rollpitch_deg"});
   from_ground_truth = c.read_bool(s, "from_ground_truth", from_ground_truth);
   x = readDoubleInRange(c, s, "x", x, -1e7, 1e7);
   y = readDoubleInRange(c, s, "y", y, -1e7, 1e7);
@@ -116,8 +116,8 @@ void TLocalizerOptions::dumpToTextStream(std::ostream& o) const
   o << "[PF_options]\n"
     << "  PF_algorithm     = pfStandardProposal\n"
     << "  resamplingMethod = "
-    << mrpt::typemeta::TEnumType<mrpt::bayes::CParticleFilter::TParticleResamplingAlgorithm>::value2name(
-           pf.resamplingMethod)
+    << mrpt::typemeta::TEnumType<mrpt::bayes::CParticleFilter::TParticleResamplingAlgorithm>::
+           value2name(pf.resamplingMethod)
     << "\n  sampleSize       = " << pf.sampleSize << "\n  BETA             = " << pf.BETA
     << " (resample when ESS/N < BETA)\n  powFactor        = " << pf.powFactor << "\n";
   o << "[MotionModel]\n";
@@ -159,9 +159,9 @@ TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
   r.ess = stats.ESS_beforeResample;
   r.weights_variance = stats.weightsVariance_beforeResample;
   // MRPT resets every log-weight to exactly 0 when it resamples.
-  r.resampled = r.ess < m_opts.pf.BETA &&
-                std::all_of(m_pdf.m_particles.begin(), m_pdf.m_particles.end(),
-                            [](const auto& p) { return p.log_w == 0.0; });
+  r.resampled =
+      r.ess < m_opts.pf.BETA && std::all_of(m_pdf.m_particles.begin(), m_pdf.m_particles.end(),
+                                            [](const auto& p) { return p.log_w == 0.0; });
 
   // Weighted statistics (weights are normalized in log space: max log_w = 0).
   mrpt::poses::SE_average<3> avg;

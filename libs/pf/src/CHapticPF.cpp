@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/common/ini.h>
-#include <hmcl/pf/CHapticPF.h>
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/pf/CHapticPF.h>
 #include <mrpt/maps/CMultiMetricMap.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/poses/Lie/SE.h>
@@ -9,7 +9,6 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <stdexcept>
 
@@ -29,9 +28,9 @@ void TMotionModelOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase
                                              const std::string& s)
 {
   using hmcl::common::readDoubleInRange;
-  hmcl::common::checkKnownKeys(c, s, {"cov_scale", "extra_std_xy", "extra_std_z",
-                                      "extra_std_yaw_deg", "extra_std_rollpitch_deg",
-                                      "vertical"});
+  hmcl::common::checkKnownKeys(c, s,
+                               {"cov_scale", "extra_std_xy", "extra_std_z", "extra_std_yaw_deg",
+                                "extra_std_rollpitch_deg", "vertical"});
   cov_scale = readDoubleInRange(c, s, "cov_scale", cov_scale, 0.0, 1e6);
   extra_std_xy = readDoubleInRange(c, s, "extra_std_xy", extra_std_xy, 0.0, 10.0);
   extra_std_z = readDoubleInRange(c, s, "extra_std_z", extra_std_z, 0.0, 10.0);
@@ -40,11 +39,14 @@ void TMotionModelOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase
       readDoubleInRange(c, s, "extra_std_rollpitch_deg", extra_std_rollpitch_deg, 0.0, 180.0);
   {
     const std::string v = c.read_string(s, "vertical", "marginalized");
-    if (v == "sampled") vertical = VerticalModel::Sampled;
-    else if (v == "marginalized") vertical = VerticalModel::Marginalized;
+    if (v == "sampled")
+      vertical = VerticalModel::Sampled;
+    else if (v == "marginalized")
+      vertical = VerticalModel::Marginalized;
     else
       throw std::runtime_error("file " + hmcl::common::configFileName(c) + ", section [" + s +
-                               "]: key 'vertical' must be sampled or marginalized, not '" + v + "'");
+                               "]: key 'vertical' must be sampled or marginalized, not '" + v +
+                               "'");
   }
 }
 
@@ -116,7 +118,8 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
   if (motion.vertical == TMotionModelOptions::VerticalModel::Marginalized)
   {
     // z, rx, ry are carried as a Gaussian per particle instead of being sampled.
-    V0.diagonal() << std::max(C0(2, 2), 1e-12), std::max(C0(3, 3), 1e-14), std::max(C0(4, 4), 1e-14);
+    V0.diagonal() << std::max(C0(2, 2), 1e-12), std::max(C0(3, 3), 1e-14),
+        std::max(C0(4, 4), 1e-14);
     for (int i : {2, 3, 4})
     {
       C0.row(i).setZero();
@@ -148,7 +151,8 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
 
 void CHapticPF::performSubstitution(const std::vector<size_t>& indx)
 {
-  mrpt::bayes::CParticleFilterDataImpl<CHapticPF, THapticParticleData::CParticleList>::performSubstitution(indx);
+  mrpt::bayes::CParticleFilterDataImpl<
+      CHapticPF, THapticParticleData::CParticleList>::performSubstitution(indx);
   for (auto& p : m_particles) p.log_w = 0;
 }
 
@@ -293,7 +297,8 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
       const VecN Sr = llt.solve(rn);
       const double logDetS = 2.0 * MatN(llt.matrixL()).diagonal().array().log().sum();
       logw += -0.5 * (rn.dot(Sr) + logDetS + double(n) * std::log(2 * M_PI));
-      const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 4> K = llt.solve(PHt.transpose()).transpose();
+      const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 4> K =
+          llt.solve(PHt.transpose()).transpose();
       const Eigen::Vector3d dlt = -K * rn;
       p.d.vcov = ((Eigen::Matrix3d::Identity() - K * H) * p.d.vcov).eval();
       p.d.vcov = (0.5 * (p.d.vcov + p.d.vcov.transpose())).eval();
@@ -321,8 +326,8 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     }
   }
   for (auto& p : m_particles)
-    p.d.history = std::make_shared<const TLineageNode>(p.d.pose.asTPose(), m_step,
-                                                       std::move(p.d.history));
+    p.d.history =
+        std::make_shared<const TLineageNode>(p.d.pose.asTPose(), m_step, std::move(p.d.history));
 }
 
 }  // namespace hmcl::pf

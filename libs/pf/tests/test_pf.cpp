@@ -165,12 +165,15 @@ TEST(HapticLocalizer, SameSeedSameTrajectory)
     for (std::size_t iy = 0; iy < 501; ++iy) map->cell(ix, iy) = 0.1f;  // a step to weigh
   mrpt::obs::CSensoryFrame sf;
   sf.insert(standingFeet());
-  auto run = [&](uint32_t seed) {
+  auto run = [&](uint32_t seed)
+  {
     CHapticLocalizer loc(defaultOptions(300), map, seed);
     loc.initialize(mrpt::poses::CPose3D(0, 0, 0.45, 0, 0, 0));
     std::vector<mrpt::poses::CPose3D> out;
     for (int k = 0; k < 15; ++k)
-      out.push_back(loc.step(motion(mrpt::poses::CPose3D(0.05, 0, 0, 0, 0, 0), 0.005, 0.003, 0.2), sf).estimate);
+      out.push_back(
+          loc.step(motion(mrpt::poses::CPose3D(0.05, 0, 0, 0, 0, 0), 0.005, 0.003, 0.2), sf)
+              .estimate);
     return out;
   };
   const auto a = run(4), b = run(4), c = run(5);
@@ -188,12 +191,14 @@ TEST(HapticLocalizer, BestTrajectoryHasOnePosePerStepAndSurvivesResampling)
   opts.pf.BETA = 1.0;  // resample every step
   CHapticLocalizer loc(opts, map, 2);
   loc.initialize(mrpt::poses::CPose3D(0, 0, 0.45, 0, 0, 0));
-  for (int k = 0; k < 40; ++k) loc.step(motion(mrpt::poses::CPose3D(0.05, 0, 0, 0, 0, 0), 0.002, 0.002, 0.05), sf);
+  for (int k = 0; k < 40; ++k)
+    loc.step(motion(mrpt::poses::CPose3D(0.05, 0, 0, 0, 0, 0), 0.002, 0.002, 0.05), sf);
   const auto traj = loc.bestTrajectory();
   ASSERT_EQ(traj.size(), 41u);
   // the ancestry is a walk of 0.05 m steps from the start
   EXPECT_NEAR(traj.back().x() - traj.front().x(), 40 * 0.05, 0.2);
-  for (std::size_t k = 1; k < traj.size(); ++k) EXPECT_NEAR(traj[k].x() - traj[k - 1].x(), 0.05, 0.03);
+  for (std::size_t k = 1; k < traj.size(); ++k)
+    EXPECT_NEAR(traj[k].x() - traj[k - 1].x(), 0.05, 0.03);
 }
 
 TEST(HapticLocalizer, ZOnlyUpdateWhenSpreadIsLarge)

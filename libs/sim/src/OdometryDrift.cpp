@@ -15,10 +15,10 @@ void TOdometryDriftOptions::loadFromConfigFile(const mrpt::config::CConfigFileBa
                                                const std::string& s)
 {
   using hmcl::common::readDoubleInRange;
-  hmcl::common::checkKnownKeys(
-      c, s, {"gyro_bias_deg_s", "gyro_bias_rw_deg_s", "yaw_rw_deg", "xy_scale_error", "xy_rw",
-             "z_drift_per_m", "z_drift_per_s", "z_rw", "rollpitch_std_deg", "rollpitch_tau_s",
-             "slip_error_gain"});
+  hmcl::common::checkKnownKeys(c, s,
+                               {"gyro_bias_deg_s", "gyro_bias_rw_deg_s", "yaw_rw_deg",
+                                "xy_scale_error", "xy_rw", "z_drift_per_m", "z_drift_per_s", "z_rw",
+                                "rollpitch_std_deg", "rollpitch_tau_s", "slip_error_gain"});
   gyro_bias_deg_s = readDoubleInRange(c, s, "gyro_bias_deg_s", gyro_bias_deg_s, -10, 10);
   gyro_bias_rw_deg_s = readDoubleInRange(c, s, "gyro_bias_rw_deg_s", gyro_bias_rw_deg_s, 0, 10);
   yaw_rw_deg = readDoubleInRange(c, s, "yaw_rw_deg", yaw_rw_deg, 0, 10);
@@ -59,8 +59,8 @@ void TReportedCovOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase
                                              const std::string& s)
 {
   using hmcl::common::readDoubleInRange;
-  hmcl::common::checkKnownKeys(c, s, {"std_xy", "std_xy_per_m", "std_z", "std_z_per_m",
-                                      "std_yaw_deg", "std_rollpitch_deg"});
+  hmcl::common::checkKnownKeys(
+      c, s, {"std_xy", "std_xy_per_m", "std_z", "std_z_per_m", "std_yaw_deg", "std_rollpitch_deg"});
   std_xy = readDoubleInRange(c, s, "std_xy", std_xy, 1e-6, 10);
   std_xy_per_m = readDoubleInRange(c, s, "std_xy_per_m", std_xy_per_m, 0, 10);
   std_z = readDoubleInRange(c, s, "std_z", std_z, 1e-6, 10);
@@ -71,8 +71,8 @@ void TReportedCovOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase
 
 void TReportedCovOptions::dumpToTextStream(std::ostream& o) const
 {
-  o << "  std_xy = " << std_xy << " m + " << std_xy_per_m << " x step, std_z = " << std_z
-    << " m + " << std_z_per_m << " x step\n  std_yaw = " << std_yaw_deg
+  o << "  std_xy = " << std_xy << " m + " << std_xy_per_m << " x step, std_z = " << std_z << " m + "
+    << std_z_per_m << " x step\n  std_yaw = " << std_yaw_deg
     << " deg, std_rollpitch = " << std_rollpitch_deg << " deg (per step)\n";
 }
 
@@ -95,13 +95,16 @@ const mrpt::poses::CPose3D& OdometryDrift::step(const mrpt::poses::CPose3D& true
   const double d = std::hypot(dx, dy);
   // Yaw: integrate the gyro bias and rate noise.
   m_bias += m_o.gyro_bias_rw_deg_s * kD2R * std::sqrt(dt) * m_rng.drawGaussian1D_normalized();
-  m_yawErr += m_bias * dt + m_o.yaw_rw_deg * kD2R * std::sqrt(dt) * m_rng.drawGaussian1D_normalized();
+  m_yawErr +=
+      m_bias * dt + m_o.yaw_rw_deg * kD2R * std::sqrt(dt) * m_rng.drawGaussian1D_normalized();
   // xy: the displacement seen through the yaw error, scaled, plus a random walk.
   const double c = std::cos(m_yawErr), s = std::sin(m_yawErr), k = 1.0 + m_o.xy_scale_error;
   const double ex = dx + m_o.slip_error_gain * slipX, ey = dy + m_o.slip_error_gain * slipY;
   const double sq = std::sqrt(d);
-  const double ox = m_odo.x() + k * (c * ex - s * ey) + m_o.xy_rw * sq * m_rng.drawGaussian1D_normalized();
-  const double oy = m_odo.y() + k * (s * ex + c * ey) + m_o.xy_rw * sq * m_rng.drawGaussian1D_normalized();
+  const double ox =
+      m_odo.x() + k * (c * ex - s * ey) + m_o.xy_rw * sq * m_rng.drawGaussian1D_normalized();
+  const double oy =
+      m_odo.y() + k * (s * ex + c * ey) + m_o.xy_rw * sq * m_rng.drawGaussian1D_normalized();
   const double oz = m_odo.z() + dz + m_o.z_drift_per_m * d + m_o.z_drift_per_s * dt +
                     m_o.z_rw * sq * m_rng.drawGaussian1D_normalized();
   // Roll/pitch: first-order Gauss-Markov error around the truth.

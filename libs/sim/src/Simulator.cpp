@@ -4,8 +4,9 @@
 #include <hmcl/eval/trajectory.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/sim/Simulator.h>
-#include <mrpt/math/wrap2pi.h>
+#include <mrpt/config/CConfigFileMemory.h>
 #include <mrpt/io/CFileGZOutputStream.h>
+#include <mrpt/math/wrap2pi.h>
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/obs/CObservationRobotPose.h>
@@ -15,13 +16,11 @@
 #include <mrpt/system/filesystem.h>
 
 #include <Eigen/Dense>
-
 #include <array>
-#include <mrpt/config/CConfigFileMemory.h>
-#include <set>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -98,9 +97,10 @@ void TRobotOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, c
 {
   using hmcl::common::readDoubleInRange;
   hmcl::common::checkKnownKeys(
-      c, s, {"foot_x", "foot_y", "base_height", "step_length", "turn_per_step_deg",
-             "foothold_search", "kin_noise", "kin_jitter", "contact_outlier_prob", "contact_outlier_std",
-             "slip_prob", "slip_min", "slip_max", "force_std", "mass"});
+      c, s,
+      {"foot_x", "foot_y", "base_height", "step_length", "turn_per_step_deg", "foothold_search",
+       "kin_noise", "kin_jitter", "contact_outlier_prob", "contact_outlier_std", "slip_prob",
+       "slip_min", "slip_max", "force_std", "mass"});
   foot_x = readDoubleInRange(c, s, "foot_x", foot_x, 0.05, 2);
   foot_y = readDoubleInRange(c, s, "foot_y", foot_y, 0.05, 2);
   base_height = readDoubleInRange(c, s, "base_height", base_height, 0.1, 3);
@@ -109,7 +109,8 @@ void TRobotOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, c
   foothold_search = readDoubleInRange(c, s, "foothold_search", foothold_search, 0, 0.5);
   kin_noise = readDoubleInRange(c, s, "kin_noise", kin_noise, 0, 0.5);
   kin_jitter = readDoubleInRange(c, s, "kin_jitter", kin_jitter, 0, 0.5);
-  contact_outlier_prob = readDoubleInRange(c, s, "contact_outlier_prob", contact_outlier_prob, 0, 1);
+  contact_outlier_prob =
+      readDoubleInRange(c, s, "contact_outlier_prob", contact_outlier_prob, 0, 1);
   contact_outlier_std = readDoubleInRange(c, s, "contact_outlier_std", contact_outlier_std, 0, 1);
   slip_prob = readDoubleInRange(c, s, "slip_prob", slip_prob, 0, 1);
   slip_min = readDoubleInRange(c, s, "slip_min", slip_min, 0, 1);
@@ -122,9 +123,9 @@ void TRobotOptions::dumpToTextStream(std::ostream& o) const
 {
   o << "  feet at (+-" << foot_x << ", +-" << foot_y << ") m, base_height " << base_height
     << " m, step " << step_length << " m, turn " << turn_per_step_deg << " deg/step\n"
-    << "  kin_noise " << kin_noise << " m per stance + " << kin_jitter << " m per step, outliers " << contact_outlier_prob << " x "
-    << contact_outlier_std << " m, slips " << slip_prob << " x [" << slip_min << ", " << slip_max
-    << "] m\n";
+    << "  kin_noise " << kin_noise << " m per stance + " << kin_jitter << " m per step, outliers "
+    << contact_outlier_prob << " x " << contact_outlier_std << " m, slips " << slip_prob << " x ["
+    << slip_min << ", " << slip_max << "] m\n";
 }
 
 void TSimulationOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, int trialId)
@@ -161,10 +162,10 @@ void TSimulationOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase&
   // (e.g. the gyro's turn-on bias, which differs from run to run).
   std::vector<std::string> keys;
   c.getAllKeys(ts, keys);
-  std::set<std::string> allowed = {"distance", "duration", "gyro_bias_deg_s", "gyro_bias_rw_deg_s",
-                                   "yaw_rw_deg", "xy_scale_error", "xy_rw", "z_drift_per_m",
-                                   "z_drift_per_s", "z_rw", "rollpitch_std_deg", "rollpitch_tau_s",
-                                   "slip_error_gain"};
+  std::set<std::string> allowed = {
+      "distance",          "duration",        "gyro_bias_deg_s", "gyro_bias_rw_deg_s", "yaw_rw_deg",
+      "xy_scale_error",    "xy_rw",           "z_drift_per_m",   "z_drift_per_s",      "z_rw",
+      "rollpitch_std_deg", "rollpitch_tau_s", "slip_error_gain"};
   hmcl::common::checkKnownKeys(c, ts, allowed);
   hmcl::common::requireKey(c, ts, "distance");
   hmcl::common::requireKey(c, ts, "duration");
@@ -236,7 +237,8 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
     feet[f].z = course.height(feet[f].x, feet[f].y);
   }
 
-  auto basePose = [&](const PlanarPose& p) {
+  auto basePose = [&](const PlanarPose& p)
+  {
     // Base attitude from a least-squares plane through the four feet.
     Eigen::Matrix<double, 4, 3> A;
     Eigen::Vector4d b;
@@ -281,7 +283,8 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
         {
           const double x = nominal.x + R.foothold_search * i / 2.0;
           const double y = nominal.y + R.foothold_search * j / 2.0;
-          const double cost = course.roughness(x, y, 0.04) + 0.05 * std::hypot(x - nominal.x, y - nominal.y);
+          const double cost =
+              course.roughness(x, y, 0.04) + 0.05 * std::hypot(x - nominal.x, y - nominal.y);
           if (cost < best - 1e-9)
           {
             best = cost;
@@ -290,8 +293,10 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
         }
       // Slip on slopes: the foot slides downhill after touchdown.
       const double e = 0.01;
-      const double gx = (course.height(chosen.x + e, chosen.y) - course.height(chosen.x - e, chosen.y)) / (2 * e);
-      const double gy = (course.height(chosen.x, chosen.y + e) - course.height(chosen.x, chosen.y - e)) / (2 * e);
+      const double gx =
+          (course.height(chosen.x + e, chosen.y) - course.height(chosen.x - e, chosen.y)) / (2 * e);
+      const double gy =
+          (course.height(chosen.x, chosen.y + e) - course.height(chosen.x, chosen.y - e)) / (2 * e);
       const double slope = std::hypot(gx, gy);
       if (slope > std::tan(5 * kD2R) && rng.drawUniform(0.0, 1.0) < R.slip_prob)
       {
@@ -360,7 +365,8 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
 
     mrpt::obs::CSensoryFrame sf;
     sf.insert(fc);
-    for (const auto& [label, pose] : {std::pair{"ground_truth", truth}, std::pair{"odometry", odom}})
+    for (const auto& [label, pose] :
+         {std::pair{"ground_truth", truth}, std::pair{"odometry", odom}})
     {
       auto rp = mrpt::obs::CObservationRobotPose::Create();
       rp->timestamp = stamp;

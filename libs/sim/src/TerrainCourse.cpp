@@ -17,7 +17,8 @@ bool TerrainCourse::Primitive::inside(double x, double y) const
   bool in = false;  // even-odd rule
   for (std::size_t i = 0, j = px.size() - 1; i < px.size(); j = i++)
   {
-    if (((py[i] > y) != (py[j] > y)) && (x < (px[j] - px[i]) * (y - py[i]) / (py[j] - py[i]) + px[i]))
+    if (((py[i] > y) != (py[j] > y)) &&
+        (x < (px[j] - px[i]) * (y - py[i]) / (py[j] - py[i]) + px[i]))
       in = !in;
   }
   return in;
@@ -86,7 +87,8 @@ TerrainCourse TerrainCourse::parse(const std::string& text, const std::string& o
     std::string kw;
     if (!(s >> kw)) continue;
     const std::string where = origin + ":" + std::to_string(n) + ": ";
-    auto nums = [&](std::size_t count) {
+    auto nums = [&](std::size_t count)
+    {
       std::vector<double> v;
       double x;
       while (s >> x) v.push_back(x);
@@ -96,7 +98,8 @@ TerrainCourse TerrainCourse::parse(const std::string& text, const std::string& o
                                  " numbers, got " + std::to_string(v.size()));
       return v;
     };
-    auto checkBox = [&](double a, double b, double cc, double d) {
+    auto checkBox = [&](double a, double b, double cc, double d)
+    {
       if (!(a < b) || !(cc < d)) throw std::runtime_error(where + "empty box (need min < max)");
     };
     if (kw == "bounds")

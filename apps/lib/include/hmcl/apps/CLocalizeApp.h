@@ -17,7 +17,8 @@ struct TLocalizeResult
   std::size_t steps = 0;
   hmcl::eval::Trajectory estimate, best, odometry, ground_truth;
   bool has_ground_truth = false;
-  std::map<std::string, hmcl::eval::AteResult> ate;  ///< "estimate", "odometry", "best", "estimate@course", ...
+  std::map<std::string, hmcl::eval::AteResult>
+      ate;  ///< "estimate", "odometry", "best", "estimate@course", ...
   double seconds = 0;
 };
 

@@ -2,14 +2,12 @@
 #pragma once
 
 #include <mrpt/config/CConfigFileBase.h>
-
-#include <set>
-#include <string>
-#include <vector>
-
 #include <mrpt/config/CConfigFileMemory.h>
 
 #include <memory>
+#include <set>
+#include <string>
+#include <vector>
 
 namespace hmcl::common
 {

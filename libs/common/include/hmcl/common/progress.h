@@ -13,8 +13,7 @@ namespace hmcl::common
 class ProgressLine
 {
  public:
-  ProgressLine(std::string label, std::size_t total, std::ostream& out,
-               double minPeriodSec = 1.0);
+  ProgressLine(std::string label, std::size_t total, std::ostream& out, double minPeriodSec = 1.0);
   /** Report that `done` units have completed. */
   void update(std::size_t done, const std::string& extra = {});
   /** Final line with the total time. */

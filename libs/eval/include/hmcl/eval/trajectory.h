@@ -26,11 +26,11 @@ Trajectory load_tum(const std::string& file);
  *  ||trans(T_i^-1 * That_i)||, with no alignment; plus per-axis mean absolute errors. */
 struct AteResult
 {
-  double ate = 0;       ///< [m]
+  double ate = 0;                          ///< [m]
   double ate_x = 0, ate_y = 0, ate_z = 0;  ///< mean |error| per world axis [m]
-  double ate_xy = 0;    ///< mean horizontal error [m]
-  double yaw_deg = 0;   ///< mean |yaw error| [deg]
-  double max = 0;       ///< largest translation error [m]
+  double ate_xy = 0;                       ///< mean horizontal error [m]
+  double yaw_deg = 0;                      ///< mean |yaw error| [deg]
+  double max = 0;                          ///< largest translation error [m]
   std::size_t matched = 0;
 };
 

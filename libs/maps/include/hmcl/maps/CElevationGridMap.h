@@ -133,8 +133,8 @@ class CElevationGridMap : public mrpt::maps::CMetricMap
    *  Returns the number of feet written (at most 4); `outside` (optional) receives the
    *  number of selected feet that fell outside the grid. */
   std::size_t contactResiduals(const hmcl::obs::CObservationFootContacts& obs,
-                               const mrpt::poses::CPose3D& robotPose, double r[4],
-                               double J[4][3], std::size_t* outside = nullptr) const;
+                               const mrpt::poses::CPose3D& robotPose, double r[4], double J[4][3],
+                               std::size_t* outside = nullptr) const;
 
   // --- CMetricMap -------------------------------------------------------------------
   bool isEmpty() const override { return m_z.empty(); }
@@ -159,8 +159,8 @@ class CElevationGridMap : public mrpt::maps::CMetricMap
   bool internal_insertObservation(
       const mrpt::obs::CObservation& obs,
       const std::optional<const mrpt::poses::CPose3D>& robotPose) override;
-  double internal_computeObservationLikelihood(const mrpt::obs::CObservation& obs,
-                                               const mrpt::poses::CPose3D& takenFrom) const override;
+  double internal_computeObservationLikelihood(
+      const mrpt::obs::CObservation& obs, const mrpt::poses::CPose3D& takenFrom) const override;
   bool internal_canComputeObservationLikelihood(const mrpt::obs::CObservation& obs) const override;
 };
 

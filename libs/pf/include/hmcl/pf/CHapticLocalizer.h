@@ -17,10 +17,10 @@ struct TInitOptions : public mrpt::config::CLoadableOptions
    *  robot-map pose with motion capture); otherwise from x, y, z, *_deg below. */
   bool from_ground_truth = true;
   double x = 0, y = 0, z = 0, yaw_deg = 0, pitch_deg = 0, roll_deg = 0;
-  double std_xy = 0.20;           ///< [m]
-  double std_z = 0.20;            ///< [m]
-  double std_yaw_deg = 2.0;       ///< [deg]
-  double std_rollpitch_deg = 0.5; ///< [deg]
+  double std_xy = 0.20;            ///< [m]
+  double std_z = 0.20;             ///< [m]
+  double std_yaw_deg = 2.0;        ///< [deg]
+  double std_rollpitch_deg = 0.5;  ///< [deg]
 
   mrpt::poses::CPose3D pose() const;
   mrpt::math::CMatrixDouble66 covTangent() const;
@@ -58,11 +58,11 @@ struct TStepResult
   mrpt::poses::CPose3D estimate;  ///< reported pose x*_k
   mrpt::poses::CPose3D mean;      ///< weighted mean of the particles
   double std_x = 0, std_y = 0, std_z = 0, std_yaw_deg = 0;
-  double std_xy = 0;              ///< sqrt((var_x + var_y) / 2)
-  double ess = 0;                 ///< normalized ESS before resampling, in (0, 1]
-  double weights_variance = 0;    ///< variance of the linear weights before resampling
+  double std_xy = 0;            ///< sqrt((var_x + var_y) / 2)
+  double ess = 0;               ///< normalized ESS before resampling, in (0, 1]
+  double weights_variance = 0;  ///< variance of the linear weights before resampling
   bool resampled = false;
-  bool zonly = false;             ///< the z-only policy was applied
+  bool zonly = false;  ///< the z-only policy was applied
 };
 
 /** The haptic localizer: a CHapticPF run by mrpt::bayes::CParticleFilter, plus the

@@ -14,7 +14,6 @@
 #include <mrpt/random/RandomGenerators.h>
 
 #include <Eigen/Core>
-
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -53,10 +52,10 @@ struct THapticParticle
  *  tangent order x y z rx ry rz) scaled by `cov_scale`, plus the extra std's below. */
 struct TMotionModelOptions : public mrpt::config::CLoadableOptions
 {
-  double cov_scale = 1.0;             ///< multiplies the odometry covariance
-  double extra_std_xy = 0.0;          ///< [m] per step, added in quadrature
-  double extra_std_z = 0.0;           ///< [m] per step
-  double extra_std_yaw_deg = 0.0;     ///< [deg] per step
+  double cov_scale = 1.0;                 ///< multiplies the odometry covariance
+  double extra_std_xy = 0.0;              ///< [m] per step, added in quadrature
+  double extra_std_z = 0.0;               ///< [m] per step
+  double extra_std_yaw_deg = 0.0;         ///< [deg] per step
   double extra_std_rollpitch_deg = 0.05;  ///< [deg] per step: small roll/pitch noise
   /** How the components the standing feet observe (z, roll, pitch) are handled
    *  (doc/filter.md):
@@ -89,8 +88,9 @@ using THapticParticleData =
  *  (pfStandardProposal): odometry-driven prediction in the tangent space and weights
  *  from a CMetricMap (a CMultiMetricMap sums every map's log-likelihood, so HL-G /
  *  HL-GC / 3D probing are chosen by the maps declared in the ini). */
-class CHapticPF : public THapticParticleData,
-                  public mrpt::bayes::CParticleFilterDataImpl<CHapticPF, THapticParticleData::CParticleList>
+class CHapticPF
+    : public THapticParticleData,
+      public mrpt::bayes::CParticleFilterDataImpl<CHapticPF, THapticParticleData::CParticleList>
 {
  public:
   CHapticPF() = default;
@@ -104,8 +104,8 @@ class CHapticPF : public THapticParticleData,
 
   /** N particles from N(mean, cov) with cov in tangent order [x y z rx ry rz], equal
    *  weights, lineage restarted at step 0. */
-  void resetGaussian(const mrpt::poses::CPose3D& mean, const mrpt::math::CMatrixDouble66& covTangent,
-                     std::size_t N);
+  void resetGaussian(const mrpt::poses::CPose3D& mean,
+                     const mrpt::math::CMatrixDouble66& covTangent, std::size_t N);
 
   /** Number of prediction/update steps done since the reset. */
   uint32_t stepCount() const { return m_step; }

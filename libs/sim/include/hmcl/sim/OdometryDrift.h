@@ -16,17 +16,17 @@ namespace hmcl::sim
  *  - roll/pitch: observable from gravity, so only a small bounded (Gauss-Markov) error. */
 struct TOdometryDriftOptions : public mrpt::config::CLoadableOptions
 {
-  double gyro_bias_deg_s = 0.01;    ///< turn-on gyro bias [deg/s] (per trial override)
+  double gyro_bias_deg_s = 0.01;       ///< turn-on gyro bias [deg/s] (per trial override)
   double gyro_bias_rw_deg_s = 0.0005;  ///< bias random walk [deg/s per sqrt(s)]
-  double yaw_rw_deg = 0.05;         ///< yaw angle random walk [deg per sqrt(s)]
-  double xy_scale_error = 0.01;     ///< relative error of walked distance
-  double xy_rw = 0.01;              ///< xy random walk [m per sqrt(m walked)]
-  double z_drift_per_m = 0.015;     ///< upward drift [m per m walked]
-  double z_drift_per_s = 0.0;       ///< upward drift [m/s] (impacts while turning)
-  double z_rw = 0.005;              ///< z random walk [m per sqrt(m walked)]
-  double rollpitch_std_deg = 0.3;   ///< bounded roll/pitch error [deg]
-  double rollpitch_tau_s = 20.0;    ///< its correlation time [s]
-  double slip_error_gain = 0.5;     ///< fraction of a foot slip that enters the odometry
+  double yaw_rw_deg = 0.05;            ///< yaw angle random walk [deg per sqrt(s)]
+  double xy_scale_error = 0.01;        ///< relative error of walked distance
+  double xy_rw = 0.01;                 ///< xy random walk [m per sqrt(m walked)]
+  double z_drift_per_m = 0.015;        ///< upward drift [m per m walked]
+  double z_drift_per_s = 0.0;          ///< upward drift [m/s] (impacts while turning)
+  double z_rw = 0.005;                 ///< z random walk [m per sqrt(m walked)]
+  double rollpitch_std_deg = 0.3;      ///< bounded roll/pitch error [deg]
+  double rollpitch_tau_s = 20.0;       ///< its correlation time [s]
+  double slip_error_gain = 0.5;        ///< fraction of a foot slip that enters the odometry
 
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
   void dumpToTextStream(std::ostream& out) const override;
@@ -36,12 +36,12 @@ struct TOdometryDriftOptions : public mrpt::config::CLoadableOptions
  *  blind to its own biases), in MRPT order x y z yaw pitch roll, increment frame. */
 struct TReportedCovOptions : public mrpt::config::CLoadableOptions
 {
-  double std_xy = 0.003;             ///< [m] per step
-  double std_xy_per_m = 0.05;        ///< [m per m of step]
-  double std_z = 0.003;              ///< [m] per step
-  double std_z_per_m = 0.05;         ///< [m per m of step]
-  double std_yaw_deg = 0.15;         ///< [deg] per step
-  double std_rollpitch_deg = 0.05;   ///< [deg] per step
+  double std_xy = 0.003;            ///< [m] per step
+  double std_xy_per_m = 0.05;       ///< [m per m of step]
+  double std_z = 0.003;             ///< [m] per step
+  double std_z_per_m = 0.05;        ///< [m per m of step]
+  double std_yaw_deg = 0.15;        ///< [deg] per step
+  double std_rollpitch_deg = 0.05;  ///< [deg] per step
 
   mrpt::math::CMatrixDouble66 covariance(double stepLength) const;
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;

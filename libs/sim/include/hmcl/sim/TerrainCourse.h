@@ -60,8 +60,8 @@ class TerrainCourse
   {
     Kind kind;
     bool add;
-    double x0, x1, y0, y1, z0, z1;      // bbox (and ramp ends)
-    std::vector<double> px, py;         // polygon
+    double x0, x1, y0, y1, z0, z1;  // bbox (and ramp ends)
+    std::vector<double> px, py;     // polygon
     bool inside(double x, double y) const;
     double value(double x) const;
   };
