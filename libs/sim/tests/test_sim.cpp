@@ -1,1 +1,115 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include <gtest/gtest.h>
+#include <hmcl/sim/OdometryDrift.h>
+#include <hmcl/sim/Simulator.h>
+#include <hmcl/sim/TerrainCourse.h>
+#include <mrpt/config/CConfigFile.h>
+#include <mrpt/system/filesystem.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+using hmcl::sim::TerrainCourse;
+
+TEST(TerrainCourse, PrimitivesComposeInOrder)
+{
+  const auto c = TerrainCourse::parse(
+      "bounds -1 5 -2 2\n"
+      "ramp 0 1 -1 1 0 0.2     # rises 0.2 m over 1 m\n"
+      "box 1 2 -1 1 0.2\n"
+      "addbox 1.5 2 0 1 0.05\n"
+      "addpolygon 0.1 1.1 -0.5 1.3 -0.5 1.2 -0.3\n",
+      "test");
+  EXPECT_DOUBLE_EQ(c.height(-0.5, 0), 0.0);
+  EXPECT_NEAR(c.height(0.5, 0), 0.1, 1e-12);
+  EXPECT_NEAR(c.height(1.2, 0.5), 0.2, 1e-12);
+  EXPECT_NEAR(c.height(1.7, 0.5), 0.25, 1e-12);
+  EXPECT_NEAR(c.height(1.2, -0.45), 0.3, 1e-12);  // inside the triangle
+  EXPECT_NEAR(c.height(1.2, -0.2), 0.2, 1e-12);   // outside it
+  EXPECT_DOUBLE_EQ(c.height(0.5, 1.5), 0.0);      // beside the ramp
+}
+
+TEST(TerrainCourse, ErrorsNameTheLine)
+{
+  for (const auto& [text, where] :
+       std::vector<std::pair<std::string, std::string>>{{"bounds 0 1 0 1\nramp 0 1 0 1 0\n", "c:2"},
+                                                        {"bounds 0 1 0 1\nhill 0 1\n", "c:2"},
+                                                        {"bounds 0 1 1 0\n", "c:1"},
+                                                        {"ramp 0 1 0 1 0 1\n", "missing 'bounds'"}})
+  {
+    try
+    {
+      TerrainCourse::parse(text, "c");
+      FAIL() << text;
+    }
+    catch (const std::exception& e)
+    {
+      EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(TerrainCourse, Exp1CourseMatchesThePaper)
+{
+  const auto c = TerrainCourse::load(std::string(HMCL_SOURCE_DIR) + "/maps/exp1/course.txt");
+  const double top = std::tan(12 * M_PI / 180) * 0.9;
+  EXPECT_NEAR(c.height(0.45, 0) / 0.45, std::tan(12 * M_PI / 180), 1e-3);  // 12 deg ramp
+  EXPECT_NEAR(c.height(2.1, 0.0) - top, 0.13, 1e-3);  // on the third chevron ridge
+  EXPECT_NEAR(c.height(2.0, 0.0) - top, 0.0, 1e-3);   // in front of it
+  ASSERT_TRUE(c.region("course"));
+  EXPECT_NEAR(c.region("course")->x_max - c.region("course")->x_min, 4.6, 1e-9);
+}
+
+TEST(OdometryDrift, DeterministicPartsAreExact)
+{
+  hmcl::sim::TOdometryDriftOptions o;
+  o.gyro_bias_deg_s = 0.02;
+  o.gyro_bias_rw_deg_s = o.yaw_rw_deg = o.xy_rw = o.z_rw = o.rollpitch_std_deg = 0;
+  o.xy_scale_error = 0;
+  o.z_drift_per_m = 0.02;
+  hmcl::sim::OdometryDrift d(o, 1);
+  d.reset(mrpt::poses::CPose3D());
+  for (int k = 1; k <= 100; ++k) d.step(mrpt::poses::CPose3D(0.1 * k, 0, 0, 0, 0, 0), 0.5);
+  // 10 m walked: 20 cm up; 50 s of a 0.02 deg/s bias: 1 deg of yaw error
+  EXPECT_NEAR(d.pose().z(), 0.2, 1e-9);
+  EXPECT_NEAR(d.pose().yaw() * 180 / M_PI, 1.0, 1e-9);
+  EXPECT_GT(std::abs(d.pose().y()), 0.05);  // the yaw error bends the path
+}
+
+TEST(Simulator, SameSeedSameRawlog)
+{
+  mrpt::config::CConfigFile ini(std::string(HMCL_SOURCE_DIR) + "/config_ini/exp1_sim.ini");
+  hmcl::sim::TSimulationOptions o;
+  o.loadFromConfigFile(ini, 3);
+  o.trial.distance = 2.0;
+  o.trial.duration = 20.0;
+  auto bytes = [&](uint32_t seed)
+  {
+    const std::string d = mrpt::system::getTempFileName() + "_sim" + std::to_string(seed);
+    hmcl::sim::Simulator(o, seed).run(d, nullptr);
+    std::ifstream f(d + "/odometry.tum");
+    std::stringstream s;
+    s << f.rdbuf();
+    return s.str();
+  };
+  const auto a = bytes(5), b = bytes(5), c = bytes(6);
+  EXPECT_FALSE(a.empty());
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
+TEST(Simulator, MissingTrialSectionIsAnError)
+{
+  mrpt::config::CConfigFile ini(std::string(HMCL_SOURCE_DIR) + "/config_ini/exp1_sim.ini");
+  hmcl::sim::TSimulationOptions o;
+  try
+  {
+    o.loadFromConfigFile(ini, 9);
+    FAIL();
+  }
+  catch (const std::exception& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("[Trial9]"), std::string::npos) << e.what();
+  }
+}
