@@ -12,7 +12,7 @@ target_link_libraries(hmcl_apps
   PRIVATE hmcl_common mrpt::io mrpt::serialization mrpt::config hmcl_warnings)
 # MRPT bundles TCLAP as a header-only copy outside the component include paths.
 find_path(HMCL_TCLAP_INCLUDE mrpt/3rdparty/tclap/CmdLine.h PATHS /usr/include/mrpt/tclap/include REQUIRED)
-target_include_directories(hmcl_apps PRIVATE ${HMCL_TCLAP_INCLUDE})
+target_include_directories(hmcl_apps SYSTEM PRIVATE ${HMCL_TCLAP_INCLUDE})
 
 foreach(prog localize simulate eval)
   add_executable(haptic-${prog} haptic-${prog}/main.cpp)

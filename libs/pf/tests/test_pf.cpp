@@ -153,8 +153,10 @@ TEST(HapticLocalizer, ResamplesOnlyWhenEssFallsBelowBeta)
     EXPECT_LT(r.ess, 0.5);
     // after a resampling all weights are equal
     if (r.resampled)
+    {
       for (std::size_t i = 1; i < loc.particles().particlesCount(); ++i)
         EXPECT_DOUBLE_EQ(loc.particles().getW(i), loc.particles().getW(0));
+    }
   }
 }
 
