@@ -122,5 +122,3 @@ BENCHMARK(pf_step_HLG_stock)
     ->Range(1000, 100000)
     ->Unit(benchmark::kMillisecond)
     ->Complexity(benchmark::oN);
-
-BENCHMARK_MAIN();

@@ -1,14 +1,16 @@
 # SPDX-License-Identifier: BSD-3-Clause
 add_library(hmcl_maps SHARED
   src/CElevationGridMap.cpp
+  src/CContactPointCloudMap.cpp
   src/load_maps.cpp
   src/registration.cpp)
 add_library(hmcl::maps ALIAS hmcl_maps)
 target_include_directories(hmcl_maps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmcl_maps
   PUBLIC hmcl_obs mrpt::maps
-  PRIVATE hmcl_common mrpt::opengl mrpt::img opencv_core opencv_imgproc opencv_imgcodecs hmcl_warnings)
+  PRIVATE hmcl_common dynamicedt3d octomap octomath mrpt::opengl mrpt::img opencv_core opencv_imgproc opencv_imgcodecs hmcl_warnings)
 
 if(HMCL_BUILD_TESTS)
-  hmcl_add_test(NAME test_maps SOURCES tests/test_elevation_map.cpp LIBS hmcl_maps hmcl_common)
+  hmcl_add_test(NAME test_maps SOURCES tests/test_elevation_map.cpp tests/test_point_cloud_map.cpp
+    LIBS hmcl_maps hmcl_common)
 endif()

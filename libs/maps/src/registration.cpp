@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/maps/CContactPointCloudMap.h>
 #include <hmcl/maps/CElevationGridMap.h>
 #include <hmcl/maps/registration.h>
 #include <hmcl/obs/registration.h>
@@ -10,6 +11,7 @@ void registerAllClasses()
 {
   hmcl::obs::registerAllClasses();
   mrpt::rtti::registerClass(CLASS_ID(CElevationGridMap));
+  mrpt::rtti::registerClass(CLASS_ID(CContactPointCloudMap));
 }
 }  // namespace hmcl::maps
 
