@@ -11,6 +11,7 @@
 #include <mrpt/config/CConfigFile.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/system/datetime.h>
+#include <optional>
 #include <mrpt/system/filesystem.h>
 
 #include <chrono>
@@ -25,7 +26,8 @@ namespace hmcl::apps
 namespace
 {
 
-void writeAteJson(std::ostream& o, const std::map<std::string, hmcl::eval::AteResult>& m)
+void writeAteJson(std::ostream& o, const std::map<std::string, hmcl::eval::AteResult>& m,
+                  const TLocalizeResult& res)
 {
   o << "{";
   bool first = true;
@@ -36,6 +38,14 @@ void writeAteJson(std::ostream& o, const std::map<std::string, hmcl::eval::AteRe
       << ", \"ate_xy\": " << a.ate_xy << ", \"yaw_deg\": " << a.yaw_deg << ", \"max\": " << a.max
       << ", \"matched\": " << a.matched << "}";
     first = false;
+  }
+  if (res.target_error >= 0 && !res.estimate.empty())
+  {
+    const auto& e = res.estimate.back().pose;
+    const auto& g = res.ground_truth.back().pose;
+    o << ",\n  \"final_error\": {\"x\": " << e.x() - g.x() << ", \"y\": " << e.y() - g.y()
+      << ", \"z\": " << e.z() - g.z() << ", \"norm\": " << e.distanceTo(g)
+      << "},\n  \"target_error\": " << res.target_error;
   }
   o << "\n}\n";
 }
@@ -49,13 +59,26 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   opts.loadFromConfigFile(*ini);
   if (m_p.particles > 0) opts.pf.sampleSize = m_p.particles;
 
-  // [Evaluation] region_<name> = xmin,xmax,ymin,ymax: ATE also reported inside each box.
+  // [Evaluation] region_<name> = xmin,xmax,ymin,ymax: ATE also reported inside each box;
+  // target = x,y,z: a map point the robot reaches with a foot using its final estimate.
   std::map<std::string, hmcl::eval::Box2D> regions;
+  std::optional<mrpt::math::TPoint3D> target;
   {
     std::vector<std::string> keys;
     if (ini->sectionExists("Evaluation")) ini->getAllKeys("Evaluation", keys);
     for (const auto& k : keys)
     {
+      if (k == "target")
+      {
+        std::istringstream ts(ini->read_string("Evaluation", k, ""));
+        double v[3];
+        char c1 = ',', c2 = ',';
+        if (!(ts >> v[0] >> c1 >> v[1] >> c2 >> v[2]) || c1 != ',' || c2 != ',')
+          throw std::runtime_error("file " + m_p.config +
+                                   ", section [Evaluation]: key 'target' must be x,y,z [m]");
+        target = mrpt::math::TPoint3D(v[0], v[1], v[2]);
+        continue;
+      }
       if (k.rfind("region_", 0) != 0)
         throw std::runtime_error("file " + m_p.config + ", section [Evaluation]: unknown key '" +
                                  k + "' (expected region_<name> = xmin,xmax,ymin,ymax)");
@@ -100,6 +123,7 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
           "' has no ground_truth pose; give x, y, z, yaw_deg instead");
     x0 = gt0->pose.mean;
   }
+  x0 = opts.init.withOffset(x0);
 
   hmcl::pf::CHapticLocalizer loc(opts, maps, m_p.seed);
   loc.initialize(x0);
@@ -122,11 +146,12 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
       odo = odo + a->poseChange.mean;
 
     double t = double(k);
-    std::size_t contacts = 0;
+    std::size_t contacts = 0, probes = 0;
     if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
     {
       t = mrpt::Clock::toDouble(fc->timestamp);
       contacts = fc->numContacts();
+      probes = contacts - fc->numContacts(true);
     }
     if (auto gt = find_pose(*s.sf, "ground_truth"))
     {
@@ -141,7 +166,7 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
     stats << k << "," << std::fixed << std::setprecision(3) << t << std::setprecision(6) << ","
           << r.ess << "," << r.weights_variance << "," << int(r.resampled) << "," << int(r.zonly)
           << "," << r.std_x << "," << r.std_y << "," << r.std_z << "," << r.std_yaw_deg << ","
-          << r.std_xy << "," << contacts << "\n";
+          << r.std_xy << "," << contacts << "," << probes << "\n";
     if (!m_p.quiet)
     {
       std::ostringstream ex;
@@ -182,8 +207,21 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
       log << "  " << std::left << std::setw(22) << k << std::right << " ATE " << a.ate << "  (x "
           << a.ate_x << ", y " << a.ate_y << ", z " << a.ate_z << ", yaw " << a.yaw_deg
           << " deg, n " << a.matched << ")\n";
+    if (target && !res.estimate.empty())
+    {
+      // The foot goes where the estimate says the target is; it lands relative to truth.
+      const auto inBase = (-res.estimate.back().pose).composePoint(*target);
+      const auto actual = res.ground_truth.back().pose.composePoint(inBase);
+      res.target_error = actual.distanceTo(*target);
+      const auto& e = res.estimate.back().pose;
+      const auto& g = res.ground_truth.back().pose;
+      log << "Final position error [m]: x " << e.x() - g.x() << ", y " << e.y() - g.y() << ", z "
+          << e.z() - g.z() << " (norm " << e.distanceTo(g) << ")\n"
+          << "Target (" << target->x << ", " << target->y << ", " << target->z
+          << ") reached at " << res.target_error << " m from it\n";
+    }
     std::ofstream j(m_p.out_dir + "/ate.json");
-    writeAteJson(j, res.ate);
+    writeAteJson(j, res.ate, res);
   }
   log << "Outputs in " << m_p.out_dir << ": estimate.tum best_trajectory.tum odometry.tum stats.csv"
       << (res.has_ground_truth ? " ground_truth.tum ate.json" : "") << "\n";

@@ -23,6 +23,12 @@ mrpt::poses::CPose3D TInitOptions::pose() const
   return mrpt::poses::CPose3D(x, y, z, yaw_deg * kD2R, pitch_deg * kD2R, roll_deg * kD2R);
 }
 
+mrpt::poses::CPose3D TInitOptions::withOffset(const mrpt::poses::CPose3D& p) const
+{
+  return mrpt::poses::CPose3D(p.x() + offset_x, p.y() + offset_y, p.z() + offset_z,
+                              p.yaw() + offset_yaw_deg * kD2R, p.pitch(), p.roll());
+}
+
 mrpt::math::CMatrixDouble66 TInitOptions::covTangent() const
 {
   mrpt::math::CMatrixDouble66 c;
@@ -51,6 +57,10 @@ void TInitOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, co
   std_z = readDoubleInRange(c, s, "std_z", std_z, 0, 100);
   std_yaw_deg = readDoubleInRange(c, s, "std_yaw_deg", std_yaw_deg, 0, 180);
   std_rollpitch_deg = readDoubleInRange(c, s, "std_rollpitch_deg", std_rollpitch_deg, 0, 90);
+  offset_x = readDoubleInRange(c, s, "offset_x", offset_x, -1e3, 1e3);
+  offset_y = readDoubleInRange(c, s, "offset_y", offset_y, -1e3, 1e3);
+  offset_z = readDoubleInRange(c, s, "offset_z", offset_z, -1e3, 1e3);
+  offset_yaw_deg = readDoubleInRange(c, s, "offset_yaw_deg", offset_yaw_deg, -180, 180);
 }
 
 void TInitOptions::dumpToTextStream(std::ostream& o) const
@@ -59,6 +69,9 @@ void TInitOptions::dumpToTextStream(std::ostream& o) const
   if (!from_ground_truth)
     o << "  x0 = [" << x << " " << y << " " << z << "] m, ypr = [" << yaw_deg << " " << pitch_deg
       << " " << roll_deg << "] deg\n";
+  if (offset_x || offset_y || offset_z || offset_yaw_deg)
+    o << "  offset = [" << offset_x << " " << offset_y << " " << offset_z << "] m, "
+      << offset_yaw_deg << " deg\n";
   o << "  std_xy = " << std_xy << " m, std_z = " << std_z << " m, std_yaw = " << std_yaw_deg
     << " deg, std_rollpitch = " << std_rollpitch_deg << " deg\n";
 }

@@ -20,6 +20,7 @@ struct TLocalizeResult
   std::map<std::string, hmcl::eval::AteResult>
       ate;  ///< "estimate", "odometry", "best", "estimate@course", ...
   double seconds = 0;
+  double target_error = -1;  ///< [m], when [Evaluation] target is set
 };
 
 /** haptic-localize: runs the haptic filter over a rawlog as configured by an ini file. */

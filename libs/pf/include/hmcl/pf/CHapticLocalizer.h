@@ -21,8 +21,13 @@ struct TInitOptions : public mrpt::config::CLoadableOptions
   double std_z = 0.20;             ///< [m]
   double std_yaw_deg = 2.0;        ///< [deg]
   double std_rollpitch_deg = 0.5;  ///< [deg]
+  /** World-frame offset added to x_0 [m, deg]: a deliberately wrong initial belief
+   *  (paper Experiment 2: 10 cm in x and y). */
+  double offset_x = 0, offset_y = 0, offset_z = 0, offset_yaw_deg = 0;
 
   mrpt::poses::CPose3D pose() const;
+  /** `p` with the offsets applied. */
+  mrpt::poses::CPose3D withOffset(const mrpt::poses::CPose3D& p) const;
   mrpt::math::CMatrixDouble66 covTangent() const;
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
   void dumpToTextStream(std::ostream& out) const override;
