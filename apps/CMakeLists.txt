@@ -4,12 +4,13 @@ add_library(hmcl_apps STATIC
   lib/src/CLocalizeApp.cpp
   lib/src/simulate_app.cpp
   lib/src/eval_app.cpp
-  lib/src/run_program.cpp)
+  lib/src/run_program.cpp
+  lib/src/snapshot.cpp)
 add_library(hmcl::apps ALIAS hmcl_apps)
 target_include_directories(hmcl_apps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/lib/include)
 target_link_libraries(hmcl_apps
   PUBLIC hmcl_pf hmcl_eval hmcl_sim hmcl_maps hmcl_obs
-  PRIVATE hmcl_common mrpt::io mrpt::serialization mrpt::config hmcl_warnings)
+  PRIVATE hmcl_common mrpt::io mrpt::serialization mrpt::config mrpt::opengl mrpt::img hmcl_warnings)
 # MRPT bundles TCLAP as a header-only copy outside the component include paths.
 find_path(HMCL_TCLAP_INCLUDE mrpt/3rdparty/tclap/CmdLine.h PATHS /usr/include/mrpt/tclap/include REQUIRED)
 target_include_directories(hmcl_apps SYSTEM PRIVATE ${HMCL_TCLAP_INCLUDE})

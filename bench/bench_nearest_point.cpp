@@ -28,12 +28,24 @@ mrpt::maps::CSimplePointsMap room()
       double x = 0, y = 0, z = 0;
       switch (face)
       {
-        case 0: x = u * W, y = v * D, z = 0; break;
-        case 1: x = u * W, y = v * D, z = H; break;
-        case 2: x = u * W, y = 0, z = v * H; break;
-        case 3: x = u * W, y = D, z = v * H; break;
-        case 4: x = 0, y = u * D, z = v * H; break;
-        default: x = W, y = u * D, z = v * H; break;
+        case 0:
+          x = u * W, y = v * D, z = 0;
+          break;
+        case 1:
+          x = u * W, y = v * D, z = H;
+          break;
+        case 2:
+          x = u * W, y = 0, z = v * H;
+          break;
+        case 3:
+          x = u * W, y = D, z = v * H;
+          break;
+        case 4:
+          x = 0, y = u * D, z = v * H;
+          break;
+        default:
+          x = W, y = u * D, z = v * H;
+          break;
       }
       m.insertPoint(float(x + 0.003 * g.drawGaussian1D_normalized()),
                     float(y + 0.003 * g.drawGaussian1D_normalized()),
@@ -47,7 +59,8 @@ std::vector<std::array<double, 3>> queries()
 {
   mrpt::random::CRandomGenerator g(2);
   std::vector<std::array<double, 3>> q(10000);
-  for (auto& p : q) p = {g.drawUniform(0.05, 4.95), g.drawUniform(0.05, 3.95), g.drawUniform(0.05, 2.45)};
+  for (auto& p : q)
+    p = {g.drawUniform(0.05, 4.95), g.drawUniform(0.05, 3.95), g.drawUniform(0.05, 2.45)};
   return q;
 }
 
@@ -64,7 +77,10 @@ void nn(benchmark::State& st, hmcl::maps::NearestPointStructure s)
   }
   st.SetLabel(std::to_string(m.points().size()) + " points");
 }
-void nn_query_kdtree(benchmark::State& st) { nn(st, hmcl::maps::NearestPointStructure::KdTree); }
+void nn_query_kdtree(benchmark::State& st)
+{
+  nn(st, hmcl::maps::NearestPointStructure::KdTree);
+}
 void nn_query_distance_field(benchmark::State& st)
 {
   nn(st, hmcl::maps::NearestPointStructure::DistanceField);
@@ -78,7 +94,10 @@ void nn_build(benchmark::State& st, hmcl::maps::NearestPointStructure s)
     m.setPoints(pts, s, 0.02, 0.3);
   }
 }
-void nn_build_kdtree(benchmark::State& st) { nn_build(st, hmcl::maps::NearestPointStructure::KdTree); }
+void nn_build_kdtree(benchmark::State& st)
+{
+  nn_build(st, hmcl::maps::NearestPointStructure::KdTree);
+}
 void nn_build_distance_field(benchmark::State& st)
 {
   nn_build(st, hmcl::maps::NearestPointStructure::DistanceField);
@@ -88,4 +107,7 @@ void nn_build_distance_field(benchmark::State& st)
 BENCHMARK(nn_query_kdtree)->Name("nn_query/kdtree");
 BENCHMARK(nn_query_distance_field)->Name("nn_query/distance_field");
 BENCHMARK(nn_build_kdtree)->Name("nn_build/kdtree")->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK(nn_build_distance_field)->Name("nn_build/distance_field")->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(nn_build_distance_field)
+    ->Name("nn_build/distance_field")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);

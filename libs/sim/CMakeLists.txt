@@ -2,7 +2,8 @@
 add_library(hmcl_sim STATIC
   src/TerrainCourse.cpp
   src/OdometryDrift.cpp
-  src/Simulator.cpp)
+  src/Simulator.cpp
+  src/ProbingSimulator.cpp)
 add_library(hmcl::sim ALIAS hmcl_sim)
 target_include_directories(hmcl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmcl_sim

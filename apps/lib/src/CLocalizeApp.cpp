@@ -3,6 +3,7 @@
 #include <hmcl/apps/apps.h>
 #include <hmcl/apps/rawlog_source.h>
 #include <hmcl/apps/run_program.h>
+#include <hmcl/apps/snapshot.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
 #include <hmcl/maps/load_maps.h>
@@ -11,7 +12,6 @@
 #include <mrpt/config/CConfigFile.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/system/datetime.h>
-#include <optional>
 #include <mrpt/system/filesystem.h>
 
 #include <chrono>
@@ -19,6 +19,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 namespace hmcl::apps
@@ -129,6 +130,7 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   loc.initialize(x0);
 
   std::ofstream stats(m_p.out_dir + "/stats.csv");
+  std::ofstream probesCsv;
   stats << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,"
            "contacts\n";
   hmcl::common::ProgressLine prog("localize", steps.size(), m_p.quiet ? std::clog : std::cerr,
@@ -167,6 +169,27 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
           << r.ess << "," << r.weights_variance << "," << int(r.resampled) << "," << int(r.zonly)
           << "," << r.std_x << "," << r.std_y << "," << r.std_z << "," << r.std_yaw_deg << ","
           << r.std_xy << "," << contacts << "," << probes << "\n";
+    if (probes > 0)
+    {
+      if (!probesCsv.is_open())
+        probesCsv.open(m_p.out_dir + "/probes.csv"),
+            probesCsv << "step,t,probe_contacts,std_x,std_y,std_xy,ess\n";
+      probesCsv << k << "," << std::fixed << std::setprecision(3) << t << "," << probes << ","
+                << std::setprecision(6) << r.std_x << "," << r.std_y << "," << r.std_xy << ","
+                << r.ess << "\n";
+    }
+    for (int sk : m_p.snapshots)
+      if (sk == int(k) || (sk < 0 && k + 1 == steps.size()))
+      {
+        const auto gt = find_pose(*s.sf, "ground_truth");
+        const mrpt::poses::CPose3D truth = gt ? gt->pose.mean : mrpt::poses::CPose3D();
+        const std::string f = m_p.out_dir + "/snapshot_" + std::to_string(k) + ".png";
+        std::ostringstream title;
+        title << "step " << k << (probes ? " (probe)" : "") << ", std x/y " << std::setprecision(3)
+              << r.std_x << "/" << r.std_y << " m";
+        render_snapshot(f, *maps, loc.particles(), *s.sf, gt ? &truth : nullptr, title.str());
+        log << "Snapshot " << f << "\n";
+      }
     if (!m_p.quiet)
     {
       std::ostringstream ex;
@@ -217,8 +240,8 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
       const auto& g = res.ground_truth.back().pose;
       log << "Final position error [m]: x " << e.x() - g.x() << ", y " << e.y() - g.y() << ", z "
           << e.z() - g.z() << " (norm " << e.distanceTo(g) << ")\n"
-          << "Target (" << target->x << ", " << target->y << ", " << target->z
-          << ") reached at " << res.target_error << " m from it\n";
+          << "Target (" << target->x << ", " << target->y << ", " << target->z << ") reached at "
+          << res.target_error << " m from it\n";
     }
     std::ofstream j(m_p.out_dir + "/ate.json");
     writeAteJson(j, res.ate, res);
@@ -253,6 +276,10 @@ int localize_main(int argc, char** argv)
             "override an ini value, e.g. --set PF_options.sampleSize=5000 "
             "(repeatable; the file is not modified)",
             false, "Section.key=value", cmd);
+        TCLAP::ValueArg<std::string> snaps("", "snapshots",
+                                           "steps (comma list, -1 = last) at which to render the "
+                                           "particle cloud to OUT/snapshot_<step>.png",
+                                           false, "", "K1,K2,...", cmd);
         TCLAP::SwitchArg quiet("q", "quiet", "no progress line", cmd);
         if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
         CLocalizeApp::TParams p;
@@ -264,6 +291,22 @@ int localize_main(int argc, char** argv)
         p.particles = particles.getValue();
         p.quiet = quiet.getValue();
         p.overrides = set.getValue();
+        if (!snaps.getValue().empty())
+        {
+          std::istringstream ss(snaps.getValue());
+          std::string tok;
+          while (std::getline(ss, tok, ','))
+          {
+            try
+            {
+              p.snapshots.push_back(std::stoi(tok));
+            }
+            catch (const std::exception&)
+            {
+              throw std::runtime_error("--snapshots: '" + tok + "' is not a step number");
+            }
+          }
+        }
         CLocalizeApp app(p);
         app.run(std::cout);
         return 0;

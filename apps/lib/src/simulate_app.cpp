@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/apps.h>
 #include <hmcl/apps/run_program.h>
+#include <hmcl/sim/ProbingSimulator.h>
 #include <hmcl/sim/Simulator.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
 #include <mrpt/config/CConfigFile.h>
@@ -37,6 +38,21 @@ int simulate_main(int argc, char** argv)
         if (!mrpt::system::fileExists(cfg.getValue()))
           throw std::runtime_error("config file '" + cfg.getValue() + "' not found");
         mrpt::config::CConfigFile ini(cfg.getValue());
+        if (ini.sectionExists("Room"))
+        {
+          // Experiment 2: 3D haptic probing in a room.
+          hmcl::sim::TProbingOptions po;
+          po.loadFromConfigFile(ini);
+          std::cout << "haptic-simulate: config " << cfg.getValue() << " (3D probing), seed "
+                    << seed.getValue() << "\n";
+          po.dumpToTextStream(std::cout);
+          const auto s = hmcl::sim::ProbingSimulator(po, seed.getValue()).run(out.getValue());
+          std::cout << "Simulated " << s.steps << " steps, " << s.probes << " probes ("
+                    << s.probe_contacts << " touched)\nWrote " << out.getValue()
+                    << "/{run.rawlog, ground_truth.tum, odometry.tum, maps.ini, map_room.txt, "
+                       "map_elevation.png, button.txt}\n";
+          return 0;
+        }
         hmcl::sim::TSimulationOptions o;
         o.loadFromConfigFile(ini, trial.getValue());
         if (dist.getValue() > 0)

@@ -41,15 +41,15 @@ void TPointCloudLikelihoodOptions::loadFromConfigFile(const mrpt::config::CConfi
   hmcl::common::checkKnownKeys(c, s, {"sigma_z", "rho", "contacts"});
   sigma_z = hmcl::common::readDoubleInRange(c, s, "sigma_z", sigma_z, 1e-6, 10.0);
   rho = hmcl::common::readDoubleInRange(c, s, "rho", rho, 0.0, 1e9);
-  contacts = parseContactSelection(
-      c.read_string(s, "contacts", toString(contacts)),
-      "file " + hmcl::common::configFileName(c) + ", section [" + s + "]");
+  contacts =
+      parseContactSelection(c.read_string(s, "contacts", toString(contacts)),
+                            "file " + hmcl::common::configFileName(c) + ", section [" + s + "]");
 }
 
 void TPointCloudLikelihoodOptions::dumpToTextStream(std::ostream& o) const
 {
-  o << "  sigma_z  = " << sigma_z << " m\n  rho      = " << rho << " 1/m\n  contacts = "
-    << toString(contacts) << "\n";
+  o << "  sigma_z  = " << sigma_z << " m\n  rho      = " << rho
+    << " 1/m\n  contacts = " << toString(contacts) << "\n";
 }
 
 double TPointCloudLikelihoodOptions::contactLikelihood(double d) const
@@ -66,17 +66,18 @@ void CContactPointCloudMap::TMapDefinition::loadFromConfigFile_map_specific(
 {
   const std::string sc = prefix + "_creationOpts";
   const std::string where = "file " + hmcl::common::configFileName(src) + ", section [" + sc + "]";
-  hmcl::common::checkKnownKeys(src, sc,
-                               {"file", "structure", "field_resolution", "field_max_distance",
-                                "enableSaveAs3DObject", "enableObservationLikelihood",
-                                "enableObservationInsertion"});
+  hmcl::common::checkKnownKeys(
+      src, sc,
+      {"file", "structure", "field_resolution", "field_max_distance", "enableSaveAs3DObject",
+       "enableObservationLikelihood", "enableObservationInsertion"});
   hmcl::common::requireKey(src, sc, "file");
-  file = hmcl::common::resolvePath(hmcl::common::configBaseDir(src), src.read_string(sc, "file", ""));
+  file =
+      hmcl::common::resolvePath(hmcl::common::configBaseDir(src), src.read_string(sc, "file", ""));
   structure = parseStructure(src.read_string(sc, "structure", "kdtree"), where);
   field_resolution =
       hmcl::common::readDoubleInRange(src, sc, "field_resolution", field_resolution, 1e-3, 1.0);
-  field_max_distance =
-      hmcl::common::readDoubleInRange(src, sc, "field_max_distance", field_max_distance, 1e-3, 10.0);
+  field_max_distance = hmcl::common::readDoubleInRange(src, sc, "field_max_distance",
+                                                       field_max_distance, 1e-3, 10.0);
   likelihoodOpts.loadFromConfigFile(src, prefix + "_likelihoodOpts");
 }
 
@@ -204,8 +205,8 @@ double CContactPointCloudMap::nearestDistance(double x, double y, double z) cons
   return std::sqrt(double(d2));
 }
 
-double CContactPointCloudMap::footContactsLogLikelihood(const hmcl::obs::CObservationFootContacts& o,
-                                                        const mrpt::poses::CPose3D& pose) const
+double CContactPointCloudMap::footContactsLogLikelihood(
+    const hmcl::obs::CObservationFootContacts& o, const mrpt::poses::CPose3D& pose) const
 {
   double l = 0;
   for (const auto& f : o.feet)
@@ -256,11 +257,15 @@ void CContactPointCloudMap::getVisualizationInto(mrpt::opengl::CSetOfObjects& o)
   if (!genericMapParams.enableSaveAs3DObject) return;
   auto pc = mrpt::opengl::CPointCloud::Create();
   pc->loadFromPointsMap(&m_points);
-  pc->setColor(0.5, 0.5, 0.5);
+  pc->setColor(0.95, 0.95, 0.95);
+  pc->setPointSize(2.0f);
   o.insert(pc);
 }
 
-uint8_t CContactPointCloudMap::serializeGetVersion() const { return 0; }
+uint8_t CContactPointCloudMap::serializeGetVersion() const
+{
+  return 0;
+}
 
 void CContactPointCloudMap::serializeTo(mrpt::serialization::CArchive& out) const
 {

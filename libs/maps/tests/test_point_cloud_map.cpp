@@ -55,7 +55,8 @@ TEST(CContactPointCloudMap, KdTreeMatchesBruteForce)
   mrpt::random::CRandomGenerator g(2);
   for (int q = 0; q < 200; ++q)
   {
-    const double x = g.drawUniform(-1.2, 1.2), y = g.drawUniform(-1.2, 1.2), z = g.drawUniform(-0.2, 1.2);
+    const double x = g.drawUniform(-1.2, 1.2), y = g.drawUniform(-1.2, 1.2),
+                 z = g.drawUniform(-0.2, 1.2);
     EXPECT_NEAR(m.nearestDistance(x, y, z), bruteForce(cloud, x, y, z), 1e-5);
   }
 }
@@ -69,7 +70,8 @@ TEST(CContactPointCloudMap, DistanceFieldMatchesBruteForceToTheVoxel)
   mrpt::random::CRandomGenerator g(4);
   for (int q = 0; q < 200; ++q)
   {
-    const double x = g.drawUniform(-1.0, 1.0), y = g.drawUniform(-1.0, 1.0), z = g.drawUniform(0.0, 1.0);
+    const double x = g.drawUniform(-1.0, 1.0), y = g.drawUniform(-1.0, 1.0),
+                 z = g.drawUniform(0.0, 1.0);
     const double truth = bruteForce(cloud, x, y, z);
     // voxel centres on both ends: at most one voxel diagonal off
     EXPECT_NEAR(m.nearestDistance(x, y, z), std::min(truth, 0.2), res * std::sqrt(3.0) + 1e-6);
@@ -84,9 +86,9 @@ TEST(CContactPointCloudMap, LikelihoodOfProbeContacts)
   CContactPointCloudMap m;
   m.setPoints(wall);
   hmcl::obs::CObservationFootContacts o;
-  o.feet[1].contact = o.feet[1].probe = true;       // RF probes 1 cm short of the wall
+  o.feet[1].contact = o.feet[1].probe = true;  // RF probes 1 cm short of the wall
   o.feet[1].position = {0.99f, 0.0f, 0.25f};
-  o.feet[0].contact = true;                          // a standing foot: not weighed here
+  o.feet[0].contact = true;  // a standing foot: not weighed here
   o.feet[0].position = {0.0f, 0.0f, 0.0f};
   const auto& lo = m.likelihoodOptions;
   EXPECT_NEAR(m.computeObservationLikelihood(o, mrpt::poses::CPose3D()),
@@ -100,9 +102,10 @@ TEST(CContactPointCloudMap, LoadsPlyAndTextFromIni)
   const auto ply = tmpFile("c.ply",
                            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty "
                            "float y\nproperty float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n");
-  mrpt::config::CConfigFileMemory ini("[MAPS]\ncontactPointCloudMap_count=1\n"
-                                      "[MAPS_contactPointCloudMap_00_creationOpts]\nfile=" +
-                                      ply + "\n");
+  mrpt::config::CConfigFileMemory ini(
+      "[MAPS]\ncontactPointCloudMap_count=1\n"
+      "[MAPS_contactPointCloudMap_00_creationOpts]\nfile=" +
+      ply + "\n");
   auto mm = hmcl::maps::load_maps(ini);
   auto m = mm->mapByClass<CContactPointCloudMap>();
   ASSERT_TRUE(m);
@@ -117,7 +120,8 @@ TEST(CContactPointCloudMap, LoadsPlyAndTextFromIni)
 TEST(CContactPointCloudMap, BadFilesAreNamed)
 {
   CContactPointCloudMap m;
-  const auto bad = tmpFile("bad.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n");
+  const auto bad = tmpFile(
+      "bad.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n");
   const auto empty = tmpFile("empty.txt", "");
   for (const auto& f : {bad, empty, std::string("/nonexistent/cloud.ply")})
   {

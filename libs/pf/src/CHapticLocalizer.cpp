@@ -43,9 +43,10 @@ mrpt::math::CMatrixDouble66 TInitOptions::covTangent() const
 void TInitOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s)
 {
   using hmcl::common::readDoubleInRange;
-  hmcl::common::checkKnownKeys(c, s,
-                               {"from_ground_truth", "x", "y", "z", "yaw_deg", "pitch_deg",
-                                "roll_deg", "std_xy", "std_z", "std_yaw_deg", "std_rollpitch_deg"});
+  hmcl::common::checkKnownKeys(
+      c, s,
+      {"from_ground_truth", "x", "y", "z", "yaw_deg", "pitch_deg", "roll_deg", "std_xy", "std_z",
+       "std_yaw_deg", "std_rollpitch_deg", "offset_x", "offset_y", "offset_z", "offset_yaw_deg"});
   from_ground_truth = c.read_bool(s, "from_ground_truth", from_ground_truth);
   x = readDoubleInRange(c, s, "x", x, -1e7, 1e7);
   y = readDoubleInRange(c, s, "y", y, -1e7, 1e7);

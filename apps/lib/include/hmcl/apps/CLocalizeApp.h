@@ -34,6 +34,7 @@ class CLocalizeApp
     int particles = 0;  ///< > 0 overrides [PF_options] sampleSize
     bool quiet = false;
     std::vector<std::string> overrides;  ///< "Section.key=value", applied over --config
+    std::vector<int> snapshots;          ///< steps to render (-1 = last)
   };
 
   explicit CLocalizeApp(TParams p) : m_p(std::move(p)) {}

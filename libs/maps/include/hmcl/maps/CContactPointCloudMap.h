@@ -95,8 +95,8 @@ class CContactPointCloudMap : public mrpt::maps::CMetricMap
   {
     return false;
   }
-  double internal_computeObservationLikelihood(const mrpt::obs::CObservation& obs,
-                                               const mrpt::poses::CPose3D& takenFrom) const override;
+  double internal_computeObservationLikelihood(
+      const mrpt::obs::CObservation& obs, const mrpt::poses::CPose3D& takenFrom) const override;
   bool internal_canComputeObservationLikelihood(const mrpt::obs::CObservation& obs) const override;
 };
 

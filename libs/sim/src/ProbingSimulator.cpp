@@ -1,0 +1,245 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/common/ini.h>
+#include <hmcl/eval/trajectory.h>
+#include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/sim/ProbingSimulator.h>
+#include <mrpt/io/CFileGZOutputStream.h>
+#include <mrpt/maps/CSimplePointsMap.h>
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CActionRobotMovement3D.h>
+#include <mrpt/obs/CObservationRobotPose.h>
+#include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/random/RandomGenerators.h>
+#include <mrpt/serialization/CArchive.h>
+#include <mrpt/system/filesystem.h>
+
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace hmcl::sim
+{
+namespace
+{
+constexpr double kT0 = 1.6e9;
+const std::array<double, 4> kSx = {+1, +1, -1, -1};  // LF RF LH RH
+const std::array<double, 4> kSy = {+1, -1, +1, -1};
+constexpr int kRF = 1;
+}  // namespace
+
+void TProbingOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c)
+{
+  using hmcl::common::readDoubleInRange;
+  const std::string file = hmcl::common::configFileName(c);
+  hmcl::common::checkKnownKeys(
+      c, "Room",
+      {"front_wall_x", "right_wall_y", "right_wall_x_min", "right_wall_x_max", "wall_height",
+       "room_y_min", "room_y_max", "button", "cloud_spacing", "cloud_noise"});
+  front_wall_x = readDoubleInRange(c, "Room", "front_wall_x", front_wall_x, -100, 100);
+  right_wall_y = readDoubleInRange(c, "Room", "right_wall_y", right_wall_y, -100, 100);
+  right_wall_x_min = readDoubleInRange(c, "Room", "right_wall_x_min", right_wall_x_min, -100, 100);
+  right_wall_x_max = readDoubleInRange(c, "Room", "right_wall_x_max", right_wall_x_max, right_wall_x_min, 100);
+  wall_height = readDoubleInRange(c, "Room", "wall_height", wall_height, 0.1, 10);
+  room_y_min = readDoubleInRange(c, "Room", "room_y_min", room_y_min, -100, 100);
+  room_y_max = readDoubleInRange(c, "Room", "room_y_max", room_y_max, room_y_min, 100);
+  cloud_spacing = readDoubleInRange(c, "Room", "cloud_spacing", cloud_spacing, 0.002, 1);
+  cloud_noise = readDoubleInRange(c, "Room", "cloud_noise", cloud_noise, 0, 0.1);
+  {
+    std::istringstream s(c.read_string("Room", "button", "1.0 -1.0 0.4"));
+    if (!(s >> button.x >> button.y >> button.z))
+      throw std::runtime_error("file " + file + ", section [Room]: key 'button' needs 'x y z'");
+  }
+  hmcl::common::checkKnownKeys(c, "Motion",
+                               {"start_x", "start_y", "lateral_steps", "lateral_step", "probe_reach",
+                                "probe_height", "step_period"});
+  start_x = readDoubleInRange(c, "Motion", "start_x", start_x, -100, 100);
+  start_y = readDoubleInRange(c, "Motion", "start_y", start_y, -100, 100);
+  lateral_steps = int(readDoubleInRange(c, "Motion", "lateral_steps", lateral_steps, 1, 1000));
+  lateral_step = readDoubleInRange(c, "Motion", "lateral_step", lateral_step, 0.01, 1);
+  probe_reach = readDoubleInRange(c, "Motion", "probe_reach", probe_reach, 0.01, 2);
+  probe_height = readDoubleInRange(c, "Motion", "probe_height", probe_height, 0.0, 1);
+  step_period = readDoubleInRange(c, "Motion", "step_period", step_period, 0.01, 100);
+  robot.loadFromConfigFile(c, "Robot");
+  odometry.loadFromConfigFile(c, "Odometry");
+  reported_cov.loadFromConfigFile(c, "ReportedCovariance");
+  hmcl::common::checkKnownKeys(c, "Survey", {"seed"});
+  survey_seed = uint32_t(readDoubleInRange(c, "Survey", "seed", survey_seed, 0, 4294967295.0));
+}
+
+void TProbingOptions::dumpToTextStream(std::ostream& o) const
+{
+  o << "[Room]\n  front wall x = " << front_wall_x << " m, right obstacle y = " << right_wall_y
+    << " m (x " << right_wall_x_min << ".." << right_wall_x_max << "), button (" << button.x << ", "
+    << button.y << ", " << button.z << ")\n  survey: " << cloud_spacing << " m spacing, "
+    << cloud_noise << " m noise\n[Motion]\n  start (" << start_x << ", " << start_y << "), "
+    << lateral_steps << " x " << lateral_step << " m to the right, probe reach " << probe_reach
+    << " m\n[Robot]\n";
+  robot.dumpToTextStream(o);
+  o << "[Odometry]\n";
+  odometry.dumpToTextStream(o);
+  o << "[ReportedCovariance]\n";
+  reported_cov.dumpToTextStream(o);
+}
+
+TProbingSummary ProbingSimulator::run(const std::string& outDir) const
+{
+  const auto& R = m_o.robot;
+  std::error_code ec;
+  std::filesystem::create_directories(outDir, ec);
+  if (!mrpt::system::directoryExists(outDir))
+    throw std::runtime_error("cannot create output directory '" + outDir + "'");
+
+  // --- prior maps: the flat floor (M) and a survey cloud of the walls (M3) ---------------
+  mrpt::random::CRandomGenerator srng(m_o.survey_seed);
+  const double fx0 = m_o.start_x - 1.5, fy0 = m_o.room_y_min, res = 0.02;
+  const auto nx = std::size_t((m_o.front_wall_x - fx0) / res) + 1;
+  const auto ny = std::size_t((m_o.room_y_max - fy0) / res) + 1;
+  hmcl::maps::CElevationGridMap floor(fx0, fy0, res, nx, ny, 0.0f);
+  floor.saveWithIni(outDir, "map_elevation");
+  mrpt::maps::CSimplePointsMap cloud;
+  const double sp = m_o.cloud_spacing, nz = m_o.cloud_noise;
+  auto noisy = [&](double v) { return float(v + nz * srng.drawGaussian1D_normalized()); };
+  for (double y = m_o.room_y_min; y <= m_o.room_y_max + 1e-9; y += sp)
+    for (double z = 0; z <= m_o.wall_height + 1e-9; z += sp)
+      cloud.insertPoint(noisy(m_o.front_wall_x), noisy(y), noisy(z));
+  for (double x = m_o.right_wall_x_min; x <= m_o.right_wall_x_max + 1e-9; x += sp)
+    for (double z = 0; z <= m_o.wall_height + 1e-9; z += sp)
+      cloud.insertPoint(noisy(x), noisy(m_o.right_wall_y), noisy(z));
+  if (!cloud.save3D_to_text_file(outDir + "/map_room.txt"))
+    throw std::runtime_error("cannot write " + outDir + "/map_room.txt");
+  {
+    std::ifstream e(outDir + "/map_elevation.ini");
+    std::stringstream ss;
+    ss << e.rdbuf();
+    std::string ini = ss.str();
+    const std::string from = "elevationGridMap_count = 1";
+    ini.replace(ini.find(from), from.size(), from + "\ncontactPointCloudMap_count = 1");
+    std::ofstream m(outDir + "/maps.ini");
+    m << ini << "contacts = standing\n\n[MAPS_contactPointCloudMap_00_creationOpts]\n"
+      << "file = map_room.txt   // the surveyed walls (x y z per line)\nstructure = kdtree\n\n"
+      << "[MAPS_contactPointCloudMap_00_likelihoodOpts]\nsigma_z = 0.01\ncontacts = probe\n";
+  }
+
+  // --- the scripted motion: lateral steps, each followed by a front and a side probe -----
+  mrpt::random::CRandomGenerator rng(m_seed * 2654435761u + 11u);
+  OdometryDrift odo(m_o.odometry, m_seed * 2654435761u + 12u);
+  const std::string rawlogFile = outDir + "/run.rawlog";
+  mrpt::io::CFileGZOutputStream fout;
+  if (!fout.open(rawlogFile)) throw std::runtime_error("cannot write '" + rawlogFile + "'");
+  auto arch = mrpt::serialization::archiveFrom(fout);
+  hmcl::eval::Trajectory gtTraj, odoTraj;
+
+  mrpt::poses::CPose3D base(m_o.start_x, m_o.start_y, R.base_height, 0, 0, 0), prevOdo;
+  std::array<mrpt::math::TPoint3D, 4> feet;
+  auto nominal = [&](int f) {
+    return mrpt::math::TPoint3D(base.x() + kSx[f] * R.foot_x, base.y() + kSy[f] * R.foot_y, 0);
+  };
+  for (int f = 0; f < 4; ++f) feet[f] = nominal(f);
+  odo.reset(base);
+  TProbingSummary sum;
+  std::size_t k = 0;
+
+  // One rawlog step: the standing feet (all but `probeFoot`), and the probe's contact.
+  auto emit = [&](int landing, int probeFoot, const std::optional<mrpt::math::TPoint3D>& probeAt) {
+    const double t = kT0 + double(k) * m_o.step_period;
+    if (k > 0) odo.step(base, m_o.step_period);
+    const mrpt::poses::CPose3D& om = odo.pose();
+    auto fc = hmcl::obs::CObservationFootContacts::Create();
+    fc->timestamp = mrpt::Clock::fromDouble(t);
+    fc->sensorLabel = "feet";
+    fc->touchdownFoot = int8_t(landing);
+    const mrpt::poses::CPose3D inv = -base;
+    for (int f = 0; f < 4; ++f)
+    {
+      auto& fs = fc->feet[f];
+      mrpt::math::TPoint3D w = feet[f];
+      if (f == probeFoot)
+      {
+        fs.probe = true;
+        fs.contact = probeAt.has_value();
+        if (!probeAt) continue;
+        w = *probeAt;
+      }
+      else
+        fs.contact = true;
+      mrpt::math::TPoint3D l;
+      inv.composePoint(w, l);
+      fs.position = mrpt::math::TPoint3Df(float(l.x + R.kin_jitter * rng.drawGaussian1D_normalized()),
+                                          float(l.y + R.kin_jitter * rng.drawGaussian1D_normalized()),
+                                          float(l.z + R.kin_jitter * rng.drawGaussian1D_normalized()));
+      fs.force = {0, 0, float(f == probeFoot ? 20.0 : R.mass * 9.81 / (probeFoot >= 0 ? 3 : 4))};
+    }
+    mrpt::obs::CActionCollection acts;
+    mrpt::obs::CActionRobotMovement3D mv;
+    mv.timestamp = fc->timestamp;
+    const auto inc = k == 0 ? mrpt::poses::CPose3D() : om - prevOdo;
+    mv.poseChange.mean = inc;
+    mv.poseChange.cov = m_o.reported_cov.covariance(k == 0 ? 0.0 : inc.norm());
+    if (k == 0) mv.poseChange.cov *= 1e-6;
+    acts.insert(mv);
+    prevOdo = om;
+    mrpt::obs::CSensoryFrame sf;
+    sf.insert(fc);
+    for (const auto& [label, pose] : {std::pair{"ground_truth", base}, std::pair{"odometry", om}})
+    {
+      auto rp = mrpt::obs::CObservationRobotPose::Create();
+      rp->timestamp = fc->timestamp;
+      rp->sensorLabel = label;
+      rp->pose.mean = pose;
+      rp->pose.cov.setIdentity();
+      rp->pose.cov *= 1e-8;
+      sf.insert(rp);
+    }
+    arch << acts << sf;
+    gtTraj.push_back({t, base});
+    odoTraj.push_back({t, om});
+    ++k;
+  };
+
+  // Probe from the RF foothold along +x (front) or -y (right): the first wall within reach.
+  auto probe = [&](bool front) -> std::optional<mrpt::math::TPoint3D> {
+    const auto from = nominal(kRF);
+    if (front)
+    {
+      const double d = m_o.front_wall_x - from.x;
+      if (d < 0 || d > m_o.probe_reach) return std::nullopt;
+      return mrpt::math::TPoint3D(m_o.front_wall_x, from.y, m_o.probe_height);
+    }
+    const double d = from.y - m_o.right_wall_y;
+    if (d < 0 || d > m_o.probe_reach || from.x < m_o.right_wall_x_min || from.x > m_o.right_wall_x_max)
+      return std::nullopt;
+    return mrpt::math::TPoint3D(from.x, m_o.right_wall_y, m_o.probe_height);
+  };
+
+  emit(-1, -1, std::nullopt);
+  const int crawl[4] = {3, 1, 2, 0};  // RH, RF, LH, LF
+  for (int s = 0; s < m_o.lateral_steps; ++s)
+  {
+    for (int f : crawl)
+    {
+      base = mrpt::poses::CPose3D(base.x(), base.y() - m_o.lateral_step / 4, base.z(), 0, 0, 0);
+      feet[f] = nominal(f);
+      emit(f, -1, std::nullopt);
+    }
+    for (bool front : {true, false})
+    {
+      const auto at = probe(front);
+      ++sum.probes;
+      sum.probe_contacts += at.has_value();
+      emit(-1, kRF, at);
+      emit(kRF, -1, std::nullopt);  // the foot back on the floor
+    }
+  }
+  fout.close();
+  hmcl::eval::save_tum(outDir + "/ground_truth.tum", gtTraj);
+  hmcl::eval::save_tum(outDir + "/odometry.tum", odoTraj);
+  std::ofstream(outDir + "/button.txt") << m_o.button.x << "," << m_o.button.y << "," << m_o.button.z
+                                         << "\n";
+  sum.steps = k;
+  return sum;
+}
+
+}  // namespace hmcl::sim
