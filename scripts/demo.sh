@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # The main job: installs missing packages, builds, simulates the paper's Experiment 1
 # (five trials of Table 1), localizes each with HL-G, prints the Table 1 layout with the
-# paper's numbers beside ours, and writes the plots.
+# paper's numbers beside ours, and writes the plots; then Experiment 2 (3D probing) over
+# 10 seeds with particle snapshots.
 #   scripts/demo.sh [--seed S] [--out DIR] [--particles N] [--set Section.key=value ...]
 #   (--set is passed to haptic-localize: e.g. --set MotionModel.vertical=sampled)
 set -euo pipefail
@@ -72,6 +73,35 @@ for t in 1 2 3 4 5; do
   odo=$(json_get "$d/hlg/ate.json" odometry ate); est=$(json_get "$d/hlg/ate.json" estimate ate)
   awk -v t="$t" -v o="$odo" -v e="$est" 'BEGIN{printf "  trial %d: %.0f %%\n", t, 100*(1-e/o)}'
 done
+
+# ---------------------------------------------------------------------------------------
+# Experiment 2 (paper Sec. 6.3, Fig. 7): 3D probing, 10 seeds.
+echo
+echo "=== Experiment 2: 3D haptic probing, seeds $seed..$((seed + 9)) ==="
+printf "%-5s %-30s %-10s %-10s %-18s\n" "Seed" "Final error x, y, z [cm]" "norm [cm]" "press [cm]" "std y first/last probe [cm]"
+n_ok=0; sum_norm=0
+for s in $(seq "$seed" $((seed + 9))); do
+  d="$out/exp2/seed$s"
+  mkdir -p "$d"
+  "$bin/haptic-simulate" --config "$root/config_ini/exp2_sim.ini" --seed "$s" --out-dir "$d/sim" \
+      > "$d.sim.log" 2>&1 || { cat "$d.sim.log"; exit 1; }
+  snaps=""; [ "$s" = "$seed" ] && snaps="--snapshots 0,5,29,-1"
+  "$bin/haptic-localize" --config "$root/config_ini/exp2_probing3d.ini" --rawlog "$d/sim/run.rawlog" \
+      --maps-ini "$d/sim/maps.ini" --seed "$s" --out-dir "$d/loc" -q $snaps "${sets[@]}" \
+      > "$d.loc.log" 2>&1 || { cat "$d.loc.log"; exit 1; }
+  fx=$(json_get "$d/loc/ate.json" final_error x); fy=$(json_get "$d/loc/ate.json" final_error y)
+  fz=$(json_get "$d/loc/ate.json" final_error z); fn=$(json_get "$d/loc/ate.json" final_error norm)
+  pe=$(grep '"target_error"' "$d/loc/ate.json" | sed -E 's/.*: ([-0-9.e]+).*/\1/')
+  sy0=$(awk -F, 'NR==2{print $5}' "$d/loc/probes.csv"); sy1=$(awk -F, 'END{print $5}' "$d/loc/probes.csv")
+  awk -v s="$s" -v x="$fx" -v y="$fy" -v z="$fz" -v n="$fn" -v p="$pe" -v a="$sy0" -v b="$sy1" \
+    'BEGIN{printf "%-5s %-30s %-10.1f %-10.1f %.1f / %.1f\n", s, sprintf("%.1f, %.1f, %.1f", 100*x, 100*y, 100*z), 100*n, 100*p, 100*a, 100*b}'
+  n_ok=$(awk -v p="$pe" -v k="$n_ok" 'BEGIN{print k + (p <= 0.05)}')
+  sum_norm=$(awk -v a="$sum_norm" -v n="$fn" 'BEGIN{print a + n}')
+done
+awk -v s="$sum_norm" -v k="$n_ok" 'BEGIN{printf "Mean final error %.1f cm (paper: 8.5 cm, [7.7, -3.7, -0.2]); press within 5 cm on %d of 10 seeds.\n", 10*s, k}'
+echo "Particle snapshots (paper Fig. 7, bottom row): $out/exp2/seed$seed/loc/snapshot_*.png"
+echo "Spread after each probe: $out/exp2/seed*/loc/probes.csv"
+
 echo
 echo "Plots (x, y, z, yaw vs time; top view; error vs time): $out/exp1/trial*/plot_*.png"
 echo "Per-step filter statistics: $out/exp1/trial*/hlg/stats.csv"

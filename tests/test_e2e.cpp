@@ -231,3 +231,50 @@ TEST(HapticEval, PrintsTableAndWritesPlots)
   for (const char* f : {"p_xyz_yaw.png", "p_top.png", "p_error.png"})
     EXPECT_TRUE(mrpt::system::fileExists(out + "/" + f)) << f;
 }
+
+TEST(HapticLocalize, Exp2ProbingFindsTheButton)
+{
+  const auto out = tmpDir("exp2");
+  const auto r = run(kBin + "/haptic-localize --config " + kSrc +
+                     "/config_ini/exp2_probing3d.ini --rawlog " + kSrc +
+                     "/rawlogs/exp2/run.rawlog --out-dir " + out + " --seed 1 -q --snapshots 0,-1");
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("\\(norm ([0-9.]+)\\)"))) << r.out;
+  EXPECT_LE(std::stod(m[1]), 0.05) << r.out;  // issue 5: final error <= 5 cm
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("reached at ([0-9.]+) m"))) << r.out;
+  EXPECT_LE(std::stod(m[1]), 0.05) << r.out;  // the press lands within 5 cm of the button
+  EXPECT_TRUE(mrpt::system::fileExists(out + "/snapshot_0.png"));
+  // The spread in y collapses only when the side probe touches the obstacle.
+  std::ifstream f(out + "/probes.csv");
+  std::string line, last;
+  std::getline(f, line);
+  double firstStdY = -1, lastStdY = -1;
+  while (std::getline(f, line))
+  {
+    std::vector<std::string> c;
+    std::stringstream ls(line);
+    for (std::string v; std::getline(ls, v, ',');) c.push_back(v);
+    ASSERT_EQ(c.size(), 7u) << line;
+    if (firstStdY < 0) firstStdY = std::stod(c[4]);
+    lastStdY = std::stod(c[4]);
+  }
+  EXPECT_GT(firstStdY, 0.10);
+  EXPECT_LT(lastStdY, 0.05);
+}
+
+TEST(HapticSimulate, Exp2WritesTheCommittedRoomSurvey)
+{
+  const auto out = tmpDir("sim2");
+  const auto r = run(kBin + "/haptic-simulate --config " + kSrc +
+                     "/config_ini/exp2_sim.ini --seed 2 --out-dir " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* f : {"map_room.txt", "map_elevation.png"})
+  {
+    std::ifstream a(out + "/" + f, std::ios::binary), b(kSrc + "/maps/exp2/" + f, std::ios::binary);
+    std::stringstream sa, sb;
+    sa << a.rdbuf();
+    sb << b.rdbuf();
+    EXPECT_TRUE(sa.str() == sb.str()) << "maps/exp2/" << f << " is stale";
+  }
+}
