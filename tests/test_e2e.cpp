@@ -235,9 +235,9 @@ TEST(HapticEval, PrintsTableAndWritesPlots)
 TEST(HapticLocalize, Exp2ProbingFindsTheButton)
 {
   const auto out = tmpDir("exp2");
-  const auto r = run(kBin + "/haptic-localize --config " + kSrc +
-                     "/config_ini/exp2_probing3d.ini --rawlog " + kSrc +
-                     "/rawlogs/exp2/run.rawlog --out-dir " + out + " --seed 1 -q --snapshots 0,-1");
+  const auto r =
+      run(kBin + "/haptic-localize --config " + kSrc + "/config_ini/exp2_probing3d.ini --rawlog " +
+          kSrc + "/rawlogs/exp2/run.rawlog --out-dir " + out + " --seed 1 -q --snapshots 0,-1");
   ASSERT_EQ(r.code, 0) << r.out;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex("\\(norm ([0-9.]+)\\)"))) << r.out;

@@ -3,6 +3,7 @@
 #include <hmcl/eval/trajectory.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/sim/ProbingSimulator.h>
+#include <hmcl/sim/RawlogStepWriter.h>
 #include <mrpt/io/CFileGZOutputStream.h>
 #include <mrpt/maps/CSimplePointsMap.h>
 #include <mrpt/obs/CActionCollection.h>
@@ -41,7 +42,8 @@ void TProbingOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c)
   front_wall_x = readDoubleInRange(c, "Room", "front_wall_x", front_wall_x, -100, 100);
   right_wall_y = readDoubleInRange(c, "Room", "right_wall_y", right_wall_y, -100, 100);
   right_wall_x_min = readDoubleInRange(c, "Room", "right_wall_x_min", right_wall_x_min, -100, 100);
-  right_wall_x_max = readDoubleInRange(c, "Room", "right_wall_x_max", right_wall_x_max, right_wall_x_min, 100);
+  right_wall_x_max =
+      readDoubleInRange(c, "Room", "right_wall_x_max", right_wall_x_max, right_wall_x_min, 100);
   wall_height = readDoubleInRange(c, "Room", "wall_height", wall_height, 0.1, 10);
   room_y_min = readDoubleInRange(c, "Room", "room_y_min", room_y_min, -100, 100);
   room_y_max = readDoubleInRange(c, "Room", "room_y_max", room_y_max, room_y_min, 100);
@@ -53,8 +55,8 @@ void TProbingOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c)
       throw std::runtime_error("file " + file + ", section [Room]: key 'button' needs 'x y z'");
   }
   hmcl::common::checkKnownKeys(c, "Motion",
-                               {"start_x", "start_y", "lateral_steps", "lateral_step", "probe_reach",
-                                "probe_height", "step_period"});
+                               {"start_x", "start_y", "lateral_steps", "lateral_step",
+                                "probe_reach", "probe_height", "step_period"});
   start_x = readDoubleInRange(c, "Motion", "start_x", start_x, -100, 100);
   start_y = readDoubleInRange(c, "Motion", "start_y", start_y, -100, 100);
   lateral_steps = int(readDoubleInRange(c, "Motion", "lateral_steps", lateral_steps, 1, 1000));
@@ -126,24 +128,20 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
   // --- the scripted motion: lateral steps, each followed by a front and a side probe -----
   mrpt::random::CRandomGenerator rng(m_seed * 2654435761u + 11u);
   OdometryDrift odo(m_o.odometry, m_seed * 2654435761u + 12u);
-  const std::string rawlogFile = outDir + "/run.rawlog";
-  mrpt::io::CFileGZOutputStream fout;
-  if (!fout.open(rawlogFile)) throw std::runtime_error("cannot write '" + rawlogFile + "'");
-  auto arch = mrpt::serialization::archiveFrom(fout);
-  hmcl::eval::Trajectory gtTraj, odoTraj;
+  RawlogStepWriter writer(outDir + "/run.rawlog", m_o.reported_cov);
 
-  mrpt::poses::CPose3D base(m_o.start_x, m_o.start_y, R.base_height, 0, 0, 0), prevOdo;
+  mrpt::poses::CPose3D base(m_o.start_x, m_o.start_y, R.base_height, 0, 0, 0);
   std::array<mrpt::math::TPoint3D, 4> feet;
-  auto nominal = [&](int f) {
-    return mrpt::math::TPoint3D(base.x() + kSx[f] * R.foot_x, base.y() + kSy[f] * R.foot_y, 0);
-  };
+  auto nominal = [&](int f)
+  { return mrpt::math::TPoint3D(base.x() + kSx[f] * R.foot_x, base.y() + kSy[f] * R.foot_y, 0); };
   for (int f = 0; f < 4; ++f) feet[f] = nominal(f);
   odo.reset(base);
   TProbingSummary sum;
   std::size_t k = 0;
 
   // One rawlog step: the standing feet (all but `probeFoot`), and the probe's contact.
-  auto emit = [&](int landing, int probeFoot, const std::optional<mrpt::math::TPoint3D>& probeAt) {
+  auto emit = [&](int landing, int probeFoot, const std::optional<mrpt::math::TPoint3D>& probeAt)
+  {
     const double t = kT0 + double(k) * m_o.step_period;
     if (k > 0) odo.step(base, m_o.step_period);
     const mrpt::poses::CPose3D& om = odo.pose();
@@ -167,40 +165,19 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
         fs.contact = true;
       mrpt::math::TPoint3D l;
       inv.composePoint(w, l);
-      fs.position = mrpt::math::TPoint3Df(float(l.x + R.kin_jitter * rng.drawGaussian1D_normalized()),
-                                          float(l.y + R.kin_jitter * rng.drawGaussian1D_normalized()),
-                                          float(l.z + R.kin_jitter * rng.drawGaussian1D_normalized()));
+      fs.position =
+          mrpt::math::TPoint3Df(float(l.x + R.kin_jitter * rng.drawGaussian1D_normalized()),
+                                float(l.y + R.kin_jitter * rng.drawGaussian1D_normalized()),
+                                float(l.z + R.kin_jitter * rng.drawGaussian1D_normalized()));
       fs.force = {0, 0, float(f == probeFoot ? 20.0 : R.mass * 9.81 / (probeFoot >= 0 ? 3 : 4))};
     }
-    mrpt::obs::CActionCollection acts;
-    mrpt::obs::CActionRobotMovement3D mv;
-    mv.timestamp = fc->timestamp;
-    const auto inc = k == 0 ? mrpt::poses::CPose3D() : om - prevOdo;
-    mv.poseChange.mean = inc;
-    mv.poseChange.cov = m_o.reported_cov.covariance(k == 0 ? 0.0 : inc.norm());
-    if (k == 0) mv.poseChange.cov *= 1e-6;
-    acts.insert(mv);
-    prevOdo = om;
-    mrpt::obs::CSensoryFrame sf;
-    sf.insert(fc);
-    for (const auto& [label, pose] : {std::pair{"ground_truth", base}, std::pair{"odometry", om}})
-    {
-      auto rp = mrpt::obs::CObservationRobotPose::Create();
-      rp->timestamp = fc->timestamp;
-      rp->sensorLabel = label;
-      rp->pose.mean = pose;
-      rp->pose.cov.setIdentity();
-      rp->pose.cov *= 1e-8;
-      sf.insert(rp);
-    }
-    arch << acts << sf;
-    gtTraj.push_back({t, base});
-    odoTraj.push_back({t, om});
+    writer.write(t, fc, base, om);
     ++k;
   };
 
   // Probe from the RF foothold along +x (front) or -y (right): the first wall within reach.
-  auto probe = [&](bool front) -> std::optional<mrpt::math::TPoint3D> {
+  auto probe = [&](bool front) -> std::optional<mrpt::math::TPoint3D>
+  {
     const auto from = nominal(kRF);
     if (front)
     {
@@ -209,7 +186,8 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
       return mrpt::math::TPoint3D(m_o.front_wall_x, from.y, m_o.probe_height);
     }
     const double d = from.y - m_o.right_wall_y;
-    if (d < 0 || d > m_o.probe_reach || from.x < m_o.right_wall_x_min || from.x > m_o.right_wall_x_max)
+    if (d < 0 || d > m_o.probe_reach || from.x < m_o.right_wall_x_min ||
+        from.x > m_o.right_wall_x_max)
       return std::nullopt;
     return mrpt::math::TPoint3D(from.x, m_o.right_wall_y, m_o.probe_height);
   };
@@ -233,11 +211,9 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
       emit(kRF, -1, std::nullopt);  // the foot back on the floor
     }
   }
-  fout.close();
-  hmcl::eval::save_tum(outDir + "/ground_truth.tum", gtTraj);
-  hmcl::eval::save_tum(outDir + "/odometry.tum", odoTraj);
-  std::ofstream(outDir + "/button.txt") << m_o.button.x << "," << m_o.button.y << "," << m_o.button.z
-                                         << "\n";
+  writer.finish(outDir);
+  std::ofstream(outDir + "/button.txt")
+      << m_o.button.x << "," << m_o.button.y << "," << m_o.button.z << "\n";
   sum.steps = k;
   return sum;
 }

@@ -3,6 +3,7 @@
 #include <hmcl/common/progress.h>
 #include <hmcl/eval/trajectory.h>
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/sim/RawlogStepWriter.h>
 #include <hmcl/sim/Simulator.h>
 #include <mrpt/config/CConfigFileMemory.h>
 #include <mrpt/io/CFileGZOutputStream.h>
@@ -256,14 +257,8 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
                                 std::atan(k(2)));
   };
 
-  const std::string rawlogFile = outDir + "/run.rawlog";
-  mrpt::io::CFileGZOutputStream fout;
-  if (!fout.open(rawlogFile)) throw std::runtime_error("cannot write '" + rawlogFile + "'");
-  auto arch = mrpt::serialization::archiveFrom(fout);
-
-  hmcl::eval::Trajectory gtTraj, odoTraj;
+  RawlogStepWriter writer(outDir + "/run.rawlog", m_o.reported_cov);
   hmcl::common::ProgressLine prog("simulate", K, progress ? *progress : std::cerr);
-  mrpt::poses::CPose3D prevOdo;
   double walked = 0;
   for (std::size_t k = 0; k < K; ++k)
   {
@@ -351,40 +346,13 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
       fs.force = mrpt::math::TPoint3Df(float(fb.x), float(fb.y), float(fb.z));
     }
 
-    // Action: the odometry increment with the covariance the estimator reports.
-    mrpt::obs::CActionCollection acts;
-    mrpt::obs::CActionRobotMovement3D mv;
-    mv.timestamp = stamp;
-    mv.estimationMethod = mrpt::obs::CActionRobotMovement3D::emOdometry;
-    const mrpt::poses::CPose3D inc = k == 0 ? mrpt::poses::CPose3D() : odom - prevOdo;
-    mv.poseChange.mean = inc;
-    mv.poseChange.cov = m_o.reported_cov.covariance(k == 0 ? 0.0 : inc.norm());
-    if (k == 0) mv.poseChange.cov *= 1e-6;
-    acts.insert(mv);
-    prevOdo = odom;
-
-    mrpt::obs::CSensoryFrame sf;
-    sf.insert(fc);
-    for (const auto& [label, pose] :
-         {std::pair{"ground_truth", truth}, std::pair{"odometry", odom}})
-    {
-      auto rp = mrpt::obs::CObservationRobotPose::Create();
-      rp->timestamp = stamp;
-      rp->sensorLabel = label;
-      rp->pose.mean = pose;
-      rp->pose.cov.setIdentity();
-      rp->pose.cov *= 1e-8;
-      sf.insert(rp);
-    }
-    arch << acts << sf;
-    gtTraj.push_back({t, truth});
-    odoTraj.push_back({t, odom});
+    writer.write(t, fc, truth, odom);
     prog.update(k + 1);
   }
-  fout.close();
   prog.finish();
-  hmcl::eval::save_tum(outDir + "/ground_truth.tum", gtTraj);
-  hmcl::eval::save_tum(outDir + "/odometry.tum", odoTraj);
+  writer.finish(outDir);
+  const auto& gtTraj = writer.groundTruth();
+  const auto& odoTraj = writer.odometry();
 
   TSimulationSummary sum;
   sum.steps = K;

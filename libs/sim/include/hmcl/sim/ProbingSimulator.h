@@ -18,21 +18,21 @@ namespace hmcl::sim
 struct TProbingOptions
 {
   // [Room]
-  double front_wall_x = 1.0;   ///< the front wall is the plane x = this [m]
-  double right_wall_y = -1.55; ///< the obstacle's face is the plane y = this [m]
+  double front_wall_x = 1.0;    ///< the front wall is the plane x = this [m]
+  double right_wall_y = -1.55;  ///< the obstacle's face is the plane y = this [m]
   double right_wall_x_min = 0.3, right_wall_x_max = 1.0;  ///< its extent along x [m]
-  double wall_height = 1.2;    ///< [m]
-  double room_y_min = -2.5, room_y_max = 1.0;  ///< front wall extent [m]
-  mrpt::math::TPoint3D button{1.0, -1.0, 0.4};  ///< on the front wall [m]
-  double cloud_spacing = 0.02;  ///< survey point spacing [m]
-  double cloud_noise = 0.003;   ///< survey noise per point [m]
+  double wall_height = 1.2;                               ///< [m]
+  double room_y_min = -2.5, room_y_max = 1.0;             ///< front wall extent [m]
+  mrpt::math::TPoint3D button{1.0, -1.0, 0.4};            ///< on the front wall [m]
+  double cloud_spacing = 0.02;                            ///< survey point spacing [m]
+  double cloud_noise = 0.003;                             ///< survey noise per point [m]
   // [Motion]
   double start_x = 0.35, start_y = 0.0;  ///< true start of the base (facing +x) [m]
   int lateral_steps = 5;                 ///< walks lateral_steps x lateral_step to the right
   double lateral_step = 0.2;             ///< [m]
-  double probe_reach = 0.45;   ///< how far the probing foot can move from its foothold [m]
-  double probe_height = 0.3;   ///< height of the probing contact above the floor [m]
-  double step_period = 1.0;    ///< [s] per touchdown or probe
+  double probe_reach = 0.45;  ///< how far the probing foot can move from its foothold [m]
+  double probe_height = 0.3;  ///< height of the probing contact above the floor [m]
+  double step_period = 1.0;   ///< [s] per touchdown or probe
   TRobotOptions robot;
   TOdometryDriftOptions odometry;
   TReportedCovOptions reported_cov;
