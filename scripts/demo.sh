@@ -5,17 +5,20 @@
 # paper's numbers beside ours, and writes the plots; then Experiment 2 (3D probing) over
 # 10 seeds with particle snapshots.
 #   scripts/demo.sh [--seed S] [--out DIR] [--particles N] [--set Section.key=value ...]
-#   (--set is passed to haptic-localize: e.g. --set MotionModel.vertical=sampled)
+#                   [--sim-set Section.key=value ...]
+#   (--set goes to haptic-localize, e.g. --set MotionModel.vertical=sampled;
+#    --sim-set to haptic-simulate, e.g. --sim-set Robot.kin_noise=0.01)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-seed=1; out="$root/out"; particles=0; sets=()
+seed=1; out="$root/out"; particles=0; sets=(); simsets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --seed) seed="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --particles) particles="$2"; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
+    --sim-set) simsets+=(--set "$2"); shift 2 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -40,7 +43,7 @@ for t in 1 2 3 4 5; do
   echo "=== Experiment 1, trial $t (seed $seed) ==="
   mkdir -p "$d"
   "$bin/haptic-simulate" --config "$root/config_ini/exp1_sim.ini" --trial "$t" --seed "$seed" \
-      --out-dir "$d/sim" > "$d.sim.log" 2>&1 || { cat "$d.sim.log"; exit 1; }
+      --out-dir "$d/sim" "${simsets[@]}" > "$d.sim.log" 2>&1 || { cat "$d.sim.log"; exit 1; }
   grep "^Simulated" "$d.sim.log"
   "$bin/haptic-localize" --config "$root/config_ini/exp1_hlg.ini" --rawlog "$d/sim/run.rawlog" \
       --maps-ini "$d/sim/map_elevation.ini" --seed "$seed" --out-dir "$d/hlg" "${pargs[@]}" "${sets[@]}" \
@@ -52,7 +55,7 @@ for t in 1 2 3 4 5; do
 done
 
 echo
-echo "Experiment 1 (paper Table 1): mean ATE [m], ours (paper). Seed $seed. ${sets[*]}"
+echo "Experiment 1 (paper Table 1): mean ATE [m], ours (paper). Seed $seed. ${sets[*]} ${simsets[*]}"
 printf "%-5s %-17s %-15s %-15s %-15s %-12s\n" "Trial" "Dist. [m]" "Time [s]" "Odometry" "HL-G" "HL-G course"
 for t in 1 2 3 4 5; do
   d="$out/exp1/trial$t"
@@ -84,7 +87,7 @@ for s in $(seq "$seed" $((seed + 9))); do
   d="$out/exp2/seed$s"
   mkdir -p "$d"
   "$bin/haptic-simulate" --config "$root/config_ini/exp2_sim.ini" --seed "$s" --out-dir "$d/sim" \
-      > "$d.sim.log" 2>&1 || { cat "$d.sim.log"; exit 1; }
+      "${simsets[@]}" > "$d.sim.log" 2>&1 || { cat "$d.sim.log"; exit 1; }
   snaps=""; [ "$s" = "$seed" ] && snaps="--snapshots 0,5,29,-1"
   "$bin/haptic-localize" --config "$root/config_ini/exp2_probing3d.ini" --rawlog "$d/sim/run.rawlog" \
       --maps-ini "$d/sim/maps.ini" --seed "$s" --out-dir "$d/loc" -q $snaps "${sets[@]}" \

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/apps.h>
 #include <hmcl/apps/run_program.h>
+#include <hmcl/common/ini.h>
 #include <hmcl/sim/ProbingSimulator.h>
 #include <hmcl/sim/Simulator.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
@@ -33,11 +34,13 @@ int simulate_main(int argc, char** argv)
                                      "override the trial's distance [m] (duration "
                                      "scaled to keep its speed)",
                                      false, 0, "M", cmd);
+        TCLAP::MultiArg<std::string> set("", "set",
+                                         "override an ini value, e.g. --set Robot.kin_noise=0.01 "
+                                         "(repeatable; the file is not modified)",
+                                         false, "Section.key=value", cmd);
         if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
 
-        if (!mrpt::system::fileExists(cfg.getValue()))
-          throw std::runtime_error("config file '" + cfg.getValue() + "' not found");
-        mrpt::config::CConfigFile ini(cfg.getValue());
+        const hmcl::common::IniFile ini(cfg.getValue(), set.getValue());
         if (ini.sectionExists("Room"))
         {
           // Experiment 2: 3D haptic probing in a room.
