@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 add_library(hmcl_obs SHARED
   src/CObservationFootContacts.cpp
+  src/CObservationTerrainClass.cpp
   src/registration.cpp)
 add_library(hmcl::obs ALIAS hmcl_obs)
 target_include_directories(hmcl_obs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/obs/CObservationTerrainClass.h>
 #include <hmcl/obs/registration.h>
 #include <mrpt/core/initializer.h>
 #include <mrpt/rtti/CObject.h>
@@ -9,6 +10,7 @@ namespace hmcl::obs
 void registerAllClasses()
 {
   mrpt::rtti::registerClass(CLASS_ID(CObservationFootContacts));
+  mrpt::rtti::registerClass(CLASS_ID(CObservationTerrainClass));
 }
 }  // namespace hmcl::obs
 

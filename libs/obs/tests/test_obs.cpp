@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <gtest/gtest.h>
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/obs/CObservationTerrainClass.h>
 #include <hmcl/obs/registration.h>
 #include <mrpt/io/CMemoryStream.h>
 #include <mrpt/serialization/CArchive.h>
@@ -98,4 +99,34 @@ TEST(CObservationFootContacts, CorruptSignalLengthIsRejected)
   p[3] = 0x7f;
   buf.Seek(0);
   EXPECT_ANY_THROW(arch.ReadObject());
+}
+
+TEST(CObservationTerrainClass, SerializationRoundTripAndValidation)
+{
+  hmcl::obs::registerAllClasses();
+  hmcl::obs::CObservationTerrainClass a;
+  a.classNames = {"gum", "carpet", "pvc"};
+  a.probabilities[2] = {0.1f, 0.7f, 0.2f};
+  EXPECT_EQ(a.argmax(2), 1);
+  EXPECT_EQ(a.argmax(0), -1);
+  EXPECT_NO_THROW(a.validate());
+  mrpt::io::CMemoryStream buf;
+  auto arch = mrpt::serialization::archiveFrom(buf);
+  arch << a;
+  buf.Seek(0);
+  auto b = std::dynamic_pointer_cast<hmcl::obs::CObservationTerrainClass>(arch.ReadObject());
+  ASSERT_TRUE(b);
+  EXPECT_EQ(b->classNames, a.classNames);
+  EXPECT_EQ(b->probabilities[2], a.probabilities[2]);
+  EXPECT_TRUE(b->probabilities[0].empty());
+  b->probabilities[1] = {0.5f, 0.6f, 0.0f};
+  try
+  {
+    b->validate();
+    FAIL();
+  }
+  catch (const std::exception& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("foot RF"), std::string::npos) << e.what();
+  }
 }
