@@ -4,7 +4,8 @@ add_library(hmcl_sim STATIC
   src/OdometryDrift.cpp
   src/Simulator.cpp
   src/ProbingSimulator.cpp
-  src/RawlogStepWriter.cpp)
+  src/RawlogStepWriter.cpp
+  src/TouchdownSynthesizer.cpp)
 add_library(hmcl::sim ALIAS hmcl_sim)
 target_include_directories(hmcl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmcl_sim

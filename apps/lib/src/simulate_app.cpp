@@ -4,6 +4,7 @@
 #include <hmcl/common/ini.h>
 #include <hmcl/sim/ProbingSimulator.h>
 #include <hmcl/sim/Simulator.h>
+#include <hmcl/sim/TouchdownSynthesizer.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
 #include <mrpt/config/CConfigFile.h>
 #include <mrpt/system/filesystem.h>
@@ -25,7 +26,14 @@ int simulate_main(int argc, char** argv)
             "Experiment 1) and writes a rawlog, ground truth, odometry and the prior map",
             ' ', "0.1");
         TCLAP::ValueArg<std::string> cfg(
-            "c", "config", "simulation ini (e.g. config_ini/exp1_sim.ini)", true, "", "FILE", cmd);
+            "c", "config", "simulation ini (e.g. config_ini/exp1_sim.ini)", false, "", "FILE", cmd);
+        TCLAP::ValueArg<std::size_t> dataset(
+            "", "dataset",
+            "instead of a run: write a terrain dataset of N touchdown F/T signals (doc/dataset.md)",
+            false, 0, "N", cmd);
+        TCLAP::ValueArg<std::string> materials("", "materials",
+                                               "material contact models for --dataset", false,
+                                               "config_ini/materials.ini", "FILE", cmd);
         TCLAP::ValueArg<int> trial("t", "trial", "trial number: section [Trial<N>] of the ini",
                                    false, 1, "N", cmd);
         TCLAP::ValueArg<unsigned> seed("s", "seed", "random seed (default 1)", false, 1, "S", cmd);
@@ -40,6 +48,20 @@ int simulate_main(int argc, char** argv)
                                          false, "Section.key=value", cmd);
         if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
 
+        if (dataset.getValue() > 0)
+        {
+          const hmcl::common::IniFile mats(materials.getValue(), set.getValue());
+          const hmcl::sim::TouchdownSynthesizer synth(mats);
+          std::cout << "haptic-simulate: dataset of " << dataset.getValue() << " touchdowns, "
+                    << synth.materials().size() << " materials from " << materials.getValue()
+                    << ", seed " << seed.getValue() << "\n";
+          hmcl::sim::write_touchdown_dataset(synth, dataset.getValue(), seed.getValue(),
+                                             out.getValue());
+          std::cout << "Wrote " << out.getValue() << "/index.csv and samples/\n";
+          return 0;
+        }
+        if (cfg.getValue().empty())
+          throw std::runtime_error("give --config FILE (a run) or --dataset N (a terrain dataset)");
         const hmcl::common::IniFile ini(cfg.getValue(), set.getValue());
         if (ini.sectionExists("Room"))
         {

@@ -41,7 +41,10 @@ void CObservationTerrainClass::validate() const
   }
 }
 
-uint8_t CObservationTerrainClass::serializeGetVersion() const { return 0; }
+uint8_t CObservationTerrainClass::serializeGetVersion() const
+{
+  return 0;
+}
 
 void CObservationTerrainClass::serializeTo(mrpt::serialization::CArchive& out) const
 {
@@ -84,8 +87,8 @@ void CObservationTerrainClass::serializeFrom(mrpt::serialization::CArchive& in, 
 void CObservationTerrainClass::getDescriptionAsText(std::ostream& o) const
 {
   CObservation::getDescriptionAsText(o);
-  o << "Terrain class probabilities (" << classNames.size() << " classes):\n" << std::fixed
-    << std::setprecision(3);
+  o << "Terrain class probabilities (" << classNames.size() << " classes):\n"
+    << std::fixed << std::setprecision(3);
   for (std::size_t f = 0; f < kNumFeet; ++f)
   {
     o << "  " << footName(f) << ":";
