@@ -23,6 +23,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Threads REQUIRED)
 find_package(octomap REQUIRED)
 find_package(dynamicEDT3D REQUIRED)
+find_package(Torch REQUIRED)
 
 include(cmake/HmclWarnings.cmake)
 

@@ -10,6 +10,7 @@ PACKAGES=(
   liboctomap-dev libdynamicedt3d-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
+  libtorch-dev libopenblas0-openmp
 )
 
 missing=()

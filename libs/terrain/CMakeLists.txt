@@ -2,11 +2,12 @@
 # Terrain classification (issue 3). So far: the dataset format; the network (libtorch)
 # comes next.
 add_library(hmcl_terrain STATIC
-  src/dataset.cpp)
+  src/dataset.cpp
+  src/TerrainNet.cpp)
 add_library(hmcl::terrain ALIAS hmcl_terrain)
 target_include_directories(hmcl_terrain PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(hmcl_terrain PRIVATE hmcl_warnings)
+target_link_libraries(hmcl_terrain PRIVATE ${TORCH_LIBRARIES} hmcl_warnings)
 
 if(HMCL_BUILD_TESTS)
-  hmcl_add_test(NAME test_terrain SOURCES tests/test_dataset.cpp LIBS hmcl_terrain hmcl_sim hmcl_common)
+  hmcl_add_test(NAME test_terrain SOURCES tests/test_dataset.cpp tests/test_network.cpp LIBS hmcl_terrain hmcl_sim hmcl_common)
 endif()

@@ -25,9 +25,10 @@ TouchdownSynthesizer::TouchdownSynthesizer(const mrpt::config::CConfigFileBase& 
     if (!c.sectionExists(n))
       throw std::runtime_error("file " + hmcl::common::configFileName(c) + ": no section [" + n +
                                "] for material '" + n + "'");
-    hmcl::common::checkKnownKeys(c, n, {"stiffness", "damping", "hardening", "plastic", "friction",
-                                        "texture_amp", "texture_hz", "grain_amp", "grain_rate",
-                                        "ring_amp", "ring_hz"});
+    hmcl::common::checkKnownKeys(
+        c, n,
+        {"stiffness", "damping", "hardening", "plastic", "friction", "texture_amp", "texture_hz",
+         "grain_amp", "grain_rate", "ring_amp", "ring_hz"});
     TMaterial m;
     m.name = n;
     m.stiffness = readDoubleInRange(c, n, "stiffness", m.stiffness, 100, 1e8);

@@ -78,8 +78,9 @@ void readSignal(Sample& smp, std::vector<std::string>& channels, const std::stri
     if (line.empty()) continue;
     const auto cells = splitCsv(line);
     if (cells.size() != channels.size())
-      fail(path, n, "expected " + std::to_string(channels.size()) + " values, got " +
-                        std::to_string(cells.size()));
+      fail(path, n,
+           "expected " + std::to_string(channels.size()) + " values, got " +
+               std::to_string(cells.size()));
     for (const auto& c : cells) smp.data.push_back(float(toNumber(c, path, n)));
   }
   smp.length = smp.data.size() / channels.size();
@@ -124,8 +125,8 @@ Dataset load_dataset(const std::string& dir)
   std::sort(ds.classes.begin(), ds.classes.end());
   ds.classes.erase(std::unique(ds.classes.begin(), ds.classes.end()), ds.classes.end());
   for (std::size_t i = 0; i < ds.samples.size(); ++i)
-    ds.samples[i].label = int(std::lower_bound(ds.classes.begin(), ds.classes.end(), labels[i]) -
-                              ds.classes.begin());
+    ds.samples[i].label =
+        int(std::lower_bound(ds.classes.begin(), ds.classes.end(), labels[i]) - ds.classes.begin());
   return ds;
 }
 

@@ -17,7 +17,10 @@ std::string tmpDir(const std::string& n)
   std::filesystem::create_directories(d + "/s");
   return d;
 }
-void put(const std::string& f, const std::string& text) { std::ofstream(f) << text; }
+void put(const std::string& f, const std::string& text)
+{
+  std::ofstream(f) << text;
+}
 
 std::string expectError(const std::string& dir)
 {
@@ -56,7 +59,8 @@ TEST(TerrainDataset, MalformedFilesNameFileAndLine)
   auto d = tmpDir("bad1");
   put(d + "/index.csv", "file,label,rate_hz\ns/a.csv,sand,400\n");
   put(d + "/s/a.csv", "p,q\n1,2\n3,x\n");
-  EXPECT_NE(expectError(d).find("a.csv:3: 'x' is not a number"), std::string::npos) << expectError(d);
+  EXPECT_NE(expectError(d).find("a.csv:3: 'x' is not a number"), std::string::npos)
+      << expectError(d);
   put(d + "/s/a.csv", "p,q\n1,2,3\n");
   EXPECT_NE(expectError(d).find("a.csv:2: expected 2 values"), std::string::npos) << expectError(d);
   put(d + "/index.csv", "file,label,rate\ns/a.csv,sand,400\n");
@@ -92,13 +96,15 @@ TEST(TouchdownSynthesizer, HardFloorsRingSoftFloorsSink)
 {
   const hmcl::common::IniFile mats(std::string(HMCL_SOURCE_DIR) + "/config_ini/materials.ini");
   const hmcl::sim::TouchdownSynthesizer synth(mats);
-  auto idx = [&](const std::string& n) {
+  auto idx = [&](const std::string& n)
+  {
     for (std::size_t i = 0; i < synth.materials().size(); ++i)
       if (synth.materials()[i].name == n) return i;
     return std::size_t(99);
   };
   // mean absolute first difference of Fz: impact ringing and stiffness show up there
-  auto roughness = [&](std::size_t m) {
+  auto roughness = [&](std::size_t m)
+  {
     mrpt::random::CRandomGenerator g(1);
     double acc = 0;
     for (int k = 0; k < 30; ++k)

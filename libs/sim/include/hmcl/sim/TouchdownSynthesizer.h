@@ -15,19 +15,18 @@ struct TMaterial
 {
   std::string name;
   double stiffness = 3e4, damping = 300, hardening = 0, plastic = 0, friction = 0.7;
-  double texture_amp = 0, texture_hz = 50, grain_amp = 0, grain_rate = 0, ring_amp = 0,
-         ring_hz = 0;
+  double texture_amp = 0, texture_hz = 50, grain_amp = 0, grain_rate = 0, ring_amp = 0, ring_hz = 0;
 };
 
 /** Per-touchdown conditions, drawn for every step. */
 struct TTouchdownConditions
 {
-  double load = 85;            ///< [N] weight the foot takes
-  double speed = 0.2;          ///< [m/s] vertical speed at touchdown
-  double slide = 0.0;          ///< [m/s] tangential speed at touchdown (x)
-  double slope_rad = 0.0;      ///< ground slope under the foot, about the sensor's x axis
-  double duration = 0.8;       ///< [s] of the recorded touchdown
-  double cop_x = 0, cop_y = 0; ///< centre of pressure offset [m]
+  double load = 85;             ///< [N] weight the foot takes
+  double speed = 0.2;           ///< [m/s] vertical speed at touchdown
+  double slide = 0.0;           ///< [m/s] tangential speed at touchdown (x)
+  double slope_rad = 0.0;       ///< ground slope under the foot, about the sensor's x axis
+  double duration = 0.8;        ///< [s] of the recorded touchdown
+  double cop_x = 0, cop_y = 0;  ///< centre of pressure offset [m]
 };
 
 /** Synthesizes the 6-axis touchdown force/torque signal of a sensorized foot (sensor frame:

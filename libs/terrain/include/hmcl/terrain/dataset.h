@@ -14,7 +14,7 @@ struct Sample
   std::size_t length = 0;   ///< L
   int label = -1;           ///< index into Dataset::classes
   double rate_hz = 0;
-  std::string group;        ///< trial/session id (cross-validation keeps groups together)
+  std::string group;  ///< trial/session id (cross-validation keeps groups together)
   std::string file;
 };
 

@@ -1,0 +1,61 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <gtest/gtest.h>
+#include <hmcl/terrain/TerrainNet.h>
+#include <mrpt/random/RandomGenerators.h>
+#include <mrpt/system/filesystem.h>
+
+#include <cmath>
+#include <iostream>
+
+using hmcl::terrain::TerrainNet;
+using hmcl::terrain::TNetConfig;
+
+namespace
+{
+std::vector<float> signal(std::size_t L, int C, uint32_t seed)
+{
+  mrpt::random::CRandomGenerator g(seed);
+  std::vector<float> s(L * std::size_t(C));
+  for (auto& v : s) v = float(g.drawGaussian1D_normalized());
+  return s;
+}
+}  // namespace
+
+TEST(TerrainNet, PaperPresetHasThePapersParameterCount)
+{
+  const TerrainNet paper(TNetConfig::preset("paper", 6, 8));
+  const double n = double(paper.parameterCount());
+  EXPECT_NEAR(n / 1374920.0, 1.0, 0.05) << n;  // paper: 1,374,920
+  std::cout << "[ paper  ] trainable parameters: " << paper.parameterCount() << "\n";
+  const TerrainNet small(TNetConfig::preset("small", 6, 8));
+  EXPECT_LT(small.parameterCount(), 150000u);
+  std::cout << "[ small  ] trainable parameters: " << small.parameterCount() << "\n";
+  EXPECT_THROW(TNetConfig::preset("huge", 6, 8), std::runtime_error);
+}
+
+TEST(TerrainNet, PaddingNeverReachesTheOutput)
+{
+  TerrainNet net(TNetConfig::preset("small", 6, 8), 3);
+  net.train(false);
+  const auto a = signal(137, 6, 1);
+  const auto alone = net.predict({a}, {137});
+  const auto batched = net.predict({signal(400, 6, 2), a, signal(251, 6, 3)}, {400, 137, 251});
+  ASSERT_EQ(batched.size(), 3u);
+  for (int c = 0; c < 8; ++c) EXPECT_NEAR(alone[0][c], batched[1][c], 1e-5);
+  double sum = 0;
+  for (float p : alone[0]) sum += p;
+  EXPECT_NEAR(sum, 1.0, 1e-5);
+}
+
+TEST(TerrainNet, SaveAndLoadGiveIdenticalOutputs)
+{
+  TerrainNet a(TNetConfig::preset("small", 3, 4), 5);
+  const std::string f = mrpt::system::getTempFileName() + ".pt";
+  a.save(f);
+  TerrainNet b(TNetConfig::preset("small", 3, 4), 99);  // other random weights
+  b.load(f);
+  const auto s = signal(90, 3, 7);
+  const auto pa = a.predict({s}, {90}), pb = b.predict({s}, {90});
+  for (int c = 0; c < 4; ++c) EXPECT_FLOAT_EQ(pa[0][c], pb[0][c]);
+  EXPECT_THROW(b.load("/nonexistent/model.pt"), std::runtime_error);
+}
