@@ -19,7 +19,7 @@ option(HMCL_BUILD_BENCH "Build Google Benchmark programs" ON)
 find_package(MRPT 2.5 REQUIRED COMPONENTS slam maps obs bayes poses opengl img
   serialization io config rtti system math random containers)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs ml)
 find_package(Threads REQUIRED)
 find_package(octomap REQUIRED)
 find_package(dynamicEDT3D REQUIRED)

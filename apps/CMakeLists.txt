@@ -5,11 +5,12 @@ add_library(hmcl_apps STATIC
   lib/src/simulate_app.cpp
   lib/src/eval_app.cpp
   lib/src/run_program.cpp
-  lib/src/snapshot.cpp)
+  lib/src/snapshot.cpp
+  lib/src/terrain_train_app.cpp)
 add_library(hmcl::apps ALIAS hmcl_apps)
 target_include_directories(hmcl_apps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/lib/include)
 target_link_libraries(hmcl_apps
-  PUBLIC hmcl_pf hmcl_eval hmcl_sim hmcl_maps hmcl_obs
+  PUBLIC hmcl_pf hmcl_eval hmcl_sim hmcl_maps hmcl_obs hmcl_terrain
   PRIVATE hmcl_common mrpt::io mrpt::serialization mrpt::config mrpt::opengl mrpt::img hmcl_warnings)
 # MRPT bundles TCLAP as a header-only copy outside the component include paths.
 find_path(HMCL_TCLAP_INCLUDE mrpt/3rdparty/tclap/CmdLine.h PATHS /usr/include/mrpt/tclap/include REQUIRED)
@@ -19,3 +20,5 @@ foreach(prog localize simulate eval)
   add_executable(haptic-${prog} haptic-${prog}/main.cpp)
   target_link_libraries(haptic-${prog} PRIVATE hmcl_apps hmcl_warnings)
 endforeach()
+add_executable(terrain-train terrain-train/main.cpp)
+target_link_libraries(terrain-train PRIVATE hmcl_apps hmcl_warnings)

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include "TerrainNet_impl.h"
-
 #include <stdexcept>
+
+#include "TerrainNet_impl.h"
 
 namespace hmcl::terrain
 {
@@ -56,7 +56,8 @@ torch::Tensor MaskedBatchNormImpl::forward(const torch::Tensor& x, const torch::
 // --- residual layer ----------------------------------------------------------------------
 ResLayerImpl::ResLayerImpl(int64_t in, int64_t out, const TNetConfig& c)
 {
-  conv1 = register_module("conv1", torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, 5).stride(2).padding(2)));
+  conv1 = register_module(
+      "conv1", torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, 5).stride(2).padding(2)));
   proj = register_module("proj", torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, 1).stride(2)));
   bn1 = register_module("bn1", MaskedBatchNorm(out, c.bn_momentum, c.bn_eps));
   drop = register_module("drop", torch::nn::Dropout(c.dropout));
@@ -79,18 +80,17 @@ NetImpl::NetImpl(const TNetConfig& c) : cfg(c)
 {
   res1 = register_module("res1", ResLayer(c.in_channels, c.conv1, c));
   res2 = register_module("res2", ResLayer(c.conv1, c.conv2, c));
-  auto gru = [&](int64_t in) {
-    return torch::nn::GRU(torch::nn::GRUOptions(in, c.gru_hidden).batch_first(true));
-  };
+  auto gru = [&](int64_t in)
+  { return torch::nn::GRU(torch::nn::GRUOptions(in, c.gru_hidden).batch_first(true)); };
   f1 = register_module("f1", gru(c.conv2));
   b1 = register_module("b1", gru(c.conv2));
   f2 = register_module("f2", gru(2 * c.gru_hidden));
   b2 = register_module("b2", gru(2 * c.gru_hidden));
   gdrop = register_module("gdrop", torch::nn::Dropout(c.dropout));
   fc1 = register_module("fc1", torch::nn::Linear(c.gru_hidden, c.fc));
-  fbn = register_module("fbn", torch::nn::BatchNorm1d(torch::nn::BatchNorm1dOptions(c.fc)
-                                                          .momentum(c.bn_momentum)
-                                                          .eps(c.bn_eps)));
+  fbn = register_module(
+      "fbn", torch::nn::BatchNorm1d(
+                 torch::nn::BatchNorm1dOptions(c.fc).momentum(c.bn_momentum).eps(c.bn_eps)));
   fdrop = register_module("fdrop", torch::nn::Dropout(c.dropout));
   fc2 = register_module("fc2", torch::nn::Linear(c.fc, c.num_classes));
 }
@@ -98,9 +98,9 @@ NetImpl::NetImpl(const TNetConfig& c) : cfg(c)
 torch::Tensor reverseWithinLength(const torch::Tensor& x, const torch::Tensor& lengths)
 {
   const auto L = x.size(1);
-  auto t = torch::arange(L, torch::kLong).unsqueeze(0);           // [1, L]
-  auto len = lengths.unsqueeze(1);                                 // [B, 1]
-  auto idx = torch::where(t < len, len - 1 - t, t);               // reversed inside, kept after
+  auto t = torch::arange(L, torch::kLong).unsqueeze(0);  // [1, L]
+  auto len = lengths.unsqueeze(1);                       // [B, 1]
+  auto idx = torch::where(t < len, len - 1 - t, t);      // reversed inside, kept after
   return x.gather(1, idx.unsqueeze(2).expand({x.size(0), L, x.size(2)}));
 }
 
@@ -116,7 +116,8 @@ torch::Tensor NetImpl::forward(const torch::Tensor& xin, const torch::Tensor& le
   // lengths after two stride-2 layers: ceil(ceil(l / 2) / 2)
   const auto len = torch::floor_divide(torch::floor_divide(lengths + 1, 2) + 1, 2);
   auto seq = x.transpose(1, 2).contiguous();  // [B, L', H]
-  auto bidir = [&](torch::nn::GRU& f, torch::nn::GRU& b, const torch::Tensor& in) {
+  auto bidir = [&](torch::nn::GRU& f, torch::nn::GRU& b, const torch::Tensor& in)
+  {
     auto of = std::get<0>(f->forward(in));
     auto ob = reverseWithinLength(std::get<0>(b->forward(reverseWithinLength(in, len))), len);
     return std::make_pair(of, ob);
@@ -144,8 +145,14 @@ TerrainNet::TerrainNet(const TNetConfig& cfg, uint64_t seed) : m(std::make_uniqu
 TerrainNet::~TerrainNet() = default;
 TerrainNet::TerrainNet(TerrainNet&&) noexcept = default;
 TerrainNet& TerrainNet::operator=(TerrainNet&&) noexcept = default;
-const TNetConfig& TerrainNet::config() const { return m->cfg; }
-TerrainNet::Impl& TerrainNet::impl() { return *m; }
+const TNetConfig& TerrainNet::config() const
+{
+  return m->cfg;
+}
+TerrainNet::Impl& TerrainNet::impl()
+{
+  return *m;
+}
 
 std::size_t TerrainNet::parameterCount() const
 {
@@ -155,7 +162,10 @@ std::size_t TerrainNet::parameterCount() const
   return n;
 }
 
-void TerrainNet::train(bool on) { m->net->train(on); }
+void TerrainNet::train(bool on)
+{
+  m->net->train(on);
+}
 
 std::pair<torch::Tensor, torch::Tensor> TerrainNet::Impl::batch(
     const std::vector<std::vector<float>>& s, const std::vector<std::size_t>& lengths) const
@@ -175,7 +185,8 @@ std::pair<torch::Tensor, torch::Tensor> TerrainNet::Impl::batch(
   auto len = torch::empty({int64_t(s.size())}, torch::kLong);
   for (std::size_t i = 0; i < s.size(); ++i)
   {
-    x[int64_t(i)].narrow(0, 0, int64_t(lengths[i]))
+    x[int64_t(i)]
+        .narrow(0, 0, int64_t(lengths[i]))
         .copy_(torch::from_blob(const_cast<float*>(s[i].data()), {int64_t(lengths[i]), C}));
     len[int64_t(i)] = int64_t(lengths[i]);
   }
@@ -214,7 +225,8 @@ void TerrainNet::load(const std::string& file)
   }
   catch (const std::exception& e)
   {
-    throw std::runtime_error("TerrainNet: cannot load '" + file + "': " + std::string(e.what()).substr(0, 300));
+    throw std::runtime_error("TerrainNet: cannot load '" + file +
+                             "': " + std::string(e.what()).substr(0, 300));
   }
 }
 }  // namespace hmcl::terrain

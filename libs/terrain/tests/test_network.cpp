@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <gtest/gtest.h>
 #include <hmcl/terrain/TerrainNet.h>
+#include <hmcl/terrain/training.h>
 #include <mrpt/random/RandomGenerators.h>
 #include <mrpt/system/filesystem.h>
 
 #include <cmath>
 #include <iostream>
+#include <sstream>
 
 using hmcl::terrain::TerrainNet;
 using hmcl::terrain::TNetConfig;
@@ -58,4 +60,39 @@ TEST(TerrainNet, SaveAndLoadGiveIdenticalOutputs)
   const auto pa = a.predict({s}, {90}), pb = b.predict({s}, {90});
   for (int c = 0; c < 4; ++c) EXPECT_FLOAT_EQ(pa[0][c], pb[0][c]);
   EXPECT_THROW(b.load("/nonexistent/model.pt"), std::runtime_error);
+}
+
+TEST(TerrainTraining, LearnsATinySeparableDatasetOnAnyChannelCount)
+{
+  // 3 channels, 3 classes, no relation to F/T or materials: all from the data.
+  hmcl::terrain::Dataset ds;
+  ds.channels = {"a", "b", "c"};
+  ds.classes = {"down", "flat", "up"};
+  mrpt::random::CRandomGenerator g(1);
+  for (int i = 0; i < 90; ++i)
+  {
+    hmcl::terrain::Sample s;
+    s.label = i % 3;
+    s.length = 12 + std::size_t(i % 7);
+    s.rate_hz = 100;
+    s.group = "g" + std::to_string(i % 6);
+    for (std::size_t t = 0; t < s.length; ++t)
+      for (int c = 0; c < 3; ++c)
+        s.data.push_back(
+            float((s.label - 1) * 0.1 * double(t) + 0.3 * g.drawGaussian1D_normalized()));
+    ds.samples.push_back(s);
+  }
+  hmcl::terrain::TTrainOptions o;
+  o.folds = 2;
+  o.batch_size = 16;
+  o.min_epochs = 25;
+  o.max_epochs = 25;
+  o.threads = 1;
+  o.lr = 3e-3;
+  std::ostringstream log;
+  const auto dir = mrpt::system::getTempFileName() + "_train";
+  const auto r = hmcl::terrain::train_and_evaluate(ds, o, dir, log);
+  EXPECT_GT(r.accuracy_mean, 0.6) << log.str();  // chance: 0.33
+  EXPECT_TRUE(mrpt::system::fileExists(dir + "/model.pt"));
+  EXPECT_TRUE(mrpt::system::fileExists(dir + "/metrics.json"));
 }

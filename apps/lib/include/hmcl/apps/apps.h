@@ -8,4 +8,5 @@ namespace hmcl::apps
 int localize_main(int argc, char** argv);
 int simulate_main(int argc, char** argv);
 int eval_main(int argc, char** argv);
+int terrain_train_main(int argc, char** argv);
 }  // namespace hmcl::apps

@@ -11,16 +11,16 @@ namespace hmcl::terrain
 /** Widths of the terrain classifier network (paper Sec. 5.3, Fig. 11). */
 struct TNetConfig
 {
-  int in_channels = 6;    ///< C, from the data
-  int num_classes = 8;    ///< from the data
+  int in_channels = 6;         ///< C, from the data
+  int num_classes = 8;         ///< from the data
   int conv1 = 32, conv2 = 64;  ///< channels of the two residual conv layers
-  int gru_hidden = 48;    ///< per direction, two bidirectional layers
-  int fc = 64;            ///< hidden fully connected width
+  int gru_hidden = 48;         ///< per direction, two bidirectional layers
+  int fc = 64;                 ///< hidden fully connected width
   double dropout = 0.3;
   /** Batch-norm momentum in PyTorch's convention (new = (1-m) old + m batch). The paper's
    *  0.6 is Keras' convention (new = m old + (1-m) batch): 1 - 0.6 = 0.4 here. */
   double bn_momentum = 0.4;
-  double bn_eps = 1e-3;   ///< Keras' default
+  double bn_eps = 1e-3;  ///< Keras' default
 
   /** "paper" (about 1.37 M parameters) or "small" (fast on a CPU); throws otherwise. */
   static TNetConfig preset(const std::string& name, int inChannels, int numClasses);
