@@ -115,7 +115,7 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
   if (N == 0) throw std::invalid_argument("CHapticPF: particle count must be > 0");
   Eigen::Matrix<double, 6, 6> C0 = covTangent.asEigen();
   Eigen::Matrix3d V0 = Eigen::Matrix3d::Zero();
-  if (motion.vertical == TMotionModelOptions::VerticalModel::Marginalized)
+  if (motion.vertical == TMotionModelOptions::VerticalModel::Marginalized && elevationMap())
   {
     // z, rx, ry are carried as a Gaussian per particle instead of being sampled.
     V0.diagonal() << std::max(C0(2, 2), 1e-12), std::max(C0(3, 3), 1e-14),
@@ -207,14 +207,13 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   C(4, 4) += std::pow(motion.extra_std_rollpitch_deg * d2r, 2);
   C(5, 5) += std::pow(motion.extra_std_yaw_deg * d2r, 2);
 
-  const hmcl::maps::CElevationGridMap* em = nullptr;
+  // Marginalizing needs a floor map to update the vertical components with; without one
+  // they are sampled like the others.
+  const hmcl::maps::CElevationGridMap* em = elevationMap();
   hmcl::obs::CObservationFootContacts::Ptr fc;
-  const bool marginal = motion.vertical == TMotionModelOptions::VerticalModel::Marginalized;
-  if (marginal)
-  {
-    em = elevationMap();
-    if (observation) fc = observation->getObservationByClass<hmcl::obs::CObservationFootContacts>();
-  }
+  const bool marginal = em && motion.vertical == TMotionModelOptions::VerticalModel::Marginalized;
+  if (marginal && observation)
+    fc = observation->getObservationByClass<hmcl::obs::CObservationFootContacts>();
 
   // Marginalized: z/rx/ry noise (tangent 2, 3, 4) goes into each particle's Gaussian.
   Eigen::Matrix3d Q = Eigen::Matrix3d::Zero();
@@ -253,7 +252,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     }
     if (!marginal) continue;
     p.d.vcov += Q;
-    if (!em || !fc) continue;
+    if (!fc) continue;
 
     // --- Kalman update of the vertical components, marginal likelihood weight ------------
     double r[4], J[4][3];
@@ -315,7 +314,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     for (auto& p : m_particles)
     {
       double l = 0;
-      if (!marginal || !em)
+      if (!marginal)
         l = observationLogLikelihood(*observation, p.d.pose);
       else if (mm)
         for (const auto& m : mm->maps)

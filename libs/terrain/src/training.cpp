@@ -3,8 +3,6 @@
 #include <hmcl/common/progress.h>
 #include <hmcl/terrain/training.h>
 
-#include <opencv2/ml.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,6 +11,7 @@
 #include <iomanip>
 #include <map>
 #include <numeric>
+#include <opencv2/ml.hpp>
 #include <random>
 #include <set>
 
@@ -26,9 +25,9 @@ void TTrainOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c)
   hmcl::common::checkKnownKeys(c, "Network", {"preset"});
   preset = c.read_string("Network", "preset", preset);
   TNetConfig::preset(preset, 1, 2);  // validates the name
-  hmcl::common::checkKnownKeys(c, "Training", {"lr", "lr_decay", "weight_decay", "batch_size",
-                                               "min_epochs", "patience", "max_epochs", "folds",
-                                               "threads"});
+  hmcl::common::checkKnownKeys(c, "Training",
+                               {"lr", "lr_decay", "weight_decay", "batch_size", "min_epochs",
+                                "patience", "max_epochs", "folds", "threads"});
   lr = readDoubleInRange(c, "Training", "lr", lr, 1e-8, 1);
   lr_decay = readDoubleInRange(c, "Training", "lr_decay", lr_decay, 0.5, 1);
   weight_decay = readDoubleInRange(c, "Training", "weight_decay", weight_decay, 0, 1);
@@ -156,9 +155,9 @@ struct Batches
 Batches makeBatches(const Dataset& ds, const std::vector<std::size_t>& items, int bs)
 {
   auto sorted = items;  // bucketing: batches of similar length
-  std::stable_sort(sorted.begin(), sorted.end(), [&](std::size_t a, std::size_t b) {
-    return ds.samples[a].length < ds.samples[b].length;
-  });
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [&](std::size_t a, std::size_t b)
+                   { return ds.samples[a].length < ds.samples[b].length; });
   Batches b;
   for (std::size_t i = 0; i < sorted.size(); i += std::size_t(bs))
     b.idx.emplace_back(sorted.begin() + long(i),
@@ -166,7 +165,8 @@ Batches makeBatches(const Dataset& ds, const std::vector<std::size_t>& items, in
   return b;
 }
 
-std::pair<torch::Tensor, torch::Tensor> toTensors(const Dataset& ds, const std::vector<std::size_t>& b,
+std::pair<torch::Tensor, torch::Tensor> toTensors(const Dataset& ds,
+                                                  const std::vector<std::size_t>& b,
                                                   const std::vector<float>& mean,
                                                   const std::vector<float>& stdv)
 {
@@ -181,15 +181,16 @@ std::pair<torch::Tensor, torch::Tensor> toTensors(const Dataset& ds, const std::
     const auto& s = ds.samples[b[j]];
     for (std::size_t t = 0; t < s.length; ++t)
       for (int64_t c = 0; c < C; ++c)
-        acc[int64_t(j)][int64_t(t)][c] = (s.data[t * std::size_t(C) + std::size_t(c)] - mean[c]) / stdv[c];
+        acc[int64_t(j)][int64_t(t)][c] =
+            (s.data[t * std::size_t(C) + std::size_t(c)] - mean[c]) / stdv[c];
     len[int64_t(j)] = int64_t(s.length);
   }
   return {x, len};
 }
 }  // namespace
 
-TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o, const std::string& outDir,
-                                std::ostream& log)
+TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
+                                const std::string& outDir, std::ostream& log)
 {
   torch::set_num_threads(o.threads);
   std::filesystem::create_directories(outDir);
@@ -206,7 +207,8 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o, const
   {
     std::vector<std::size_t> tr, va;
     for (std::size_t i = 0; i < ds.samples.size(); ++i) (fold[i] == k ? va : tr).push_back(i);
-    if (tr.empty() || va.empty()) throw std::runtime_error("fold " + std::to_string(k) + " is empty");
+    if (tr.empty() || va.empty())
+      throw std::runtime_error("fold " + std::to_string(k) + " is empty");
     // per-channel normalization from the training samples
     std::vector<double> m(C, 0), m2(C, 0);
     double n = 0;
@@ -221,7 +223,8 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o, const
     for (std::size_t c = 0; c < C; ++c)
     {
       mean[c] = float(m[c] / n);
-      stdv[c] = float(std::max(1e-6, std::sqrt(std::max(0.0, m2[c] / n - (m[c] / n) * (m[c] / n)))));
+      stdv[c] =
+          float(std::max(1e-6, std::sqrt(std::max(0.0, m2[c] / n - (m[c] / n) * (m[c] / n)))));
     }
     TerrainNet net(cfg, o.seed + uint64_t(k));
     res.parameters = net.parameterCount();
@@ -286,13 +289,15 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o, const
       else
         ++sinceBest;
       std::ostringstream ex;
-      ex << std::fixed << std::setprecision(3) << "loss " << lossSum / double(std::max<std::size_t>(1, seen))
-         << ", train acc " << double(correct) / double(std::max<std::size_t>(1, seen)) << ", val acc "
-         << vAcc << " (best " << best << ")";
+      ex << std::fixed << std::setprecision(3) << "loss "
+         << lossSum / double(std::max<std::size_t>(1, seen)) << ", train acc "
+         << double(correct) / double(std::max<std::size_t>(1, seen)) << ", val acc " << vAcc
+         << " (best " << best << ")";
       prog.update(std::size_t(e + 1), ex.str());
       if (e + 1 >= o.min_epochs && sinceBest >= o.patience) break;
     }
-    prog.finish("best val acc " + std::to_string(best) + " at epoch " + std::to_string(fr.best_epoch));
+    prog.finish("best val acc " + std::to_string(best) + " at epoch " +
+                std::to_string(fr.best_epoch));
     fr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     fr.accuracy = best;
     // confusion matrix of the best checkpoint on this fold's validation samples
@@ -305,7 +310,8 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o, const
         auto [x, len] = toTensors(ds, b, mean, stdv);
         auto p = impl.net->forward(x, len).argmax(1);
         for (std::size_t j = 0; j < b.size(); ++j)
-          ++res.confusion[std::size_t(ds.samples[b[j]].label)][std::size_t(p[int64_t(j)].item<int64_t>())];
+          ++res.confusion[std::size_t(ds.samples[b[j]].label)]
+                         [std::size_t(p[int64_t(j)].item<int64_t>())];
       }
     }
     fr.baseline_accuracy = baselineAccuracy(ds, fold, k);
@@ -321,7 +327,8 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o, const
     }
     res.folds.push_back(fr);
   }
-  auto meanStd = [](const std::vector<double>& v) {
+  auto meanStd = [](const std::vector<double>& v)
+  {
     double m = 0, s = 0;
     for (double x : v) m += x;
     m /= double(v.size());
@@ -358,8 +365,9 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o, const
     for (std::size_t k = 0; k < res.folds.size(); ++k)
       j << (k ? ", " : "") << "{\"accuracy\": " << res.folds[k].accuracy
         << ", \"baseline_accuracy\": " << res.folds[k].baseline_accuracy
-        << ", \"best_epoch\": " << res.folds[k].best_epoch << ", \"epochs\": " << res.folds[k].epochs
-        << ", \"seconds\": " << res.folds[k].seconds << "}";
+        << ", \"best_epoch\": " << res.folds[k].best_epoch
+        << ", \"epochs\": " << res.folds[k].epochs << ", \"seconds\": " << res.folds[k].seconds
+        << "}";
     j << "]\n}\n";
   }
   {
@@ -381,15 +389,18 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o, const
       t << "\n";
     }
     std::ofstream g(outDir + "/confusion.gp");
-    g << "set terminal pngcairo size 800,700 font ',10'\nset output '" << outDir << "/confusion.png'\n"
-      << "set title 'Terrain classifier confusion (row-normalized, " << res.folds.size() << " folds)'\n"
+    g << "set terminal pngcairo size 800,700 font ',10'\nset output '" << outDir
+      << "/confusion.png'\n"
+      << "set title 'Terrain classifier confusion (row-normalized, " << res.folds.size()
+      << " folds)'\n"
       << "set xlabel 'predicted'\nset ylabel 'true'\nset cbrange [0:1]\nset palette rgb 33,13,10\n"
       << "set xtics rotate by 45 right (";
     for (std::size_t c = 0; c < K; ++c) g << (c ? ", " : "") << "'" << ds.classes[c] << "' " << c;
     g << ")\nset ytics (";
     for (std::size_t c = 0; c < K; ++c) g << (c ? ", " : "") << "'" << ds.classes[c] << "' " << c;
     g << ")\nset yrange [" << K << "-0.5:-0.5]\nplot '" << outDir
-      << "/confusion_data.txt' u 1:2:3 w image notitle, '' u 1:2:(sprintf('%.2f',$3)) w labels notitle\n";
+      << "/confusion_data.txt' u 1:2:3 w image notitle, '' u 1:2:(sprintf('%.2f',$3)) w labels "
+         "notitle\n";
   }
   if (std::system(("gnuplot '" + outDir + "/confusion.gp' 2>/dev/null").c_str()) != 0)
     log << "warning: gnuplot could not draw confusion.png\n";

@@ -15,14 +15,14 @@ namespace hmcl::terrain
 struct TTrainOptions
 {
   std::string preset = "small";
-  double lr = 5e-4;              ///< AdamW learning rate ...
-  double lr_decay = 0.99;        ///< ... times this every epoch (exponential decay)
-  double weight_decay = 1e-4;    ///< AdamW weight decay, cosine-decayed over max_epochs
+  double lr = 5e-4;            ///< AdamW learning rate ...
+  double lr_decay = 0.99;      ///< ... times this every epoch (exponential decay)
+  double weight_decay = 1e-4;  ///< AdamW weight decay, cosine-decayed over max_epochs
   int batch_size = 256;
-  int min_epochs = 1000;         ///< paper: at least 1000 epochs ...
-  int patience = 100;            ///< ... then stop after this many without improvement
-  int max_epochs = 2000;         ///< hard cap
-  int folds = 5;                 ///< k-fold cross-validation by group (1 = one 80:20 split)
+  int min_epochs = 1000;  ///< paper: at least 1000 epochs ...
+  int patience = 100;     ///< ... then stop after this many without improvement
+  int max_epochs = 2000;  ///< hard cap
+  int folds = 5;          ///< k-fold cross-validation by group (1 = one 80:20 split)
   int threads = 2;
   uint32_t seed = 1;
 
@@ -40,8 +40,7 @@ struct TFoldResult
 struct TTrainResult
 {
   std::vector<TFoldResult> folds;
-  double accuracy_mean = 0, accuracy_std = 0, baseline_accuracy_mean = 0,
-         baseline_accuracy_std = 0;
+  double accuracy_mean = 0, accuracy_std = 0, baseline_accuracy_mean = 0, baseline_accuracy_std = 0;
   std::vector<std::vector<int>> confusion;  ///< [true][predicted], summed over folds
   std::size_t parameters = 0;
 };
@@ -49,6 +48,6 @@ struct TTrainResult
 /** Cross-validates the network and the OpenCV baseline on the same folds, writes
  *  OUT/model.pt (+ model.json: preset, channels, classes, normalization), OUT/metrics.json,
  *  OUT/confusion.txt and OUT/confusion.png, with a progress line per epoch on `log`. */
-TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o, const std::string& outDir,
-                                std::ostream& log);
+TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
+                                const std::string& outDir, std::ostream& log);
 }  // namespace hmcl::terrain
