@@ -6,7 +6,8 @@ add_library(hmcl_apps STATIC
   lib/src/eval_app.cpp
   lib/src/run_program.cpp
   lib/src/snapshot.cpp
-  lib/src/terrain_train_app.cpp)
+  lib/src/terrain_train_app.cpp
+  lib/src/terrain_classify_app.cpp)
 add_library(hmcl::apps ALIAS hmcl_apps)
 target_include_directories(hmcl_apps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/lib/include)
 target_link_libraries(hmcl_apps
@@ -20,5 +21,7 @@ foreach(prog localize simulate eval)
   add_executable(haptic-${prog} haptic-${prog}/main.cpp)
   target_link_libraries(haptic-${prog} PRIVATE hmcl_apps hmcl_warnings)
 endforeach()
-add_executable(terrain-train terrain-train/main.cpp)
-target_link_libraries(terrain-train PRIVATE hmcl_apps hmcl_warnings)
+foreach(prog train classify)
+  add_executable(terrain-${prog} terrain-${prog}/main.cpp)
+  target_link_libraries(terrain-${prog} PRIVATE hmcl_apps hmcl_warnings)
+endforeach()

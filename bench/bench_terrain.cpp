@@ -46,6 +46,15 @@ void terrain_train_step_small(benchmark::State& st)
 }
 }  // namespace
 
-BENCHMARK_CAPTURE(terrain_infer, small, "small")->Name("terrain_infer/small")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(terrain_infer, paper, "paper")->Name("terrain_infer/paper")->Unit(benchmark::kMillisecond);
-BENCHMARK(terrain_train_step_small)->Name("terrain_train_step/small/threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(terrain_infer, small, "small")
+    ->Name("terrain_infer/small")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(terrain_infer, paper, "paper")
+    ->Name("terrain_infer/paper")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(terrain_train_step_small)
+    ->Name("terrain_train_step/small/threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);

@@ -59,7 +59,7 @@ int terrain_train_main(int argc, char** argv)
         std::ifstream conf(out.getValue() + "/confusion.txt");
         std::cout << conf.rdbuf();
         std::cout << "Wrote " << out.getValue()
-                  << "/{model.pt, model.json, metrics.json, confusion.txt, confusion.png}\n";
+                  << "/{model.pt, model.pt.ini, metrics.json, confusion.txt, confusion.png}\n";
         return 0;
       });
 }

@@ -344,16 +344,18 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
   std::filesystem::copy_file(bestFile, outDir + "/model.pt",
                              std::filesystem::copy_options::overwrite_existing);
   {
-    std::ofstream j(outDir + "/model.json");
-    j << "{\n  \"preset\": \"" << o.preset << "\",\n  \"channels\": [";
-    for (std::size_t c = 0; c < C; ++c) j << (c ? ", " : "") << "\"" << ds.channels[c] << "\"";
-    j << "],\n  \"classes\": [";
-    for (std::size_t c = 0; c < K; ++c) j << (c ? ", " : "") << "\"" << ds.classes[c] << "\"";
-    j << "],\n  \"mean\": [";
-    for (std::size_t c = 0; c < C; ++c) j << (c ? ", " : "") << bestMean[c];
-    j << "],\n  \"std\": [";
-    for (std::size_t c = 0; c < C; ++c) j << (c ? ", " : "") << bestStd[c];
-    j << "]\n}\n";
+    // metadata TerrainClassifier reads beside the weights (an ini, MRPT's config format)
+    std::ofstream j(outDir + "/model.pt.ini");
+    j << "# terrain classifier written by terrain-train\n[Model]\npreset   = " << o.preset
+      << "\nchannels =";
+    for (const auto& c : ds.channels) j << " " << c;
+    j << "\nclasses  =";
+    for (const auto& c : ds.classes) j << " " << c;
+    j << "\nmean     =";
+    for (float v : bestMean) j << " " << v;
+    j << "\nstd      =";
+    for (float v : bestStd) j << " " << v;
+    j << "\n";
   }
   {
     std::ofstream j(outDir + "/metrics.json");

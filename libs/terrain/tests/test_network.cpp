@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <gtest/gtest.h>
+#include <hmcl/terrain/TerrainClassifier.h>
 #include <hmcl/terrain/TerrainNet.h>
 #include <hmcl/terrain/training.h>
 #include <mrpt/random/RandomGenerators.h>
@@ -95,4 +96,45 @@ TEST(TerrainTraining, LearnsATinySeparableDatasetOnAnyChannelCount)
   EXPECT_GT(r.accuracy_mean, 0.6) << log.str();  // chance: 0.33
   EXPECT_TRUE(mrpt::system::fileExists(dir + "/model.pt"));
   EXPECT_TRUE(mrpt::system::fileExists(dir + "/metrics.json"));
+}
+
+TEST(TerrainClassifier, LoadsWhatTerrainTrainSavedAndClassifiesATouchdown)
+{
+  hmcl::terrain::Dataset ds;
+  ds.channels = {"fx", "fy", "fz", "tx", "ty", "tz"};
+  ds.classes = {"hard", "soft"};
+  mrpt::random::CRandomGenerator g(2);
+  for (int i = 0; i < 40; ++i)
+  {
+    hmcl::terrain::Sample s;
+    s.label = i % 2;
+    s.length = 20;
+    s.group = "g" + std::to_string(i % 4);
+    for (std::size_t t = 0; t < s.length; ++t)
+      for (int c = 0; c < 6; ++c)
+        s.data.push_back(float((s.label ? 1.0 : -1.0) + 0.2 * g.drawGaussian1D_normalized()));
+    ds.samples.push_back(s);
+  }
+  hmcl::terrain::TTrainOptions o;
+  o.folds = 2;
+  o.batch_size = 8;
+  o.min_epochs = o.max_epochs = 10;
+  o.threads = 1;
+  o.lr = 3e-3;
+  std::ostringstream log;
+  const auto dir = mrpt::system::getTempFileName() + "_clf";
+  hmcl::terrain::train_and_evaluate(ds, o, dir, log);
+  hmcl::terrain::TerrainClassifier clf(dir + "/model.pt");
+  ASSERT_EQ(clf.classes(), ds.classes);
+  hmcl::obs::CObservationFootContacts fc;
+  fc.touchdownFoot = 2;
+  for (int t = 0; t < 20; ++t) fc.touchdownSignal.push_back({1, 1, 1, 1, 1, 1});
+  const auto obs = clf.classify(fc);
+  ASSERT_TRUE(obs);
+  EXPECT_NO_THROW(obs->validate());
+  EXPECT_EQ(obs->argmax(2), 1);  // "soft"
+  EXPECT_TRUE(obs->probabilities[0].empty());
+  fc.touchdownSignal.clear();
+  EXPECT_FALSE(clf.classify(fc));
+  EXPECT_THROW(hmcl::terrain::TerrainClassifier("/nonexistent/model.pt"), std::runtime_error);
 }

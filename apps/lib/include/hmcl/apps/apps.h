@@ -9,4 +9,5 @@ int localize_main(int argc, char** argv);
 int simulate_main(int argc, char** argv);
 int eval_main(int argc, char** argv);
 int terrain_train_main(int argc, char** argv);
+int terrain_classify_main(int argc, char** argv);
 }  // namespace hmcl::apps

@@ -46,7 +46,7 @@ struct TTrainResult
 };
 
 /** Cross-validates the network and the OpenCV baseline on the same folds, writes
- *  OUT/model.pt (+ model.json: preset, channels, classes, normalization), OUT/metrics.json,
+ *  OUT/model.pt (+ model.pt.ini: preset, channels, classes, normalization), OUT/metrics.json,
  *  OUT/confusion.txt and OUT/confusion.png, with a progress line per epoch on `log`. */
 TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
                                 const std::string& outDir, std::ostream& log);
