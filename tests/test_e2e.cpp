@@ -74,6 +74,15 @@ void writeBytes(const std::string& file, const std::string& bytes)
   f.write(bytes.data(), std::streamsize(bytes.size()));
 }
 
+/** A file's bytes ("" if it cannot be read). */
+std::string fileBytes(const std::string& file)
+{
+  std::ifstream f(file, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
 /** Copies `ini` to DIR/bad.ini with `pattern` replaced, returns the new path. */
 std::string editedIni(const std::string& ini, const std::string& pattern, const std::string& repl,
                       const std::string& dir)
@@ -109,12 +118,9 @@ TEST(HapticLocalize, SameSeedSameOutput)
                   " --out-dir " + d + " --seed 7 --particles 300 -q")
                   .code,
               0);
-  std::ifstream fa(a + "/estimate.tum"), fb(b + "/estimate.tum");
-  std::stringstream sa, sb;
-  sa << fa.rdbuf();
-  sb << fb.rdbuf();
-  EXPECT_FALSE(sa.str().empty());
-  EXPECT_EQ(sa.str(), sb.str());
+  const auto ea = fileBytes(a + "/estimate.tum");
+  EXPECT_FALSE(ea.empty());
+  EXPECT_EQ(ea, fileBytes(b + "/estimate.tum"));
 }
 
 TEST(HapticLocalize, TruncatedRawlogIsAnErrorNamingTheFile)
@@ -199,12 +205,9 @@ TEST(HapticSimulate, WritesOutputsAndTheCommittedSurveyMap)
        {"run.rawlog", "ground_truth.tum", "odometry.tum", "map_elevation.png", "map_elevation.ini"})
     EXPECT_TRUE(mrpt::system::fileExists(out + "/" + f)) << f;
   // The committed survey (maps/exp1/survey) is what the simulator writes: not stale.
-  std::ifstream a(out + "/map_elevation.png", std::ios::binary),
-      b(kSrc + "/maps/exp1/survey/map_elevation.png", std::ios::binary);
-  std::stringstream sa, sb;
-  sa << a.rdbuf();
-  sb << b.rdbuf();
-  EXPECT_TRUE(sa.str() == sb.str())
+  const auto written = fileBytes(out + "/map_elevation.png");
+  EXPECT_FALSE(written.empty());
+  EXPECT_TRUE(written == fileBytes(kSrc + "/maps/exp1/survey/map_elevation.png"))
       << "maps/exp1/survey is stale: regenerate it (doc/simulator.md)";
 }
 
@@ -271,10 +274,8 @@ TEST(HapticSimulate, Exp2WritesTheCommittedRoomSurvey)
   ASSERT_EQ(r.code, 0) << r.out;
   for (const char* f : {"map_room.txt", "map_elevation.png"})
   {
-    std::ifstream a(out + "/" + f, std::ios::binary), b(kSrc + "/maps/exp2/" + f, std::ios::binary);
-    std::stringstream sa, sb;
-    sa << a.rdbuf();
-    sb << b.rdbuf();
-    EXPECT_TRUE(sa.str() == sb.str()) << "maps/exp2/" << f << " is stale";
+    const auto written = fileBytes(out + "/" + f);
+    EXPECT_FALSE(written.empty()) << f;
+    EXPECT_TRUE(written == fileBytes(kSrc + "/maps/exp2/" + f)) << "maps/exp2/" << f << " is stale";
   }
 }

@@ -14,37 +14,42 @@ namespace hmcl::apps
 {
 int terrain_classify_main(int argc, char** argv)
 {
-  return run_program("terrain-classify", [&]() -> int {
-    TCLAP::CmdLine cmd("terrain-classify: adds a CObservationTerrainClass (per-foot class "
-                       "probabilities) to every step of a rawlog that has a touchdown signal",
-                       ' ', "0.1");
-    TCLAP::ValueArg<std::string> model("m", "model", "model.pt written by terrain-train", true, "",
-                                       "FILE", cmd);
-    TCLAP::ValueArg<std::string> in("i", "rawlog", "input rawlog", true, "", "FILE", cmd);
-    TCLAP::ValueArg<std::string> out("o", "out", "output rawlog", true, "", "FILE", cmd);
-    if (!cmd.parse(argc, argv)) return 2;
-    hmcl::terrain::TerrainClassifier clf(model.getValue());
-    const auto steps = read_rawlog(in.getValue());
-    mrpt::io::CFileGZOutputStream f;
-    if (!f.open(out.getValue())) throw std::runtime_error("cannot write '" + out.getValue() + "'");
-    auto arch = mrpt::serialization::archiveFrom(f);
-    std::size_t classified = 0;
-    for (std::size_t k = 0; k < steps.size(); ++k)
-    {
-      validate_step(steps[k], in.getValue(), k);
-      if (auto fc = steps[k].sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
-        if (auto tc = clf.classify(*fc))
+  return run_program(
+      "terrain-classify",
+      [&]() -> int
+      {
+        TCLAP::CmdLine cmd(
+            "terrain-classify: adds a CObservationTerrainClass (per-foot class "
+            "probabilities) to every step of a rawlog that has a touchdown signal",
+            ' ', "0.1");
+        TCLAP::ValueArg<std::string> model("m", "model", "model.pt written by terrain-train", true,
+                                           "", "FILE", cmd);
+        TCLAP::ValueArg<std::string> in("i", "rawlog", "input rawlog", true, "", "FILE", cmd);
+        TCLAP::ValueArg<std::string> out("o", "out", "output rawlog", true, "", "FILE", cmd);
+        if (!cmd.parse(argc, argv)) return 2;
+        hmcl::terrain::TerrainClassifier clf(model.getValue());
+        const auto steps = read_rawlog(in.getValue());
+        mrpt::io::CFileGZOutputStream f;
+        if (!f.open(out.getValue()))
+          throw std::runtime_error("cannot write '" + out.getValue() + "'");
+        auto arch = mrpt::serialization::archiveFrom(f);
+        std::size_t classified = 0;
+        for (std::size_t k = 0; k < steps.size(); ++k)
         {
-          steps[k].sf->insert(tc);
-          ++classified;
+          validate_step(steps[k], in.getValue(), k);
+          if (auto fc = steps[k].sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
+            if (auto tc = clf.classify(*fc))
+            {
+              steps[k].sf->insert(tc);
+              ++classified;
+            }
+          if (steps[k].acts) arch << *steps[k].acts;
+          arch << *steps[k].sf;
         }
-      if (steps[k].acts) arch << *steps[k].acts;
-      arch << *steps[k].sf;
-    }
-    std::cout << "terrain-classify: " << classified << " of " << steps.size()
-              << " steps classified into " << clf.classes().size() << " classes; wrote "
-              << out.getValue() << "\n";
-    return 0;
-  });
+        std::cout << "terrain-classify: " << classified << " of " << steps.size()
+                  << " steps classified into " << clf.classes().size() << " classes; wrote "
+                  << out.getValue() << "\n";
+        return 0;
+      });
 }
 }  // namespace hmcl::apps

@@ -1,17 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/common/ini.h>
-#include <hmcl/eval/trajectory.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/sim/ProbingSimulator.h>
 #include <hmcl/sim/RawlogStepWriter.h>
-#include <mrpt/io/CFileGZOutputStream.h>
 #include <mrpt/maps/CSimplePointsMap.h>
-#include <mrpt/obs/CActionCollection.h>
-#include <mrpt/obs/CActionRobotMovement3D.h>
-#include <mrpt/obs/CObservationRobotPose.h>
-#include <mrpt/obs/CSensoryFrame.h>
 #include <mrpt/random/RandomGenerators.h>
-#include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 
 #include <array>

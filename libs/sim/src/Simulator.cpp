@@ -6,14 +6,8 @@
 #include <hmcl/sim/RawlogStepWriter.h>
 #include <hmcl/sim/Simulator.h>
 #include <mrpt/config/CConfigFileMemory.h>
-#include <mrpt/io/CFileGZOutputStream.h>
 #include <mrpt/math/wrap2pi.h>
-#include <mrpt/obs/CActionCollection.h>
-#include <mrpt/obs/CActionRobotMovement3D.h>
-#include <mrpt/obs/CObservationRobotPose.h>
-#include <mrpt/obs/CSensoryFrame.h>
 #include <mrpt/random/RandomGenerators.h>
-#include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 
 #include <Eigen/Dense>

@@ -26,18 +26,19 @@ TerrainClassifier::TerrainClassifier(const std::string& modelFile)
     throw std::runtime_error("terrain model '" + modelFile + "' not found");
   const hmcl::common::IniFile ini(meta);
   hmcl::common::checkKnownKeys(ini, "Model", {"preset", "channels", "classes", "mean", "std"});
-  for (const char* k : {"preset", "channels", "classes", "mean", "std"}) hmcl::common::requireKey(ini, "Model", k);
+  for (const char* k : {"preset", "channels", "classes", "mean", "std"})
+    hmcl::common::requireKey(ini, "Model", k);
   const auto channels = words(ini.read_string("Model", "channels", ""));
   m_classes = words(ini.read_string("Model", "classes", ""));
   for (const auto& v : words(ini.read_string("Model", "mean", ""))) m_mean.push_back(std::stof(v));
   for (const auto& v : words(ini.read_string("Model", "std", ""))) m_std.push_back(std::stof(v));
   if (channels.empty() || m_mean.size() != channels.size() || m_std.size() != channels.size() ||
       m_classes.size() < 2)
-    throw std::runtime_error("file " + meta + ", section [Model]: channels, mean, std must have "
-                                              "the same length and classes at least 2 names");
-  m_net = std::make_unique<TerrainNet>(
-      TNetConfig::preset(ini.read_string("Model", "preset", ""), int(channels.size()),
-                         int(m_classes.size())));
+    throw std::runtime_error("file " + meta +
+                             ", section [Model]: channels, mean, std must have "
+                             "the same length and classes at least 2 names");
+  m_net = std::make_unique<TerrainNet>(TNetConfig::preset(
+      ini.read_string("Model", "preset", ""), int(channels.size()), int(m_classes.size())));
   m_net->load(modelFile);
   m_net->train(false);
 }
