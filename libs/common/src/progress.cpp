@@ -45,7 +45,12 @@ void ProgressLine::print(bool final, const std::string& extra)
   std::ostringstream s;
   s << m_label << ": " << m_done << "/" << m_total;
   if (m_total) s << " (" << (100 * m_done / m_total) << "%)";
-  s << std::fixed << std::setprecision(0) << ", " << rate << "/s";
+  if (rate >= 10 || rate == 0)
+    s << std::fixed << std::setprecision(0) << ", " << rate << "/s";
+  else if (rate >= 1)
+    s << std::fixed << std::setprecision(1) << ", " << rate << "/s";
+  else
+    s << std::fixed << std::setprecision(1) << ", " << 1.0 / rate << " s each";
   s << std::setprecision(1);
   if (final)
     s << ", " << el << " s total";

@@ -69,7 +69,10 @@ hmcl::obs::CObservationTerrainClass::Ptr TerrainClassifier::classify(
   o->timestamp = fc.timestamp;
   o->sensorLabel = "terrain_class";
   o->classNames = m_classes;
-  o->probabilities[std::size_t(fc.touchdownFoot)] = classify(s, fc.touchdownSignal.size());
+  o->sensorPose = fc.sensorPose;
+  const auto f = std::size_t(fc.touchdownFoot);
+  o->probabilities[f] = classify(s, fc.touchdownSignal.size());
+  o->footPositions[f] = fc.feet[f].position;
   return o;
 }
 }  // namespace hmcl::terrain

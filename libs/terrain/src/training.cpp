@@ -27,7 +27,7 @@ void TTrainOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c)
   TNetConfig::preset(preset, 1, 2);  // validates the name
   hmcl::common::checkKnownKeys(c, "Training",
                                {"lr", "lr_decay", "weight_decay", "batch_size", "min_epochs",
-                                "patience", "max_epochs", "folds", "threads"});
+                                "patience", "max_epochs", "folds", "threads", "jobs"});
   lr = readDoubleInRange(c, "Training", "lr", lr, 1e-8, 1);
   lr_decay = readDoubleInRange(c, "Training", "lr_decay", lr_decay, 0.5, 1);
   weight_decay = readDoubleInRange(c, "Training", "weight_decay", weight_decay, 0, 1);
@@ -37,6 +37,7 @@ void TTrainOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c)
   max_epochs = int(readDoubleInRange(c, "Training", "max_epochs", max_epochs, 1, 1e6));
   folds = int(readDoubleInRange(c, "Training", "folds", folds, 1, 100));
   threads = int(readDoubleInRange(c, "Training", "threads", threads, 1, 256));
+  jobs = int(readDoubleInRange(c, "Training", "jobs", jobs, 1, 64));
 }
 
 void TTrainOptions::dumpToTextStream(std::ostream& o) const
@@ -44,7 +45,8 @@ void TTrainOptions::dumpToTextStream(std::ostream& o) const
   o << "[Network]\n  preset = " << preset << "\n[Training]\n  AdamW lr " << lr << " (x" << lr_decay
     << " per epoch), weight decay " << weight_decay << " (cosine), batch " << batch_size
     << "\n  epochs: at least " << min_epochs << ", patience " << patience << ", at most "
-    << max_epochs << "\n  folds " << folds << ", threads " << threads << ", seed " << seed << "\n";
+    << max_epochs << "\n  folds " << folds << ", threads " << threads << ", jobs " << jobs
+    << ", seed " << seed << "\n";
 }
 
 namespace
@@ -189,21 +191,29 @@ std::pair<torch::Tensor, torch::Tensor> toTensors(const Dataset& ds,
 }
 }  // namespace
 
-TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
-                                const std::string& outDir, std::ostream& log)
+int numFolds(const TTrainOptions& o)
+{
+  return o.folds == 1 ? 1 : o.folds;  // with one split, fold 0 is validation
+}
+
+std::string foldResultFile(const std::string& outDir, int k)
+{
+  return outDir + "/fold" + std::to_string(k) + ".result";
+}
+
+TFoldResult train_fold(const Dataset& ds, const TTrainOptions& o, int k, const std::string& outDir,
+                       std::ostream& log)
 {
   torch::set_num_threads(o.threads);
   std::filesystem::create_directories(outDir);
   const std::size_t C = ds.numChannels(), K = ds.classes.size();
   const auto fold = assignFolds(ds, o.folds, o.seed);
-  const int nFolds = o.folds == 1 ? 1 : o.folds;  // with one split, fold 0 is validation
-  TTrainResult res;
-  res.confusion.assign(K, std::vector<int>(K, 0));
-  double bestAcc = -1;
-  std::string bestFile;
-  std::vector<float> bestMean, bestStd;
+  const int nFolds = numFolds(o);
+  if (k < 0 || k >= nFolds)
+    throw std::runtime_error("fold " + std::to_string(k) + " out of range (0.." +
+                             std::to_string(nFolds - 1) + ")");
   const auto cfg = TNetConfig::preset(o.preset, int(C), int(K));
-  for (int k = 0; k < nFolds; ++k)
+  std::vector<std::vector<int>> confusion(K, std::vector<int>(K, 0));
   {
     std::vector<std::size_t> tr, va;
     for (std::size_t i = 0; i < ds.samples.size(); ++i) (fold[i] == k ? va : tr).push_back(i);
@@ -227,7 +237,6 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
           float(std::max(1e-6, std::sqrt(std::max(0.0, m2[c] / n - (m[c] / n) * (m[c] / n)))));
     }
     TerrainNet net(cfg, o.seed + uint64_t(k));
-    res.parameters = net.parameterCount();
     auto& impl = net.impl();
     torch::optim::AdamW opt(impl.net->parameters(),
                             torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
@@ -279,6 +288,7 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
       }
       const double vAcc = double(vOk) / double(va.size());
       fr.epochs = e + 1;
+      fr.last_accuracy = vAcc;
       if (vAcc > best)
       {
         best = vAcc;
@@ -310,23 +320,81 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
         auto [x, len] = toTensors(ds, b, mean, stdv);
         auto p = impl.net->forward(x, len).argmax(1);
         for (std::size_t j = 0; j < b.size(); ++j)
-          ++res.confusion[std::size_t(ds.samples[b[j]].label)]
-                         [std::size_t(p[int64_t(j)].item<int64_t>())];
+          ++confusion[std::size_t(ds.samples[b[j]].label)]
+                     [std::size_t(p[int64_t(j)].item<int64_t>())];
       }
     }
     fr.baseline_accuracy = baselineAccuracy(ds, fold, k);
     log << "fold " << k + 1 << ": network " << std::fixed << std::setprecision(4) << fr.accuracy
         << ", OpenCV random trees " << fr.baseline_accuracy << ", " << std::setprecision(1)
         << fr.seconds << " s\n";
-    if (best > bestAcc)
+    // the fold's result, read back by finish_training (also across processes)
+    std::ofstream r(foldResultFile(outDir, k));
+    r << std::setprecision(9) << "# terrain-train fold result\n[Fold]\naccuracy = " << fr.accuracy
+      << "\nlast_accuracy = " << fr.last_accuracy
+      << "\nbaseline_accuracy = " << fr.baseline_accuracy << "\nbest_epoch = " << fr.best_epoch
+      << "\nepochs = " << fr.epochs << "\nseconds = " << fr.seconds
+      << "\nparameters = " << net.parameterCount() << "\nmean =";
+    for (float v : mean) r << " " << v;
+    r << "\nstd =";
+    for (float v : stdv) r << " " << v;
+    r << "\nconfusion =";
+    for (const auto& row : confusion)
+      for (int v : row) r << " " << v;
+    r << "\n";
+    if (!r) throw std::runtime_error("cannot write '" + foldResultFile(outDir, k) + "'");
+    return fr;
+  }
+}
+
+TTrainResult finish_training(const Dataset& ds, const TTrainOptions& o, const std::string& outDir,
+                             std::ostream& log)
+{
+  const std::size_t C = ds.numChannels(), K = ds.classes.size();
+  const int nFolds = numFolds(o);
+  TTrainResult res;
+  res.confusion.assign(K, std::vector<int>(K, 0));
+  double bestAcc = -1;
+  std::string bestFile;
+  std::vector<float> bestMean, bestStd;
+  for (int k = 0; k < nFolds; ++k)
+  {
+    const std::string f = foldResultFile(outDir, k);
+    if (!std::filesystem::exists(f))
+      throw std::runtime_error("fold " + std::to_string(k) + " has no result: '" + f + "'");
+    const hmcl::common::IniFile ini(f);
+    auto nums = [&](const char* key, std::size_t n)
     {
-      bestAcc = best;
-      bestFile = foldFile;
-      bestMean = mean;
-      bestStd = stdv;
+      std::istringstream in(ini.read_string("Fold", key, ""));
+      std::vector<double> v;
+      for (double x; in >> x;) v.push_back(x);
+      if (v.size() != n)
+        throw std::runtime_error("file " + f + ", section [Fold]: key '" + key + "' needs " +
+                                 std::to_string(n) + " numbers, has " + std::to_string(v.size()));
+      return v;
+    };
+    TFoldResult fr;
+    fr.accuracy = nums("accuracy", 1)[0];
+    fr.baseline_accuracy = nums("baseline_accuracy", 1)[0];
+    fr.last_accuracy = nums("last_accuracy", 1)[0];
+    fr.best_epoch = int(nums("best_epoch", 1)[0]);
+    fr.epochs = int(nums("epochs", 1)[0]);
+    fr.seconds = nums("seconds", 1)[0];
+    res.parameters = std::size_t(nums("parameters", 1)[0]);
+    const auto conf = nums("confusion", K * K);
+    for (std::size_t r = 0; r < K; ++r)
+      for (std::size_t c = 0; c < K; ++c) res.confusion[r][c] += int(conf[r * K + c]);
+    if (fr.accuracy > bestAcc)
+    {
+      bestAcc = fr.accuracy;
+      bestFile = outDir + "/fold" + std::to_string(k) + ".pt";
+      const auto m = nums("mean", C), sd = nums("std", C);
+      bestMean.assign(m.begin(), m.end());
+      bestStd.assign(sd.begin(), sd.end());
     }
     res.folds.push_back(fr);
   }
+  (void)log;
   auto meanStd = [](const std::vector<double>& v)
   {
     double m = 0, s = 0;
@@ -335,9 +403,11 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
     for (double x : v) s += (x - m) * (x - m);
     return std::make_pair(m, v.size() > 1 ? std::sqrt(s / double(v.size() - 1)) : 0.0);
   };
-  std::vector<double> a, b;
-  for (const auto& f : res.folds) a.push_back(f.accuracy), b.push_back(f.baseline_accuracy);
+  std::vector<double> a, b, l;
+  for (const auto& f : res.folds)
+    a.push_back(f.accuracy), b.push_back(f.baseline_accuracy), l.push_back(f.last_accuracy);
   std::tie(res.accuracy_mean, res.accuracy_std) = meanStd(a);
+  std::tie(res.last_accuracy_mean, res.last_accuracy_std) = meanStd(l);
   std::tie(res.baseline_accuracy_mean, res.baseline_accuracy_std) = meanStd(b);
 
   // outputs
@@ -361,11 +431,14 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
     std::ofstream j(outDir + "/metrics.json");
     j << std::setprecision(6) << "{\n  \"accuracy_mean\": " << res.accuracy_mean
       << ",\n  \"accuracy_std\": " << res.accuracy_std
+      << ",\n  \"last_epoch_accuracy_mean\": " << res.last_accuracy_mean
+      << ",\n  \"last_epoch_accuracy_std\": " << res.last_accuracy_std
       << ",\n  \"baseline_accuracy_mean\": " << res.baseline_accuracy_mean
       << ",\n  \"baseline_accuracy_std\": " << res.baseline_accuracy_std
       << ",\n  \"parameters\": " << res.parameters << ",\n  \"folds\": [";
     for (std::size_t k = 0; k < res.folds.size(); ++k)
       j << (k ? ", " : "") << "{\"accuracy\": " << res.folds[k].accuracy
+        << ", \"last_epoch_accuracy\": " << res.folds[k].last_accuracy
         << ", \"baseline_accuracy\": " << res.folds[k].baseline_accuracy
         << ", \"best_epoch\": " << res.folds[k].best_epoch
         << ", \"epochs\": " << res.folds[k].epochs << ", \"seconds\": " << res.folds[k].seconds
@@ -407,5 +480,11 @@ TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
   if (std::system(("gnuplot '" + outDir + "/confusion.gp' 2>/dev/null").c_str()) != 0)
     log << "warning: gnuplot could not draw confusion.png\n";
   return res;
+}
+TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
+                                const std::string& outDir, std::ostream& log)
+{
+  for (int k = 0; k < numFolds(o); ++k) train_fold(ds, o, k, outDir, log);
+  return finish_training(ds, o, outDir, log);
 }
 }  // namespace hmcl::terrain

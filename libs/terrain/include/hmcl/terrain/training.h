@@ -23,7 +23,11 @@ struct TTrainOptions
   int patience = 100;     ///< ... then stop after this many without improvement
   int max_epochs = 2000;  ///< hard cap
   int folds = 5;          ///< k-fold cross-validation by group (1 = one 80:20 split)
-  int threads = 2;
+  int threads = 2;        ///< libtorch intra-op threads (per process)
+  /** Folds trained at once, each in its own terrain-train process with threads / jobs
+   *  threads (small batches use one core better than two; processes keep every fold's
+   *  random stream its own, so the result does not depend on jobs). */
+  int jobs = 1;
   uint32_t seed = 1;
 
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c);
@@ -32,7 +36,12 @@ struct TTrainOptions
 
 struct TFoldResult
 {
-  double accuracy = 0, baseline_accuracy = 0;
+  /** Validation accuracy at the best epoch (the checkpoint kept; early stopping selects
+   *  it on this same fold, as the paper does, so it is slightly optimistic) ... */
+  double accuracy = 0;
+  /** ... and at the last epoch trained (no selection). */
+  double last_accuracy = 0;
+  double baseline_accuracy = 0;
   int best_epoch = 0, epochs = 0;
   double seconds = 0;
 };
@@ -41,6 +50,7 @@ struct TTrainResult
 {
   std::vector<TFoldResult> folds;
   double accuracy_mean = 0, accuracy_std = 0, baseline_accuracy_mean = 0, baseline_accuracy_std = 0;
+  double last_accuracy_mean = 0, last_accuracy_std = 0;
   std::vector<std::vector<int>> confusion;  ///< [true][predicted], summed over folds
   std::size_t parameters = 0;
 };
@@ -50,4 +60,15 @@ struct TTrainResult
  *  OUT/confusion.txt and OUT/confusion.png, with a progress line per epoch on `log`. */
 TTrainResult train_and_evaluate(const Dataset& ds, const TTrainOptions& o,
                                 const std::string& outDir, std::ostream& log);
+
+/** Number of folds the options give (1 for an 80:20 split). */
+int numFolds(const TTrainOptions& o);
+/** Trains fold k (0-based) and evaluates it and the baseline; writes OUT/fold<k>.pt and
+ *  OUT/fold<k>.result (an ini that finish_training reads). */
+TFoldResult train_fold(const Dataset& ds, const TTrainOptions& o, int k, const std::string& outDir,
+                       std::ostream& log);
+/** Reads every OUT/fold<k>.result and writes model.pt (best fold), model.pt.ini,
+ *  metrics.json, confusion.txt and confusion.png. Throws naming a missing/corrupt file. */
+TTrainResult finish_training(const Dataset& ds, const TTrainOptions& o, const std::string& outDir,
+                             std::ostream& log);
 }  // namespace hmcl::terrain
