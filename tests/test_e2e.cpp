@@ -279,3 +279,55 @@ TEST(HapticSimulate, Exp2WritesTheCommittedRoomSurvey)
     EXPECT_TRUE(written == fileBytes(kSrc + "/maps/exp2/" + f)) << "maps/exp2/" << f << " is stale";
   }
 }
+
+TEST(HapticLocalize, Exp3ClassesBeatGeometryOnCommittedRawlog)
+{
+  // the committed short class-course run, the committed network classifying every touchdown
+  const std::string rawlog = kSrc + "/rawlogs/exp3_short/run.rawlog";
+  const auto outG = tmpDir("e3g"), outGC = tmpDir("e3gc");
+  const auto g = run(kBin + "/haptic-localize -q --config " + kSrc +
+                     "/config_ini/exp3_hlg.ini --rawlog " + rawlog + " --out-dir " + outG);
+  ASSERT_EQ(g.code, 0) << g.out;
+  const auto gc = run(kBin + "/haptic-localize -q --config " + kSrc +
+                      "/config_ini/exp3_hlgc.ini --rawlog " + rawlog + " --out-dir " + outGC);
+  ASSERT_EQ(gc.code, 0) << gc.out;
+  const double ateG = ateOf(g.out, "estimate"), ateGC = ateOf(gc.out, "estimate");
+  ASSERT_GT(ateG, 0) << g.out;
+  ASSERT_GT(ateGC, 0) << gc.out;
+  EXPECT_LT(ateGC, 0.85 * ateG) << "HL-GC " << ateGC << " m vs HL-G " << ateG << " m";
+  // the network ran on the touchdowns and mostly agrees with the map under the true foot
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(gc.out, m, std::regex("Terrain classifier: ([0-9]+) touchdowns")))
+      << gc.out;
+  EXPECT_GT(std::stoi(m[1]), 100);
+  ASSERT_TRUE(
+      std::regex_search(gc.out, m, std::regex("true foot: [0-9]+ of [0-9]+ \\(([0-9.]+) %")))
+      << gc.out;
+  EXPECT_GT(std::stod(m[1]), 70.0);
+}
+
+TEST(HapticLocalize, Exp3BadModelPathIsNamed)
+{
+  const auto out = tmpDir("e3bad");
+  const auto r =
+      run(kBin + "/haptic-localize -q --config " + kSrc + "/config_ini/exp3_hlgc.ini --rawlog " +
+          kSrc + "/rawlogs/exp3_short/run.rawlog --out-dir " + out +
+          " --set TerrainClassifier.model=/nonexistent/model.pt");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("[TerrainClassifier]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("/nonexistent/model.pt"), std::string::npos) << r.out;
+}
+
+TEST(HapticSimulate, Exp3WritesTheCommittedClassMap)
+{
+  const auto out = tmpDir("sim3");
+  const auto r = run(kBin + "/haptic-simulate --config " + kSrc +
+                     "/config_ini/exp3_sim.ini --trial 9 --seed 3 --distance 0.5 --out-dir " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* f : {"map_class.png", "map_class_classes.png"})
+  {
+    const auto written = fileBytes(out + "/" + f);
+    EXPECT_FALSE(written.empty()) << f;
+    EXPECT_TRUE(written == fileBytes(kSrc + "/maps/exp3/" + f)) << "maps/exp3/" << f << " is stale";
+  }
+}

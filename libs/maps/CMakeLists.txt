@@ -2,6 +2,7 @@
 add_library(hmcl_maps SHARED
   src/CElevationGridMap.cpp
   src/CContactPointCloudMap.cpp
+  src/CTerrainClassGridMap.cpp
   src/load_maps.cpp
   src/registration.cpp)
 add_library(hmcl::maps ALIAS hmcl_maps)
@@ -12,5 +13,5 @@ target_link_libraries(hmcl_maps
 
 if(HMCL_BUILD_TESTS)
   hmcl_add_test(NAME test_maps SOURCES tests/test_elevation_map.cpp tests/test_point_cloud_map.cpp
-    LIBS hmcl_maps hmcl_common)
+    tests/test_class_map.cpp LIBS hmcl_maps hmcl_common opencv_imgcodecs mrpt::random)
 endif()

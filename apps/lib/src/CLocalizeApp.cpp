@@ -6,8 +6,10 @@
 #include <hmcl/apps/snapshot.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
+#include <hmcl/maps/CTerrainClassGridMap.h>
 #include <hmcl/maps/load_maps.h>
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/terrain/TerrainClassifier.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
 #include <mrpt/config/CConfigFile.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
@@ -48,6 +50,7 @@ void writeAteJson(std::ostream& o, const std::map<std::string, hmcl::eval::AteRe
       << ", \"z\": " << e.z() - g.z() << ", \"norm\": " << e.distanceTo(g)
       << "},\n  \"target_error\": " << res.target_error;
   }
+  if (res.class_agreement >= 0) o << ",\n  \"class_agreement\": " << res.class_agreement;
   o << "\n}\n";
 }
 }  // namespace
@@ -95,6 +98,28 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
     }
   }
 
+  // [TerrainClassifier] model = FILE: run the network on every touchdown signal and add
+  // its CObservationTerrainClass to the step (replacing one already in the rawlog).
+  std::unique_ptr<hmcl::terrain::TerrainClassifier> classifier;
+  if (ini->sectionExists("TerrainClassifier"))
+  {
+    hmcl::common::checkKnownKeys(*ini, "TerrainClassifier", {"model"});
+    hmcl::common::requireKey(*ini, "TerrainClassifier", "model");
+    const std::string model = hmcl::common::resolvePath(
+        hmcl::common::configBaseDir(*ini), ini->read_string("TerrainClassifier", "model", ""));
+    try
+    {
+      classifier = std::make_unique<hmcl::terrain::TerrainClassifier>(model);
+    }
+    catch (const std::exception& e)
+    {
+      throw std::runtime_error("file " + m_p.config +
+                               ", section [TerrainClassifier], key 'model': " + e.what());
+    }
+    log << "[TerrainClassifier]\n  model = " << model << " (" << classifier->classes().size()
+        << " classes)\n";
+  }
+
   std::unique_ptr<hmcl::common::IniFile> mapsIni;
   if (!m_p.maps_ini.empty()) mapsIni = std::make_unique<hmcl::common::IniFile>(m_p.maps_ini);
   log << "haptic-localize: config " << m_p.config << ", seed " << m_p.seed << "\n";
@@ -137,12 +162,45 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
                                   m_p.quiet ? 1e9 : 1.0);
   mrpt::poses::CPose3D odo = x0;
   std::size_t resamplings = 0, zonly = 0;
+  // classifier diagnostics: argmax against the class map under the true foot
+  const hmcl::maps::CTerrainClassGridMap* classMap =
+      maps->mapByClass<hmcl::maps::CTerrainClassGridMap>().get();
+  std::size_t classified = 0, classChecked = 0, classAgree = 0;
+  double classifySeconds = 0;
   std::vector<double> stamps;
   for (std::size_t k = 0; k < steps.size(); ++k)
   {
     const auto& s = steps[k];
     static const mrpt::obs::CActionCollection kNoMotion;
     const auto& acts = s.acts ? *s.acts : kNoMotion;
+    if (classifier)
+      if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
+      {
+        const auto tc0 = std::chrono::steady_clock::now();
+        if (auto tc = classifier->classify(*fc))
+        {
+          while (auto old = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
+            s.sf->eraseByLabel(old->sensorLabel);
+          s.sf->insert(tc);
+          ++classified;
+        }
+        classifySeconds +=
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - tc0).count();
+      }
+    if (classMap)
+      if (auto tc = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
+        if (auto gt = find_pose(*s.sf, "ground_truth"))
+          for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
+          {
+            const int c = tc->argmax(f);
+            if (c < 0) continue;
+            const auto& q = tc->footPositions[f];
+            const auto w = gt->pose.mean.composePoint(mrpt::math::TPoint3D(q.x, q.y, q.z));
+            const int truth = classMap->classAt(w.x, w.y);
+            if (truth < 0) continue;
+            ++classChecked;
+            classAgree += classMap->classes()[std::size_t(truth)] == tc->classNames[std::size_t(c)];
+          }
     const auto r = loc.step(acts, *s.sf);
     if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
       odo = odo + a->poseChange.mean;
@@ -213,6 +271,17 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log << "Done: " << steps.size() << " steps, " << resamplings << " resamplings, " << zonly
       << " z-only steps, " << std::fixed << std::setprecision(1) << res.seconds << " s\n";
+  if (classifier)
+    log << "Terrain classifier: " << classified << " touchdowns classified, "
+        << std::setprecision(2)
+        << 1e3 * classifySeconds / double(std::max<std::size_t>(1, classified)) << " ms each\n";
+  if (classChecked > 0)
+  {
+    res.class_agreement = double(classAgree) / double(classChecked);
+    log << "Terrain class estimates agreeing with the map under the true foot: " << classAgree
+        << " of " << classChecked << " (" << std::setprecision(1) << 100.0 * res.class_agreement
+        << " %)\n";
+  }
   if (res.has_ground_truth)
   {
     const std::pair<const char*, const hmcl::eval::Trajectory*> named[] = {

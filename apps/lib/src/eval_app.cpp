@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/apps.h>
 #include <hmcl/apps/run_program.h>
+#include <hmcl/common/ini.h>
 #include <hmcl/eval/plots.h>
 #include <hmcl/eval/trajectory.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
@@ -34,6 +35,10 @@ int eval_main(int argc, char** argv)
                                           false, "", "PREFIX", cmd);
         TCLAP::ValueArg<std::string> title("", "title", "plot title", false, "haptic-mcl", "TEXT",
                                            cmd);
+        TCLAP::ValueArg<std::string> bgMap(
+            "", "class-map",
+            "draw the top view over this class map (the map_class.ini haptic-simulate writes)",
+            false, "", "INI", cmd);
         TCLAP::ValueArg<double> maxDt("", "max-dt", "time-stamp matching tolerance [s]", false,
                                       0.05, "S", cmd);
         if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
@@ -78,7 +83,25 @@ int eval_main(int argc, char** argv)
         }
         if (!plot.getValue().empty())
         {
-          auto files = hmcl::eval::plot_trajectories(plot.getValue(), all, title.getValue());
+          std::optional<hmcl::eval::TopViewBackground> bg;
+          if (!bgMap.getValue().empty())
+          {
+            // the class image and its grid, from the map's ini
+            const hmcl::common::IniFile mi(bgMap.getValue());
+            const std::string s = "MAPS_terrainClassGridMap_00_creationOpts";
+            if (!mi.sectionExists(s))
+              throw std::runtime_error("--class-map " + bgMap.getValue() + ": no section [" + s +
+                                       "]");
+            for (const char* k : {"class_file", "x_min", "y_min", "resolution"})
+              hmcl::common::requireKey(mi, s, k);
+            bg = hmcl::eval::TopViewBackground{
+                hmcl::common::resolvePath(hmcl::common::configBaseDir(mi),
+                                          mi.read_string(s, "class_file", "")),
+                mi.read_double(s, "x_min", 0), mi.read_double(s, "y_min", 0),
+                mi.read_double(s, "resolution", 0.02)};
+          }
+          auto files = hmcl::eval::plot_trajectories(plot.getValue(), all, title.getValue(),
+                                                     bg ? &*bg : nullptr);
           files.push_back(hmcl::eval::plot_errors(plot.getValue(), all, title.getValue()));
           std::cout << "Plots:";
           for (const auto& f : files) std::cout << " " << f;

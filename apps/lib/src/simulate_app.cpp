@@ -96,7 +96,11 @@ int simulate_main(int argc, char** argv)
                   << s.odometry_final_error << " m\n"
                   << "Wrote " << out.getValue()
                   << "/{run.rawlog, ground_truth.tum, odometry.tum, map_elevation.png, "
-                     "map_elevation.ini}\n";
+                     "map_elevation.ini"
+                  << (mrpt::system::fileExists(out.getValue() + "/map_class.ini")
+                          ? ", map_class.png, map_class_classes.png, map_class.ini"
+                          : "")
+                  << "}\n";
         std::ofstream j(out.getValue() + "/sim_summary.json");
         j << "{\"trial\": " << trial.getValue() << ", \"seed\": " << seed.getValue()
           << ", \"steps\": " << s.steps << ", \"distance\": " << s.distance

@@ -47,7 +47,7 @@ std::string esc(const std::string& s)
 
 std::vector<std::string> plot_trajectories(const std::string& prefix,
                                            const std::vector<NamedTrajectory>& trajs,
-                                           const std::string& title)
+                                           const std::string& title, const TopViewBackground* bg)
 {
   std::vector<std::string> files;
   for (std::size_t i = 0; i < trajs.size(); ++i)
@@ -73,6 +73,9 @@ std::vector<std::string> plot_trajectories(const std::string& prefix,
   g << "set terminal pngcairo size 900,800 font ',10'\nset output '" << top << "'\n"
     << "set title '" << esc(title) << " (top view)'\nset size ratio -1\nset grid\n"
     << "set xlabel 'x [m]'\nset ylabel 'y [m]'\nset key outside bottom center horizontal\nplot ";
+  if (bg)
+    g << "'" << bg->png << "' binary filetype=png dx=" << bg->cell << " dy=" << bg->cell
+      << " origin=(" << bg->x0 << "," << bg->y0 << ") w rgbimage notitle, ";
   for (std::size_t i = 0; i < trajs.size(); ++i)
     g << (i ? ", " : "") << "'" << files[i] << "' u 2:3 w l " << kStyles[i % 6] << " t '"
       << esc(trajs[i].name) << "'";

@@ -38,12 +38,15 @@ void CObservationTerrainClass::validate() const
     }
     if (std::abs(sum - 1.0) > 1e-3)
       throw std::runtime_error(where + "probabilities sum to " + std::to_string(sum));
+    const auto& q = footPositions[f];
+    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z))
+      throw std::runtime_error(where + "non-finite foot position");
   }
 }
 
 uint8_t CObservationTerrainClass::serializeGetVersion() const
 {
-  return 0;
+  return 1;  // v1 adds footPositions
 }
 
 void CObservationTerrainClass::serializeTo(mrpt::serialization::CArchive& out) const
@@ -56,6 +59,7 @@ void CObservationTerrainClass::serializeTo(mrpt::serialization::CArchive& out) c
     out.WriteAs<uint32_t>(uint32_t(p.size()));
     if (!p.empty()) out.WriteBufferFixEndianness(p.data(), p.size());
   }
+  for (const auto& q : footPositions) out << q.x << q.y << q.z;
 }
 
 void CObservationTerrainClass::serializeFrom(mrpt::serialization::CArchive& in, uint8_t version)
@@ -63,6 +67,7 @@ void CObservationTerrainClass::serializeFrom(mrpt::serialization::CArchive& in, 
   switch (version)
   {
     case 0:
+    case 1:
     {
       in >> timestamp >> sensorLabel >> sensorPose;
       const auto n = in.ReadAs<uint32_t>();
@@ -77,6 +82,9 @@ void CObservationTerrainClass::serializeFrom(mrpt::serialization::CArchive& in, 
         p.resize(m);
         if (m) in.ReadBufferFixEndianness(p.data(), m);
       }
+      footPositions = {};
+      if (version >= 1)
+        for (auto& q : footPositions) in >> q.x >> q.y >> q.z;
     }
     break;
     default:
@@ -95,6 +103,9 @@ void CObservationTerrainClass::getDescriptionAsText(std::ostream& o) const
     if (probabilities[f].empty()) o << " (none)";
     for (std::size_t i = 0; i < probabilities[f].size(); ++i)
       o << " " << classNames[i] << "=" << probabilities[f][i];
+    if (!probabilities[f].empty())
+      o << "  at (" << footPositions[f].x << ", " << footPositions[f].y << ", "
+        << footPositions[f].z << ") m";
     o << "\n";
   }
 }

@@ -103,9 +103,13 @@ void sampleTangent(mrpt::random::CRandomGenerator& rng, const Eigen::Matrix<doub
 const hmcl::maps::CElevationGridMap* CHapticPF::elevationMap() const
 {
   if (!map) return nullptr;
-  if (const auto* e = dynamic_cast<const hmcl::maps::CElevationGridMap*>(map)) return e;
+  // the first floor map whose height likelihood is in use (not a class map in HL-C mode)
+  if (const auto* e = dynamic_cast<const hmcl::maps::CElevationGridMap*>(map))
+    return e->providesGeometry() ? e : nullptr;
   if (const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map))
-    if (auto e = mm->mapByClass<hmcl::maps::CElevationGridMap>()) return e.get();
+    for (const auto& m : mm->maps)
+      if (const auto* e = dynamic_cast<const hmcl::maps::CElevationGridMap*>(m.get()))
+        if (e->providesGeometry()) return e;
   return nullptr;
 }
 
@@ -306,21 +310,26 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     p.log_w += pw * logw;
   }
 
-  // --- update: w *= p(z | x) from every map (the elevation map is already in the marginal
-  // when the vertical components are marginalized) ------------------------------------------
+  // --- update: w *= p(z | x) from every map (the floor map's foot heights are already in
+  // the marginal when the vertical components are marginalized) -----------------------------
   if (observation && map)
   {
     const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map);
+    std::vector<const mrpt::maps::CMetricMap*> maps;
+    if (mm)
+      for (const auto& m : mm->maps) maps.push_back(m.get());
+    else
+      maps.push_back(map);
     for (auto& p : m_particles)
     {
       double l = 0;
-      if (!marginal)
-        l = observationLogLikelihood(*observation, p.d.pose);
-      else if (mm)
-        for (const auto& m : mm->maps)
-          if (m.get() != em)
-            for (const auto& o : *observation)
-              if (o) l += m->computeObservationLikelihood(*o, p.d.pose);
+      for (const auto* m : maps)
+        for (const auto& o : *observation)
+        {
+          if (!o) continue;
+          if (marginal && m == em && IS_CLASS(*o, hmcl::obs::CObservationFootContacts)) continue;
+          l += m->computeObservationLikelihood(*o, p.d.pose);
+        }
       p.log_w += pw * l;
     }
   }

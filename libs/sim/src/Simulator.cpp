@@ -2,9 +2,11 @@
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
 #include <hmcl/eval/trajectory.h>
+#include <hmcl/maps/CTerrainClassGridMap.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/sim/RawlogStepWriter.h>
 #include <hmcl/sim/Simulator.h>
+#include <hmcl/sim/TouchdownSynthesizer.h>
 #include <mrpt/config/CConfigFileMemory.h>
 #include <mrpt/math/wrap2pi.h>
 #include <mrpt/random/RandomGenerators.h>
@@ -15,6 +17,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -147,6 +150,17 @@ void TSimulationOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase&
   survey_seed = static_cast<uint32_t>(
       hmcl::common::readDoubleInRange(c, "Survey", "seed", survey_seed, 0, 4294967295.0));
 
+  materials_file.clear();
+  if (c.sectionExists("Touchdown"))
+  {
+    hmcl::common::checkKnownKeys(c, "Touchdown", {"materials_file", "rate_hz"});
+    hmcl::common::requireKey(c, "Touchdown", "materials_file");
+    materials_file = hmcl::common::resolvePath(hmcl::common::configBaseDir(c),
+                                               c.read_string("Touchdown", "materials_file", ""));
+    signal_rate_hz =
+        hmcl::common::readDoubleInRange(c, "Touchdown", "rate_hz", signal_rate_hz, 10, 1e5);
+  }
+
   TOdometryDriftOptions odo;
   odo.loadFromConfigFile(c, "Odometry");
   const std::string ts = "Trial" + std::to_string(trialId);
@@ -196,6 +210,9 @@ void TSimulationOptions::dumpToTextStream(std::ostream& o) const
   o << "[ReportedCovariance]\n";
   reported_cov.dumpToTextStream(o);
   o << "[Survey]\n  noise_std = " << survey_noise << " m, seed = " << survey_seed << "\n";
+  if (!materials_file.empty())
+    o << "[Touchdown]\n  materials_file = " << materials_file << ", rate " << signal_rate_hz
+      << " Hz\n";
   o << "[Trial" << trial.id << "]\n  distance = " << trial.distance
     << " m, duration = " << trial.duration << " s\n";
   trial.odometry.dumpToTextStream(o);
@@ -214,7 +231,47 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
     throw std::runtime_error("cannot create output directory '" + outDir + "'");
 
   // The prior map: one survey of the course, independent of the run's seed.
-  course.survey(m_o.survey_noise, m_o.survey_seed).saveWithIni(outDir, "map_elevation");
+  const auto surveyed = course.survey(m_o.survey_noise, m_o.survey_seed);
+  surveyed.saveWithIni(outDir, "map_elevation");
+  if (!course.classes().empty())
+  {
+    hmcl::maps::CTerrainClassGridMap cm(surveyed.xMin(), surveyed.yMin(), surveyed.resolution(),
+                                        surveyed.sizeX(), surveyed.sizeY(), course.classes());
+    cm.setElevation(surveyed);
+    if (!course.classColors().empty())
+    {
+      std::vector<std::array<uint8_t, 3>> cols;
+      for (const auto& h : course.classColors())
+      {
+        const unsigned long v = std::stoul(h, nullptr, 16);
+        cols.push_back({uint8_t(v >> 16), uint8_t((v >> 8) & 0xff), uint8_t(v & 0xff)});
+      }
+      cm.setColors(cols);
+    }
+    cm.setClassLayer(course.classSurvey());
+    cm.saveWithIni(outDir, "map_class");
+  }
+
+  // Touchdown F/T signals: the material under the landing foot, from its contact model.
+  std::unique_ptr<TouchdownSynthesizer> synth;
+  std::vector<std::size_t> synthIndex;  // course class -> synthesizer material
+  if (!m_o.materials_file.empty() && !course.classes().empty())
+  {
+    const hmcl::common::IniFile mats(m_o.materials_file);
+    synth = std::make_unique<TouchdownSynthesizer>(mats, m_o.signal_rate_hz);
+    for (const auto& name : course.classes())
+    {
+      std::size_t i = 0;
+      while (i < synth->materials().size() && synth->materials()[i].name != name) ++i;
+      if (i == synth->materials().size())
+        throw std::runtime_error("course file " + m_o.course_file + ": class '" + name +
+                                 "' has no contact model in " + m_o.materials_file);
+      synthIndex.push_back(i);
+    }
+  }
+  // its own stream, so adding signals leaves the rest of a run unchanged
+  mrpt::random::CRandomGenerator sigRng(m_seed * 2654435761u + 3u);
+  mrpt::random::CRandomGenerator slipRng(m_seed * 2654435761u + 4u);
 
   const auto walk =
       planWalk(m_o.waypoints, m_o.trial.distance, R.step_length, R.turn_per_step_deg * kD2R);
@@ -295,6 +352,22 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
         slipX = -d * gx / slope;
         slipY = -d * gy / slope;
       }
+      // Loose and soft ground (sand, gravel, foam...): the foot may slide back as the
+      // robot pushes off; the leg odometry counts part of the slide as motion.
+      if (synth)
+      {
+        const int cls = course.materialAt(chosen.x, chosen.y);
+        const auto& mat = cls >= 0 ? synth->materials()[synthIndex[std::size_t(cls)]] : TMaterial{};
+        if (mat.slip_prob > 0 && slipRng.drawUniform(0.0, 1.0) < mat.slip_prob)
+        {
+          const double d = mat.slip_max * slipRng.drawUniform(0.3, 1.0);
+          const double dir = walk[k].yaw + M_PI + 0.5 * slipRng.drawGaussian1D_normalized();
+          chosen.x += d * std::cos(dir);
+          chosen.y += d * std::sin(dir);
+          slipX += d * std::cos(dir);
+          slipY += d * std::sin(dir);
+        }
+      }
       chosen.z = course.height(chosen.x, chosen.y);
       feet[landing] = chosen;
       walked += std::hypot(walk[k].x - walk[k - 1].x, walk[k].y - walk[k - 1].y);
@@ -313,7 +386,22 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
     fc->timestamp = stamp;
     fc->sensorLabel = "feet";
     fc->touchdownFoot = static_cast<int8_t>(landing);
-    fc->signalRateHz = 400.0f;
+    fc->signalRateHz = float(m_o.signal_rate_hz);
+    if (synth && landing >= 0)
+    {
+      const int cls = course.materialAt(feet[landing].x, feet[landing].y);
+      if (cls >= 0)
+      {
+        auto cond = synth->drawConditions(sigRng);
+        // the ground's slope under the foot (along the robot's heading)
+        const double e = 0.02, hx = std::cos(walk[k].yaw), hy = std::sin(walk[k].yaw);
+        const auto& q = feet[landing];
+        cond.slope_rad = std::atan((course.height(q.x + e * hx, q.y + e * hy) -
+                                    course.height(q.x - e * hx, q.y - e * hy)) /
+                                   (2 * e));
+        fc->touchdownSignal = synth->synthesize(synthIndex[std::size_t(cls)], cond, sigRng);
+      }
+    }
     const mrpt::poses::CPose3D inv = -truth;
     for (int f = 0; f < 4; ++f)
     {

@@ -151,11 +151,79 @@ TerrainCourse TerrainCourse::parse(const std::string& text, const std::string& o
       }
       c.m_prims.push_back(p);
     }
+    else if (kw == "classes")
+    {
+      if (!c.m_classes.empty()) throw std::runtime_error(where + "'classes' given twice");
+      for (std::string name; s >> name;)
+      {
+        if (std::find(c.m_classes.begin(), c.m_classes.end(), name) != c.m_classes.end())
+          throw std::runtime_error(where + "class '" + name + "' listed twice");
+        c.m_classes.push_back(name);
+      }
+      if (c.m_classes.size() < 2 || c.m_classes.size() > 250)
+        throw std::runtime_error(where + "'classes' needs 2 to 250 names");
+    }
+    else if (kw == "colors")
+    {
+      if (c.m_classes.empty()) throw std::runtime_error(where + "'colors' must follow 'classes'");
+      for (std::string h; s >> h;)
+      {
+        if (h.size() != 6 || h.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos)
+          throw std::runtime_error(where + "colour '" + h + "' is not a hex RGB like ff8000");
+        c.m_colors.push_back(h);
+      }
+      if (c.m_colors.size() != c.m_classes.size())
+        throw std::runtime_error(where + "'colors' needs one colour per class (" +
+                                 std::to_string(c.m_classes.size()) + ")");
+    }
+    else if (kw == "material")
+    {
+      std::string name;
+      if (!(s >> name)) throw std::runtime_error(where + "'material' needs a class name");
+      const auto it = std::find(c.m_classes.begin(), c.m_classes.end(), name);
+      if (it == c.m_classes.end())
+        throw std::runtime_error(where + "material '" + name +
+                                 "' is not in the 'classes' line (which must come first)");
+      const auto v = nums(0);
+      MaterialBox b{int(it - c.m_classes.begin()), -1e18, 1e18, -1e18, 1e18};
+      if (v.size() == 4)
+      {
+        checkBox(v[0], v[1], v[2], v[3]);
+        b.x0 = v[0], b.x1 = v[1], b.y0 = v[2], b.y1 = v[3];
+      }
+      else if (!v.empty())
+        throw std::runtime_error(where + "'material NAME' takes no numbers or xmin xmax ymin ymax");
+      c.m_materials.push_back(b);
+    }
     else
       throw std::runtime_error(where + "unknown primitive '" + kw + "'");
   }
   if (!haveBounds) throw std::runtime_error(origin + ": missing 'bounds' line");
+  if (!c.m_classes.empty() && c.m_materials.empty())
+    throw std::runtime_error(origin + ": 'classes' given but no 'material' line");
   return c;
+}
+
+int TerrainCourse::materialAt(double x, double y) const
+{
+  int cls = -1;
+  for (const auto& b : m_materials)
+    if (x >= b.x0 && x < b.x1 && y >= b.y0 && y < b.y1) cls = b.cls;
+  return cls;
+}
+
+std::vector<uint8_t> TerrainCourse::classSurvey() const
+{
+  const auto nx = std::size_t(std::floor((x_max - x_min) / resolution)) + 1;
+  const auto ny = std::size_t(std::floor((y_max - y_min) / resolution)) + 1;
+  std::vector<uint8_t> out(nx * ny, 255);
+  for (std::size_t iy = 0; iy < ny; ++iy)
+    for (std::size_t ix = 0; ix < nx; ++ix)
+    {
+      const int c = materialAt(x_min + double(ix) * resolution, y_min + double(iy) * resolution);
+      if (c >= 0) out[iy * nx + ix] = uint8_t(c);
+    }
+  return out;
 }
 
 hmcl::maps::CElevationGridMap TerrainCourse::survey(double noise_std, uint32_t seed) const

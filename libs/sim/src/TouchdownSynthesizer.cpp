@@ -28,7 +28,7 @@ TouchdownSynthesizer::TouchdownSynthesizer(const mrpt::config::CConfigFileBase& 
     hmcl::common::checkKnownKeys(
         c, n,
         {"stiffness", "damping", "hardening", "plastic", "friction", "texture_amp", "texture_hz",
-         "grain_amp", "grain_rate", "ring_amp", "ring_hz"});
+         "grain_amp", "grain_rate", "ring_amp", "ring_hz", "slip_prob", "slip_max"});
     TMaterial m;
     m.name = n;
     m.stiffness = readDoubleInRange(c, n, "stiffness", m.stiffness, 100, 1e8);
@@ -42,6 +42,8 @@ TouchdownSynthesizer::TouchdownSynthesizer(const mrpt::config::CConfigFileBase& 
     m.grain_rate = readDoubleInRange(c, n, "grain_rate", m.grain_rate, 0, 1e4);
     m.ring_amp = readDoubleInRange(c, n, "ring_amp", m.ring_amp, 0, 1e3);
     m.ring_hz = readDoubleInRange(c, n, "ring_hz", m.ring_hz, 0, 1e4);
+    m.slip_prob = readDoubleInRange(c, n, "slip_prob", m.slip_prob, 0, 1);
+    m.slip_max = readDoubleInRange(c, n, "slip_max", m.slip_max, 0, 0.5);
     m_materials.push_back(m);
   }
   if (m_materials.size() < 2)

@@ -113,3 +113,64 @@ TEST(Simulator, MissingTrialSectionIsAnError)
     EXPECT_NE(std::string(e.what()).find("[Trial9]"), std::string::npos) << e.what();
   }
 }
+
+TEST(TerrainCourse, MaterialLayer)
+{
+  const auto c = TerrainCourse::parse(
+      "bounds 0 2 0 1\nresolution 0.5\nclasses gum sand gravel\nmaterial gum\n"
+      "material sand 1 2 0 1\nmaterial gravel 1.5 2 0.5 1\n",
+      "test");
+  ASSERT_EQ(c.classes().size(), 3u);
+  EXPECT_EQ(c.materialAt(0.5, 0.5), 0);
+  EXPECT_EQ(c.materialAt(1.2, 0.2), 1);
+  EXPECT_EQ(c.materialAt(1.7, 0.7), 2);  // later lines win
+  // the class layer on the survey grid (5 x 3 cell centres)
+  const auto g = c.classSurvey();
+  ASSERT_EQ(g.size(), 15u);
+  EXPECT_EQ(g[0], 0);          // (0, 0)
+  EXPECT_EQ(g[2], 1);          // (1, 0)
+  EXPECT_EQ(g[2 * 5 + 4], 0);  // (2, 1): boxes are half-open, the ground's class at the edge
+  EXPECT_EQ(g[1 * 5 + 3], 2);  // (1.5, 0.5)
+  // no material layer: -1 everywhere
+  EXPECT_EQ(TerrainCourse::parse("bounds 0 1 0 1\n", "t").materialAt(0.5, 0.5), -1);
+}
+
+TEST(TerrainCourse, MaterialErrorsNameTheLine)
+{
+  auto expectError = [](const std::string& text, const std::string& what)
+  {
+    try
+    {
+      TerrainCourse::parse(text, "course.txt");
+      FAIL() << text;
+    }
+    catch (const std::exception& e)
+    {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  expectError("bounds 0 1 0 1\nmaterial gum\n", "course.txt:2: material 'gum' is not in");
+  expectError("bounds 0 1 0 1\nclasses a b\nmaterial c\n", "course.txt:3: material 'c'");
+  expectError("bounds 0 1 0 1\nclasses a a\n", "listed twice");
+  expectError("bounds 0 1 0 1\nclasses a b\nmaterial a 0 1 0\n", "course.txt:3:");
+  expectError("bounds 0 1 0 1\nclasses a b\n", "no 'material' line");
+}
+
+TEST(Simulator, ClassCourseRecordsTouchdownSignals)
+{
+  mrpt::config::CConfigFile ini(std::string(HMCL_SOURCE_DIR) + "/config_ini/exp3_sim.ini");
+  hmcl::sim::TSimulationOptions o;
+  o.loadFromConfigFile(ini, 9);
+  o.trial.distance = 1.0;
+  o.trial.duration = 10.0;
+  const std::string d = mrpt::system::getTempFileName() + "_sim3";
+  hmcl::sim::Simulator(o, 4).run(d, nullptr);
+  EXPECT_TRUE(mrpt::system::fileExists(d + "/map_class.ini"));
+  EXPECT_TRUE(mrpt::system::fileExists(d + "/map_class_classes.png"));
+  // signals are large: the rawlog is much bigger than the same walk without them
+  const auto withSignals = mrpt::system::getFileSize(d + "/run.rawlog");
+  o.materials_file.clear();
+  const std::string d2 = d + "_nosig";
+  hmcl::sim::Simulator(o, 4).run(d2, nullptr);
+  EXPECT_GT(withSignals, 5 * mrpt::system::getFileSize(d2 + "/run.rawlog"));
+}

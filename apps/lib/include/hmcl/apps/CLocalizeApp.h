@@ -20,7 +20,8 @@ struct TLocalizeResult
   std::map<std::string, hmcl::eval::AteResult>
       ate;  ///< "estimate", "odometry", "best", "estimate@course", ...
   double seconds = 0;
-  double target_error = -1;  ///< [m], when [Evaluation] target is set
+  double target_error = -1;     ///< [m], when [Evaluation] target is set
+  double class_agreement = -1;  ///< share of class estimates matching the map at the true foot
 };
 
 /** haptic-localize: runs the haptic filter over a rawlog as configured by an ini file. */

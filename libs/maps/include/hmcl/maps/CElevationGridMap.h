@@ -136,6 +136,11 @@ class CElevationGridMap : public mrpt::maps::CMetricMap
                                const mrpt::poses::CPose3D& robotPose, double r[4], double J[4][3],
                                std::size_t* outside = nullptr) const;
 
+  /** Whether this map's foot-height likelihood is in use (a class map in HL-C mode
+   *  keeps its heights for display only); the filter marginalizes z, roll and pitch
+   *  against the first map that provides geometry. */
+  virtual bool providesGeometry() const { return true; }
+
   // --- CMetricMap -------------------------------------------------------------------
   bool isEmpty() const override { return m_z.empty(); }
   void saveMetricMapRepresentationToFile(const std::string& filNamePrefix) const override;

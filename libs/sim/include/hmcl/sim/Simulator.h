@@ -52,6 +52,10 @@ struct TSimulationOptions
   TReportedCovOptions reported_cov;
   double survey_noise = 0.003;  ///< survey (prior map) noise per cell [m]
   uint32_t survey_seed = 7;     ///< the survey is one fixed scan of the course
+  /** [Touchdown] materials_file: contact models of the course's classes; when set (and the
+   *  course has a material layer) every landing foot records a touchdown F/T signal. */
+  std::string materials_file;
+  double signal_rate_hz = 400;
   TTrialOptions trial;
 
   /** Loads [Experiment], [Robot], [Odometry], [ReportedCovariance], [Survey] and the
@@ -69,8 +73,9 @@ struct TSimulationSummary
   double odometry_final_error = 0;
 };
 
-/** Simulates an Experiment-1-style run and writes DIR/run.rawlog, ground_truth.tum,
- *  odometry.tum and the survey map (map_elevation.png + .ini). */
+/** Simulates an Experiment-1/3-style run and writes DIR/run.rawlog, ground_truth.tum,
+ *  odometry.tum and the survey map (map_elevation.png + .ini; with a material layer also
+ *  the class map map_class.png, map_class_classes.png + .ini). */
 class Simulator
 {
  public:

@@ -3,6 +3,7 @@
 
 #include <hmcl/maps/CElevationGridMap.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,10 @@ namespace hmcl::sim
  *  addbox      xmin xmax ymin ymax dz     # add dz
  *  polygon     z  x1 y1 x2 y2 ...         # set: height z inside the polygon
  *  addpolygon  dz x1 y1 x2 y2 ...         # add dz inside the polygon
+ *  classes     NAME1 NAME2 ...            # terrain classes (materials), in map order
+ *  colors      RRGGBB RRGGBB ...          # optional: their colours in the class map image
+ *  material    NAME                       # the class of the whole ground ...
+ *  material    NAME xmin xmax ymin ymax   # ... or of a box (later lines win)
  *  \endcode */
 class TerrainCourse
 {
@@ -45,6 +50,15 @@ class TerrainCourse
   /** The survey: heights at cell centres plus N(0, noise_std) per cell (seeded). */
   hmcl::maps::CElevationGridMap survey(double noise_std, uint32_t seed) const;
 
+  /** Terrain classes of the course (empty: no material layer). */
+  const std::vector<std::string>& classes() const { return m_classes; }
+  /** Hex RGB colours of the classes (empty: the map's default palette). */
+  const std::vector<std::string>& classColors() const { return m_colors; }
+  /** Index into classes() of the material at (x, y), or -1 (no material layer). */
+  int materialAt(double x, double y) const;
+  /** The class layer on the survey's grid (cell centres), row-major from the bottom row. */
+  std::vector<uint8_t> classSurvey() const;
+
   double x_min = -1, x_max = 1, y_min = -1, y_max = 1, resolution = 0.02;
   std::vector<Region> regions;
   const Region* region(const std::string& name) const;
@@ -66,6 +80,13 @@ class TerrainCourse
     double value(double x) const;
   };
   std::vector<Primitive> m_prims;
+  struct MaterialBox
+  {
+    int cls;
+    double x0, x1, y0, y1;
+  };
+  std::vector<std::string> m_classes, m_colors;
+  std::vector<MaterialBox> m_materials;
 };
 
 }  // namespace hmcl::sim

@@ -16,6 +16,9 @@ struct TMaterial
   std::string name;
   double stiffness = 3e4, damping = 300, hardening = 0, plastic = 0, friction = 0.7;
   double texture_amp = 0, texture_hz = 50, grain_amp = 0, grain_rate = 0, ring_amp = 0, ring_hz = 0;
+  /** Loose or soft ground: the chance that a stance foot slides back as the robot pushes
+   *  off, and the largest slide [m] (the leg odometry reads part of it as motion). */
+  double slip_prob = 0, slip_max = 0;
 };
 
 /** Per-touchdown conditions, drawn for every step. */

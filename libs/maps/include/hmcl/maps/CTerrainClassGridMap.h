@@ -1,0 +1,157 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <hmcl/maps/CElevationGridMap.h>
+#include <hmcl/obs/CObservationTerrainClass.h>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hmcl::maps
+{
+/** Which terms the class map contributes (the paper's HL-G, HL-GC and HL-C). */
+enum class HapticMode : uint8_t
+{
+  Geometry = 0,       ///< HL-G: elevation likelihood only
+  GeometryClass = 1,  ///< HL-GC: elevation x class (paper eq. 8)
+  Class = 2           ///< HL-C: class likelihood only (z, roll, pitch left to odometry)
+};
+HapticMode parseHapticMode(const std::string& s, const std::string& where);
+const char* toString(HapticMode m);
+
+/** How a class estimate is turned into a likelihood. */
+enum class ClassVariant : uint8_t
+{
+  Argmax = 0,  ///< paper eqs. 6-7: the most likely class only
+  Soft = 1     ///< sum over classes of p(c) times the class-c likelihood
+};
+
+/** Options of the terrain-class likelihood (paper eqs. 6-8). */
+struct TClassLikelihoodOptions : public mrpt::config::CLoadableOptions
+{
+  HapticMode mode = HapticMode::GeometryClass;
+  ClassVariant variant = ClassVariant::Argmax;
+  /** Std. dev. of the distance to the nearest cell of the detected class [m]; paper 5 cm. */
+  double sigma_c = 0.05;
+  /** Floor of the per-foot class likelihood [1/m], as rho for the heights: a wrong class
+   *  estimate must not zero a particle. Default N(3 sigma_c; 0, sigma_c). */
+  double rho_c = 0.08864;
+  /** Per-foot class likelihood [1/m] outside the grid or where the map has no class. */
+  double outside_likelihood = 0.08864;
+
+  void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
+  void dumpToTextStream(std::ostream& out) const override;
+  /** Likelihood of a foot whose nearest cell of the detected class is `dist` metres away
+   *  (0 when the foot stands on it): 1/(sigma_c sqrt(2 pi)) or N(dist; 0, sigma_c). */
+  double classLikelihood(double dist) const;
+};
+
+/** Prior map Mc: a 2.5D grid with an elevation (as CElevationGridMap, whose likelihood it
+ *  keeps) and a terrain class per cell. It weighs CObservationTerrainClass with the
+ *  paper's class likelihood; the distance to the nearest cell of each class, nc(Mc, d),
+ *  is a per-class distance transform computed at load (cv::distanceTransform), so a
+ *  lookup is O(1).
+ *
+ *  Class image: an RGB PNG on the same grid as the height PNG (row 0 = y max), each
+ *  pixel one of the colours named in the ini; any other colour is an error.
+ *  \code
+ *  [MAPS]
+ *  terrainClassGridMap_count = 1
+ *  [MAPS_terrainClassGridMap_00_creationOpts]
+ *  file         = map_class.png          // 16-bit heights, as elevationGridMap
+ *  class_file   = map_class_classes.png  // RGB, one colour per class
+ *  classes      = gum carpet pvc          // class names ...
+ *  class_colors = 9467bd ff7f0e 7f7f7f    // ... and their colours (hex RGB)
+ *  resolution = 0.02
+ *  x_min = 0
+ *  y_min = 0
+ *  height_scale = 0.0001
+ *  height_offset = -0.01
+ *  [MAPS_terrainClassGridMap_00_likelihoodOpts]
+ *  sigma_z = 0.01       // elevation term, as elevationGridMap
+ *  [MAPS_terrainClassGridMap_00_classLikelihoodOpts]
+ *  mode    = HL-GC      // HL-G | HL-GC | HL-C
+ *  variant = argmax     // argmax | soft
+ *  sigma_c = 0.05
+ *  \endcode */
+class CTerrainClassGridMap : public CElevationGridMap
+{
+  DEFINE_SERIALIZABLE(CTerrainClassGridMap, hmcl::maps)
+
+ public:
+  static constexpr uint8_t kNoClass = 255;
+
+  CTerrainClassGridMap() = default;
+  /** A flat grid at z0 whose cells all have class `cls`. */
+  CTerrainClassGridMap(double xMin, double yMin, double resolution, std::size_t nx,
+                       std::size_t ny, std::vector<std::string> classes, uint8_t cls = 0);
+
+  TClassLikelihoodOptions classOptions;
+
+  const std::vector<std::string>& classes() const { return m_classes; }
+  /** Class index of a cell (kNoClass if none). */
+  uint8_t classCell(std::size_t ix, std::size_t iy) const { return m_cls[iy * sizeX() + ix]; }
+  /** Sets the whole class layer (size sizeX() x sizeY(), values < classes().size() or
+   *  kNoClass) and recomputes the distance transforms. */
+  void setClassLayer(const std::vector<uint8_t>& cls);
+  /** Takes heights from an elevation map on the same grid. */
+  void setElevation(const CElevationGridMap& e);
+
+  /** Class index at (x, y) (nearest cell), or -1 outside the grid / unclassified. */
+  int classAt(double x, double y) const;
+  /** Distance [m] from (x, y) to the centre of the nearest cell of class c (0 on it);
+   *  +inf if the map has no such cell or (x, y) is outside. O(1). */
+  double distanceToClass(double x, double y, std::size_t c) const;
+
+  /** Sum over feet with an estimate of log max(rho_c, class likelihood). */
+  double terrainClassLogLikelihood(const hmcl::obs::CObservationTerrainClass& obs,
+                                   const mrpt::poses::CPose3D& robotPose) const;
+
+  /** Whether the elevation term is used (HL-G, HL-GC). */
+  bool providesGeometry() const override { return classOptions.mode != HapticMode::Class; }
+
+  // --- IO ---------------------------------------------------------------------------
+  /** Default palette (one colour per class, cycling). */
+  static std::array<uint8_t, 3> defaultColor(std::size_t i);
+  const std::vector<std::array<uint8_t, 3>>& colors() const { return m_colors; }
+  void setColors(std::vector<std::array<uint8_t, 3>> c);
+  /** Loads the RGB class image; throws naming the file, the pixel and its colour. */
+  void loadClassPNG(const std::string& file, const std::vector<std::string>& classes,
+                    const std::vector<std::array<uint8_t, 3>>& colors);
+  /** Writes the class layer as an RGB PNG (unclassified cells black). */
+  void saveClassPNG(const std::string& file) const;
+  /** Writes `<dir>/<name>.png` (heights), `<dir>/<name>_classes.png` and `<dir>/<name>.ini`
+   *  declaring this map. */
+  void saveWithIni(const std::string& dir, const std::string& name) const;
+
+  std::string asString() const override;
+  void getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj) const override;
+  void saveMetricMapRepresentationToFile(const std::string& filNamePrefix) const override;
+
+  MAP_DEFINITION_START(CTerrainClassGridMap)
+  std::string file, class_file;  ///< resolved paths
+  std::vector<std::string> classes;
+  std::vector<std::array<uint8_t, 3>> class_colors;
+  double resolution = 0.02, x_min = 0, y_min = 0;
+  TImageParams image;
+  TElevationLikelihoodOptions likelihoodOpts;
+  TClassLikelihoodOptions classLikelihoodOpts;
+  MAP_DEFINITION_END(CTerrainClassGridMap)
+
+ private:
+  std::vector<std::string> m_classes;
+  std::vector<std::array<uint8_t, 3>> m_colors;
+  std::vector<uint8_t> m_cls;
+  /** Per class: distance [m] from each cell centre to the nearest cell of that class
+   *  (+inf if the class is absent). */
+  std::vector<std::vector<float>> m_dist;
+  void computeDistanceTransforms();
+
+  double internal_computeObservationLikelihood(
+      const mrpt::obs::CObservation& obs, const mrpt::poses::CPose3D& takenFrom) const override;
+  bool internal_canComputeObservationLikelihood(const mrpt::obs::CObservation& obs) const override;
+};
+
+}  // namespace hmcl::maps

@@ -1,0 +1,532 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/common/ini.h>
+#include <hmcl/maps/CTerrainClassGridMap.h>
+#include <mrpt/config/CConfigFileBase.h>
+#include <mrpt/opengl/CPointCloudColoured.h>
+#include <mrpt/opengl/CSetOfObjects.h>
+#include <mrpt/serialization/CArchive.h>
+#include <mrpt/system/filesystem.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <stdexcept>
+
+namespace hmcl::maps
+{
+IMPLEMENTS_SERIALIZABLE(CTerrainClassGridMap, CElevationGridMap, hmcl::maps)
+
+MAP_DEFINITION_REGISTER("hmcl::maps::CTerrainClassGridMap,terrainClassGridMap",
+                        hmcl::maps::CTerrainClassGridMap)
+
+namespace
+{
+constexpr double kInvSqrt2Pi = 0.39894228040143267794;
+
+std::string hex(const std::array<uint8_t, 3>& c)
+{
+  char b[8];
+  std::snprintf(b, sizeof(b), "%02x%02x%02x", c[0], c[1], c[2]);
+  return b;
+}
+
+std::array<uint8_t, 3> parseHex(const std::string& s, const std::string& where)
+{
+  std::string h = s;
+  if (!h.empty() && h[0] == '#') h = h.substr(1);
+  if (h.size() != 6 || h.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos)
+    throw std::runtime_error(where + ": colour '" + s + "' is not a hex RGB like ff8000");
+  const unsigned long v = std::stoul(h, nullptr, 16);
+  return {uint8_t(v >> 16), uint8_t((v >> 8) & 0xff), uint8_t(v & 0xff)};
+}
+
+std::vector<std::string> words(const std::string& s)
+{
+  std::istringstream in(s);
+  std::vector<std::string> out;
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
+}
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+HapticMode parseHapticMode(const std::string& s, const std::string& where)
+{
+  if (s == "HL-G") return HapticMode::Geometry;
+  if (s == "HL-GC") return HapticMode::GeometryClass;
+  if (s == "HL-C") return HapticMode::Class;
+  throw std::runtime_error(where + ": key 'mode' must be HL-G, HL-GC or HL-C, not '" + s + "'");
+}
+
+const char* toString(HapticMode m)
+{
+  switch (m)
+  {
+    case HapticMode::Geometry:
+      return "HL-G";
+    case HapticMode::GeometryClass:
+      return "HL-GC";
+    default:
+      return "HL-C";
+  }
+}
+
+void TClassLikelihoodOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
+                                                 const std::string& s)
+{
+  const std::string where = "file " + hmcl::common::configFileName(c) + ", section [" + s + "]";
+  hmcl::common::checkKnownKeys(c, s, {"mode", "variant", "sigma_c", "rho_c", "outside_likelihood"});
+  mode = parseHapticMode(c.read_string(s, "mode", toString(mode)), where);
+  const std::string v = c.read_string(s, "variant", variant == ClassVariant::Soft ? "soft" : "argmax");
+  if (v == "argmax")
+    variant = ClassVariant::Argmax;
+  else if (v == "soft")
+    variant = ClassVariant::Soft;
+  else
+    throw std::runtime_error(where + ": key 'variant' must be argmax or soft, not '" + v + "'");
+  sigma_c = hmcl::common::readDoubleInRange(c, s, "sigma_c", sigma_c, 1e-4, 100.0);
+  // the floor defaults to N(3 sigma_c) for the sigma_c given
+  const double floor3 = kInvSqrt2Pi / sigma_c * std::exp(-4.5);
+  rho_c = hmcl::common::readDoubleInRange(c, s, "rho_c", c.keyExists(s, "sigma_c") ? floor3 : rho_c,
+                                          0.0, 1e9);
+  outside_likelihood =
+      hmcl::common::readDoubleInRange(c, s, "outside_likelihood", rho_c, 0.0, 1e9);
+}
+
+void TClassLikelihoodOptions::dumpToTextStream(std::ostream& o) const
+{
+  o << "  mode               = " << toString(mode) << "\n"
+    << "  variant            = " << (variant == ClassVariant::Soft ? "soft" : "argmax") << "\n"
+    << "  sigma_c            = " << sigma_c << " m\n"
+    << "  rho_c              = " << rho_c << " 1/m (per-foot class likelihood floor)\n"
+    << "  outside_likelihood = " << outside_likelihood << " 1/m\n";
+}
+
+double TClassLikelihoodOptions::classLikelihood(double dist) const
+{
+  const double u = dist / sigma_c;
+  return kInvSqrt2Pi / sigma_c * std::exp(-0.5 * u * u);
+}
+
+// ---------------------------------------------------------------------------------------
+CTerrainClassGridMap::TMapDefinition::TMapDefinition() = default;
+
+void CTerrainClassGridMap::TMapDefinition::loadFromConfigFile_map_specific(
+    const mrpt::config::CConfigFileBase& src, const std::string& prefix)
+{
+  const std::string sc = prefix + "_creationOpts";
+  const std::string where = "file " + hmcl::common::configFileName(src) + ", section [" + sc + "]";
+  hmcl::common::checkKnownKeys(
+      src, sc,
+      {"file", "class_file", "classes", "class_colors", "resolution", "x_min", "y_min",
+       "height_scale", "height_offset", "enableSaveAs3DObject", "enableObservationLikelihood",
+       "enableObservationInsertion"});
+  for (const char* k : {"file", "class_file", "classes"}) hmcl::common::requireKey(src, sc, k);
+  const std::string base = hmcl::common::configBaseDir(src);
+  file = hmcl::common::resolvePath(base, src.read_string(sc, "file", ""));
+  class_file = hmcl::common::resolvePath(base, src.read_string(sc, "class_file", ""));
+  classes = words(src.read_string(sc, "classes", ""));
+  if (classes.empty() || classes.size() > 250)
+    throw std::runtime_error(where + ": key 'classes' needs 1 to 250 names");
+  for (std::size_t i = 0; i < classes.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (classes[i] == classes[j])
+        throw std::runtime_error(where + ": class '" + classes[i] + "' listed twice");
+  const auto cols = words(src.read_string(sc, "class_colors", ""));
+  class_colors.clear();
+  if (cols.empty())
+    for (std::size_t i = 0; i < classes.size(); ++i) class_colors.push_back(defaultColor(i));
+  else if (cols.size() != classes.size())
+    throw std::runtime_error(where + ": 'class_colors' has " + std::to_string(cols.size()) +
+                             " colours for " + std::to_string(classes.size()) + " classes");
+  else
+    for (const auto& c : cols) class_colors.push_back(parseHex(c, where));
+  for (std::size_t i = 0; i < class_colors.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (class_colors[i] == class_colors[j])
+        throw std::runtime_error(where + ": classes '" + classes[j] + "' and '" + classes[i] +
+                                 "' have the same colour");
+  resolution = hmcl::common::readDoubleInRange(src, sc, "resolution", resolution, 1e-4, 100.0);
+  x_min = hmcl::common::readDoubleInRange(src, sc, "x_min", x_min, -1e7, 1e7);
+  y_min = hmcl::common::readDoubleInRange(src, sc, "y_min", y_min, -1e7, 1e7);
+  image.height_scale =
+      hmcl::common::readDoubleInRange(src, sc, "height_scale", image.height_scale, 1e-9, 1e3);
+  image.height_offset =
+      hmcl::common::readDoubleInRange(src, sc, "height_offset", image.height_offset, -1e6, 1e6);
+  likelihoodOpts.loadFromConfigFile(src, prefix + "_likelihoodOpts");
+  classLikelihoodOpts.loadFromConfigFile(src, prefix + "_classLikelihoodOpts");
+}
+
+void CTerrainClassGridMap::TMapDefinition::dumpToTextStream_map_specific(std::ostream& o) const
+{
+  o << "  file               = " << file << "\n"
+    << "  class_file         = " << class_file << "\n"
+    << "  classes            =";
+  for (std::size_t i = 0; i < classes.size(); ++i) o << " " << classes[i] << "(" << hex(class_colors[i]) << ")";
+  o << "\n  resolution         = " << resolution << " m\n"
+    << "  x_min, y_min       = " << x_min << ", " << y_min << " m\n";
+  likelihoodOpts.dumpToTextStream(o);
+  classLikelihoodOpts.dumpToTextStream(o);
+}
+
+mrpt::maps::CMetricMap* CTerrainClassGridMap::internal_CreateFromMapDefinition(
+    const mrpt::maps::TMetricMapInitializer& def_)
+{
+  const auto& def = dynamic_cast<const CTerrainClassGridMap::TMapDefinition&>(def_);
+  auto m = std::make_unique<CTerrainClassGridMap>();
+  m->likelihoodOptions = def.likelihoodOpts;
+  m->classOptions = def.classLikelihoodOpts;
+  m->loadFromPNG(def.file, def.resolution, def.x_min, def.y_min, def.image);
+  if (def.likelihoodOpts.foot_radius > 0) m->smoothDisc(def.likelihoodOpts.foot_radius);
+  m->loadClassPNG(def.class_file, def.classes, def.class_colors);
+  return m.release();
+}
+
+// ---------------------------------------------------------------------------------------
+CTerrainClassGridMap::CTerrainClassGridMap(double xMin, double yMin, double resolution,
+                                           std::size_t nx, std::size_t ny,
+                                           std::vector<std::string> classes, uint8_t cls)
+    : CElevationGridMap(xMin, yMin, resolution, nx, ny)
+{
+  m_classes = std::move(classes);
+  for (std::size_t i = 0; i < m_classes.size(); ++i) m_colors.push_back(defaultColor(i));
+  setClassLayer(std::vector<uint8_t>(nx * ny, cls));
+}
+
+std::array<uint8_t, 3> CTerrainClassGridMap::defaultColor(std::size_t i)
+{
+  // matplotlib's tab10
+  static const std::array<uint8_t, 3> k[10] = {
+      {{0x1f, 0x77, 0xb4}}, {{0xff, 0x7f, 0x0e}}, {{0x2c, 0xa0, 0x2c}}, {{0xd6, 0x27, 0x28}},
+      {{0x94, 0x67, 0xbd}}, {{0x8c, 0x56, 0x4b}}, {{0xe3, 0x77, 0xc2}}, {{0x7f, 0x7f, 0x7f}},
+      {{0xbc, 0xbd, 0x22}}, {{0x17, 0xbe, 0xcf}}};
+  auto c = k[i % 10];
+  if (i >= 10) c[0] = uint8_t(c[0] ^ uint8_t(17 * (i / 10)));  // keep colours distinct
+  return c;
+}
+
+void CTerrainClassGridMap::setColors(std::vector<std::array<uint8_t, 3>> c)
+{
+  if (c.size() != m_classes.size())
+    throw std::invalid_argument("CTerrainClassGridMap: one colour per class needed");
+  m_colors = std::move(c);
+}
+
+void CTerrainClassGridMap::setElevation(const CElevationGridMap& e)
+{
+  if (e.sizeX() != sizeX() || e.sizeY() != sizeY())
+    throw std::invalid_argument("CTerrainClassGridMap: elevation grid of a different size");
+  for (std::size_t iy = 0; iy < sizeY(); ++iy)
+    for (std::size_t ix = 0; ix < sizeX(); ++ix) cell(ix, iy) = e.cell(ix, iy);
+}
+
+void CTerrainClassGridMap::setClassLayer(const std::vector<uint8_t>& cls)
+{
+  if (cls.size() != sizeX() * sizeY())
+    throw std::invalid_argument("CTerrainClassGridMap: class layer of the wrong size");
+  for (uint8_t c : cls)
+    if (c != kNoClass && c >= m_classes.size())
+      throw std::invalid_argument("CTerrainClassGridMap: class index out of range");
+  m_cls = cls;
+  computeDistanceTransforms();
+}
+
+void CTerrainClassGridMap::computeDistanceTransforms()
+{
+  const int nx = int(sizeX()), ny = int(sizeY());
+  m_dist.assign(m_classes.size(), {});
+  for (std::size_t c = 0; c < m_classes.size(); ++c)
+  {
+    // zero pixels are the cells of class c: the transform gives each cell's distance
+    // (exact Euclidean, in cells) to the nearest of them
+    cv::Mat notC(ny, nx, CV_8U);
+    bool present = false;
+    for (int iy = 0; iy < ny; ++iy)
+      for (int ix = 0; ix < nx; ++ix)
+      {
+        const bool isC = m_cls[std::size_t(iy) * std::size_t(nx) + std::size_t(ix)] == c;
+        notC.at<uint8_t>(iy, ix) = isC ? 0 : 1;
+        present |= isC;
+      }
+    auto& d = m_dist[c];
+    if (!present)
+    {
+      d.assign(m_cls.size(), std::numeric_limits<float>::infinity());
+      continue;
+    }
+    cv::Mat dist;
+    cv::distanceTransform(notC, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+    d.resize(m_cls.size());
+    const float res = float(resolution());
+    for (int iy = 0; iy < ny; ++iy)
+      for (int ix = 0; ix < nx; ++ix)
+        d[std::size_t(iy) * std::size_t(nx) + std::size_t(ix)] = dist.at<float>(iy, ix) * res;
+  }
+}
+
+int CTerrainClassGridMap::classAt(double x, double y) const
+{
+  if (m_cls.empty()) return -1;
+  const long ix = std::lround((x - xMin()) / resolution());
+  const long iy = std::lround((y - yMin()) / resolution());
+  if (ix < 0 || iy < 0 || ix >= long(sizeX()) || iy >= long(sizeY())) return -1;
+  const uint8_t c = m_cls[std::size_t(iy) * sizeX() + std::size_t(ix)];
+  return c == kNoClass ? -1 : int(c);
+}
+
+double CTerrainClassGridMap::distanceToClass(double x, double y, std::size_t c) const
+{
+  if (c >= m_dist.size()) return std::numeric_limits<double>::infinity();
+  const long ix = std::lround((x - xMin()) / resolution());
+  const long iy = std::lround((y - yMin()) / resolution());
+  if (ix < 0 || iy < 0 || ix >= long(sizeX()) || iy >= long(sizeY()))
+    return std::numeric_limits<double>::infinity();
+  return m_dist[c][std::size_t(iy) * sizeX() + std::size_t(ix)];
+}
+
+double CTerrainClassGridMap::terrainClassLogLikelihood(
+    const hmcl::obs::CObservationTerrainClass& o, const mrpt::poses::CPose3D& robotPose) const
+{
+  const auto& opt = classOptions;
+  if (opt.mode == HapticMode::Geometry || m_cls.empty()) return 0.0;
+  // the observation's classes, mapped to this map's (by name)
+  std::vector<int> toMap(o.classNames.size(), -1);
+  for (std::size_t i = 0; i < o.classNames.size(); ++i)
+    for (std::size_t j = 0; j < m_classes.size(); ++j)
+      if (o.classNames[i] == m_classes[j]) toMap[i] = int(j);
+  const mrpt::poses::CPose3D sensorPose = robotPose + o.sensorPose;
+  double logLik = 0;
+  for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
+  {
+    const auto& p = o.probabilities[f];
+    if (p.empty()) continue;
+    double gx, gy, gz;
+    const auto& q = o.footPositions[f];
+    sensorPose.composePoint(q.x, q.y, q.z, gx, gy, gz);
+    double l;
+    if (classAt(gx, gy) < 0)
+      l = opt.outside_likelihood;
+    else if (opt.variant == ClassVariant::Argmax)
+    {
+      std::size_t best = 0;
+      for (std::size_t i = 1; i < p.size(); ++i)
+        if (p[i] > p[best]) best = i;
+      const int c = best < toMap.size() ? toMap[best] : -1;
+      // a class the map does not know cannot be placed: the floor for every particle
+      l = c < 0 ? opt.rho_c : opt.classLikelihood(distanceToClass(gx, gy, std::size_t(c)));
+    }
+    else
+    {
+      l = 0;
+      double known = 0;
+      for (std::size_t i = 0; i < p.size() && i < toMap.size(); ++i)
+        if (toMap[i] >= 0)
+        {
+          l += double(p[i]) * opt.classLikelihood(distanceToClass(gx, gy, std::size_t(toMap[i])));
+          known += p[i];
+        }
+      l += (1.0 - known) * opt.rho_c;
+    }
+    logLik += std::log(std::max(opt.rho_c, std::max(l, 1e-300)));
+  }
+  return logLik;
+}
+
+bool CTerrainClassGridMap::internal_canComputeObservationLikelihood(
+    const mrpt::obs::CObservation& obs) const
+{
+  if (IS_CLASS(obs, hmcl::obs::CObservationFootContacts)) return providesGeometry();
+  if (IS_CLASS(obs, hmcl::obs::CObservationTerrainClass))
+    return classOptions.mode != HapticMode::Geometry;
+  return false;
+}
+
+double CTerrainClassGridMap::internal_computeObservationLikelihood(
+    const mrpt::obs::CObservation& obs, const mrpt::poses::CPose3D& takenFrom) const
+{
+  if (IS_CLASS(obs, hmcl::obs::CObservationFootContacts))
+    return providesGeometry()
+               ? footContactsLogLikelihood(
+                     static_cast<const hmcl::obs::CObservationFootContacts&>(obs), takenFrom)
+               : 0.0;
+  if (IS_CLASS(obs, hmcl::obs::CObservationTerrainClass))
+    return terrainClassLogLikelihood(static_cast<const hmcl::obs::CObservationTerrainClass&>(obs),
+                                     takenFrom);
+  return 0.0;
+}
+
+// ---------------------------------------------------------------------------------------
+void CTerrainClassGridMap::loadClassPNG(const std::string& file,
+                                        const std::vector<std::string>& classes,
+                                        const std::vector<std::array<uint8_t, 3>>& colors)
+{
+  if (colors.size() != classes.size())
+    throw std::invalid_argument("CTerrainClassGridMap: one colour per class needed");
+  if (!mrpt::system::fileExists(file))
+    throw std::runtime_error("CTerrainClassGridMap: class image not found: '" + file + "'");
+  const cv::Mat img = cv::imread(file, cv::IMREAD_COLOR);  // BGR
+  if (img.empty())
+    throw std::runtime_error("CTerrainClassGridMap: cannot decode image '" + file + "'");
+  if (std::size_t(img.cols) != sizeX() || std::size_t(img.rows) != sizeY())
+    throw std::runtime_error("CTerrainClassGridMap: class image '" + file + "' is " +
+                             std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                             " pixels, the height image " + std::to_string(sizeX()) + "x" +
+                             std::to_string(sizeY()));
+  m_classes = classes;
+  m_colors = colors;
+  std::vector<uint8_t> cls(sizeX() * sizeY(), kNoClass);
+  for (int r = 0; r < img.rows; ++r)
+    for (int c = 0; c < img.cols; ++c)
+    {
+      const auto& v = img.at<cv::Vec3b>(r, c);
+      const std::array<uint8_t, 3> rgb = {v[2], v[1], v[0]};
+      const auto it = std::find(colors.begin(), colors.end(), rgb);
+      if (it == colors.end())
+        throw std::runtime_error("CTerrainClassGridMap: '" + file + "', pixel (column " +
+                                 std::to_string(c) + ", row " + std::to_string(r) +
+                                 ") has colour " + hex(rgb) +
+                                 ", which 'class_colors' does not name");
+      cls[std::size_t(img.rows - 1 - r) * sizeX() + std::size_t(c)] =
+          uint8_t(it - colors.begin());
+    }
+  setClassLayer(cls);
+}
+
+void CTerrainClassGridMap::saveClassPNG(const std::string& file) const
+{
+  cv::Mat img(int(sizeY()), int(sizeX()), CV_8UC3, cv::Scalar(0, 0, 0));
+  for (std::size_t iy = 0; iy < sizeY(); ++iy)
+    for (std::size_t ix = 0; ix < sizeX(); ++ix)
+    {
+      const uint8_t c = classCell(ix, iy);
+      if (c == kNoClass) continue;
+      const auto& k = m_colors[c];
+      img.at<cv::Vec3b>(int(sizeY() - 1 - iy), int(ix)) = cv::Vec3b(k[2], k[1], k[0]);
+    }
+  if (!cv::imwrite(file, img))
+    throw std::runtime_error("CTerrainClassGridMap: cannot write " + file);
+}
+
+void CTerrainClassGridMap::saveWithIni(const std::string& dir, const std::string& name) const
+{
+  const auto p = saveToPNG(dir + "/" + name + ".png");
+  saveClassPNG(dir + "/" + name + "_classes.png");
+  std::ofstream f(dir + "/" + name + ".ini");
+  if (!f) throw std::runtime_error("CTerrainClassGridMap: cannot write " + dir + "/" + name + ".ini");
+  f.precision(10);
+  f << "# Prior class map Mc (2.5D heights + a terrain class per cell), written by haptic-mcl.\n"
+    << "# Heights [m] = height_offset + PNG value * height_scale; row 0 of the PNGs is y max.\n"
+    << "[MAPS]\nterrainClassGridMap_count = 1\n\n"
+    << "[MAPS_terrainClassGridMap_00_creationOpts]\n"
+    << "file          = " << name << ".png\n"
+    << "class_file    = " << name << "_classes.png\n"
+    << "classes       =";
+  for (const auto& c : m_classes) f << " " << c;
+  f << "\nclass_colors  =";
+  for (const auto& c : m_colors) f << " " << hex(c);
+  f << "\nresolution    = " << resolution() << "   // [m]\n"
+    << "x_min         = " << xMin() << "   // [m] x of column 0 (cell centre)\n"
+    << "y_min         = " << yMin() << "   // [m] y of the bottom row (cell centre)\n"
+    << "height_scale  = " << p.height_scale << "   // [m per PNG unit]\n"
+    << "height_offset = " << p.height_offset << "   // [m]\n\n"
+    << "[MAPS_terrainClassGridMap_00_likelihoodOpts]\n"
+    << "sigma_z = " << likelihoodOptions.sigma_z << "   // [m]\n"
+    << "rho     = " << likelihoodOptions.rho << "   // [1/m] per-foot likelihood floor\n"
+    << "foot_radius = " << likelihoodOptions.foot_radius
+    << "   // [m] map averaged over the sole\n\n"
+    << "[MAPS_terrainClassGridMap_00_classLikelihoodOpts]\n"
+    << "mode    = " << toString(classOptions.mode) << "   // HL-G | HL-GC | HL-C\n"
+    << "variant = " << (classOptions.variant == ClassVariant::Soft ? "soft" : "argmax")
+    << "   // argmax (paper) | soft\n"
+    << "sigma_c = " << classOptions.sigma_c << "   // [m]\n";
+}
+
+void CTerrainClassGridMap::saveMetricMapRepresentationToFile(const std::string& prefix) const
+{
+  const std::string dir = mrpt::system::extractFileDirectory(prefix);
+  saveWithIni(dir.empty() ? "." : dir, mrpt::system::extractFileName(prefix));
+}
+
+std::string CTerrainClassGridMap::asString() const
+{
+  std::ostringstream s;
+  s << "CTerrainClassGridMap " << sizeX() << "x" << sizeY() << " cells @ " << resolution()
+    << " m, " << m_classes.size() << " classes, mode " << toString(classOptions.mode);
+  return s.str();
+}
+
+void CTerrainClassGridMap::getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj) const
+{
+  if (!genericMapParams.enableSaveAs3DObject || m_cls.empty()) return;
+  auto pts = mrpt::opengl::CPointCloudColoured::Create();
+  const std::size_t step = std::max<std::size_t>(1, std::size_t(0.04 / resolution()));
+  for (std::size_t iy = 0; iy < sizeY(); iy += step)
+    for (std::size_t ix = 0; ix < sizeX(); ix += step)
+    {
+      const uint8_t c = classCell(ix, iy);
+      const auto k = c == kNoClass ? std::array<uint8_t, 3>{0, 0, 0} : m_colors[c];
+      pts->push_back(float(xMin() + double(ix) * resolution()),
+                     float(yMin() + double(iy) * resolution()), cell(ix, iy), k[0] / 255.f,
+                     k[1] / 255.f, k[2] / 255.f);
+    }
+  outObj.insert(pts);
+}
+
+// ---------------------------------------------------------------------------------------
+uint8_t CTerrainClassGridMap::serializeGetVersion() const
+{
+  return 0;
+}
+
+void CTerrainClassGridMap::serializeTo(mrpt::serialization::CArchive& out) const
+{
+  CElevationGridMap::serializeTo(out);
+  out << uint8_t(classOptions.mode) << uint8_t(classOptions.variant) << classOptions.sigma_c
+      << classOptions.rho_c << classOptions.outside_likelihood;
+  out.WriteAs<uint32_t>(uint32_t(m_classes.size()));
+  for (std::size_t i = 0; i < m_classes.size(); ++i)
+    out << m_classes[i] << m_colors[i][0] << m_colors[i][1] << m_colors[i][2];
+  out.WriteAs<uint64_t>(m_cls.size());
+  if (!m_cls.empty()) out.WriteBuffer(m_cls.data(), m_cls.size());
+}
+
+void CTerrainClassGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint8_t version)
+{
+  switch (version)
+  {
+    case 0:
+    {
+      CElevationGridMap::serializeFrom(in, 0);
+      uint8_t mode, variant;
+      in >> mode >> variant >> classOptions.sigma_c >> classOptions.rho_c >>
+          classOptions.outside_likelihood;
+      if (mode > 2 || variant > 1)
+        throw std::runtime_error("CTerrainClassGridMap: corrupt likelihood options");
+      classOptions.mode = HapticMode(mode);
+      classOptions.variant = ClassVariant(variant);
+      const auto n = in.ReadAs<uint32_t>();
+      if (n > 250) throw std::runtime_error("CTerrainClassGridMap: corrupt class count");
+      m_classes.resize(n);
+      m_colors.resize(n);
+      for (std::size_t i = 0; i < n; ++i)
+        in >> m_classes[i] >> m_colors[i][0] >> m_colors[i][1] >> m_colors[i][2];
+      const auto nc = in.ReadAs<uint64_t>();
+      if (nc != sizeX() * sizeY())
+        throw std::runtime_error("CTerrainClassGridMap: corrupt class layer size");
+      std::vector<uint8_t> cls(nc);
+      if (nc) in.ReadBuffer(cls.data(), nc);
+      setClassLayer(cls);
+    }
+    break;
+    default:
+      MRPT_THROW_UNKNOWN_SERIALIZATION_VERSION(version);
+  }
+}
+
+}  // namespace hmcl::maps
