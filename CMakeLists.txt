@@ -21,6 +21,7 @@ find_package(MRPT 2.5 REQUIRED COMPONENTS slam maps obs bayes poses opengl img
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs ml)
 find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(octomap REQUIRED)
 find_package(dynamicEDT3D REQUIRED)
 find_package(Torch REQUIRED)

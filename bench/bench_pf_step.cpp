@@ -1,11 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // One haptic filter step (prediction + 4-foot update + resampling when due) against the
 // particle count, through our CHapticPF and through MRPT's stock CMonteCarloLocalization3D
-// with the same map, observation and action, in one binary and one run.
+// with the same map, observation and action, in one binary and one run:
+//   pf_step/HLG/<ours|ours_sampled|ours_2threads|stock>/N   Experiment 1 course, 4 feet
+//   pf_step/HLGC/<ours|ours_2threads|stock>/N               Experiment 3 class map, 4 feet
+//                                                           + one terrain-class estimate
 //   build/bin/hmcl-bench --benchmark_filter=pf_step
 #include <benchmark/benchmark.h>
 #include <hmcl/maps/load_maps.h>
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/obs/CObservationTerrainClass.h>
 #include <hmcl/pf/CHapticLocalizer.h>
 #include <mrpt/config/CConfigFile.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
@@ -21,12 +25,17 @@ struct Scene
   mrpt::maps::CMultiMetricMap::Ptr map;
   mrpt::obs::CActionCollection acts;
   mrpt::obs::CSensoryFrame sf;
-  mrpt::poses::CPose3D x0{0.5, 0.0, 0.56, 0, -12 * M_PI / 180, 0};  // on the 12 deg ramp
+  mrpt::poses::CPose3D x0;
 
-  Scene()
+  /** HL-G: on the Experiment 1 ramp; HL-GC: on the Experiment 3 course at a tile corner. */
+  explicit Scene(bool withClass)
   {
-    mrpt::config::CConfigFile ini(std::string(HMCL_SOURCE_DIR) + "/config_ini/exp1_hlg.ini");
+    mrpt::config::CConfigFile ini(
+        std::string(HMCL_SOURCE_DIR) +
+        (withClass ? "/config_ini/exp3_hlgc.ini" : "/config_ini/exp1_hlg.ini"));
     map = hmcl::maps::load_maps(ini);
+    x0 = withClass ? mrpt::poses::CPose3D(1.0, 1.0, 0.45, 0, 0, 0)
+                   : mrpt::poses::CPose3D(0.5, 0.0, 0.56, 0, -12 * M_PI / 180, 0);
     mrpt::obs::CActionRobotMovement3D mv;
     mv.poseChange.mean = mrpt::poses::CPose3D(0.065, 0, 0, 0, 0, 0);
     mv.poseChange.cov.setZero();
@@ -39,19 +48,29 @@ struct Scene
     const double sx[4] = {1, 1, -1, -1}, sy[4] = {1, -1, 1, -1};
     for (int f = 0; f < 4; ++f)
     {
-      // feet on the ramp below a base 0.45 m above it
+      // feet below a base 0.45 m above the ground
       const double lx = 0.34 * sx[f], ly = 0.25 * sy[f];
       fc->feet[f].position = {float(lx), float(ly), -0.45f};
       fc->feet[f].contact = true;
     }
+    fc->touchdownFoot = 0;
     sf.insert(fc);
+    if (withClass)
+    {
+      auto tc = hmcl::obs::CObservationTerrainClass::Create();
+      tc->classNames = {"gum",  "carpet",           "pvc",     "foam",
+                        "sand", "artificial_grass", "ceramic", "gravel"};
+      tc->probabilities[0] = {0.02f, 0.02f, 0.02f, 0.80f, 0.05f, 0.03f, 0.03f, 0.03f};
+      tc->footPositions[0] = fc->feet[0].position;
+      sf.insert(tc);
+    }
   }
 };
 
-const Scene& scene()
+const Scene& scene(bool withClass)
 {
-  static const Scene s;
-  return s;
+  static const Scene g(false), gc(true);
+  return withClass ? gc : g;
 }
 
 mrpt::bayes::CParticleFilter::TParticleFilterOptions pfOptions(std::size_t n)
@@ -63,12 +82,14 @@ mrpt::bayes::CParticleFilter::TParticleFilterOptions pfOptions(std::size_t n)
   return o;
 }
 
-void oursStep(benchmark::State& st, hmcl::pf::TMotionModelOptions::VerticalModel vm)
+void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOptions::VerticalModel vm,
+              int threads)
 {
-  const auto& s = scene();
+  const auto& s = scene(withClass);
   hmcl::pf::TLocalizerOptions o;
   o.pf = pfOptions(std::size_t(st.range(0)));
   o.motion.vertical = vm;
+  o.threads = threads;
   hmcl::pf::CHapticLocalizer loc(o, s.map, 1);
   loc.initialize(s.x0);
   for (auto _ : st) benchmark::DoNotOptimize(loc.step(s.acts, s.sf));
@@ -76,18 +97,9 @@ void oursStep(benchmark::State& st, hmcl::pf::TMotionModelOptions::VerticalModel
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }
 
-void pf_step_HLG_ours(benchmark::State& st)
+void stockStep(benchmark::State& st, bool withClass)
 {
-  oursStep(st, hmcl::pf::TMotionModelOptions::VerticalModel::Marginalized);
-}
-void pf_step_HLG_ours_sampled(benchmark::State& st)
-{
-  oursStep(st, hmcl::pf::TMotionModelOptions::VerticalModel::Sampled);
-}
-
-void pf_step_HLG_stock(benchmark::State& st)
-{
-  const auto& s = scene();
+  const auto& s = scene(withClass);
   mrpt::random::getRandomGenerator().randomize(1);
   mrpt::slam::CMonteCarloLocalization3D pdf;
   pdf.options.metricMap = s.map;
@@ -102,23 +114,50 @@ void pf_step_HLG_stock(benchmark::State& st)
   st.SetComplexityN(st.range(0));
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }
+
+using VM = hmcl::pf::TMotionModelOptions::VerticalModel;
+void pf_step_HLG_ours(benchmark::State& st)
+{
+  oursStep(st, false, VM::Marginalized, 1);
+}
+void pf_step_HLG_ours_sampled(benchmark::State& st)
+{
+  oursStep(st, false, VM::Sampled, 1);
+}
+void pf_step_HLG_ours_2threads(benchmark::State& st)
+{
+  oursStep(st, false, VM::Marginalized, 2);
+}
+void pf_step_HLG_stock(benchmark::State& st)
+{
+  stockStep(st, false);
+}
+void pf_step_HLGC_ours(benchmark::State& st)
+{
+  oursStep(st, true, VM::Marginalized, 1);
+}
+void pf_step_HLGC_ours_2threads(benchmark::State& st)
+{
+  oursStep(st, true, VM::Marginalized, 2);
+}
+void pf_step_HLGC_stock(benchmark::State& st)
+{
+  stockStep(st, true);
+}
 }  // namespace
 
-BENCHMARK(pf_step_HLG_ours)
-    ->Name("pf_step/HLG/ours")
-    ->RangeMultiplier(10)
-    ->Range(1000, 100000)
-    ->Unit(benchmark::kMillisecond)
-    ->Complexity(benchmark::oN);
-BENCHMARK(pf_step_HLG_ours_sampled)
-    ->Name("pf_step/HLG/ours_sampled")
-    ->RangeMultiplier(10)
-    ->Range(1000, 100000)
-    ->Unit(benchmark::kMillisecond)
-    ->Complexity(benchmark::oN);
-BENCHMARK(pf_step_HLG_stock)
-    ->Name("pf_step/HLG/stock")
-    ->RangeMultiplier(10)
-    ->Range(1000, 100000)
-    ->Unit(benchmark::kMillisecond)
-    ->Complexity(benchmark::oN);
+#define HMCL_PF_BENCH(fn, name)       \
+  BENCHMARK(fn)                       \
+      ->Name(name)                    \
+      ->RangeMultiplier(10)           \
+      ->Range(1000, 1000000)          \
+      ->Unit(benchmark::kMillisecond) \
+      ->Complexity(benchmark::oN)
+
+HMCL_PF_BENCH(pf_step_HLG_ours, "pf_step/HLG/ours");
+HMCL_PF_BENCH(pf_step_HLG_ours_sampled, "pf_step/HLG/ours_sampled");
+HMCL_PF_BENCH(pf_step_HLG_ours_2threads, "pf_step/HLG/ours_2threads");
+HMCL_PF_BENCH(pf_step_HLG_stock, "pf_step/HLG/stock");
+HMCL_PF_BENCH(pf_step_HLGC_ours, "pf_step/HLGC/ours");
+HMCL_PF_BENCH(pf_step_HLGC_ours_2threads, "pf_step/HLGC/ours_2threads");
+HMCL_PF_BENCH(pf_step_HLGC_stock, "pf_step/HLGC/stock");

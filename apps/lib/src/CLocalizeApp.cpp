@@ -62,6 +62,7 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   hmcl::pf::TLocalizerOptions opts;
   opts.loadFromConfigFile(*ini);
   if (m_p.particles > 0) opts.pf.sampleSize = m_p.particles;
+  if (m_p.threads > 0) opts.threads = m_p.threads;
 
   // [Evaluation] region_<name> = xmin,xmax,ymin,ymax: ATE also reported inside each box;
   // target = x,y,z: a map point the robot reaches with a foot using its final estimate.
@@ -349,6 +350,10 @@ int localize_main(int argc, char** argv)
                                            "steps (comma list, -1 = last) at which to render the "
                                            "particle cloud to OUT/snapshot_<step>.png",
                                            false, "", "K1,K2,...", cmd);
+        TCLAP::ValueArg<int> threads("t", "threads",
+                                     "threads for the per-particle work (override [Execution] "
+                                     "threads; the result does not depend on it)",
+                                     false, 0, "N", cmd);
         TCLAP::SwitchArg quiet("q", "quiet", "no progress line", cmd);
         if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
         CLocalizeApp::TParams p;
@@ -359,6 +364,7 @@ int localize_main(int argc, char** argv)
         p.seed = seed.getValue();
         p.particles = particles.getValue();
         p.quiet = quiet.getValue();
+        p.threads = threads.getValue();
         p.overrides = set.getValue();
         if (!snaps.getValue().empty())
         {

@@ -83,7 +83,8 @@ void TClassLikelihoodOptions::loadFromConfigFile(const mrpt::config::CConfigFile
   const std::string where = "file " + hmcl::common::configFileName(c) + ", section [" + s + "]";
   hmcl::common::checkKnownKeys(c, s, {"mode", "variant", "sigma_c", "rho_c", "outside_likelihood"});
   mode = parseHapticMode(c.read_string(s, "mode", toString(mode)), where);
-  const std::string v = c.read_string(s, "variant", variant == ClassVariant::Soft ? "soft" : "argmax");
+  const std::string v =
+      c.read_string(s, "variant", variant == ClassVariant::Soft ? "soft" : "argmax");
   if (v == "argmax")
     variant = ClassVariant::Argmax;
   else if (v == "soft")
@@ -95,8 +96,7 @@ void TClassLikelihoodOptions::loadFromConfigFile(const mrpt::config::CConfigFile
   const double floor3 = kInvSqrt2Pi / sigma_c * std::exp(-4.5);
   rho_c = hmcl::common::readDoubleInRange(c, s, "rho_c", c.keyExists(s, "sigma_c") ? floor3 : rho_c,
                                           0.0, 1e9);
-  outside_likelihood =
-      hmcl::common::readDoubleInRange(c, s, "outside_likelihood", rho_c, 0.0, 1e9);
+  outside_likelihood = hmcl::common::readDoubleInRange(c, s, "outside_likelihood", rho_c, 0.0, 1e9);
 }
 
 void TClassLikelihoodOptions::dumpToTextStream(std::ostream& o) const
@@ -168,7 +168,8 @@ void CTerrainClassGridMap::TMapDefinition::dumpToTextStream_map_specific(std::os
   o << "  file               = " << file << "\n"
     << "  class_file         = " << class_file << "\n"
     << "  classes            =";
-  for (std::size_t i = 0; i < classes.size(); ++i) o << " " << classes[i] << "(" << hex(class_colors[i]) << ")";
+  for (std::size_t i = 0; i < classes.size(); ++i)
+    o << " " << classes[i] << "(" << hex(class_colors[i]) << ")";
   o << "\n  resolution         = " << resolution << " m\n"
     << "  x_min, y_min       = " << x_min << ", " << y_min << " m\n";
   likelihoodOpts.dumpToTextStream(o);
@@ -290,8 +291,8 @@ double CTerrainClassGridMap::distanceToClass(double x, double y, std::size_t c) 
   return m_dist[c][std::size_t(iy) * sizeX() + std::size_t(ix)];
 }
 
-double CTerrainClassGridMap::terrainClassLogLikelihood(
-    const hmcl::obs::CObservationTerrainClass& o, const mrpt::poses::CPose3D& robotPose) const
+double CTerrainClassGridMap::terrainClassLogLikelihood(const hmcl::obs::CObservationTerrainClass& o,
+                                                       const mrpt::poses::CPose3D& robotPose) const
 {
   const auto& opt = classOptions;
   if (opt.mode == HapticMode::Geometry || m_cls.empty()) return 0.0;
@@ -392,8 +393,7 @@ void CTerrainClassGridMap::loadClassPNG(const std::string& file,
                                  std::to_string(c) + ", row " + std::to_string(r) +
                                  ") has colour " + hex(rgb) +
                                  ", which 'class_colors' does not name");
-      cls[std::size_t(img.rows - 1 - r) * sizeX() + std::size_t(c)] =
-          uint8_t(it - colors.begin());
+      cls[std::size_t(img.rows - 1 - r) * sizeX() + std::size_t(c)] = uint8_t(it - colors.begin());
     }
   setClassLayer(cls);
 }
@@ -418,7 +418,8 @@ void CTerrainClassGridMap::saveWithIni(const std::string& dir, const std::string
   const auto p = saveToPNG(dir + "/" + name + ".png");
   saveClassPNG(dir + "/" + name + "_classes.png");
   std::ofstream f(dir + "/" + name + ".ini");
-  if (!f) throw std::runtime_error("CTerrainClassGridMap: cannot write " + dir + "/" + name + ".ini");
+  if (!f)
+    throw std::runtime_error("CTerrainClassGridMap: cannot write " + dir + "/" + name + ".ini");
   f.precision(10);
   f << "# Prior class map Mc (2.5D heights + a terrain class per cell), written by haptic-mcl.\n"
     << "# Heights [m] = height_offset + PNG value * height_scale; row 0 of the PNGs is y max.\n"
@@ -456,8 +457,8 @@ void CTerrainClassGridMap::saveMetricMapRepresentationToFile(const std::string& 
 std::string CTerrainClassGridMap::asString() const
 {
   std::ostringstream s;
-  s << "CTerrainClassGridMap " << sizeX() << "x" << sizeY() << " cells @ " << resolution()
-    << " m, " << m_classes.size() << " classes, mode " << toString(classOptions.mode);
+  s << "CTerrainClassGridMap " << sizeX() << "x" << sizeY() << " cells @ " << resolution() << " m, "
+    << m_classes.size() << " classes, mode " << toString(classOptions.mode);
   return s.str();
 }
 

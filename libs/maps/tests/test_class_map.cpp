@@ -63,7 +63,8 @@ TEST(CTerrainClassGridMap, DistanceTransformMatchesBruteForce)
   m.setClassLayer(cls);
   for (int t = 0; t < 300; ++t)
   {
-    const double x = rng.drawUniform(-1.0, -1.0 + 36 * 0.05), y = rng.drawUniform(0.5, 0.5 + 22 * 0.05);
+    const double x = rng.drawUniform(-1.0, -1.0 + 36 * 0.05),
+                 y = rng.drawUniform(0.5, 0.5 + 22 * 0.05);
     const long ix = std::lround((x + 1.0) / 0.05), iy = std::lround((y - 0.5) / 0.05);
     for (std::size_t c = 0; c < 4; ++c)
     {
@@ -71,7 +72,8 @@ TEST(CTerrainClassGridMap, DistanceTransformMatchesBruteForce)
       for (std::size_t jy = 0; jy < 23; ++jy)
         for (std::size_t jx = 0; jx < 37; ++jx)
           if (cls[jy * 37 + jx] == c)
-            best = std::min(best, 0.05 * std::hypot(double(jx) - double(ix), double(jy) - double(iy)));
+            best =
+                std::min(best, 0.05 * std::hypot(double(jx) - double(ix), double(jy) - double(iy)));
       const double d = m.distanceToClass(x, y, c);
       if (std::isinf(best))
         EXPECT_TRUE(std::isinf(d));
@@ -102,7 +104,8 @@ TEST(CTerrainClassGridMap, ClassLikelihoodValues)
               std::log(peak), 1e-9);
   // soft: sum over classes of p(c) L_c
   m.classOptions.variant = ClassVariant::Soft;
-  const double la = peak, lb = peak * std::exp(-0.5 * 4.0), lc = peak * std::exp(-0.5 * std::pow(std::hypot(0.6, 0.0) / sc, 2));
+  const double la = peak, lb = peak * std::exp(-0.5 * 4.0),
+               lc = peak * std::exp(-0.5 * std::pow(std::hypot(0.6, 0.0) / sc, 2));
   EXPECT_NEAR(m.terrainClassLogLikelihood(*oneFoot({0.2f, 0.7f, 0.1f}, 0.9f, 0.5f), id),
               std::log(0.2 * la + 0.7 * lb + 0.1 * lc), 1e-6);
   // outside the grid

@@ -123,6 +123,8 @@ void TLocalizerOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& 
   motion.loadFromConfigFile(c, "MotionModel");
   init.loadFromConfigFile(c, "Initialization");
   estimate.loadFromConfigFile(c, "Estimate");
+  hmcl::common::checkKnownKeys(c, "Execution", {"threads"});
+  threads = int(hmcl::common::readDoubleInRange(c, "Execution", "threads", threads, 1, 256));
 }
 
 void TLocalizerOptions::dumpToTextStream(std::ostream& o) const
@@ -140,6 +142,7 @@ void TLocalizerOptions::dumpToTextStream(std::ostream& o) const
   init.dumpToTextStream(o);
   o << "[Estimate]\n";
   estimate.dumpToTextStream(o);
+  o << "[Execution]\n  threads = " << threads << " (the result does not depend on it)\n";
 }
 
 // --- localizer -------------------------------------------------------------------------
@@ -150,6 +153,7 @@ CHapticLocalizer::CHapticLocalizer(const TLocalizerOptions& opts,
   m_pf.m_options = m_opts.pf;
   m_pdf.map = m_map.get();
   m_pdf.motion = m_opts.motion;
+  m_pdf.threads = m_opts.threads;
   m_pdf.seed(seed);
   // Resampling draws from MRPT's global generator: seed it too, for reproducible runs.
   mrpt::random::getRandomGenerator().randomize(seed + 0x9e3779b9u);
@@ -179,28 +183,38 @@ TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
 
   // Weighted statistics (weights are normalized in log space: max log_w = 0).
   mrpt::poses::SE_average<3> avg;
+  const std::size_t N = m_pdf.m_particles.size();
+  m_w.resize(N);
+  m_yaw.resize(N);
   double sw = 0, mx = 0, my = 0, mz = 0;
-  for (const auto& p : m_pdf.m_particles)
+  for (std::size_t i = 0; i < N; ++i)
   {
+    const auto& p = m_pdf.m_particles[i];
     const double w = std::exp(p.log_w);
+    m_w[i] = w;
     avg.append(p.d.pose, w);
     sw += w;
     mx += w * p.d.pose.x();
     my += w * p.d.pose.y();
     mz += w * p.d.pose.z();
+    // yaw straight from the rotation matrix (one atan2, not the full yaw/pitch/roll)
+    const auto& R = p.d.pose.getRotationMatrix();
+    m_yaw[i] = std::atan2(R(1, 0), R(0, 0));
   }
   mx /= sw;
   my /= sw;
   mz /= sw;
   avg.get_average(r.mean);
   double vx = 0, vy = 0, vz = 0, vyaw = 0;
-  for (const auto& p : m_pdf.m_particles)
+  const double myaw = r.mean.yaw();
+  for (std::size_t i = 0; i < N; ++i)
   {
-    const double w = std::exp(p.log_w) / sw;
+    const auto& p = m_pdf.m_particles[i];
+    const double w = m_w[i] / sw;
     vx += w * mrpt::square(p.d.pose.x() - mx);
     vy += w * mrpt::square(p.d.pose.y() - my);
     vz += w * mrpt::square(p.d.pose.z() - mz);
-    vyaw += w * mrpt::square(mrpt::math::wrapToPi(p.d.pose.yaw() - r.mean.yaw()));
+    vyaw += w * mrpt::square(mrpt::math::wrapToPi(m_yaw[i] - myaw));
   }
   r.std_x = std::sqrt(vx);
   r.std_y = std::sqrt(vy);
@@ -230,9 +244,7 @@ std::vector<mrpt::poses::CPose3D> CHapticLocalizer::bestTrajectory() const
   std::vector<mrpt::poses::CPose3D> out;
   if (m_pdf.m_particles.empty()) return out;
   const auto* best = m_pdf.getMostLikelyParticle();
-  for (const TLineageNode* n = best->d.history.get(); n; n = n->parent.get())
-    out.emplace_back(n->pose);
-  std::reverse(out.begin(), out.end());
+  for (const auto& p : m_pdf.lineage().trace(best->d.lineage)) out.emplace_back(p);
   return out;
 }
 

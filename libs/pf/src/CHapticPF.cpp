@@ -5,25 +5,17 @@
 #include <mrpt/maps/CMultiMetricMap.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/poses/Lie/SE.h>
+#include <mrpt/poses/Lie/SO.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 namespace hmcl::pf
 {
-TLineageNode::~TLineageNode()
-{
-  auto p = std::move(parent);
-  while (p && p.use_count() == 1)
-  {
-    auto next = std::move(p->parent);
-    p = std::move(next);
-  }
-}
-
 void TMotionModelOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
                                              const std::string& s)
 {
@@ -73,6 +65,16 @@ mrpt::math::CMatrixDouble66 covToTangent(const mrpt::math::CMatrixDouble66& cov)
 
 namespace
 {
+/** The seed of chunk c's stream at step k (splitmix64 of the three). */
+uint32_t streamSeed(uint32_t seed, uint32_t step, uint32_t chunk)
+{
+  uint64_t z =
+      (uint64_t(seed) << 32 | step) * 0x9E3779B97F4A7C15ull + chunk * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return uint32_t(z ^ (z >> 31));
+}
+
 /** Lower Cholesky factor of a PSD matrix (tiny jitter when it is only semi-definite). */
 Eigen::Matrix<double, 6, 6> choleskyL(const Eigen::Matrix<double, 6, 6>& C)
 {
@@ -134,6 +136,8 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
   m_particles.clear();
   m_particles.resize(N);
   m_step = 0;
+  m_lineage.clear();
+  m_lineage.reserve(4 * N);
   mrpt::poses::Lie::SE<3>::tangent_vector eps;
   for (auto& p : m_particles)
   {
@@ -147,7 +151,7 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
     x.y(mean.y() + eps[1]);
     x.z(mean.z() + eps[2]);
     p.d.pose = x;
-    p.d.history = std::make_shared<const TLineageNode>(x.asTPose(), 0u, nullptr);
+    p.d.lineage = m_lineage.add(x, 0u, LineageStore::kNone);
     p.d.vcov = V0;
     p.log_w = 0;
   }
@@ -155,9 +159,17 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
 
 void CHapticPF::performSubstitution(const std::vector<size_t>& indx)
 {
-  mrpt::bayes::CParticleFilterDataImpl<
-      CHapticPF, THapticParticleData::CParticleList>::performSubstitution(indx);
-  for (auto& p : m_particles) p.log_w = 0;
+  // The new set is the old particles at `indx` (sorted, as MRPT's does). Copied through a
+  // scratch buffer kept between steps, so resampling allocates nothing once warm.
+  std::vector<size_t> sorted(indx);
+  std::sort(sorted.begin(), sorted.end());
+  m_scratch.assign(m_particles.begin(), m_particles.end());
+  m_particles.resize(sorted.size());
+  for (std::size_t i = 0; i < sorted.size(); ++i)
+  {
+    m_particles[i].d = m_scratch[sorted[i]].d;
+    m_particles[i].log_w = 0;
+  }
 }
 
 double CHapticPF::observationLogLikelihood(const mrpt::obs::CSensoryFrame& sf,
@@ -242,100 +254,134 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     logOutside = std::log(std::max(lo.outside_likelihood, 1e-300));
   }
   const double pw = PF_options.powFactor;
+  const Eigen::Matrix3d Rd = delta.getRotationMatrix().asEigen();
+  const Eigen::Vector3d td(delta.x(), delta.y(), delta.z());
 
-  mrpt::poses::Lie::SE<3>::tangent_vector eps;
-  for (auto& p : m_particles)
-  {
-    // --- prediction x_k = x_{k-1} (+) dx_k (+) Exp(eps) ---------------------------------
-    if (noNoise)
-      p.d.pose = p.d.pose + delta;
-    else
-    {
-      sampleTangent(m_rng, L, eps);
-      p.d.pose = p.d.pose + delta + mrpt::poses::Lie::SE<3>::exp(eps);
-    }
-    if (!marginal) continue;
-    p.d.vcov += Q;
-    if (!fc) continue;
-
-    // --- Kalman update of the vertical components, marginal likelihood weight ------------
-    double r[4], J[4][3];
-    std::size_t outside = 0;
-    std::size_t n = em->contactResiduals(*fc, p.d.pose, r, J, &outside);
-    double logw = double(outside) * logOutside;
-    // Gate: a foot whose predicted likelihood is below the rho floor counts as rho.
-    for (std::size_t i = 0; i < n;)
-    {
-      const Eigen::Vector3d a(J[i][0], J[i][1], J[i][2]);
-      const double s2 = a.dot(p.d.vcov * a) + sigma2;
-      const double logN = -0.5 * (r[i] * r[i] / s2 + std::log(2 * M_PI * s2));
-      if (logN < logRho)
-      {
-        logw += logRho;
-        --n;
-        r[i] = r[n];
-        for (int j = 0; j < 3; ++j) J[i][j] = J[n][j];
-      }
-      else
-        ++i;
-    }
-    if (n > 0)
-    {
-      // At most 4 feet: fixed-capacity matrices, no heap allocation per particle.
-      using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 4, 4>;
-      using MatN3 = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, 4, 3>;
-      using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 4, 1>;
-      const auto N = Eigen::Index(n);
-      MatN3 H(N, 3);
-      VecN rn(N);
-      for (Eigen::Index i = 0; i < N; ++i)
-      {
-        H.row(i) << J[i][0], J[i][1], J[i][2];
-        rn[i] = r[i];
-      }
-      const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 4> PHt = p.d.vcov * H.transpose();
-      MatN S = H * PHt;
-      S.diagonal().array() += sigma2;
-      const Eigen::LLT<MatN> llt(S);
-      const VecN Sr = llt.solve(rn);
-      const double logDetS = 2.0 * MatN(llt.matrixL()).diagonal().array().log().sum();
-      logw += -0.5 * (rn.dot(Sr) + logDetS + double(n) * std::log(2 * M_PI));
-      const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 4> K =
-          llt.solve(PHt.transpose()).transpose();
-      const Eigen::Vector3d dlt = -K * rn;
-      p.d.vcov = ((Eigen::Matrix3d::Identity() - K * H) * p.d.vcov).eval();
-      p.d.vcov = (0.5 * (p.d.vcov + p.d.vcov.transpose())).eval();
-      applyVerticalCorrection(p.d.pose, dlt[0], dlt[1], dlt[2]);
-    }
-    p.log_w += pw * logw;
-  }
-
-  // --- update: w *= p(z | x) from every map (the floor map's foot heights are already in
-  // the marginal when the vertical components are marginalized) -----------------------------
+  // The maps weighing observations other than the marginalized foot heights.
+  std::vector<const mrpt::maps::CMetricMap*> maps;
   if (observation && map)
   {
-    const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map);
-    std::vector<const mrpt::maps::CMetricMap*> maps;
-    if (mm)
+    if (const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map))
       for (const auto& m : mm->maps) maps.push_back(m.get());
     else
       maps.push_back(map);
-    for (auto& p : m_particles)
-    {
-      double l = 0;
-      for (const auto* m : maps)
-        for (const auto& o : *observation)
-        {
-          if (!o) continue;
-          if (marginal && m == em && IS_CLASS(*o, hmcl::obs::CObservationFootContacts)) continue;
-          l += m->computeObservationLikelihood(*o, p.d.pose);
-        }
-      p.log_w += pw * l;
-    }
   }
-  for (auto& p : m_particles)
-    p.d.history =
-        std::make_shared<const TLineageNode>(p.d.pose.asTPose(), m_step, std::move(p.d.history));
+  const auto weighOthers = [&](THapticParticleData::CParticleData& p) -> double
+  {
+    double l = 0;
+    for (const auto* m : maps)
+      for (const auto& o : *observation)
+      {
+        if (!o) continue;
+        if (marginal && m == em && IS_CLASS(*o, hmcl::obs::CObservationFootContacts)) continue;
+        l += m->computeObservationLikelihood(*o, p.d.pose);
+      }
+    return l;
+  };
+  const auto predictAndWeigh = [&](THapticParticleData::CParticleData& p,
+                                   mrpt::random::CRandomGenerator& rng,
+                                   mrpt::poses::Lie::SE<3>::tangent_vector& eps)
+  {
+    [&]()
+    {
+      // --- prediction x_k = x_{k-1} (+) dx_k (+) Exp(eps) ---------------------------------
+      // (MRPT's SE<3>::exp: rotation Exp(eps_rot), translation eps_xyz), composed with
+      // fixed-size Eigen on the pose's own matrix: no CPose3D temporaries, no angles.
+      const Eigen::Matrix3d R = p.d.pose.getRotationMatrix().asEigen();
+      Eigen::Matrix3d R1 = R * Rd;
+      Eigen::Vector3d t1 = Eigen::Vector3d(p.d.pose.x(), p.d.pose.y(), p.d.pose.z()) + R * td;
+      if (!noNoise)
+      {
+        sampleTangent(rng, L, eps);
+        t1 += R1 * Eigen::Vector3d(eps[0], eps[1], eps[2]);
+        mrpt::math::CVectorFixedDouble<3> w;
+        w[0] = eps[3], w[1] = eps[4], w[2] = eps[5];
+        R1 = (R1 * mrpt::poses::Lie::SO<3>::exp(w).asEigen()).eval();
+      }
+      p.d.pose.setRotationMatrix(mrpt::math::CMatrixDouble33(R1));
+      p.d.pose.x(t1.x());
+      p.d.pose.y(t1.y());
+      p.d.pose.z(t1.z());
+      if (!marginal) return;
+      p.d.vcov += Q;
+      if (!fc) return;
+
+      // --- Kalman update of the vertical components, marginal likelihood weight ------------
+      double r[4], J[4][3];
+      std::size_t outside = 0;
+      std::size_t n = em->contactResiduals(*fc, p.d.pose, r, J, &outside);
+      double logw = double(outside) * logOutside;
+      // Gate: a foot whose predicted likelihood is below the rho floor counts as rho.
+      for (std::size_t i = 0; i < n;)
+      {
+        const Eigen::Vector3d a(J[i][0], J[i][1], J[i][2]);
+        const double s2 = a.dot(p.d.vcov * a) + sigma2;
+        const double logN = -0.5 * (r[i] * r[i] / s2 + std::log(2 * M_PI * s2));
+        if (logN < logRho)
+        {
+          logw += logRho;
+          --n;
+          r[i] = r[n];
+          for (int j = 0; j < 3; ++j) J[i][j] = J[n][j];
+        }
+        else
+          ++i;
+      }
+      // Sequential scalar updates, one per accepted foot (equal to the joint update for
+      // independent foot noise): the marginal likelihood is the product of each foot's
+      // predictive density given the feet before it.
+      Eigen::Matrix3d P = p.d.vcov;
+      Eigen::Vector3d dlt = Eigen::Vector3d::Zero();
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        const Eigen::Vector3d a(J[i][0], J[i][1], J[i][2]);
+        const Eigen::Vector3d Pa = P * a;
+        const double s2 = a.dot(Pa) + sigma2;
+        const double ri = r[i] + a.dot(dlt);  // residual after the corrections so far
+        logw += -0.5 * (ri * ri / s2 + std::log(2 * M_PI * s2));
+        const Eigen::Vector3d K = Pa / s2;
+        dlt -= K * ri;
+        P -= K * Pa.transpose();
+      }
+      if (n > 0)
+      {
+        p.d.vcov = 0.5 * (P + P.transpose());
+        applyVerticalCorrection(p.d.pose, dlt[0], dlt[1], dlt[2]);
+      }
+      p.log_w += pw * logw;
+    }();
+    if (!maps.empty()) p.log_w += pw * weighOthers(p);
+  };
+  // --- the per-particle work, in chunks of kChunk particles: each chunk draws from its own
+  // stream, seeded by (seed, step, chunk), so the result does not depend on how the chunks
+  // are spread over threads. ---------------------------------------------------------------
+  const std::size_t N = m_particles.size();
+  const std::size_t nChunks = (N + kChunk - 1) / kChunk;
+  const auto work = [&](std::size_t c)
+  {
+    mrpt::random::CRandomGenerator rng(streamSeed(m_seed, m_step, uint32_t(c)));
+    mrpt::poses::Lie::SE<3>::tangent_vector eps;
+    for (std::size_t i = c * kChunk, end = std::min(N, (c + 1) * kChunk); i < end; ++i)
+    {
+      predictAndWeigh(m_particles[i], rng, eps);
+    }
+  };
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t c = 0; c < nChunks; ++c) work(c);
+  extendLineage();
+}
+
+void CHapticPF::extendLineage()
+{
+  for (auto& p : m_particles) p.d.lineage = m_lineage.add(p.d.pose, m_step, p.d.lineage);
+  const std::size_t N = m_particles.size();
+  if (m_lineage.size() > 2 * m_lineage.keptAtLastCollect() + 4 * N)
+  {
+    std::vector<LineageStore::Id> ids(N);
+    for (std::size_t i = 0; i < N; ++i) ids[i] = m_particles[i].d.lineage;
+    m_lineage.collect(ids.data(), N);
+    for (std::size_t i = 0; i < N; ++i) m_particles[i].d.lineage = ids[i];
+  }
 }
 
 }  // namespace hmcl::pf

@@ -222,3 +222,86 @@ TEST(HapticLocalizer, ZOnlyUpdateWhenSpreadIsLarge)
   EXPECT_NEAR(r.estimate.yaw(), expect.yaw(), 1e-9);
   EXPECT_NEAR(r.estimate.z(), 0.45, 0.01);  // z corrected from the contacts
 }
+
+TEST(LineageStore, CollectKeepsEveryLiveAncestryAndDropsTheRest)
+{
+  using hmcl::pf::LineageStore;
+  LineageStore s;
+  // two roots; root a has children a1, a2; a1 has a11; root b has b1
+  using P = mrpt::poses::CPose3D;
+  const auto a = s.add(P(1, 0, 0, 0, 0, 0), 0, LineageStore::kNone);
+  const auto b = s.add(P(2, 0, 0, 0, 0, 0), 0, LineageStore::kNone);
+  const auto a1 = s.add(P(1, 1, 0, 0.3, 0, 0), 1, a);
+  const auto a2 = s.add(P(1, 2, 0, 0, 0, 0), 1, a);
+  const auto b1 = s.add(P(2, 1, 0, 0, 0, 0), 1, b);
+  const auto a11 = s.add(P(1, 1, 1, 0, 0.2, -0.1), 2, a1);
+  (void)a2;
+  (void)b1;
+  // live: a11 twice (a resampled copy) -> keeps a, a1, a11 only
+  LineageStore::Id live[2] = {a11, a11};
+  EXPECT_EQ(s.collect(live, 2), 3u);
+  EXPECT_EQ(live[0], live[1]);
+  const auto t = s.trace(live[0]);
+  ASSERT_EQ(t.size(), 3u);
+  EXPECT_FLOAT_EQ(float(t[0].x), 1.f);
+  EXPECT_FLOAT_EQ(float(t[1].y), 1.f);
+  EXPECT_FLOAT_EQ(float(t[2].z), 1.f);
+  EXPECT_NEAR(t[1].yaw, 0.3, 1e-6);
+  EXPECT_NEAR(t[2].pitch, 0.2, 1e-6);
+  EXPECT_NEAR(t[2].roll, -0.1, 1e-6);
+  EXPECT_EQ(s.node(live[0]).step, 2u);
+}
+
+TEST(LineageStore, FilterMemoryFollowsTheAncestryNotParticlesTimesSteps)
+{
+  // 500 particles, 400 steps, resampling every step: the pool stays far below N x K
+  // and every particle still has its whole trajectory.
+  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(standingFeet());
+  auto opts = defaultOptions(500);
+  opts.pf.BETA = 0.9;
+  // sampled z makes the weights differ, so resampling happens (on flat ground the
+  // marginalized weights are all equal)
+  opts.motion.vertical = hmcl::pf::TMotionModelOptions::VerticalModel::Sampled;
+  CHapticLocalizer loc(opts, map, 5);
+  loc.initialize(mrpt::poses::CPose3D(0, 0, 0.45, 0, 0, 0));
+  for (int k = 0; k < 400; ++k)
+    loc.step(motion(mrpt::poses::CPose3D(0.01, 0, 0, 0, 0, 0), 0.002, 0.002, 0.05), sf);
+  const auto& pf = loc.particles();
+  // live ancestry at the last collection, and the pool (live + garbage since then)
+  EXPECT_LT(pf.lineage().keptAtLastCollect(), std::size_t(500 * 400 / 10));
+  EXPECT_LE(pf.lineage().size(), 2 * pf.lineage().keptAtLastCollect() + 5 * 500);
+  for (const auto& p : pf.m_particles) ASSERT_EQ(pf.lineage().trace(p.d.lineage).size(), 401u);
+  EXPECT_EQ(loc.bestTrajectory().size(), 401u);
+}
+
+TEST(HapticLocalizer, SameSeedSameTrajectoryWhateverTheThreadCount)
+{
+  // a sloped map, so weights differ and resampling happens; 3000 particles = 3 chunks
+  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  for (std::size_t iy = 0; iy < 501; ++iy)
+    for (std::size_t ix = 0; ix < 501; ++ix)
+      map->cell(ix, iy) =
+          float(0.1 * std::sin(0.02 * double(ix)) + 0.05 * std::cos(0.03 * double(iy)));
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(standingFeet());
+  auto run = [&](int threads)
+  {
+    auto opts = defaultOptions(3000);
+    opts.threads = threads;
+    CHapticLocalizer loc(opts, map, 9);
+    loc.initialize(mrpt::poses::CPose3D(0, 0, 0.5, 0, 0, 0));
+    std::vector<double> out;
+    for (int k = 0; k < 30; ++k)
+    {
+      const auto r =
+          loc.step(motion(mrpt::poses::CPose3D(0.05, 0, 0, 0, 0, 0), 0.005, 0.003, 0.1), sf);
+      out.insert(out.end(), {r.estimate.x(), r.estimate.y(), r.estimate.z(), r.ess});
+    }
+    return out;
+  };
+  const auto one = run(1), two = run(2), three = run(3);
+  EXPECT_EQ(one, two);
+  EXPECT_EQ(one, three);
+}

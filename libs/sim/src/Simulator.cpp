@@ -270,16 +270,19 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
     }
   }
   // its own stream, so adding signals leaves the rest of a run unchanged
-  mrpt::random::CRandomGenerator sigRng(m_seed * 2654435761u + 3u);
-  mrpt::random::CRandomGenerator slipRng(m_seed * 2654435761u + 4u);
+  // Random streams of this run: distinct per seed *and* trial (two trials with one seed are
+  // two different walks), trial 1 keeping the streams it had before trials were mixed in.
+  const uint32_t base = m_seed * 2654435761u + uint32_t(m_o.trial.id - 1) * 0x9E3779B9u;
+  mrpt::random::CRandomGenerator sigRng(base + 3u);
+  mrpt::random::CRandomGenerator slipRng(base + 4u);
 
   const auto walk =
       planWalk(m_o.waypoints, m_o.trial.distance, R.step_length, R.turn_per_step_deg * kD2R);
   const std::size_t K = walk.size();
   const double dt = m_o.trial.duration / double(K - 1);
 
-  mrpt::random::CRandomGenerator rng(m_seed * 2654435761u + 1u);
-  OdometryDrift odo(m_o.trial.odometry, m_seed * 2654435761u + 2u);
+  mrpt::random::CRandomGenerator rng(base + 1u);
+  OdometryDrift odo(m_o.trial.odometry, base + 2u);
 
   std::array<mrpt::math::TPoint3D, 4> feet;
   std::array<std::array<double, 3>, 4> kinBias{};

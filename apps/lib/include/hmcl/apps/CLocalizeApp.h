@@ -33,6 +33,7 @@ class CLocalizeApp
     std::string config, rawlog, out_dir, maps_ini;
     uint32_t seed = 1;
     int particles = 0;  ///< > 0 overrides [PF_options] sampleSize
+    int threads = 0;    ///< > 0 overrides [Execution] threads
     bool quiet = false;
     std::vector<std::string> overrides;  ///< "Section.key=value", applied over --config
     std::vector<int> snapshots;          ///< steps to render (-1 = last)

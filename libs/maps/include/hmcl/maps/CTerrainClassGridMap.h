@@ -85,8 +85,8 @@ class CTerrainClassGridMap : public CElevationGridMap
 
   CTerrainClassGridMap() = default;
   /** A flat grid at z0 whose cells all have class `cls`. */
-  CTerrainClassGridMap(double xMin, double yMin, double resolution, std::size_t nx,
-                       std::size_t ny, std::vector<std::string> classes, uint8_t cls = 0);
+  CTerrainClassGridMap(double xMin, double yMin, double resolution, std::size_t nx, std::size_t ny,
+                       std::vector<std::string> classes, uint8_t cls = 0);
 
   TClassLikelihoodOptions classOptions;
 

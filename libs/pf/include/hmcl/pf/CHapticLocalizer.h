@@ -51,6 +51,7 @@ struct TLocalizerOptions
   TMotionModelOptions motion;                               ///< [MotionModel]
   TInitOptions init;                                        ///< [Initialization]
   TEstimateOptions estimate;                                ///< [Estimate]
+  int threads = 1;  ///< [Execution] threads: per-particle work on this many threads
 
   /** Loads and validates all sections; throws naming the file/section/key. */
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c);
@@ -97,6 +98,7 @@ class CHapticLocalizer
   TLocalizerOptions m_opts;
   std::shared_ptr<const mrpt::maps::CMetricMap> m_map;
   CHapticPF m_pdf;
+  std::vector<double> m_w, m_yaw;  ///< per-step scratch of the statistics
   mrpt::bayes::CParticleFilter m_pf;
   mrpt::poses::CPose3D m_lastEstimate;
   bool m_initialized = false;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <hmcl/maps/CElevationGridMap.h>
+#include <hmcl/pf/LineageStore.h>
 #include <mrpt/bayes/CParticleFilterCapable.h>
 #include <mrpt/bayes/CParticleFilterData.h>
 #include <mrpt/config/CLoadableOptions.h>
@@ -20,27 +21,12 @@
 
 namespace hmcl::pf
 {
-/** One node of the shared trajectory ancestry: a particle's pose at one step and a link
- *  to its parent's history. Resampled copies share their past, so memory grows with
- *  the number of distinct ancestors, not with particles x steps. */
-struct TLineageNode
-{
-  mrpt::math::TPose3D pose;
-  uint32_t step = 0;
-  mutable std::shared_ptr<const TLineageNode> parent;
-  TLineageNode(const mrpt::math::TPose3D& p, uint32_t s, std::shared_ptr<const TLineageNode> par)
-      : pose(p), step(s), parent(std::move(par))
-  {
-  }
-  /** Releases long chains iteratively (no recursion depth proportional to the steps). */
-  ~TLineageNode();
-};
-
 /** A 6-DoF pose hypothesis with its trajectory lineage. */
 struct THapticParticle
 {
   mrpt::poses::CPose3D pose;
-  std::shared_ptr<const TLineageNode> history;
+  /** This particle's newest node in CHapticPF::lineage(). */
+  LineageStore::Id lineage = LineageStore::kNone;
   /** Covariance of the marginalized vertical components (z, rotation about world x,
    *  rotation about world y) when TMotionModelOptions::vertical is Marginalized. */
   Eigen::Matrix3d vcov = Eigen::Matrix3d::Zero();
@@ -99,8 +85,16 @@ class CHapticPF
   const mrpt::maps::CMetricMap* map = nullptr;
   TMotionModelOptions motion;
 
-  /** Seeds the prediction noise stream (resampling uses MRPT's global generator). */
-  void seed(uint32_t s) { m_rng.randomize(s); }
+  /** Seeds the prediction noise (resampling uses MRPT's global generator). Each step draws
+   *  from one stream per chunk of kChunk particles, seeded by (seed, step, chunk). */
+  void seed(uint32_t s)
+  {
+    m_seed = s;
+    m_rng.randomize(s);
+  }
+  static constexpr std::size_t kChunk = 1024;
+  /** Threads for the per-particle work (OpenMP); the result does not depend on it. */
+  int threads = 1;
 
   /** N particles from N(mean, cov) with cov in tangent order [x y z rx ry rz], equal
    *  weights, lineage restarted at step 0. */
@@ -109,6 +103,9 @@ class CHapticPF
 
   /** Number of prediction/update steps done since the reset. */
   uint32_t stepCount() const { return m_step; }
+
+  /** The particles' shared trajectory ancestry (X*_k). */
+  const LineageStore& lineage() const { return m_lineage; }
 
   /** Replaces the particles by the copies in `indx` and resets every weight to equal.
    *  MRPT 2.5.8's CParticleFilterCapable::performResampling() resets the weights only
@@ -127,9 +124,15 @@ class CHapticPF
       const mrpt::bayes::CParticleFilter::TParticleFilterOptions& PF_options) override;
 
  private:
-  mrpt::random::CRandomGenerator m_rng{0u};
+  mrpt::random::CRandomGenerator m_rng{0u};  ///< initial sampling
+  uint32_t m_seed = 0;
   const hmcl::maps::CElevationGridMap* elevationMap() const;
   uint32_t m_step = 0;
+  LineageStore m_lineage;
+  std::vector<THapticParticleData::CParticleData> m_scratch;  ///< performSubstitution's buffer
+  /** Appends this step's node of every particle; collects unreachable nodes when the
+   *  pool has doubled since the last collection. */
+  void extendLineage();
 };
 
 }  // namespace hmcl::pf

@@ -1,0 +1,59 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+#include <mrpt/math/TPose3D.h>
+#include <mrpt/poses/CPose3D.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace hmcl::pf
+{
+/** The particles' trajectory ancestry X*_k in one pooled array: every step appends one node
+ *  per particle (its pose and the index of its parent node); resampled copies share their
+ *  parent's index, so their past is stored once. Nodes no particle reaches any more are
+ *  dropped by collect(), which the filter runs when the pool has doubled: memory grows with
+ *  the distinct ancestry (the particles plus the coalesced trunk, about one node per step),
+ *  not with particles x steps, and no step allocates per particle.
+ *
+ *  Poses are stored in single precision, the rotation as a unit quaternion (36 bytes a
+ *  node): 0.1 mm at 1 km. */
+class LineageStore
+{
+ public:
+  using Id = uint32_t;
+  static constexpr Id kNone = 0xffffffffu;
+
+  struct Node
+  {
+    float x, y, z, qw, qx, qy, qz;
+    Id parent;
+    uint32_t step;
+  };
+
+  void clear();
+  /** Appends a node; returns its id. */
+  Id add(const mrpt::poses::CPose3D& pose, uint32_t step, Id parent);
+  void reserve(std::size_t n) { m_nodes.reserve(n); }
+
+  /** Keeps only the nodes reachable from the ids `live[0..n)` (rewritten in place to the
+   *  new indices). Returns the number of nodes kept. */
+  std::size_t collect(Id* live, std::size_t n);
+
+  /** Poses from the root to `leaf` (oldest first). */
+  std::vector<mrpt::math::TPose3D> trace(Id leaf) const;
+
+  std::size_t size() const { return m_nodes.size(); }
+  std::size_t capacityBytes() const { return m_nodes.capacity() * sizeof(Node); }
+  const Node& node(Id i) const { return m_nodes[i]; }
+  /** Nodes at the last collection (the filter collects when size() exceeds twice this
+   *  plus the particle count). */
+  std::size_t keptAtLastCollect() const { return m_kept; }
+
+ private:
+  std::vector<Node> m_nodes;
+  std::vector<Id> m_remap;  // scratch of collect(), kept to avoid reallocating
+  std::size_t m_kept = 0;
+};
+}  // namespace hmcl::pf

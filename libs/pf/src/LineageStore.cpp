@@ -1,0 +1,69 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/pf/LineageStore.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <mrpt/math/CQuaternion.h>
+#include <stdexcept>
+
+namespace hmcl::pf
+{
+void LineageStore::clear()
+{
+  m_nodes.clear();
+  m_kept = 0;
+}
+
+LineageStore::Id LineageStore::add(const mrpt::poses::CPose3D& p, uint32_t step, Id parent)
+{
+  if (m_nodes.size() >= kNone - 1) throw std::length_error("LineageStore: more than 2^32 nodes");
+  // rotation matrix -> quaternion (no angles: cheaper than yaw/pitch/roll)
+  const Eigen::Quaterniond q(p.getRotationMatrix().asEigen());
+  m_nodes.push_back({float(p.x()), float(p.y()), float(p.z()), float(q.w()), float(q.x()),
+                     float(q.y()), float(q.z()), parent, step});
+  return Id(m_nodes.size() - 1);
+}
+
+std::size_t LineageStore::collect(Id* live, std::size_t n)
+{
+  // Mark: walk up from every live node until an already-marked one (each node once).
+  constexpr Id kDead = kNone, kMarked = kNone - 1;
+  m_remap.assign(m_nodes.size(), kDead);
+  for (std::size_t i = 0; i < n; ++i)
+    for (Id k = live[i]; k != kNone && m_remap[k] == kDead; k = m_nodes[k].parent)
+      m_remap[k] = kMarked;
+  // Compact in place, keeping the order: a parent is always older (smaller index) than its
+  // children, so it has been moved (and its new index known) before they are.
+  Id next = 0;
+  for (std::size_t k = 0; k < m_nodes.size(); ++k)
+  {
+    if (m_remap[k] == kDead) continue;
+    Node nd = m_nodes[k];
+    if (nd.parent != kNone) nd.parent = m_remap[nd.parent];
+    m_nodes[next] = nd;
+    m_remap[k] = next++;
+  }
+  m_nodes.resize(next);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    Id& id = live[i];
+    if (id != kNone) id = m_remap[id];
+  }
+  m_kept = next;
+  return next;
+}
+
+std::vector<mrpt::math::TPose3D> LineageStore::trace(Id leaf) const
+{
+  std::vector<mrpt::math::TPose3D> out;
+  for (Id k = leaf; k != kNone; k = m_nodes[k].parent)
+  {
+    const Node& n = m_nodes[k];
+    const mrpt::poses::CPose3D p(mrpt::math::CQuaternionDouble(n.qw, n.qx, n.qy, n.qz), n.x, n.y,
+                                 n.z);
+    out.push_back(p.asTPose());
+  }
+  std::reverse(out.begin(), out.end());
+  return out;
+}
+}  // namespace hmcl::pf
