@@ -133,7 +133,7 @@ cargs=(--set "TerrainClassifier.model=$model")
 # Paper, Table 2: distance [m], time [s], HL-G ATE [m], HL-GC ATE [m]
 paper3=( "" "191 1114 0.23 0.14" "331 1850 0.25 0.11" "193 1090 0.21 0.18" )
 variants=( "hlg:exp3_hlg.ini:" "hlgc:exp3_hlgc.ini:" \
-           "hlgc_soft:exp3_hlgc.ini:MAPS_terrainClassGridMap_00_classLikelihoodOpts.variant=soft" \
+           "hlgc_argmax:exp3_hlgc.ini:MAPS_terrainClassGridMap_00_classLikelihoodOpts.variant=argmax" \
            "hlc:exp3_hlc.ini:" )
 for t in 1 2 3; do
   d="$out/exp3/trial$t"
@@ -165,7 +165,7 @@ done
 echo
 echo "Experiment 3 (paper Table 2): mean ATE [m], ours (paper). Seed $seed. ${sets[*]} ${simsets[*]}"
 printf "%-5s %-12s %-13s %-10s %-13s %-13s %-12s %-10s %-10s\n" "Trial" "Dist. [m]" "Time [s]" \
-  "Odometry" "HL-G" "HL-GC" "HL-GC soft" "HL-C" "HL-C xy"
+  "Odometry" "HL-G" "HL-GC" "HL-GC argmax" "HL-C" "HL-C xy"
 for t in 1 2 3; do
   d="$out/exp3/trial$t"
   read -r pd pt pg pgc <<< "${paper3[$t]}"
@@ -173,19 +173,19 @@ for t in 1 2 3; do
   dur=$(json_get "$d/sim/sim_summary.json" duration duration)
   odo=$(json_get "$d/hlg/ate.json" odometry ate)
   g=$(json_get "$d/hlg/ate.json" estimate ate); gc=$(json_get "$d/hlgc/ate.json" estimate ate)
-  gs=$(json_get "$d/hlgc_soft/ate.json" estimate ate); c=$(json_get "$d/hlc/ate.json" estimate ate)
+  gs=$(json_get "$d/hlgc_argmax/ate.json" estimate ate); c=$(json_get "$d/hlc/ate.json" estimate ate)
   cxy=$(json_get "$d/hlc/ate.json" estimate ate_xy)
   printf "%-5s %-12s %-13s %-10s %-13s %-13s %-12s %-10s %-10s\n" "$t" \
     "$(printf '%.0f (%s)' "$dist" "$pd")" "$(printf '%.0f (%s)' "$dur" "$pt")" \
     "$(printf '%.2f' "$odo")" "$(printf '%.2f (%s)' "$g" "$pg")" "$(printf '%.2f (%s)' "$gc" "$pgc")" \
     "$(printf '%.2f' "$gs")" "$(printf '%.2f' "$c")" "$(printf '%.2f' "$cxy")"
 done
-echo "HL-GC below HL-G, per trial (paper 14-56 %); HL-C: paper 0.63 m on trial 1 (x-y bounded, z drifts)."
+echo "HL-GC below HL-G, per trial (paper 14-56 %, argmax); HL-C: paper 0.63 m on trial 1 (x-y bounded, z drifts)."
 for t in 1 2 3; do
   d="$out/exp3/trial$t"
   g=$(json_get "$d/hlg/ate.json" estimate ate); gc=$(json_get "$d/hlgc/ate.json" estimate ate)
-  gs=$(json_get "$d/hlgc_soft/ate.json" estimate ate)
-  awk -v t="$t" -v g="$g" -v c="$gc" -v s="$gs" 'BEGIN{printf "  trial %d: argmax %.0f %%, soft %.0f %%\n", t, 100*(1-c/g), 100*(1-s/g)}'
+  gs=$(json_get "$d/hlgc_argmax/ate.json" estimate ate)
+  awk -v t="$t" -v g="$g" -v c="$gc" -v s="$gs" 'BEGIN{printf "  trial %d: soft (default) %.0f %%, argmax %.0f %%\n", t, 100*(1-c/g), 100*(1-s/g)}'
 done
 echo "Plots: $out/exp3/trial*/fig12_13_top.png (Fig. 12), fig12_13_xyz_yaw.png (Fig. 13), fig14_xyz_yaw.png + fig14_error.png (Fig. 14)"
 fi

@@ -94,6 +94,14 @@ void CElevationGridMap::TMapDefinition::loadFromConfigFile_map_specific(
   hmcl::common::requireKey(src, sc, "file");
   file =
       hmcl::common::resolvePath(hmcl::common::configBaseDir(src), src.read_string(sc, "file", ""));
+  readGridKeys(src, sc, resolution, x_min, y_min, image);
+  likelihoodOpts.loadFromConfigFile(src, prefix + "_likelihoodOpts");
+}
+
+void CElevationGridMap::readGridKeys(const mrpt::config::CConfigFileBase& src,
+                                     const std::string& sc, double& resolution, double& x_min,
+                                     double& y_min, TImageParams& image)
+{
   resolution = hmcl::common::readDoubleInRange(src, sc, "resolution", resolution, 1e-4, 100.0);
   x_min = hmcl::common::readDoubleInRange(src, sc, "x_min", x_min, -1e7, 1e7);
   y_min = hmcl::common::readDoubleInRange(src, sc, "y_min", y_min, -1e7, 1e7);
@@ -101,7 +109,15 @@ void CElevationGridMap::TMapDefinition::loadFromConfigFile_map_specific(
       hmcl::common::readDoubleInRange(src, sc, "height_scale", image.height_scale, 1e-9, 1e3);
   image.height_offset =
       hmcl::common::readDoubleInRange(src, sc, "height_offset", image.height_offset, -1e6, 1e6);
-  likelihoodOpts.loadFromConfigFile(src, prefix + "_likelihoodOpts");
+}
+
+void CElevationGridMap::loadHeights(const std::string& file, double resolution, double x_min,
+                                    double y_min, const TImageParams& image,
+                                    const TElevationLikelihoodOptions& lo)
+{
+  likelihoodOptions = lo;
+  loadFromPNG(file, resolution, x_min, y_min, image);
+  if (lo.foot_radius > 0) smoothDisc(lo.foot_radius);
 }
 
 void CElevationGridMap::TMapDefinition::dumpToTextStream_map_specific(std::ostream& o) const
@@ -119,9 +135,7 @@ mrpt::maps::CMetricMap* CElevationGridMap::internal_CreateFromMapDefinition(
 {
   const auto& def = dynamic_cast<const CElevationGridMap::TMapDefinition&>(def_);
   auto m = std::make_unique<CElevationGridMap>();
-  m->likelihoodOptions = def.likelihoodOpts;
-  m->loadFromPNG(def.file, def.resolution, def.x_min, def.y_min, def.image);
-  if (def.likelihoodOpts.foot_radius > 0) m->smoothDisc(def.likelihoodOpts.foot_radius);
+  m->loadHeights(def.file, def.resolution, def.x_min, def.y_min, def.image, def.likelihoodOpts);
   return m.release();
 }
 
@@ -228,14 +242,21 @@ void CElevationGridMap::saveWithIni(const std::string& dir, const std::string& n
   f << "# Prior elevation map M (2.5D), written by haptic-mcl.\n"
     << "# Heights [m] = height_offset + PNG value * height_scale; row 0 of the PNG is y max.\n"
     << "[MAPS]\nelevationGridMap_count = 1\n\n"
-    << "[MAPS_elevationGridMap_00_creationOpts]\n"
-    << "file          = " << name << ".png\n"
+    << "[MAPS_elevationGridMap_00_creationOpts]\n";
+  writeGridKeys(f, name + ".png", p, "[MAPS_elevationGridMap_00_likelihoodOpts]");
+}
+
+void CElevationGridMap::writeGridKeys(std::ostream& f, const std::string& png,
+                                      const TImageParams& p,
+                                      const std::string& likelihoodHeader) const
+{
+  f << "file          = " << png << "\n"
     << "resolution    = " << m_res << "   // [m]\n"
     << "x_min         = " << m_xMin << "   // [m] x of column 0 (cell centre)\n"
     << "y_min         = " << m_yMin << "   // [m] y of the bottom row (cell centre)\n"
     << "height_scale  = " << p.height_scale << "   // [m per PNG unit]\n"
     << "height_offset = " << p.height_offset << "   // [m]\n\n"
-    << "[MAPS_elevationGridMap_00_likelihoodOpts]\n"
+    << likelihoodHeader << "\n"
     << "sigma_z = " << likelihoodOptions.sigma_z << "   // [m]\n"
     << "rho     = " << likelihoodOptions.rho << "   // [1/m] per-foot likelihood floor\n"
     << "foot_radius = " << likelihoodOptions.foot_radius

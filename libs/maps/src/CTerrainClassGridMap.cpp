@@ -152,13 +152,7 @@ void CTerrainClassGridMap::TMapDefinition::loadFromConfigFile_map_specific(
       if (class_colors[i] == class_colors[j])
         throw std::runtime_error(where + ": classes '" + classes[j] + "' and '" + classes[i] +
                                  "' have the same colour");
-  resolution = hmcl::common::readDoubleInRange(src, sc, "resolution", resolution, 1e-4, 100.0);
-  x_min = hmcl::common::readDoubleInRange(src, sc, "x_min", x_min, -1e7, 1e7);
-  y_min = hmcl::common::readDoubleInRange(src, sc, "y_min", y_min, -1e7, 1e7);
-  image.height_scale =
-      hmcl::common::readDoubleInRange(src, sc, "height_scale", image.height_scale, 1e-9, 1e3);
-  image.height_offset =
-      hmcl::common::readDoubleInRange(src, sc, "height_offset", image.height_offset, -1e6, 1e6);
+  readGridKeys(src, sc, resolution, x_min, y_min, image);
   likelihoodOpts.loadFromConfigFile(src, prefix + "_likelihoodOpts");
   classLikelihoodOpts.loadFromConfigFile(src, prefix + "_classLikelihoodOpts");
 }
@@ -181,10 +175,8 @@ mrpt::maps::CMetricMap* CTerrainClassGridMap::internal_CreateFromMapDefinition(
 {
   const auto& def = dynamic_cast<const CTerrainClassGridMap::TMapDefinition&>(def_);
   auto m = std::make_unique<CTerrainClassGridMap>();
-  m->likelihoodOptions = def.likelihoodOpts;
   m->classOptions = def.classLikelihoodOpts;
-  m->loadFromPNG(def.file, def.resolution, def.x_min, def.y_min, def.image);
-  if (def.likelihoodOpts.foot_radius > 0) m->smoothDisc(def.likelihoodOpts.foot_radius);
+  m->loadHeights(def.file, def.resolution, def.x_min, def.y_min, def.image, def.likelihoodOpts);
   m->loadClassPNG(def.class_file, def.classes, def.class_colors);
   return m.release();
 }
@@ -425,26 +417,18 @@ void CTerrainClassGridMap::saveWithIni(const std::string& dir, const std::string
     << "# Heights [m] = height_offset + PNG value * height_scale; row 0 of the PNGs is y max.\n"
     << "[MAPS]\nterrainClassGridMap_count = 1\n\n"
     << "[MAPS_terrainClassGridMap_00_creationOpts]\n"
-    << "file          = " << name << ".png\n"
     << "class_file    = " << name << "_classes.png\n"
     << "classes       =";
   for (const auto& c : m_classes) f << " " << c;
   f << "\nclass_colors  =";
   for (const auto& c : m_colors) f << " " << hex(c);
-  f << "\nresolution    = " << resolution() << "   // [m]\n"
-    << "x_min         = " << xMin() << "   // [m] x of column 0 (cell centre)\n"
-    << "y_min         = " << yMin() << "   // [m] y of the bottom row (cell centre)\n"
-    << "height_scale  = " << p.height_scale << "   // [m per PNG unit]\n"
-    << "height_offset = " << p.height_offset << "   // [m]\n\n"
-    << "[MAPS_terrainClassGridMap_00_likelihoodOpts]\n"
-    << "sigma_z = " << likelihoodOptions.sigma_z << "   // [m]\n"
-    << "rho     = " << likelihoodOptions.rho << "   // [1/m] per-foot likelihood floor\n"
-    << "foot_radius = " << likelihoodOptions.foot_radius
-    << "   // [m] map averaged over the sole\n\n"
+  f << "\n";
+  writeGridKeys(f, name + ".png", p, "[MAPS_terrainClassGridMap_00_likelihoodOpts]");
+  f << "\n"
     << "[MAPS_terrainClassGridMap_00_classLikelihoodOpts]\n"
     << "mode    = " << toString(classOptions.mode) << "   // HL-G | HL-GC | HL-C\n"
     << "variant = " << (classOptions.variant == ClassVariant::Soft ? "soft" : "argmax")
-    << "   // argmax (paper) | soft\n"
+    << "   // soft | argmax (the paper's)\n"
     << "sigma_c = " << classOptions.sigma_c << "   // [m]\n";
 }
 

@@ -87,6 +87,7 @@ TEST(CTerrainClassGridMap, DistanceTransformMatchesBruteForce)
 TEST(CTerrainClassGridMap, ClassLikelihoodValues)
 {
   auto m = tileMap();
+  m.classOptions.variant = ClassVariant::Argmax;
   m.classOptions.rho_c = 0;  // values without the floor
   m.classOptions.outside_likelihood = 1e-3;
   const double sc = 0.05, peak = kInvSqrt2Pi / sc;
@@ -131,6 +132,7 @@ TEST(CTerrainClassGridMap, ClassLikelihoodValues)
 TEST(CTerrainClassGridMap, ClassesAreMatchedByName)
 {
   auto m = tileMap();
+  m.classOptions.variant = ClassVariant::Argmax;
   m.classOptions.rho_c = 0;
   // the observation lists the classes in another order
   auto o = CObservationTerrainClass::Create();
@@ -212,7 +214,7 @@ TEST(CTerrainClassGridMap, BadIniValuesAreNamed)
     }
   };
   expectError("mode    = HL-GC", "mode    = HL-X", "'mode' must be HL-G, HL-GC or HL-C");
-  expectError("variant = argmax", "variant = best", "'variant' must be argmax or soft");
+  expectError("variant = soft", "variant = best", "'variant' must be argmax or soft");
   expectError("classes       = a b c", "classes       = a b", "2 classes");
   expectError("class_file    = cm_classes.png", "class_file    = nope.png", "nope.png");
 }
@@ -220,7 +222,7 @@ TEST(CTerrainClassGridMap, BadIniValuesAreNamed)
 TEST(CTerrainClassGridMap, SerializationRoundTrip)
 {
   auto m = tileMap();
-  m.classOptions.variant = ClassVariant::Soft;
+  m.classOptions.variant = ClassVariant::Argmax;
   mrpt::io::CMemoryStream buf;
   auto a = mrpt::serialization::archiveFrom(buf);
   a << m;
@@ -228,7 +230,7 @@ TEST(CTerrainClassGridMap, SerializationRoundTrip)
   CTerrainClassGridMap r;
   a >> r;
   EXPECT_EQ(r.classes(), m.classes());
-  EXPECT_EQ(r.classOptions.variant, ClassVariant::Soft);
+  EXPECT_EQ(r.classOptions.variant, ClassVariant::Argmax);
   EXPECT_NEAR(r.distanceToClass(1.5, 0.3, 2), m.distanceToClass(1.5, 0.3, 2), 1e-9);
   EXPECT_EQ(r.classAt(1.5, 0.5), 2);
 }

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/pf/LineageStore.h>
+#include <mrpt/math/CQuaternion.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <mrpt/math/CQuaternion.h>
 #include <stdexcept>
 
 namespace hmcl::pf

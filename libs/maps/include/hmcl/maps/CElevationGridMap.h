@@ -147,6 +147,18 @@ class CElevationGridMap : public mrpt::maps::CMetricMap
   std::string asString() const override;
   void getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj) const override;
 
+  /** Shared by the grid maps' ini IO: reads the grid and image keys (resolution, x_min,
+   *  y_min, height_scale, height_offset) of a `_creationOpts` section. */
+  static void readGridKeys(const mrpt::config::CConfigFileBase& src, const std::string& section,
+                           double& resolution, double& x_min, double& y_min, TImageParams& image);
+  /** Writes `file = <png>` and the grid and image keys, then (after `likelihoodHeader`)
+   *  the elevation likelihood keys. */
+  void writeGridKeys(std::ostream& f, const std::string& png, const TImageParams& p,
+                     const std::string& likelihoodHeader) const;
+  /** Loads the heights from a PNG and averages them over the foot sole (foot_radius). */
+  void loadHeights(const std::string& file, double resolution, double x_min, double y_min,
+                   const TImageParams& image, const TElevationLikelihoodOptions& lo);
+
   MAP_DEFINITION_START(CElevationGridMap)
   std::string file;  ///< resolved path of the PNG
   double resolution = 0.02, x_min = 0, y_min = 0;

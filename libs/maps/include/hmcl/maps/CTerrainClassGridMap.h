@@ -32,7 +32,9 @@ enum class ClassVariant : uint8_t
 struct TClassLikelihoodOptions : public mrpt::config::CLoadableOptions
 {
   HapticMode mode = HapticMode::GeometryClass;
-  ClassVariant variant = ClassVariant::Argmax;
+  /** Soft by default: measured better than the paper's argmax on every Experiment 3 trial
+   *  (doc/results.md). */
+  ClassVariant variant = ClassVariant::Soft;
   /** Std. dev. of the distance to the nearest cell of the detected class [m]; paper 5 cm. */
   double sigma_c = 0.05;
   /** Floor of the per-foot class likelihood [1/m], as rho for the heights: a wrong class
@@ -73,7 +75,7 @@ struct TClassLikelihoodOptions : public mrpt::config::CLoadableOptions
  *  sigma_z = 0.01       // elevation term, as elevationGridMap
  *  [MAPS_terrainClassGridMap_00_classLikelihoodOpts]
  *  mode    = HL-GC      // HL-G | HL-GC | HL-C
- *  variant = argmax     // argmax | soft
+ *  variant = soft       // soft | argmax
  *  sigma_c = 0.05
  *  \endcode */
 class CTerrainClassGridMap : public CElevationGridMap
