@@ -331,3 +331,26 @@ TEST(HapticSimulate, Exp3WritesTheCommittedClassMap)
     EXPECT_TRUE(written == fileBytes(kSrc + "/maps/exp3/" + f)) << "maps/exp3/" << f << " is stale";
   }
 }
+
+TEST(TerrainTrain, FoldsInParallelProcessesGiveTheSameResult)
+{
+  const auto ds = tmpDir("ttds"), one = tmpDir("tt1"), two = tmpDir("tt2");
+  auto r = run(kBin + "/haptic-simulate --dataset 64 --seed 3 --out-dir " + ds + " --materials " +
+               kSrc + "/config_ini/materials.ini");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string train =
+      kBin + "/terrain-train --config " + kSrc + "/config_ini/terrain_small.ini --dataset " + ds +
+      " --folds 2 --max-epochs 2 --seed 1 --set Training.batch_size=16 --set Training.threads=1";
+  r = run(train + " --jobs 1 --out-dir " + one);
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = run(train + " --jobs 2 --out-dir " + two);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("fold 2/2 started"), std::string::npos) << r.out;
+  // the same folds, weights and accuracies whichever way they were run
+  for (const char* f : {"fold0.pt", "fold1.pt", "model.pt", "confusion.txt"})
+    EXPECT_TRUE(fileBytes(one + "/" + f) == fileBytes(two + "/" + f)) << f;
+  // a bad preset is refused before any fold starts
+  r = run(train + " --jobs 2 --out-dir " + two + " --set Network.preset=huge");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("huge"), std::string::npos) << r.out;
+}

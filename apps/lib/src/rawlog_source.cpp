@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/rawlog_source.h>
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/obs/CObservationTerrainClass.h>
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/serialization/CArchive.h>
@@ -117,17 +118,19 @@ void validate_step(const RawlogStep& s, const std::string& file, std::size_t k)
           throw std::runtime_error(where + "negative odometry variance");
     }
   for (const auto& o : *s.sf)
-    if (auto fc = std::dynamic_pointer_cast<hmcl::obs::CObservationFootContacts>(o))
+  {
+    try
     {
-      try
-      {
+      if (auto fc = std::dynamic_pointer_cast<hmcl::obs::CObservationFootContacts>(o))
         fc->validate();
-      }
-      catch (const std::exception& e)
-      {
-        throw std::runtime_error(where + e.what());
-      }
+      else if (auto tc = std::dynamic_pointer_cast<hmcl::obs::CObservationTerrainClass>(o))
+        tc->validate();
     }
+    catch (const std::exception& e)
+    {
+      throw std::runtime_error(where + e.what());
+    }
+  }
 }
 
 }  // namespace hmcl::apps

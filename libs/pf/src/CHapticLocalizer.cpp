@@ -80,13 +80,15 @@ void TInitOptions::dumpToTextStream(std::ostream& o) const
 void TEstimateOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
                                           const std::string& s)
 {
-  hmcl::common::checkKnownKeys(c, s, {"zonly_xy_std"});
+  hmcl::common::checkKnownKeys(c, s, {"zonly_xy_std", "lineage_lag"});
+  lineage_lag = int(hmcl::common::readDoubleInRange(c, s, "lineage_lag", lineage_lag, 0, 1e9));
   zonly_xy_std = hmcl::common::readDoubleInRange(c, s, "zonly_xy_std", zonly_xy_std, 0, 1e6);
 }
 
 void TEstimateOptions::dumpToTextStream(std::ostream& o) const
 {
-  o << "  zonly_xy_std = " << zonly_xy_std << " m\n";
+  o << "  zonly_xy_std = " << zonly_xy_std << " m\n  lineage_lag  = " << lineage_lag
+    << " steps (fixed-lag X*_k; 0 = exact)\n";
 }
 
 void TLocalizerOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c)
@@ -154,6 +156,7 @@ CHapticLocalizer::CHapticLocalizer(const TLocalizerOptions& opts,
   m_pdf.map = m_map.get();
   m_pdf.motion = m_opts.motion;
   m_pdf.threads = m_opts.threads;
+  m_pdf.lineageLag = uint32_t(m_opts.estimate.lineage_lag);
   m_pdf.seed(seed);
   // Resampling draws from MRPT's global generator: seed it too, for reproducible runs.
   mrpt::random::getRandomGenerator().randomize(seed + 0x9e3779b9u);

@@ -375,11 +375,26 @@ void CHapticPF::extendLineage()
 {
   for (auto& p : m_particles) p.d.lineage = m_lineage.add(p.d.pose, m_step, p.d.lineage);
   const std::size_t N = m_particles.size();
-  if (m_lineage.size() > 2 * m_lineage.keptAtLastCollect() + 4 * N)
+  const auto limit = [&]()
+  {
+    const std::size_t kept = m_lineage.keptAtLastCollect();
+    return kept + std::max(kept / 2, 4 * N);
+  };
+  if (m_lineage.size() > limit())
   {
     std::vector<LineageStore::Id> ids(N);
-    for (std::size_t i = 0; i < N; ++i) ids[i] = m_particles[i].d.lineage;
-    m_lineage.collect(ids.data(), N);
+    std::size_t best = 0;
+    for (std::size_t i = 0; i < N; ++i)
+    {
+      ids[i] = m_particles[i].d.lineage;
+      if (m_particles[i].log_w > m_particles[best].log_w) best = i;
+    }
+    if (lineageLag > 0 && m_step > lineageLag)
+      m_lineage.collect(ids.data(), N, ids[best], m_step - lineageLag);
+    else
+      m_lineage.collect(ids.data(), N);
+    // room for the steps until the next collection, and no more (no vector doubling)
+    m_lineage.setCapacity(limit() + N);
     for (std::size_t i = 0; i < N; ++i) m_particles[i].d.lineage = ids[i];
   }
 }

@@ -24,14 +24,47 @@ LineageStore::Id LineageStore::add(const mrpt::poses::CPose3D& p, uint32_t step,
   return Id(m_nodes.size() - 1);
 }
 
-std::size_t LineageStore::collect(Id* live, std::size_t n)
+std::size_t LineageStore::collect(Id* live, std::size_t n, Id trunk, uint32_t cutoff)
 {
   // Mark: walk up from every live node until an already-marked one (each node once).
   constexpr Id kDead = kNone, kMarked = kNone - 1;
   m_remap.assign(m_nodes.size(), kDead);
-  for (std::size_t i = 0; i < n; ++i)
-    for (Id k = live[i]; k != kNone && m_remap[k] == kDead; k = m_nodes[k].parent)
+  if (trunk != kNone)
+  {
+    // the trunk first, with its node at every step before the cutoff
+    std::vector<Id> atStep;
+    for (Id k = trunk; k != kNone; k = m_nodes[k].parent)
+    {
       m_remap[k] = kMarked;
+      const uint32_t st = m_nodes[k].step;
+      if (st < cutoff)
+      {
+        if (atStep.size() <= st) atStep.resize(st + 1, kNone);
+        atStep[st] = k;
+      }
+    }
+    // other chains: their own nodes back to the cutoff, then onto the trunk
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      Id prev = kNone;
+      for (Id k = live[i]; k != kNone && m_remap[k] == kDead;)
+      {
+        const uint32_t st = m_nodes[k].step;
+        if (st < cutoff && prev != kNone && st < atStep.size() && atStep[st] != kNone)
+        {
+          m_nodes[prev].parent = atStep[st];  // re-attached; k is no longer reached from here
+          break;
+        }
+        m_remap[k] = kMarked;
+        prev = k;
+        k = m_nodes[k].parent;
+      }
+    }
+  }
+  else
+    for (std::size_t i = 0; i < n; ++i)
+      for (Id k = live[i]; k != kNone && m_remap[k] == kDead; k = m_nodes[k].parent)
+        m_remap[k] = kMarked;
   // Compact in place, keeping the order: a parent is always older (smaller index) than its
   // children, so it has been moved (and its new index known) before they are.
   Id next = 0;
@@ -51,6 +84,17 @@ std::size_t LineageStore::collect(Id* live, std::size_t n)
   }
   m_kept = next;
   return next;
+}
+
+void LineageStore::setCapacity(std::size_t n)
+{
+  n = std::max(n, m_nodes.size());
+  const std::size_t cap = m_nodes.capacity();
+  if (cap >= n && cap <= n + n / 4) return;  // close enough: no copy
+  std::vector<Node> t;
+  t.reserve(n);
+  t.assign(m_nodes.begin(), m_nodes.end());
+  m_nodes.swap(t);
 }
 
 std::vector<mrpt::math::TPose3D> LineageStore::trace(Id leaf) const

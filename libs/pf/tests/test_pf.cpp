@@ -305,3 +305,28 @@ TEST(HapticLocalizer, SameSeedSameTrajectoryWhateverTheThreadCount)
   EXPECT_EQ(one, two);
   EXPECT_EQ(one, three);
 }
+
+TEST(LineageStore, FixedLagKeepsRecentBranchesAndOneTrunk)
+{
+  // no resampling (flat map, equal weights): without a lag every particle keeps its whole
+  // chain; with a lag of 20 steps the pool is ~N x 20 + steps and X*_k is still complete
+  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(standingFeet());
+  auto run = [&](int lag)
+  {
+    auto opts = defaultOptions(300);
+    opts.estimate.lineage_lag = lag;
+    CHapticLocalizer loc(opts, map, 4);
+    loc.initialize(mrpt::poses::CPose3D(0, 0, 0.45, 0, 0, 0));
+    for (int k = 0; k < 300; ++k)
+      loc.step(motion(mrpt::poses::CPose3D(0.01, 0, 0, 0, 0, 0), 0.002, 0.002, 0.05), sf);
+    EXPECT_EQ(loc.bestTrajectory().size(), 301u);
+    for (const auto& p : loc.particles().m_particles)
+      EXPECT_EQ(loc.particles().lineage().trace(p.d.lineage).size(), 301u);
+    return loc.particles().lineage().size();
+  };
+  const auto exact = run(0), lagged = run(20);
+  EXPECT_GE(exact, std::size_t(300 * 301));   // every chain whole: nothing to collect
+  EXPECT_LT(lagged, std::size_t(300 * 100));  // live ~N x 20 + trunk, pool < 2x live + 4N
+}

@@ -39,6 +39,9 @@ struct TEstimateOptions : public mrpt::config::CLoadableOptions
   /** When the particles' horizontal std sqrt((var_x + var_y)/2) exceeds this [m], only
    *  z of the reported pose is corrected; x, y and rotation follow the odometry. */
   double zonly_xy_std = 0.10;
+  /** X*_k older than this many steps follows the best particle's chain at the time it was
+   *  frozen (fixed-lag ancestry; 0 = exact, memory particles x steps when no resampling). */
+  int lineage_lag = 300;
 
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
   void dumpToTextStream(std::ostream& out) const override;

@@ -95,6 +95,10 @@ class CHapticPF
   static constexpr std::size_t kChunk = 1024;
   /** Threads for the per-particle work (OpenMP); the result does not depend on it. */
   int threads = 1;
+  /** Fixed-lag ancestry: history older than this many steps is kept along the best
+   *  particle's chain only (at each collection), so lineage memory is about particles x lag
+   *  + steps instead of particles x steps when resampling is rare. 0 = keep it all. */
+  uint32_t lineageLag = 0;
 
   /** N particles from N(mean, cov) with cov in tangent order [x y z rx ry rz], equal
    *  weights, lineage restarted at step 0. */
@@ -131,7 +135,7 @@ class CHapticPF
   LineageStore m_lineage;
   std::vector<THapticParticleData::CParticleData> m_scratch;  ///< performSubstitution's buffer
   /** Appends this step's node of every particle; collects unreachable nodes when the
-   *  pool has doubled since the last collection. */
+   *  pool has grown by half since the last collection. */
   void extendLineage();
 };
 

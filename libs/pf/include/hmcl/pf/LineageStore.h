@@ -13,7 +13,7 @@ namespace hmcl::pf
 /** The particles' trajectory ancestry X*_k in one pooled array: every step appends one node
  *  per particle (its pose and the index of its parent node); resampled copies share their
  *  parent's index, so their past is stored once. Nodes no particle reaches any more are
- *  dropped by collect(), which the filter runs when the pool has doubled: memory grows with
+ *  dropped by collect(), which the filter runs when the pool has grown by half: memory grows with
  *  the distinct ancestry (the particles plus the coalesced trunk, about one node per step),
  *  not with particles x steps, and no step allocates per particle.
  *
@@ -36,10 +36,16 @@ class LineageStore
   /** Appends a node; returns its id. */
   Id add(const mrpt::poses::CPose3D& pose, uint32_t step, Id parent);
   void reserve(std::size_t n) { m_nodes.reserve(n); }
+  /** Makes the pool's allocation max(n, size()) nodes, within 25 % (gives memory back). */
+  void setCapacity(std::size_t n);
 
   /** Keeps only the nodes reachable from the ids `live[0..n)` (rewritten in place to the
-   *  new indices). Returns the number of nodes kept. */
-  std::size_t collect(Id* live, std::size_t n);
+   *  new indices). Returns the number of nodes kept.
+   *
+   *  With `trunk != kNone`, history older than step `cutoff` is kept along the chain of
+   *  `trunk` only (the best particle's): every other chain is re-attached to that trunk at
+   *  the step it crosses the cutoff (fixed-lag ancestry: memory ~ particles x lag + steps). */
+  std::size_t collect(Id* live, std::size_t n, Id trunk = kNone, uint32_t cutoff = 0);
 
   /** Poses from the root to `leaf` (oldest first). */
   std::vector<mrpt::math::TPose3D> trace(Id leaf) const;
@@ -47,8 +53,8 @@ class LineageStore
   std::size_t size() const { return m_nodes.size(); }
   std::size_t capacityBytes() const { return m_nodes.capacity() * sizeof(Node); }
   const Node& node(Id i) const { return m_nodes[i]; }
-  /** Nodes at the last collection (the filter collects when size() exceeds twice this
-   *  plus the particle count). */
+  /** Nodes at the last collection (the filter collects when size() exceeds 1.5 times this,
+   *  or this plus 4 x the particle count if more). */
   std::size_t keptAtLastCollect() const { return m_kept; }
 
  private:
