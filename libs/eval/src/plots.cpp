@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/eval/plots.h>
+#include <mrpt/math/wrap2pi.h>
 #include <mrpt/system/filesystem.h>
 
 #include <cmath>
@@ -20,9 +21,14 @@ std::string writeData(const std::string& prefix, std::size_t i, const Trajectory
   std::ofstream o(f);
   if (!o) throw std::runtime_error("cannot write plot data '" + f + "'");
   const double t0 = t.empty() ? 0.0 : t.front().t;
+  // yaw unwrapped (continuous through +-180 deg), so headings near 180 deg plot as lines
+  double yaw = t.empty() ? 0.0 : t.front().pose.yaw();
   for (const auto& p : t)
+  {
+    yaw += mrpt::math::wrapToPi(p.pose.yaw() - yaw);
     o << p.t - t0 << " " << p.pose.x() << " " << p.pose.y() << " " << p.pose.z() << " "
-      << p.pose.yaw() * 180.0 / M_PI << "\n";
+      << yaw * 180.0 / M_PI << "\n";
+  }
   return f;
 }
 
