@@ -165,10 +165,12 @@ void CHapticPF::performSubstitution(const std::vector<size_t>& indx)
   std::sort(sorted.begin(), sorted.end());
   m_scratch.assign(m_particles.begin(), m_particles.end());
   m_particles.resize(sorted.size());
-  for (std::size_t i = 0; i < sorted.size(); ++i)
+  const long n = long(sorted.size());
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (long i = 0; i < n; ++i)
   {
-    m_particles[i].d = m_scratch[sorted[i]].d;
-    m_particles[i].log_w = 0;
+    m_particles[std::size_t(i)].d = m_scratch[sorted[std::size_t(i)]].d;
+    m_particles[std::size_t(i)].log_w = 0;
   }
 }
 
@@ -373,8 +375,17 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
 
 void CHapticPF::extendLineage()
 {
-  for (auto& p : m_particles) p.d.lineage = m_lineage.add(p.d.pose, m_step, p.d.lineage);
   const std::size_t N = m_particles.size();
+  const LineageStore::Id first = m_lineage.grow(N);
+  const long n = long(N);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (long i = 0; i < n; ++i)
+  {
+    auto& p = m_particles[std::size_t(i)];
+    const auto id = LineageStore::Id(first + LineageStore::Id(i));
+    m_lineage.set(id, p.d.pose, m_step, p.d.lineage);
+    p.d.lineage = id;
+  }
   const auto limit = [&]()
   {
     const std::size_t kept = m_lineage.keptAtLastCollect();

@@ -16,12 +16,26 @@ void LineageStore::clear()
 
 LineageStore::Id LineageStore::add(const mrpt::poses::CPose3D& p, uint32_t step, Id parent)
 {
-  if (m_nodes.size() >= kNone - 1) throw std::length_error("LineageStore: more than 2^32 nodes");
+  const Id id = grow(1);
+  set(id, p, step, parent);
+  return id;
+}
+
+LineageStore::Id LineageStore::grow(std::size_t n)
+{
+  if (m_nodes.size() + n >= kNone - 1)
+    throw std::length_error("LineageStore: more than 2^32 nodes");
+  const Id first = Id(m_nodes.size());
+  m_nodes.resize(m_nodes.size() + n);
+  return first;
+}
+
+void LineageStore::set(Id id, const mrpt::poses::CPose3D& p, uint32_t step, Id parent)
+{
   // rotation matrix -> quaternion (no angles: cheaper than yaw/pitch/roll)
   const Eigen::Quaterniond q(p.getRotationMatrix().asEigen());
-  m_nodes.push_back({float(p.x()), float(p.y()), float(p.z()), float(q.w()), float(q.x()),
-                     float(q.y()), float(q.z()), parent, step});
-  return Id(m_nodes.size() - 1);
+  m_nodes[id] = {float(p.x()), float(p.y()), float(p.z()), float(q.w()), float(q.x()),
+                 float(q.y()), float(q.z()), parent,       step};
 }
 
 std::size_t LineageStore::collect(Id* live, std::size_t n, Id trunk, uint32_t cutoff)

@@ -35,6 +35,10 @@ class LineageStore
   void clear();
   /** Appends a node; returns its id. */
   Id add(const mrpt::poses::CPose3D& pose, uint32_t step, Id parent);
+  /** Appends n nodes at once (ids size() .. size() + n - 1, in order); then set(i, ...)
+   *  fills them, from any thread. Returns the first id. */
+  Id grow(std::size_t n);
+  void set(Id id, const mrpt::poses::CPose3D& pose, uint32_t step, Id parent);
   void reserve(std::size_t n) { m_nodes.reserve(n); }
   /** Makes the pool's allocation max(n, size()) nodes, within 25 % (gives memory back). */
   void setCapacity(std::size_t n);
