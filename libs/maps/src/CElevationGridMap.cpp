@@ -284,6 +284,52 @@ double CElevationGridMap::footContactsLogLikelihood(const hmcl::obs::CObservatio
   return logLik;
 }
 
+bool CElevationGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& obs,
+                                              const TPoseBatch& P, double* out) const
+{
+  if (!IS_CLASS(obs, hmcl::obs::CObservationFootContacts)) return false;
+  const auto& o = static_cast<const hmcl::obs::CObservationFootContacts&>(obs);
+  const auto& sp = o.sensorPose;
+  if (!(sp.x() == 0 && sp.y() == 0 && sp.z() == 0 && sp.yaw() == 0 && sp.pitch() == 0 &&
+        sp.roll() == 0))
+  {
+    // a sensor frame other than the base: the generic path, pose by pose
+    for (std::size_t i = 0; i < P.n; ++i)
+    {
+      mrpt::math::CMatrixDouble33 R;
+      for (int k = 0; k < 9; ++k) R(k / 3, k % 3) = P.R[9 * i + std::size_t(k)];
+      out[i] += footContactsLogLikelihood(
+          o, mrpt::poses::CPose3D(R, mrpt::math::CVectorFixedDouble<3>({P.x[i], P.y[i], P.z[i]})));
+    }
+    return true;
+  }
+  // the selected feet, once
+  double f[4][3];
+  std::size_t nf = 0;
+  for (const auto& ft : o.feet)
+    if (selects(likelihoodOptions.contacts, ft))
+    {
+      f[nf][0] = ft.position.x, f[nf][1] = ft.position.y, f[nf][2] = ft.position.z;
+      ++nf;
+    }
+  for (std::size_t i = 0; i < P.n; ++i)
+  {
+    const double* R = P.R + 9 * i;
+    double logLik = 0;
+    for (std::size_t k = 0; k < nf; ++k)
+    {
+      const double gx = R[0] * f[k][0] + R[1] * f[k][1] + R[2] * f[k][2] + P.x[i];
+      const double gy = R[3] * f[k][0] + R[4] * f[k][1] + R[5] * f[k][2] + P.y[i];
+      const double gz = R[6] * f[k][0] + R[7] * f[k][1] + R[8] * f[k][2] + P.z[i];
+      double h;
+      logLik += std::log(height(gx, gy, h) ? likelihoodOptions.footLikelihood(gz - h)
+                                           : likelihoodOptions.outside_likelihood);
+    }
+    out[i] += logLik;
+  }
+  return true;
+}
+
 std::size_t CElevationGridMap::contactResiduals(const hmcl::obs::CObservationFootContacts& o,
                                                 const mrpt::poses::CPose3D& pose, double r[4],
                                                 double J[4][3], std::size_t* outside) const

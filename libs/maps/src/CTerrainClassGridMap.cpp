@@ -283,52 +283,103 @@ double CTerrainClassGridMap::distanceToClass(double x, double y, std::size_t c) 
   return m_dist[c][std::size_t(iy) * sizeX() + std::size_t(ix)];
 }
 
-double CTerrainClassGridMap::terrainClassLogLikelihood(const hmcl::obs::CObservationTerrainClass& o,
-                                                       const mrpt::poses::CPose3D& robotPose) const
+std::vector<int> CTerrainClassGridMap::classIndexMap(
+    const hmcl::obs::CObservationTerrainClass& o) const
 {
-  const auto& opt = classOptions;
-  if (opt.mode == HapticMode::Geometry || m_cls.empty()) return 0.0;
-  // the observation's classes, mapped to this map's (by name)
   std::vector<int> toMap(o.classNames.size(), -1);
   for (std::size_t i = 0; i < o.classNames.size(); ++i)
     for (std::size_t j = 0; j < m_classes.size(); ++j)
       if (o.classNames[i] == m_classes[j]) toMap[i] = int(j);
+  return toMap;
+}
+
+double CTerrainClassGridMap::footClassLogLikelihood(const std::vector<float>& p,
+                                                    const std::vector<int>& toMap, double gx,
+                                                    double gy) const
+{
+  const auto& opt = classOptions;
+  double l;
+  if (classAt(gx, gy) < 0)
+    l = opt.outside_likelihood;
+  else if (opt.variant == ClassVariant::Argmax)
+  {
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < p.size(); ++i)
+      if (p[i] > p[best]) best = i;
+    const int c = best < toMap.size() ? toMap[best] : -1;
+    // a class the map does not know cannot be placed: the floor for every particle
+    l = c < 0 ? opt.rho_c : opt.classLikelihood(distanceToClass(gx, gy, std::size_t(c)));
+  }
+  else
+  {
+    l = 0;
+    double known = 0;
+    for (std::size_t i = 0; i < p.size() && i < toMap.size(); ++i)
+      if (toMap[i] >= 0)
+      {
+        l += double(p[i]) * opt.classLikelihood(distanceToClass(gx, gy, std::size_t(toMap[i])));
+        known += p[i];
+      }
+    l += (1.0 - known) * opt.rho_c;
+  }
+  return std::log(std::max(opt.rho_c, std::max(l, 1e-300)));
+}
+
+double CTerrainClassGridMap::terrainClassLogLikelihood(const hmcl::obs::CObservationTerrainClass& o,
+                                                       const mrpt::poses::CPose3D& robotPose) const
+{
+  if (classOptions.mode == HapticMode::Geometry || m_cls.empty()) return 0.0;
+  const auto toMap = classIndexMap(o);
   const mrpt::poses::CPose3D sensorPose = robotPose + o.sensorPose;
   double logLik = 0;
   for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
   {
-    const auto& p = o.probabilities[f];
-    if (p.empty()) continue;
+    if (o.probabilities[f].empty()) continue;
     double gx, gy, gz;
     const auto& q = o.footPositions[f];
     sensorPose.composePoint(q.x, q.y, q.z, gx, gy, gz);
-    double l;
-    if (classAt(gx, gy) < 0)
-      l = opt.outside_likelihood;
-    else if (opt.variant == ClassVariant::Argmax)
-    {
-      std::size_t best = 0;
-      for (std::size_t i = 1; i < p.size(); ++i)
-        if (p[i] > p[best]) best = i;
-      const int c = best < toMap.size() ? toMap[best] : -1;
-      // a class the map does not know cannot be placed: the floor for every particle
-      l = c < 0 ? opt.rho_c : opt.classLikelihood(distanceToClass(gx, gy, std::size_t(c)));
-    }
-    else
-    {
-      l = 0;
-      double known = 0;
-      for (std::size_t i = 0; i < p.size() && i < toMap.size(); ++i)
-        if (toMap[i] >= 0)
-        {
-          l += double(p[i]) * opt.classLikelihood(distanceToClass(gx, gy, std::size_t(toMap[i])));
-          known += p[i];
-        }
-      l += (1.0 - known) * opt.rho_c;
-    }
-    logLik += std::log(std::max(opt.rho_c, std::max(l, 1e-300)));
+    logLik += footClassLogLikelihood(o.probabilities[f], toMap, gx, gy);
   }
   return logLik;
+}
+
+bool CTerrainClassGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& obs,
+                                                 const TPoseBatch& P, double* out) const
+{
+  if (IS_CLASS(obs, hmcl::obs::CObservationFootContacts))
+    return providesGeometry() ? CElevationGridMap::addLogLikelihoodBatch(obs, P, out) : true;
+  if (!IS_CLASS(obs, hmcl::obs::CObservationTerrainClass)) return false;
+  const auto& o = static_cast<const hmcl::obs::CObservationTerrainClass&>(obs);
+  if (classOptions.mode == HapticMode::Geometry || m_cls.empty()) return true;
+  const auto toMap = classIndexMap(o);
+  // feet with an estimate, in the robot frame (the sensor pose composed once)
+  double f[4][2], fz[4];
+  const std::vector<float>* prob[4];
+  std::size_t nf = 0;
+  for (std::size_t k = 0; k < hmcl::obs::kNumFeet; ++k)
+  {
+    if (o.probabilities[k].empty()) continue;
+    double bx, by, bz;
+    const auto& q = o.footPositions[k];
+    o.sensorPose.composePoint(q.x, q.y, q.z, bx, by, bz);
+    f[nf][0] = bx, f[nf][1] = by;
+    prob[nf] = &o.probabilities[k];
+    fz[nf] = bz;
+    ++nf;
+  }
+  for (std::size_t i = 0; i < P.n; ++i)
+  {
+    const double* R = P.R + 9 * i;
+    double logLik = 0;
+    for (std::size_t k = 0; k < nf; ++k)
+    {
+      const double gx = R[0] * f[k][0] + R[1] * f[k][1] + R[2] * fz[k] + P.x[i];
+      const double gy = R[3] * f[k][0] + R[4] * f[k][1] + R[5] * fz[k] + P.y[i];
+      logLik += footClassLogLikelihood(*prob[k], toMap, gx, gy);
+    }
+    out[i] += logLik;
+  }
+  return true;
 }
 
 bool CTerrainClassGridMap::internal_canComputeObservationLikelihood(

@@ -5,6 +5,7 @@
 #include <hmcl/maps/registration.h>
 #include <mrpt/config/CConfigFile.h>
 #include <mrpt/io/CMemoryStream.h>
+#include <mrpt/obs/CObservationRobotPose.h>
 #include <mrpt/random/RandomGenerators.h>
 #include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
@@ -14,6 +15,7 @@
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 
+using hmcl::maps::CElevationGridMap;
 using hmcl::maps::ClassVariant;
 using hmcl::maps::CTerrainClassGridMap;
 using hmcl::maps::HapticMode;
@@ -233,4 +235,62 @@ TEST(CTerrainClassGridMap, SerializationRoundTrip)
   EXPECT_EQ(r.classOptions.variant, ClassVariant::Argmax);
   EXPECT_NEAR(r.distanceToClass(1.5, 0.3, 2), m.distanceToClass(1.5, 0.3, 2), 1e-9);
   EXPECT_EQ(r.classAt(1.5, 0.5), 2);
+}
+
+TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
+{
+  // class map with heights, random 6-DoF poses, both observation types, every mode/variant
+  auto m = tileMap();
+  for (std::size_t iy = 0; iy < m.sizeY(); ++iy)
+    for (std::size_t ix = 0; ix < m.sizeX(); ++ix)
+      m.cell(ix, iy) = float(0.05 * std::sin(0.2 * double(ix)) + 0.02 * double(iy) * 0.02);
+  hmcl::obs::CObservationFootContacts fc;
+  const float sx[4] = {1, 1, -1, -1}, sy[4] = {1, -1, 1, -1};
+  for (int f = 0; f < 4; ++f)
+  {
+    fc.feet[f].position = {0.3f * sx[f], 0.2f * sy[f], -0.45f};
+    fc.feet[f].contact = f != 2;
+  }
+  auto tc = oneFoot({0.1f, 0.6f, 0.3f}, 0.3f, 0.2f);
+  tc->footPositions[0].z = -0.45f;
+  tc->probabilities[3] = {0.5f, 0.2f, 0.3f};
+  tc->footPositions[3] = {-0.3f, -0.2f, -0.45f};
+  mrpt::random::CRandomGenerator rng(11);
+  const std::size_t n = 200;
+  std::vector<double> x(n), y(n), z(n), R(9 * n);
+  std::vector<mrpt::poses::CPose3D> poses;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const mrpt::poses::CPose3D p(rng.drawUniform(-0.2, 2.2), rng.drawUniform(-0.2, 1.2),
+                                 rng.drawUniform(0.4, 0.5), rng.drawUniform(-3.1, 3.1),
+                                 rng.drawUniform(-0.1, 0.1), rng.drawUniform(-0.1, 0.1));
+    poses.push_back(p);
+    x[i] = p.x(), y[i] = p.y(), z[i] = p.z();
+    for (int k = 0; k < 9; ++k) R[9 * i + std::size_t(k)] = p.getRotationMatrix()(k / 3, k % 3);
+  }
+  const hmcl::maps::TPoseBatch batch{n, x.data(), y.data(), z.data(), R.data()};
+  for (auto mode : {HapticMode::Geometry, HapticMode::GeometryClass, HapticMode::Class})
+    for (auto variant : {ClassVariant::Argmax, ClassVariant::Soft})
+    {
+      m.classOptions.mode = mode;
+      m.classOptions.variant = variant;
+      for (const mrpt::obs::CObservation* o :
+           {static_cast<const mrpt::obs::CObservation*>(&fc),
+            static_cast<const mrpt::obs::CObservation*>(tc.get())})
+      {
+        std::vector<double> out(n, 1.5);  // adds to what is there
+        ASSERT_TRUE(m.addLogLikelihoodBatch(*o, batch, out.data()));
+        for (std::size_t i = 0; i < n; ++i)
+          ASSERT_NEAR(out[i] - 1.5, m.computeObservationLikelihood(*o, poses[i]), 1e-9)
+              << "pose " << i << ", mode " << int(mode) << ", variant " << int(variant);
+      }
+    }
+  // the plain elevation map too, and an observation it does not weigh
+  const CElevationGridMap& e = m;
+  std::vector<double> out(n, 0.0);
+  ASSERT_TRUE(e.CElevationGridMap::addLogLikelihoodBatch(fc, batch, out.data()));
+  for (std::size_t i = 0; i < n; ++i)
+    ASSERT_NEAR(out[i], e.footContactsLogLikelihood(fc, poses[i]), 1e-9);
+  mrpt::obs::CObservationRobotPose other;
+  EXPECT_FALSE(m.addLogLikelihoodBatch(other, batch, out.data()));
 }

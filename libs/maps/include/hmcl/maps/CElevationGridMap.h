@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <hmcl/maps/BatchLikelihood.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <mrpt/config/CLoadableOptions.h>
 #include <mrpt/maps/CMetricMap.h>
@@ -71,7 +72,7 @@ struct TElevationLikelihoodOptions : public mrpt::config::CLoadableOptions
  *  [MAPS_elevationGridMap_00_likelihoodOpts]
  *  sigma_z = 0.01
  *  \endcode */
-class CElevationGridMap : public mrpt::maps::CMetricMap
+class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
 {
   DEFINE_SERIALIZABLE(CElevationGridMap, hmcl::maps)
 
@@ -135,6 +136,10 @@ class CElevationGridMap : public mrpt::maps::CMetricMap
   std::size_t contactResiduals(const hmcl::obs::CObservationFootContacts& obs,
                                const mrpt::poses::CPose3D& robotPose, double r[4], double J[4][3],
                                std::size_t* outside = nullptr) const;
+
+  /** Batch form of footContactsLogLikelihood (IBatchLikelihood). */
+  bool addLogLikelihoodBatch(const mrpt::obs::CObservation& obs, const TPoseBatch& poses,
+                             double* out) const override;
 
   /** Whether this map's foot-height likelihood is in use (a class map in HL-C mode
    *  keeps its heights for display only); the filter marginalizes z, roll and pitch

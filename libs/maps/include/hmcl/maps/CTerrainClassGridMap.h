@@ -111,6 +111,10 @@ class CTerrainClassGridMap : public CElevationGridMap
   double terrainClassLogLikelihood(const hmcl::obs::CObservationTerrainClass& obs,
                                    const mrpt::poses::CPose3D& robotPose) const;
 
+  /** Batch form of both likelihoods (IBatchLikelihood). */
+  bool addLogLikelihoodBatch(const mrpt::obs::CObservation& obs, const TPoseBatch& poses,
+                             double* out) const override;
+
   /** Whether the elevation term is used (HL-G, HL-GC). */
   bool providesGeometry() const override { return classOptions.mode != HapticMode::Class; }
 
@@ -150,6 +154,11 @@ class CTerrainClassGridMap : public CElevationGridMap
    *  (+inf if the class is absent). */
   std::vector<std::vector<float>> m_dist;
   void computeDistanceTransforms();
+  /** log max(rho_c, L) of one foot's estimate `p` at world (gx, gy); `toMap` maps the
+   *  observation's class indices to this map's. */
+  double footClassLogLikelihood(const std::vector<float>& p, const std::vector<int>& toMap,
+                                double gx, double gy) const;
+  std::vector<int> classIndexMap(const hmcl::obs::CObservationTerrainClass& o) const;
 
   double internal_computeObservationLikelihood(
       const mrpt::obs::CObservation& obs, const mrpt::poses::CPose3D& takenFrom) const override;
