@@ -267,10 +267,8 @@ void CElevationGridMap::writeGridKeys(std::ostream& f, const std::string& png,
 double CElevationGridMap::footContactsLogLikelihood(const hmcl::obs::CObservationFootContacts& o,
                                                     const mrpt::poses::CPose3D& robotPose) const
 {
-  const auto& sp = o.sensorPose;
-  const bool identitySensor = sp.x() == 0 && sp.y() == 0 && sp.z() == 0 && sp.yaw() == 0 &&
-                              sp.pitch() == 0 && sp.roll() == 0;
-  const mrpt::poses::CPose3D sensorPose = identitySensor ? robotPose : robotPose + o.sensorPose;
+  const mrpt::poses::CPose3D sensorPose =
+      isIdentityPose(o.sensorPose) ? robotPose : robotPose + o.sensorPose;
   double logLik = 0;
   for (const auto& f : o.feet)
   {
@@ -289,9 +287,7 @@ bool CElevationGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& obs
 {
   if (!IS_CLASS(obs, hmcl::obs::CObservationFootContacts)) return false;
   const auto& o = static_cast<const hmcl::obs::CObservationFootContacts&>(obs);
-  const auto& sp = o.sensorPose;
-  if (!(sp.x() == 0 && sp.y() == 0 && sp.z() == 0 && sp.yaw() == 0 && sp.pitch() == 0 &&
-        sp.roll() == 0))
+  if (!isIdentityPose(o.sensorPose))
   {
     // a sensor frame other than the base: the generic path, pose by pose
     for (std::size_t i = 0; i < P.n; ++i)

@@ -286,6 +286,7 @@ double CTerrainClassGridMap::distanceToClass(double x, double y, std::size_t c) 
 std::vector<int> CTerrainClassGridMap::classIndexMap(
     const hmcl::obs::CObservationTerrainClass& o) const
 {
+  if (o.classNames == m_classes) return {};
   std::vector<int> toMap(o.classNames.size(), -1);
   for (std::size_t i = 0; i < o.classNames.size(); ++i)
     for (std::size_t j = 0; j < m_classes.size(); ++j)
@@ -298,6 +299,9 @@ double CTerrainClassGridMap::footClassLogLikelihood(const std::vector<float>& p,
                                                     double gy) const
 {
   const auto& opt = classOptions;
+  const bool identity = toMap.empty();
+  const std::size_t known = identity ? m_classes.size() : toMap.size();
+  const auto mapped = [&](std::size_t i) { return identity ? int(i) : toMap[i]; };
   double l;
   if (classAt(gx, gy) < 0)
     l = opt.outside_likelihood;
@@ -306,21 +310,21 @@ double CTerrainClassGridMap::footClassLogLikelihood(const std::vector<float>& p,
     std::size_t best = 0;
     for (std::size_t i = 1; i < p.size(); ++i)
       if (p[i] > p[best]) best = i;
-    const int c = best < toMap.size() ? toMap[best] : -1;
+    const int c = best < known ? mapped(best) : -1;
     // a class the map does not know cannot be placed: the floor for every particle
     l = c < 0 ? opt.rho_c : opt.classLikelihood(distanceToClass(gx, gy, std::size_t(c)));
   }
   else
   {
     l = 0;
-    double known = 0;
-    for (std::size_t i = 0; i < p.size() && i < toMap.size(); ++i)
-      if (toMap[i] >= 0)
+    double placed = 0;
+    for (std::size_t i = 0; i < p.size() && i < known; ++i)
+      if (mapped(i) >= 0)
       {
-        l += double(p[i]) * opt.classLikelihood(distanceToClass(gx, gy, std::size_t(toMap[i])));
-        known += p[i];
+        l += double(p[i]) * opt.classLikelihood(distanceToClass(gx, gy, std::size_t(mapped(i))));
+        placed += p[i];
       }
-    l += (1.0 - known) * opt.rho_c;
+    l += (1.0 - placed) * opt.rho_c;
   }
   return std::log(std::max(opt.rho_c, std::max(l, 1e-300)));
 }
@@ -330,7 +334,8 @@ double CTerrainClassGridMap::terrainClassLogLikelihood(const hmcl::obs::CObserva
 {
   if (classOptions.mode == HapticMode::Geometry || m_cls.empty()) return 0.0;
   const auto toMap = classIndexMap(o);
-  const mrpt::poses::CPose3D sensorPose = robotPose + o.sensorPose;
+  const mrpt::poses::CPose3D sensorPose =
+      isIdentityPose(o.sensorPose) ? robotPose : robotPose + o.sensorPose;
   double logLik = 0;
   for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
   {

@@ -259,100 +259,90 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   const Eigen::Matrix3d Rd = delta.getRotationMatrix().asEigen();
   const Eigen::Vector3d td(delta.x(), delta.y(), delta.z());
 
-  // The maps weighing observations other than the marginalized foot heights.
-  std::vector<const mrpt::maps::CMetricMap*> maps;
+  // The (map, observation) pairs weighed per particle, chosen once per step: those the map
+  // can weigh (the others add exactly 0), minus the foot heights already in the marginal.
+  std::vector<std::pair<const mrpt::maps::CMetricMap*, const mrpt::obs::CObservation*>> pairs;
   if (observation && map)
   {
+    std::vector<const mrpt::maps::CMetricMap*> maps;
     if (const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map))
       for (const auto& m : mm->maps) maps.push_back(m.get());
     else
       maps.push_back(map);
-  }
-  const auto weighOthers = [&](THapticParticleData::CParticleData& p) -> double
-  {
-    double l = 0;
     for (const auto* m : maps)
       for (const auto& o : *observation)
-      {
-        if (!o) continue;
-        if (marginal && m == em && IS_CLASS(*o, hmcl::obs::CObservationFootContacts)) continue;
-        l += m->computeObservationLikelihood(*o, p.d.pose);
-      }
-    return l;
-  };
-  const auto predictAndWeigh = [&](THapticParticleData::CParticleData& p,
-                                   mrpt::random::CRandomGenerator& rng,
-                                   mrpt::poses::Lie::SE<3>::tangent_vector& eps)
+        if (o && m->canComputeObservationLikelihood(*o) &&
+            !(marginal && m == em && IS_CLASS(*o, hmcl::obs::CObservationFootContacts)))
+          pairs.emplace_back(m, o.get());
+  }
+  const auto predict = [&](THapticParticleData::CParticleData& p,
+                           mrpt::random::CRandomGenerator& rng,
+                           mrpt::poses::Lie::SE<3>::tangent_vector& eps)
   {
-    [&]()
+    // x_k = x_{k-1} (+) dx_k (+) Exp(eps) (MRPT's SE<3>::exp: rotation Exp(eps_rot),
+    // translation eps_xyz), composed with fixed-size Eigen on the pose's own matrix: no
+    // CPose3D temporaries, no angles.
+    const Eigen::Matrix3d R = p.d.pose.getRotationMatrix().asEigen();
+    Eigen::Matrix3d R1 = R * Rd;
+    Eigen::Vector3d t1 = Eigen::Vector3d(p.d.pose.x(), p.d.pose.y(), p.d.pose.z()) + R * td;
+    if (!noNoise)
     {
-      // --- prediction x_k = x_{k-1} (+) dx_k (+) Exp(eps) ---------------------------------
-      // (MRPT's SE<3>::exp: rotation Exp(eps_rot), translation eps_xyz), composed with
-      // fixed-size Eigen on the pose's own matrix: no CPose3D temporaries, no angles.
-      const Eigen::Matrix3d R = p.d.pose.getRotationMatrix().asEigen();
-      Eigen::Matrix3d R1 = R * Rd;
-      Eigen::Vector3d t1 = Eigen::Vector3d(p.d.pose.x(), p.d.pose.y(), p.d.pose.z()) + R * td;
-      if (!noNoise)
+      sampleTangent(rng, L, eps);
+      t1 += R1 * Eigen::Vector3d(eps[0], eps[1], eps[2]);
+      mrpt::math::CVectorFixedDouble<3> w;
+      w[0] = eps[3], w[1] = eps[4], w[2] = eps[5];
+      R1 = (R1 * mrpt::poses::Lie::SO<3>::exp(w).asEigen()).eval();
+    }
+    p.d.pose.setRotationMatrix(mrpt::math::CMatrixDouble33(R1));
+    p.d.pose.x(t1.x());
+    p.d.pose.y(t1.y());
+    p.d.pose.z(t1.z());
+  };
+  const auto updateVertical = [&](THapticParticleData::CParticleData& p)
+  {
+    // --- Kalman update of the vertical components, marginal likelihood weight ------------
+    double r[4], J[4][3];
+    std::size_t outside = 0;
+    std::size_t n = em->contactResiduals(*fc, p.d.pose, r, J, &outside);
+    double logw = double(outside) * logOutside;
+    // Gate: a foot whose predicted likelihood is below the rho floor counts as rho.
+    for (std::size_t i = 0; i < n;)
+    {
+      const Eigen::Vector3d a(J[i][0], J[i][1], J[i][2]);
+      const double s2 = a.dot(p.d.vcov * a) + sigma2;
+      const double logN = -0.5 * (r[i] * r[i] / s2 + std::log(2 * M_PI * s2));
+      if (logN < logRho)
       {
-        sampleTangent(rng, L, eps);
-        t1 += R1 * Eigen::Vector3d(eps[0], eps[1], eps[2]);
-        mrpt::math::CVectorFixedDouble<3> w;
-        w[0] = eps[3], w[1] = eps[4], w[2] = eps[5];
-        R1 = (R1 * mrpt::poses::Lie::SO<3>::exp(w).asEigen()).eval();
+        logw += logRho;
+        --n;
+        r[i] = r[n];
+        for (int j = 0; j < 3; ++j) J[i][j] = J[n][j];
       }
-      p.d.pose.setRotationMatrix(mrpt::math::CMatrixDouble33(R1));
-      p.d.pose.x(t1.x());
-      p.d.pose.y(t1.y());
-      p.d.pose.z(t1.z());
-      if (!marginal) return;
-      p.d.vcov += Q;
-      if (!fc) return;
-
-      // --- Kalman update of the vertical components, marginal likelihood weight ------------
-      double r[4], J[4][3];
-      std::size_t outside = 0;
-      std::size_t n = em->contactResiduals(*fc, p.d.pose, r, J, &outside);
-      double logw = double(outside) * logOutside;
-      // Gate: a foot whose predicted likelihood is below the rho floor counts as rho.
-      for (std::size_t i = 0; i < n;)
-      {
-        const Eigen::Vector3d a(J[i][0], J[i][1], J[i][2]);
-        const double s2 = a.dot(p.d.vcov * a) + sigma2;
-        const double logN = -0.5 * (r[i] * r[i] / s2 + std::log(2 * M_PI * s2));
-        if (logN < logRho)
-        {
-          logw += logRho;
-          --n;
-          r[i] = r[n];
-          for (int j = 0; j < 3; ++j) J[i][j] = J[n][j];
-        }
-        else
-          ++i;
-      }
-      // Sequential scalar updates, one per accepted foot (equal to the joint update for
-      // independent foot noise): the marginal likelihood is the product of each foot's
-      // predictive density given the feet before it.
-      Eigen::Matrix3d P = p.d.vcov;
-      Eigen::Vector3d dlt = Eigen::Vector3d::Zero();
-      for (std::size_t i = 0; i < n; ++i)
-      {
-        const Eigen::Vector3d a(J[i][0], J[i][1], J[i][2]);
-        const Eigen::Vector3d Pa = P * a;
-        const double s2 = a.dot(Pa) + sigma2;
-        const double ri = r[i] + a.dot(dlt);  // residual after the corrections so far
-        logw += -0.5 * (ri * ri / s2 + std::log(2 * M_PI * s2));
-        const Eigen::Vector3d K = Pa / s2;
-        dlt -= K * ri;
-        P -= K * Pa.transpose();
-      }
-      if (n > 0)
-      {
-        p.d.vcov = 0.5 * (P + P.transpose());
-        applyVerticalCorrection(p.d.pose, dlt[0], dlt[1], dlt[2]);
-      }
-      p.log_w += pw * logw;
-    }();
-    if (!maps.empty()) p.log_w += pw * weighOthers(p);
+      else
+        ++i;
+    }
+    // Sequential scalar updates, one per accepted foot (equal to the joint update for
+    // independent foot noise): the marginal likelihood is the product of each foot's
+    // predictive density given the feet before it.
+    Eigen::Matrix3d P = p.d.vcov;
+    Eigen::Vector3d dlt = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const Eigen::Vector3d a(J[i][0], J[i][1], J[i][2]);
+      const Eigen::Vector3d Pa = P * a;
+      const double s2 = a.dot(Pa) + sigma2;
+      const double ri = r[i] + a.dot(dlt);  // residual after the corrections so far
+      logw += -0.5 * (ri * ri / s2 + std::log(2 * M_PI * s2));
+      const Eigen::Vector3d K = Pa / s2;
+      dlt -= K * ri;
+      P -= K * Pa.transpose();
+    }
+    if (n > 0)
+    {
+      p.d.vcov = 0.5 * (P + P.transpose());
+      applyVerticalCorrection(p.d.pose, dlt[0], dlt[1], dlt[2]);
+    }
+    p.log_w += pw * logw;
   };
   // --- the per-particle work, in chunks of kChunk particles: each chunk draws from its own
   // stream, seeded by (seed, step, chunk), so the result does not depend on how the chunks
@@ -365,7 +355,19 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     mrpt::poses::Lie::SE<3>::tangent_vector eps;
     for (std::size_t i = c * kChunk, end = std::min(N, (c + 1) * kChunk); i < end; ++i)
     {
-      predictAndWeigh(m_particles[i], rng, eps);
+      auto& p = m_particles[i];
+      predict(p, rng, eps);
+      if (marginal)
+      {
+        p.d.vcov += Q;
+        if (fc) updateVertical(p);
+      }
+      if (!pairs.empty())
+      {
+        double l = 0;
+        for (const auto& [m, o] : pairs) l += m->computeObservationLikelihood(*o, p.d.pose);
+        p.log_w += pw * l;
+      }
     }
   };
 #pragma omp parallel for schedule(static) num_threads(threads)

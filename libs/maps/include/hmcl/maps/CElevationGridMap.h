@@ -26,6 +26,13 @@ inline bool selects(ContactSelection s, const hmcl::obs::TFootState& f)
   return f.contact && (s == ContactSelection::All || (s == ContactSelection::Probe) == f.probe);
 }
 
+/** True for the identity pose (an observation's sensor frame is the base frame): the
+ *  maps then skip composing it with each particle's pose. */
+inline bool isIdentityPose(const mrpt::poses::CPose3D& p)
+{
+  return p.x() == 0 && p.y() == 0 && p.z() == 0 && p.yaw() == 0 && p.pitch() == 0 && p.roll() == 0;
+}
+
 /** Options of the 2.5D foot-contact likelihood (paper eqs. 2-3 with the rho floor). */
 struct TElevationLikelihoodOptions : public mrpt::config::CLoadableOptions
 {

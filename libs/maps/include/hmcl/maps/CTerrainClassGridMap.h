@@ -154,11 +154,14 @@ class CTerrainClassGridMap : public CElevationGridMap
    *  (+inf if the class is absent). */
   std::vector<std::vector<float>> m_dist;
   void computeDistanceTransforms();
-  /** log max(rho_c, L) of one foot's estimate `p` at world (gx, gy); `toMap` maps the
-   *  observation's class indices to this map's. */
+  /** The observation's class indices mapped to this map's (-1: unknown), by name; empty
+   *  when the observation lists exactly this map's classes (the identity, the usual case:
+   *  no mapping is built per particle). */
+  std::vector<int> classIndexMap(const hmcl::obs::CObservationTerrainClass& o) const;
+  /** log max(rho_c, L) of one foot's estimate `p` at world (gx, gy); `toMap` as returned
+   *  by classIndexMap(). */
   double footClassLogLikelihood(const std::vector<float>& p, const std::vector<int>& toMap,
                                 double gx, double gy) const;
-  std::vector<int> classIndexMap(const hmcl::obs::CObservationTerrainClass& o) const;
 
   double internal_computeObservationLikelihood(
       const mrpt::obs::CObservation& obs, const mrpt::poses::CPose3D& takenFrom) const override;
