@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -25,25 +26,33 @@ TouchdownSynthesizer::TouchdownSynthesizer(const mrpt::config::CConfigFileBase& 
     if (!c.sectionExists(n))
       throw std::runtime_error("file " + hmcl::common::configFileName(c) + ": no section [" + n +
                                "] for material '" + n + "'");
-    hmcl::common::checkKnownKeys(
-        c, n,
-        {"stiffness", "damping", "hardening", "plastic", "friction", "texture_amp", "texture_hz",
-         "grain_amp", "grain_rate", "ring_amp", "ring_hz", "slip_prob", "slip_max"});
+    // every key of a material section: its field and its valid range
+    struct Key
+    {
+      const char* name;
+      double TMaterial::*field;
+      double lo, hi;
+    };
+    static const Key kKeys[] = {{"stiffness", &TMaterial::stiffness, 100, 1e8},
+                                {"damping", &TMaterial::damping, 0, 1e6},
+                                {"hardening", &TMaterial::hardening, 0, 1e4},
+                                {"plastic", &TMaterial::plastic, 0, 1},
+                                {"friction", &TMaterial::friction, 0, 3},
+                                {"texture_amp", &TMaterial::texture_amp, 0, 1e3},
+                                {"texture_hz", &TMaterial::texture_hz, 0, 1e4},
+                                {"grain_amp", &TMaterial::grain_amp, 0, 1e3},
+                                {"grain_rate", &TMaterial::grain_rate, 0, 1e4},
+                                {"ring_amp", &TMaterial::ring_amp, 0, 1e3},
+                                {"ring_hz", &TMaterial::ring_hz, 0, 1e4},
+                                {"slip_prob", &TMaterial::slip_prob, 0, 1},
+                                {"slip_max", &TMaterial::slip_max, 0, 0.5}};
+    std::set<std::string> known;
+    for (const auto& k : kKeys) known.insert(k.name);
+    hmcl::common::checkKnownKeys(c, n, known);
     TMaterial m;
     m.name = n;
-    m.stiffness = readDoubleInRange(c, n, "stiffness", m.stiffness, 100, 1e8);
-    m.damping = readDoubleInRange(c, n, "damping", m.damping, 0, 1e6);
-    m.hardening = readDoubleInRange(c, n, "hardening", m.hardening, 0, 1e4);
-    m.plastic = readDoubleInRange(c, n, "plastic", m.plastic, 0, 1);
-    m.friction = readDoubleInRange(c, n, "friction", m.friction, 0, 3);
-    m.texture_amp = readDoubleInRange(c, n, "texture_amp", m.texture_amp, 0, 1e3);
-    m.texture_hz = readDoubleInRange(c, n, "texture_hz", m.texture_hz, 0, 1e4);
-    m.grain_amp = readDoubleInRange(c, n, "grain_amp", m.grain_amp, 0, 1e3);
-    m.grain_rate = readDoubleInRange(c, n, "grain_rate", m.grain_rate, 0, 1e4);
-    m.ring_amp = readDoubleInRange(c, n, "ring_amp", m.ring_amp, 0, 1e3);
-    m.ring_hz = readDoubleInRange(c, n, "ring_hz", m.ring_hz, 0, 1e4);
-    m.slip_prob = readDoubleInRange(c, n, "slip_prob", m.slip_prob, 0, 1);
-    m.slip_max = readDoubleInRange(c, n, "slip_max", m.slip_max, 0, 0.5);
+    for (const auto& k : kKeys)
+      m.*k.field = readDoubleInRange(c, n, k.name, m.*k.field, k.lo, k.hi);
     m_materials.push_back(m);
   }
   if (m_materials.size() < 2)
