@@ -38,6 +38,7 @@ endif()
 set(HMCL_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_subdirectory(libs/common)
+add_subdirectory(libs/kernels)
 add_subdirectory(libs/obs)
 add_subdirectory(libs/maps)
 add_subdirectory(libs/eval)

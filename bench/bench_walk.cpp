@@ -3,7 +3,7 @@
 // of the trajectory ancestry (LineageStore) at the end.
 //   walk/<hours>h/<particles>: Experiment 1's loop (course + flat return), one touchdown
 //   every 1 s, so an hour is 3600 steps; counters: lineage_MB (pool capacity),
-//   lineage_nodes, live_nodes (kept at the last collection), steps.
+//   lineage_nodes, lag_steps (the ring of recent steps), steps.
 //   build/bin/hmcl-bench --benchmark_filter=walk
 #include <benchmark/benchmark.h>
 #include <hmcl/apps/rawlog_source.h>
@@ -52,13 +52,13 @@ void walkReplay(benchmark::State& st)
     loc.initialize(gt0 ? gt0->pose.mean : mrpt::poses::CPose3D());
     static const mrpt::obs::CActionCollection kNone;
     for (const auto& s : steps) loc.step(s.acts ? *s.acts : kNone, *s.sf);
-    nodes = loc.particles().lineage().size();
-    live = loc.particles().lineage().keptAtLastCollect();
-    bytes = loc.particles().lineage().capacityBytes();
+    nodes = loc.particles().lineageNodes();
+    live = loc.particles().lineageWindow().lag();
+    bytes = loc.particles().lineageBytes();
   }
   st.counters["steps"] = double(steps.size());
   st.counters["lineage_nodes"] = double(nodes);
-  st.counters["live_nodes"] = double(live);
+  st.counters["lag_steps"] = double(live);
   st.counters["lineage_MB"] = double(bytes) / 1e6;
 }
 }  // namespace

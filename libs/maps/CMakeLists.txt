@@ -8,7 +8,7 @@ add_library(hmcl_maps SHARED
 add_library(hmcl::maps ALIAS hmcl_maps)
 target_include_directories(hmcl_maps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmcl_maps
-  PUBLIC hmcl_obs mrpt::maps
+  PUBLIC hmcl_obs hmcl_kernels mrpt::maps
   PRIVATE hmcl_common dynamicedt3d octomap octomath mrpt::opengl mrpt::img opencv_core opencv_imgproc opencv_imgcodecs hmcl_warnings)
 
 if(HMCL_BUILD_TESTS)

@@ -25,24 +25,25 @@ void render_snapshot(const std::string& png, const mrpt::maps::CMetricMap& map,
   scene.insert(mapObj);
 
   std::vector<double> l;
-  l.reserve(pdf.m_particles.size());
+  l.reserve(pdf.size());
   double mx = 0, my = 0, mz = 0;
-  for (const auto& p : pdf.m_particles)
+  for (std::size_t i = 0; i < pdf.size(); ++i)
   {
-    l.push_back(pdf.observationLogLikelihood(sf, p.d.pose));
-    mx += p.d.pose.x(), my += p.d.pose.y(), mz += p.d.pose.z();
+    const auto p = pdf.pose(i);
+    l.push_back(pdf.observationLogLikelihood(sf, p));
+    mx += p.x(), my += p.y(), mz += p.z();
   }
-  const double n = double(std::max<std::size_t>(1, pdf.m_particles.size()));
+  const double n = double(std::max<std::size_t>(1, pdf.size()));
   mx /= n, my /= n, mz /= n;
   const auto [lo, hi] = std::minmax_element(l.begin(), l.end());
   const double span = l.empty() ? 1.0 : std::max(1e-9, *hi - *lo);
   auto cloud = mrpt::opengl::CPointCloudColoured::Create();
   cloud->setPointSize(4.0f);
-  for (std::size_t i = 0; i < pdf.m_particles.size(); ++i)
+  for (std::size_t i = 0; i < pdf.size(); ++i)
   {
     float r, g, b;
     mrpt::img::colormap(mrpt::img::cmJET, float((l[i] - *lo) / span), r, g, b);
-    const auto& q = pdf.m_particles[i].d.pose;
+    const auto q = pdf.pose(i);
     cloud->push_back(float(q.x()), float(q.y()), float(q.z()), r, g, b);
   }
   scene.insert(cloud);

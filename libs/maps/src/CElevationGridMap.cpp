@@ -151,6 +151,10 @@ void CElevationGridMap::resize(double xMin, double yMin, double resolution, std:
 {
   if (!(resolution > 0)) throw std::invalid_argument("CElevationGridMap: resolution must be > 0");
   if (nx < 2 || ny < 2) throw std::invalid_argument("CElevationGridMap: need at least 2x2 cells");
+  if (double(nx) * double(ny) >= 2147483647.0 - double(nx))
+    throw std::invalid_argument(
+        "CElevationGridMap: more than 2^31 cells (the kernels index "
+        "cells with 32 bits)");
   m_xMin = xMin;
   m_yMin = yMin;
   m_res = resolution;
@@ -293,36 +297,30 @@ bool CElevationGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& obs
     for (std::size_t i = 0; i < P.n; ++i)
     {
       mrpt::math::CMatrixDouble33 R;
-      for (int k = 0; k < 9; ++k) R(k / 3, k % 3) = P.R[9 * i + std::size_t(k)];
+      for (int k = 0; k < 9; ++k) R(k / 3, k % 3) = P.R[k][i];
       out[i] += footContactsLogLikelihood(
           o, mrpt::poses::CPose3D(R, mrpt::math::CVectorFixedDouble<3>({P.x[i], P.y[i], P.z[i]})));
     }
     return true;
   }
-  // the selected feet, once
-  double f[4][3];
-  std::size_t nf = 0;
+  hmcl::kernels::TElevationParams k;
+  k.grid = kernelGrid();
   for (const auto& ft : o.feet)
     if (selects(likelihoodOptions.contacts, ft))
     {
-      f[nf][0] = ft.position.x, f[nf][1] = ft.position.y, f[nf][2] = ft.position.z;
-      ++nf;
+      auto& f = k.feet.p[k.feet.n++];
+      f[0] = ft.position.x, f[1] = ft.position.y, f[2] = ft.position.z;
     }
-  for (std::size_t i = 0; i < P.n; ++i)
+  k.sigma = likelihoodOptions.sigma_z;
+  k.rho = likelihoodOptions.rho;
+  k.outsideLik = likelihoodOptions.outside_likelihood;
+  if (m_z.empty())
   {
-    const double* R = P.R + 9 * i;
-    double logLik = 0;
-    for (std::size_t k = 0; k < nf; ++k)
-    {
-      const double gx = R[0] * f[k][0] + R[1] * f[k][1] + R[2] * f[k][2] + P.x[i];
-      const double gy = R[3] * f[k][0] + R[4] * f[k][1] + R[5] * f[k][2] + P.y[i];
-      const double gz = R[6] * f[k][0] + R[7] * f[k][1] + R[8] * f[k][2] + P.z[i];
-      double h;
-      logLik += std::log(height(gx, gy, h) ? likelihoodOptions.footLikelihood(gz - h)
-                                           : likelihoodOptions.outside_likelihood);
-    }
-    out[i] += logLik;
+    // no grid: every selected foot is outside
+    for (std::size_t i = 0; i < P.n; ++i) out[i] += k.feet.n * std::log(k.outsideLik);
+    return true;
   }
+  hmcl::kernels::elevationLogLikelihood(k, P, out);
   return true;
 }
 

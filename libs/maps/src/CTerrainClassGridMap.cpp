@@ -348,6 +348,19 @@ double CTerrainClassGridMap::terrainClassLogLikelihood(const hmcl::obs::CObserva
   return logLik;
 }
 
+const std::vector<float>& CTerrainClassGridMap::likelihoodTable() const
+{
+  std::lock_guard<std::mutex> lock(m_lik.m);
+  const std::size_t K = m_classes.size(), cells = m_cls.size();
+  if (m_lik.sigma == classOptions.sigma_c && m_lik.v.size() == K * cells) return m_lik.v;
+  m_lik.v.resize(K * cells);
+  for (std::size_t cell = 0; cell < cells; ++cell)
+    for (std::size_t c = 0; c < K; ++c)
+      m_lik.v[cell * K + c] = float(classOptions.classLikelihood(m_dist[c][cell]));
+  m_lik.sigma = classOptions.sigma_c;
+  return m_lik.v;
+}
+
 bool CTerrainClassGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& obs,
                                                  const TPoseBatch& P, double* out) const
 {
@@ -357,33 +370,50 @@ bool CTerrainClassGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& 
   const auto& o = static_cast<const hmcl::obs::CObservationTerrainClass&>(obs);
   if (classOptions.mode == HapticMode::Geometry || m_cls.empty()) return true;
   const auto toMap = classIndexMap(o);
-  // feet with an estimate, in the robot frame (the sensor pose composed once)
-  double f[4][2], fz[4];
-  const std::vector<float>* prob[4];
-  std::size_t nf = 0;
-  for (std::size_t k = 0; k < hmcl::obs::kNumFeet; ++k)
+  const std::size_t K = m_classes.size();
+  const bool identity = toMap.empty();
+  hmcl::kernels::TClassParams k;
+  k.lik = likelihoodTable().data();
+  k.cls = m_cls.data();
+  k.K = int(K);
+  k.nx = long(sizeX()), k.ny = long(sizeY());
+  k.xMin = xMin(), k.yMin = yMin(), k.res = resolution();
+  k.rho = classOptions.rho_c;
+  k.outsideLik = classOptions.outside_likelihood;
+  // per foot with an estimate: its position in the robot frame and the class weights
+  double w[hmcl::obs::kNumFeet][256] = {};
+  for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
   {
-    if (o.probabilities[k].empty()) continue;
-    double bx, by, bz;
-    const auto& q = o.footPositions[k];
-    o.sensorPose.composePoint(q.x, q.y, q.z, bx, by, bz);
-    f[nf][0] = bx, f[nf][1] = by;
-    prob[nf] = &o.probabilities[k];
-    fz[nf] = bz;
-    ++nf;
-  }
-  for (std::size_t i = 0; i < P.n; ++i)
-  {
-    const double* R = P.R + 9 * i;
-    double logLik = 0;
-    for (std::size_t k = 0; k < nf; ++k)
+    const auto& p = o.probabilities[f];
+    if (p.empty()) continue;
+    const int j = k.nfeet++;
+    const auto& q = o.footPositions[f];
+    o.sensorPose.composePoint(q.x, q.y, q.z, k.p[j][0], k.p[j][1], k.p[j][2]);
+    const std::size_t known = identity ? K : toMap.size();
+    const auto mapped = [&](std::size_t i) { return identity ? int(i) : toMap[i]; };
+    if (classOptions.variant == ClassVariant::Argmax)
     {
-      const double gx = R[0] * f[k][0] + R[1] * f[k][1] + R[2] * fz[k] + P.x[i];
-      const double gy = R[3] * f[k][0] + R[4] * f[k][1] + R[5] * fz[k] + P.y[i];
-      logLik += footClassLogLikelihood(*prob[k], toMap, gx, gy);
+      const std::size_t best = std::size_t(std::max_element(p.begin(), p.end()) - p.begin());
+      const int c = best < known ? mapped(best) : -1;
+      if (c < 0)
+        k.w0[j] = classOptions.rho_c;  // a class the map cannot place: the floor
+      else
+        w[j][c] = 1.0;
     }
-    out[i] += logLik;
+    else
+    {
+      double placed = 0;
+      for (std::size_t i = 0; i < p.size() && i < known; ++i)
+        if (mapped(i) >= 0)
+        {
+          w[j][mapped(i)] += double(p[i]);
+          placed += p[i];
+        }
+      k.w0[j] = (1.0 - placed) * classOptions.rho_c;
+    }
+    k.w[j] = w[j];
   }
+  hmcl::kernels::classLogLikelihood(k, P, out);
   return true;
 }
 

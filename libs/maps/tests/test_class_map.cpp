@@ -257,7 +257,8 @@ TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
   tc->footPositions[3] = {-0.3f, -0.2f, -0.45f};
   mrpt::random::CRandomGenerator rng(11);
   const std::size_t n = 200;
-  std::vector<double> x(n), y(n), z(n), R(9 * n);
+  std::vector<double> x(n), y(n), z(n);
+  std::vector<std::vector<double>> R(9, std::vector<double>(n));
   std::vector<mrpt::poses::CPose3D> poses;
   for (std::size_t i = 0; i < n; ++i)
   {
@@ -266,9 +267,11 @@ TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
                                  rng.drawUniform(-0.1, 0.1), rng.drawUniform(-0.1, 0.1));
     poses.push_back(p);
     x[i] = p.x(), y[i] = p.y(), z[i] = p.z();
-    for (int k = 0; k < 9; ++k) R[9 * i + std::size_t(k)] = p.getRotationMatrix()(k / 3, k % 3);
+    for (int k = 0; k < 9; ++k) R[std::size_t(k)][i] = p.getRotationMatrix()(k / 3, k % 3);
   }
-  const hmcl::maps::TPoseBatch batch{n, x.data(), y.data(), z.data(), R.data()};
+  hmcl::maps::TPoseBatch batch;
+  batch.n = n, batch.x = x.data(), batch.y = y.data(), batch.z = z.data();
+  for (int k = 0; k < 9; ++k) batch.R[k] = R[std::size_t(k)].data();
   for (auto mode : {HapticMode::Geometry, HapticMode::GeometryClass, HapticMode::Class})
     for (auto variant : {ClassVariant::Argmax, ClassVariant::Soft})
     {
@@ -281,7 +284,8 @@ TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
         std::vector<double> out(n, 1.5);  // adds to what is there
         ASSERT_TRUE(m.addLogLikelihoodBatch(*o, batch, out.data()));
         for (std::size_t i = 0; i < n; ++i)
-          ASSERT_NEAR(out[i] - 1.5, m.computeObservationLikelihood(*o, poses[i]), 1e-9)
+          // the batch path reads the class likelihood from a float table: 1e-7 relative
+          ASSERT_NEAR(out[i] - 1.5, m.computeObservationLikelihood(*o, poses[i]), 1e-6)
               << "pose " << i << ", mode " << int(mode) << ", variant " << int(variant);
       }
     }

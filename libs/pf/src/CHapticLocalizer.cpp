@@ -3,7 +3,6 @@
 #include <hmcl/pf/CHapticLocalizer.h>
 #include <mrpt/math/wrap2pi.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
-#include <mrpt/poses/SO_SE_average.h>
 #include <mrpt/random/RandomGenerators.h>
 
 #include <algorithm>
@@ -173,57 +172,22 @@ TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
                                    const mrpt::obs::CSensoryFrame& sf)
 {
   if (!m_initialized) throw std::logic_error("CHapticLocalizer::step() before initialize()");
-  mrpt::bayes::CParticleFilter::TParticleFilterStats stats;
-  m_pf.executeOn(m_pdf, &acts, &sf, &stats);
+  // The weight statistics and the weighted moments come from the filter's own pass over
+  // the particles (before resampling, as a weighted estimate should); MRPT's optional stats
+  // would walk the particles twice more through virtual calls.
+  m_pf.executeOn(m_pdf, &acts, &sf, nullptr);
+  const TParticleStats& st = m_pdf.lastStats();
 
   TStepResult r;
-  r.ess = stats.ESS_beforeResample;
-  r.weights_variance = stats.weightsVariance_beforeResample;
-  // MRPT resets every log-weight to exactly 0 when it resamples.
-  r.resampled =
-      r.ess < m_opts.pf.BETA && std::all_of(m_pdf.m_particles.begin(), m_pdf.m_particles.end(),
-                                            [](const auto& p) { return p.log_w == 0.0; });
-
-  // Weighted statistics (weights are normalized in log space: max log_w = 0).
-  mrpt::poses::SE_average<3> avg;
-  const std::size_t N = m_pdf.m_particles.size();
-  m_w.resize(N);
-  m_yaw.resize(N);
-  double sw = 0, mx = 0, my = 0, mz = 0;
-  for (std::size_t i = 0; i < N; ++i)
-  {
-    const auto& p = m_pdf.m_particles[i];
-    const double w = std::exp(p.log_w);
-    m_w[i] = w;
-    avg.append(p.d.pose, w);
-    sw += w;
-    mx += w * p.d.pose.x();
-    my += w * p.d.pose.y();
-    mz += w * p.d.pose.z();
-    // yaw straight from the rotation matrix (one atan2, not the full yaw/pitch/roll)
-    const auto& R = p.d.pose.getRotationMatrix();
-    m_yaw[i] = std::atan2(R(1, 0), R(0, 0));
-  }
-  mx /= sw;
-  my /= sw;
-  mz /= sw;
-  avg.get_average(r.mean);
-  double vx = 0, vy = 0, vz = 0, vyaw = 0;
-  const double myaw = r.mean.yaw();
-  for (std::size_t i = 0; i < N; ++i)
-  {
-    const auto& p = m_pdf.m_particles[i];
-    const double w = m_w[i] / sw;
-    vx += w * mrpt::square(p.d.pose.x() - mx);
-    vy += w * mrpt::square(p.d.pose.y() - my);
-    vz += w * mrpt::square(p.d.pose.z() - mz);
-    vyaw += w * mrpt::square(mrpt::math::wrapToPi(m_yaw[i] - myaw));
-  }
-  r.std_x = std::sqrt(vx);
-  r.std_y = std::sqrt(vy);
-  r.std_z = std::sqrt(vz);
-  r.std_yaw_deg = std::sqrt(vyaw) / kD2R;
-  r.std_xy = std::sqrt(0.5 * (vx + vy));
+  r.ess = st.ess;
+  r.weights_variance = st.weightsVariance;
+  r.resampled = m_pdf.resampledLastStep();
+  r.mean = st.mean;
+  r.std_x = std::sqrt(st.var_x);
+  r.std_y = std::sqrt(st.var_y);
+  r.std_z = std::sqrt(st.var_z);
+  r.std_yaw_deg = st.std_yaw / kD2R;
+  r.std_xy = std::sqrt(0.5 * (st.var_x + st.var_y));
 
   // Estimate policy (paper Sec. 5.1): full update when the xy spread is small, else
   // propagate the previous estimate with the odometry and correct z only.
@@ -245,9 +209,11 @@ TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
 std::vector<mrpt::poses::CPose3D> CHapticLocalizer::bestTrajectory() const
 {
   std::vector<mrpt::poses::CPose3D> out;
-  if (m_pdf.m_particles.empty()) return out;
-  const auto* best = m_pdf.getMostLikelyParticle();
-  for (const auto& p : m_pdf.lineage().trace(best->d.lineage)) out.emplace_back(p);
+  if (m_pdf.size() == 0) return out;
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < m_pdf.size(); ++i)
+    if (m_pdf.logWeight(i) > m_pdf.logWeight(best)) best = i;
+  for (const auto& p : m_pdf.trajectory(best)) out.emplace_back(p);
   return out;
 }
 

@@ -6,12 +6,14 @@
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/poses/Lie/SE.h>
 #include <mrpt/poses/Lie/SO.h>
+#include <mrpt/poses/SO_SE_average.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core.hpp>
 #include <stdexcept>
 
 namespace hmcl::pf
@@ -107,12 +109,46 @@ const hmcl::maps::CElevationGridMap* CHapticPF::elevationMap() const
   if (!map) return nullptr;
   // the first floor map whose height likelihood is in use (not a class map in HL-C mode)
   if (const auto* e = dynamic_cast<const hmcl::maps::CElevationGridMap*>(map))
-    return e->providesGeometry() ? e : nullptr;
+    return e->providesGeometry() && !e->isEmpty() ? e : nullptr;
   if (const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map))
     for (const auto& m : mm->maps)
       if (const auto* e = dynamic_cast<const hmcl::maps::CElevationGridMap*>(m.get()))
-        if (e->providesGeometry()) return e;
+        if (e->providesGeometry() && !e->isEmpty()) return e;
   return nullptr;
+}
+
+// --- the particle arrays ---------------------------------------------------------------
+void CHapticPF::resize(std::size_t n)
+{
+  for (auto& f : m_f) f.resize(n);
+  m_logw.resize(n);
+  m_lin.resize(n);
+}
+
+mrpt::poses::CPose3D CHapticPF::pose(std::size_t i) const
+{
+  return mrpt::poses::CPose3D(
+      mrpt::math::CQuaternionDouble(m_f[3][i], m_f[4][i], m_f[5][i], m_f[6][i]), m_f[0][i],
+      m_f[1][i], m_f[2][i]);
+}
+
+Eigen::Matrix3d CHapticPF::verticalCov(std::size_t i) const
+{
+  Eigen::Matrix3d P;
+  P << m_f[7][i], m_f[8][i], m_f[9][i], m_f[8][i], m_f[10][i], m_f[11][i], m_f[9][i], m_f[11][i],
+      m_f[12][i];
+  return P;
+}
+
+void CHapticPF::setParticle(std::size_t i, const mrpt::poses::CPose3D& p, double logw,
+                            const Eigen::Matrix3d& V)
+{
+  const Eigen::Quaterniond q(p.getRotationMatrix().asEigen());
+  const double v[kFields] = {p.x(),   p.y(),   p.z(),   q.w(),   q.x(),   q.y(),  q.z(),
+                             V(0, 0), V(0, 1), V(0, 2), V(1, 1), V(1, 2), V(2, 2)};
+  for (int k = 0; k < kFields; ++k) m_f[k][i] = v[k];
+  m_logw[i] = logw;
+  m_essValid = false;
 }
 
 void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
@@ -133,13 +169,20 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
     }
   }
   const Eigen::Matrix<double, 6, 6> L = C0.isZero(0.0) ? C0 : choleskyL(C0);
-  m_particles.clear();
-  m_particles.resize(N);
+  resize(N);
   m_step = 0;
   m_lineage.clear();
-  m_lineage.reserve(4 * N);
+  if (lineageLag == 0)
+    m_lineage.reserve(4 * N);
+  else
+    m_window.reset(
+        std::min<std::size_t>(
+            lineageLag + 1,
+            std::max<std::size_t>(2, lineageBudgetBytes / (N * sizeof(LineageWindow::Node)))),
+        N);
+  m_resampled = false;
   mrpt::poses::Lie::SE<3>::tangent_vector eps;
-  for (auto& p : m_particles)
+  for (std::size_t i = 0; i < N; ++i)
   {
     sampleTangent(m_rng, L, eps);
     // Position noise in the world frame; rotation noise on the right (body frame).
@@ -150,28 +193,77 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
     x.x(mean.x() + eps[0]);
     x.y(mean.y() + eps[1]);
     x.z(mean.z() + eps[2]);
-    p.d.pose = x;
-    p.d.lineage = m_lineage.add(x, 0u, LineageStore::kNone);
-    p.d.vcov = V0;
-    p.log_w = 0;
+    setParticle(i, x, 0.0, V0);
+    if (lineageLag == 0) m_lin[i] = m_lineage.add(x, 0u, LineageStore::kNone);
   }
+  if (lineageLag > 0)
+  {
+    LineageWindow::Node* nd = m_window.push(N, 0);
+    for (std::size_t i = 0; i < N; ++i)
+    {
+      nd[i] = {float(m_f[0][i]), float(m_f[1][i]), float(m_f[2][i]), float(m_f[3][i]),
+               float(m_f[4][i]), float(m_f[5][i]), float(m_f[6][i]), uint32_t(i)};
+      m_lin[i] = LineageStore::Id(i);
+    }
+  }
+  m_ref[0] = mean.x(), m_ref[1] = mean.y(), m_ref[2] = mean.z();
+  m_stats = TParticleStats();
+  m_stats.mean = mean;
+  m_stats.ess = 1;
+}
+
+double CHapticPF::normalizeWeights(double* out_max_log_w)
+{
+  if (m_logw.empty()) return 0;
+  const auto [lo, hi] = std::minmax_element(m_logw.begin(), m_logw.end());
+  const double mx = *hi, mn = *lo;
+  for (double& l : m_logw) l -= mx;
+  if (out_max_log_w) *out_max_log_w = mx;
+  return std::exp(mx - mn);  // as MRPT's: the ratio of the largest to the smallest weight
+}
+
+double CHapticPF::ESS() const
+{
+  if (m_essValid) return m_stats.ess;
+  if (m_logw.empty()) return 0;
+  const double mx = *std::max_element(m_logw.begin(), m_logw.end());
+  double s = 0, s2 = 0;
+  for (double l : m_logw)
+  {
+    const double w = std::exp(l - mx);
+    s += w, s2 += w * w;
+  }
+  return s * s / (s2 * double(m_logw.size()));
 }
 
 void CHapticPF::performSubstitution(const std::vector<size_t>& indx)
 {
-  // The new set is the old particles at `indx` (sorted, as MRPT's does). Copied through a
-  // scratch buffer kept between steps, so resampling allocates nothing once warm.
-  std::vector<size_t> sorted(indx);
-  std::sort(sorted.begin(), sorted.end());
-  m_scratch.assign(m_particles.begin(), m_particles.end());
-  m_particles.resize(sorted.size());
-  const long n = long(sorted.size());
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (long i = 0; i < n; ++i)
+  // The new set is the old particles at `indx` (sorted, as MRPT's does), gathered into the
+  // second set of arrays, which then becomes the first: nothing is allocated once warm.
+  const std::vector<size_t>* idx = &indx;
+  std::vector<size_t> sorted;
+  if (!std::is_sorted(indx.begin(), indx.end()))
   {
-    m_particles[std::size_t(i)].d = m_scratch[sorted[std::size_t(i)]].d;
-    m_particles[std::size_t(i)].log_w = 0;
+    sorted = indx;
+    std::sort(sorted.begin(), sorted.end());
+    idx = &sorted;
   }
+  const std::size_t n = idx->size();
+  for (auto& f : m_swap) f.resize(n);
+  m_linSwap.resize(n);
+  const long nl = long(n);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (long i = 0; i < nl; ++i)
+  {
+    const std::size_t j = (*idx)[std::size_t(i)];
+    for (int k = 0; k < kFields; ++k) m_swap[k][std::size_t(i)] = m_f[k][j];
+    m_linSwap[std::size_t(i)] = m_lin[j];
+  }
+  for (int k = 0; k < kFields; ++k) m_f[k].swap(m_swap[k]);
+  m_lin.swap(m_linSwap);
+  m_logw.assign(n, 0.0);
+  m_essValid = false;
+  m_resampled = true;
 }
 
 double CHapticPF::observationLogLikelihood(const mrpt::obs::CSensoryFrame& sf,
@@ -184,29 +276,13 @@ double CHapticPF::observationLogLikelihood(const mrpt::obs::CSensoryFrame& sf,
   return l;
 }
 
-namespace
-{
-/** Applies a world-frame correction (dz, rotation da about world x, db about world y,
- *  both through the base origin) to a pose. */
-void applyVerticalCorrection(mrpt::poses::CPose3D& pose, double dz, double da, double db)
-{
-  const Eigen::Matrix3d Rd = (Eigen::AngleAxisd(da, Eigen::Vector3d::UnitX()) *
-                              Eigen::AngleAxisd(db, Eigen::Vector3d::UnitY()))
-                                 .toRotationMatrix();
-  const double x = pose.x(), y = pose.y(), z = pose.z() + dz;
-  pose.setRotationMatrix(
-      mrpt::math::CMatrixDouble33((Rd * pose.getRotationMatrix().asEigen()).eval()));
-  pose.x(x);
-  pose.y(y);
-  pose.z(z);
-}
-}  // namespace
-
 void CHapticPF::prediction_and_update_pfStandardProposal(
     const mrpt::obs::CActionCollection* action, const mrpt::obs::CSensoryFrame* observation,
     const mrpt::bayes::CParticleFilter::TParticleFilterOptions& PF_options)
 {
   ++m_step;
+  m_resampled = false;
+  m_essValid = false;
   // --- odometry increment and its covariance in the tangent space -----------------------
   mrpt::obs::CActionRobotMovement3D::Ptr act;
   if (action) act = action->getActionByClass<mrpt::obs::CActionRobotMovement3D>();
@@ -234,34 +310,76 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     fc = observation->getObservationByClass<hmcl::obs::CObservationFootContacts>();
 
   // Marginalized: z/rx/ry noise (tangent 2, 3, 4) goes into each particle's Gaussian.
-  Eigen::Matrix3d Q = Eigen::Matrix3d::Zero();
+  hmcl::kernels::TVerticalParams vp;
   if (marginal)
   {
-    Q.diagonal() << C(2, 2), 0.5 * (C(3, 3) + C(4, 4)), 0.5 * (C(3, 3) + C(4, 4));
+    vp.Q[0] = C(2, 2);
+    vp.Q[1] = vp.Q[2] = 0.5 * (C(3, 3) + C(4, 4));
     for (int i : {2, 3, 4})
     {
       C.row(i).setZero();
       C.col(i).setZero();
     }
   }
-  const bool noNoise = C.isZero(0.0);
-  const Eigen::Matrix<double, 6, 6> L = noNoise ? C : choleskyL(C);
-
-  double sigma2 = 0, logRho = 0, logOutside = 0;
-  if (em)
+  // the prediction: delta, and the Cholesky factor over the dimensions with noise
+  hmcl::kernels::TPredictParams pp;
   {
-    const auto& lo = em->likelihoodOptions;
-    sigma2 = lo.sigma_z * lo.sigma_z;
-    logRho = std::log(std::max(lo.rho, 1e-300));
-    logOutside = std::log(std::max(lo.outside_likelihood, 1e-300));
+    const auto& Rd = delta.getRotationMatrix();
+    for (int k = 0; k < 9; ++k) pp.Rd[k] = Rd(k / 3, k % 3);
+    pp.td[0] = delta.x(), pp.td[1] = delta.y(), pp.td[2] = delta.z();
+    for (int d = 0; d < 6; ++d)
+      if (C(d, d) > 0) pp.dims[pp.ndims++] = d;
+    if (pp.ndims > 0)
+    {
+      Eigen::MatrixXd Cs(pp.ndims, pp.ndims);
+      for (int a = 0; a < pp.ndims; ++a)
+        for (int b = 0; b < pp.ndims; ++b) Cs(a, b) = C(pp.dims[a], pp.dims[b]);
+      Eigen::LLT<Eigen::MatrixXd> llt(Cs);
+      if (llt.info() != Eigen::Success)
+      {
+        // only semi-definite (correlated components): a tiny jitter, as at the reset
+        Cs.diagonal().array() += 1e-12 + 1e-9 * Cs.diagonal().cwiseAbs().maxCoeff();
+        llt.compute(Cs);
+      }
+      if (llt.info() != Eigen::Success)
+        throw std::runtime_error("motion model: odometry covariance is not positive semi-definite");
+      const Eigen::MatrixXd L = llt.matrixL();
+      for (int a = 0; a < pp.ndims; ++a)
+        for (int b = 0; b <= a; ++b) pp.L[a][b] = L(a, b);
+    }
   }
   const double pw = PF_options.powFactor;
-  const Eigen::Matrix3d Rd = delta.getRotationMatrix().asEigen();
-  const Eigen::Vector3d td(delta.x(), delta.y(), delta.z());
+  const bool vertical = marginal && fc;
+  if (vertical)
+  {
+    const auto& lo = em->likelihoodOptions;
+    vp.grid = em->kernelGrid();
+    const bool ident = hmcl::maps::isIdentityPose(fc->sensorPose);
+    for (const auto& f : fc->feet)
+      if (hmcl::maps::selects(lo.contacts, f))
+      {
+        auto& p = vp.feet.p[vp.feet.n++];
+        if (ident)
+          p[0] = f.position.x, p[1] = f.position.y, p[2] = f.position.z;
+        else
+          fc->sensorPose.composePoint(f.position.x, f.position.y, f.position.z, p[0], p[1], p[2]);
+      }
+    vp.sigma2 = lo.sigma_z * lo.sigma_z;
+    vp.rho = lo.rho;
+    vp.logRho = std::log(std::max(lo.rho, 1e-300));
+    vp.logOutside = std::log(std::max(lo.outside_likelihood, 1e-300));
+    vp.pw = pw;
+  }
 
-  // The (map, observation) pairs weighed per particle, chosen once per step: those the map
+  // The (map, observation) pairs weighed per chunk, chosen once per step: those the map
   // can weigh (the others add exactly 0), minus the foot heights already in the marginal.
-  std::vector<std::pair<const mrpt::maps::CMetricMap*, const mrpt::obs::CObservation*>> pairs;
+  struct Pair
+  {
+    const mrpt::maps::CMetricMap* map;
+    const hmcl::maps::IBatchLikelihood* batch;
+    const mrpt::obs::CObservation* obs;
+  };
+  std::vector<Pair> pairs;
   if (observation && map)
   {
     std::vector<const mrpt::maps::CMetricMap*> maps;
@@ -273,120 +391,139 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
       for (const auto& o : *observation)
         if (o && m->canComputeObservationLikelihood(*o) &&
             !(marginal && m == em && IS_CLASS(*o, hmcl::obs::CObservationFootContacts)))
-          pairs.emplace_back(m, o.get());
+          pairs.push_back({m, dynamic_cast<const hmcl::maps::IBatchLikelihood*>(m), o.get()});
   }
-  const auto predict = [&](THapticParticleData::CParticleData& p,
-                           mrpt::random::CRandomGenerator& rng,
-                           mrpt::poses::Lie::SE<3>::tangent_vector& eps)
-  {
-    // x_k = x_{k-1} (+) dx_k (+) Exp(eps) (MRPT's SE<3>::exp: rotation Exp(eps_rot),
-    // translation eps_xyz), composed with fixed-size Eigen on the pose's own matrix: no
-    // CPose3D temporaries, no angles.
-    const Eigen::Matrix3d R = p.d.pose.getRotationMatrix().asEigen();
-    Eigen::Matrix3d R1 = R * Rd;
-    Eigen::Vector3d t1 = Eigen::Vector3d(p.d.pose.x(), p.d.pose.y(), p.d.pose.z()) + R * td;
-    if (!noNoise)
-    {
-      sampleTangent(rng, L, eps);
-      t1 += R1 * Eigen::Vector3d(eps[0], eps[1], eps[2]);
-      mrpt::math::CVectorFixedDouble<3> w;
-      w[0] = eps[3], w[1] = eps[4], w[2] = eps[5];
-      R1 = (R1 * mrpt::poses::Lie::SO<3>::exp(w).asEigen()).eval();
-    }
-    p.d.pose.setRotationMatrix(mrpt::math::CMatrixDouble33(R1));
-    p.d.pose.x(t1.x());
-    p.d.pose.y(t1.y());
-    p.d.pose.z(t1.z());
-  };
-  const auto updateVertical = [&](THapticParticleData::CParticleData& p)
-  {
-    // --- Kalman update of the vertical components, marginal likelihood weight ------------
-    double r[4], J[4][3];
-    std::size_t outside = 0;
-    std::size_t n = em->contactResiduals(*fc, p.d.pose, r, J, &outside);
-    double logw = double(outside) * logOutside;
-    // Gate: a foot whose predicted likelihood is below the rho floor counts as rho.
-    for (std::size_t i = 0; i < n;)
-    {
-      const Eigen::Vector3d a(J[i][0], J[i][1], J[i][2]);
-      const double s2 = a.dot(p.d.vcov * a) + sigma2;
-      const double logN = -0.5 * (r[i] * r[i] / s2 + std::log(2 * M_PI * s2));
-      if (logN < logRho)
-      {
-        logw += logRho;
-        --n;
-        r[i] = r[n];
-        for (int j = 0; j < 3; ++j) J[i][j] = J[n][j];
-      }
-      else
-        ++i;
-    }
-    // Sequential scalar updates, one per accepted foot (equal to the joint update for
-    // independent foot noise): the marginal likelihood is the product of each foot's
-    // predictive density given the feet before it.
-    Eigen::Matrix3d P = p.d.vcov;
-    Eigen::Vector3d dlt = Eigen::Vector3d::Zero();
-    for (std::size_t i = 0; i < n; ++i)
-    {
-      const Eigen::Vector3d a(J[i][0], J[i][1], J[i][2]);
-      const Eigen::Vector3d Pa = P * a;
-      const double s2 = a.dot(Pa) + sigma2;
-      const double ri = r[i] + a.dot(dlt);  // residual after the corrections so far
-      logw += -0.5 * (ri * ri / s2 + std::log(2 * M_PI * s2));
-      const Eigen::Vector3d K = Pa / s2;
-      dlt -= K * ri;
-      P -= K * Pa.transpose();
-    }
-    if (n > 0)
-    {
-      p.d.vcov = 0.5 * (P + P.transpose());
-      applyVerticalCorrection(p.d.pose, dlt[0], dlt[1], dlt[2]);
-    }
-    p.log_w += pw * logw;
-  };
+
   // --- the per-particle work, in chunks of kChunk particles: each chunk draws from its own
-  // stream, seeded by (seed, step, chunk), so the result does not depend on how the chunks
-  // are spread over threads. ---------------------------------------------------------------
-  const std::size_t N = m_particles.size();
+  // stream, seeded by (seed, step, chunk), and its statistics are merged in chunk order, so
+  // the result does not depend on how the chunks are spread over threads. ----------------
+  const std::size_t N = m_logw.size();
   const std::size_t nChunks = (N + kChunk - 1) / kChunk;
-  const auto work = [&](std::size_t c)
+  std::vector<hmcl::kernels::TMoments> chunkMoments(nChunks);
+  std::vector<std::size_t> chunkBest(nChunks);
+  const long nc = long(nChunks);
+#pragma omp parallel num_threads(threads)
   {
-    mrpt::random::CRandomGenerator rng(streamSeed(m_seed, m_step, uint32_t(c)));
-    mrpt::poses::Lie::SE<3>::tangent_vector eps;
-    for (std::size_t i = c * kChunk, end = std::min(N, (c + 1) * kChunk); i < end; ++i)
+    hmcl::kernels::AlignedVector<float> normals(6 * kChunk);
+    hmcl::kernels::AlignedVector<double> rot(9 * kChunk), lik(kChunk), w(kChunk);
+#pragma omp for schedule(static)
+    for (long cl = 0; cl < nc; ++cl)
     {
-      auto& p = m_particles[i];
-      predict(p, rng, eps);
-      if (marginal)
+      const std::size_t c = std::size_t(cl), off = c * kChunk, n = std::min(N - off, kChunk);
+      const hmcl::kernels::TPoseSoA s{m_f[0].data() + off, m_f[1].data() + off, m_f[2].data() + off,
+                                      m_f[3].data() + off, m_f[4].data() + off, m_f[5].data() + off,
+                                      m_f[6].data() + off};
+      double* logw = m_logw.data() + off;
+      if (pp.ndims > 0)
       {
-        p.d.vcov += Q;
-        if (fc) updateVertical(p);
+        // OpenCV's ziggurat normals (float), one stream per (seed, step, chunk)
+        cv::RNG rng(uint64_t(streamSeed(m_seed, m_step, uint32_t(c))) << 32 | 0x5eedu);
+        cv::Mat z(pp.ndims, int(n), CV_32F, normals.data());
+        rng.fill(z, cv::RNG::NORMAL, 0.0, 1.0);
       }
+      hmcl::kernels::predict(pp, normals.data(), n, s);
+      if (vertical)
+      {
+        double* const P[6] = {m_f[7].data() + off,  m_f[8].data() + off,  m_f[9].data() + off,
+                              m_f[10].data() + off, m_f[11].data() + off, m_f[12].data() + off};
+        hmcl::kernels::verticalUpdate(vp, n, s, P, logw);
+      }
+      else if (marginal)
+        for (std::size_t i = 0; i < n; ++i)
+          m_f[7][off + i] += vp.Q[0], m_f[10][off + i] += vp.Q[1], m_f[12][off + i] += vp.Q[2];
       if (!pairs.empty())
       {
-        double l = 0;
-        for (const auto& [m, o] : pairs) l += m->computeObservationLikelihood(*o, p.d.pose);
-        p.log_w += pw * l;
+        double* const R[9] = {rot.data(),
+                              rot.data() + kChunk,
+                              rot.data() + 2 * kChunk,
+                              rot.data() + 3 * kChunk,
+                              rot.data() + 4 * kChunk,
+                              rot.data() + 5 * kChunk,
+                              rot.data() + 6 * kChunk,
+                              rot.data() + 7 * kChunk,
+                              rot.data() + 8 * kChunk};
+        hmcl::kernels::quaternionsToMatrices(n, s.qw, s.qx, s.qy, s.qz, R);
+        hmcl::kernels::TPoseBatch b;
+        b.n = n, b.x = s.x, b.y = s.y, b.z = s.z;
+        for (int k = 0; k < 9; ++k) b.R[k] = R[k];
+        std::fill(lik.begin(), lik.begin() + long(n), 0.0);
+        for (const auto& pr : pairs)
+          if (!(pr.batch && pr.batch->addLogLikelihoodBatch(*pr.obs, b, lik.data())))
+            for (std::size_t i = 0; i < n; ++i)
+              lik[i] += pr.map->computeObservationLikelihood(*pr.obs, pose(off + i));
+        for (std::size_t i = 0; i < n; ++i) logw[i] += pw * lik[i];
       }
+      chunkMoments[c] = hmcl::kernels::moments(n, logw, s, m_ref, w.data());
+      chunkBest[c] = off + std::size_t(std::max_element(logw, logw + n) - logw);
     }
-  };
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::size_t c = 0; c < nChunks; ++c) work(c);
+  }
+  // --- the step's statistics, merged in chunk order ----------------------------------------
+  hmcl::kernels::TMoments m;
+  std::size_t best = 0;
+  for (std::size_t c = 0; c < nChunks; ++c)
+  {
+    m.merge(chunkMoments[c]);
+    if (m_logw[chunkBest[c]] > m_logw[best]) best = chunkBest[c];
+  }
+  TParticleStats& st = m_stats;
+  st.best = best;
+  const double dN = double(N);
+  st.ess = m.sw2 > 0 ? m.sw * m.sw / (m.sw2 * dN) : 0.0;
+  st.weightsVariance = N > 1 ? (m.sw2 - m.sw * m.sw / dN) / (dN - 1) : 0.0;
+  if (m.sw > 0)
+  {
+    const double mx = m.sx / m.sw, my = m.sy / m.sw, mz = m.sz / m.sw;
+    st.var_x = std::max(0.0, m.sxx / m.sw - mx * mx);
+    st.var_y = std::max(0.0, m.syy / m.sw - my * my);
+    st.var_z = std::max(0.0, m.szz / m.sw - mz * mz);
+    mrpt::math::CMatrixDouble33 Rm;
+    for (int k = 0; k < 9; ++k) Rm(k / 3, k % 3) = m.sR[k] / m.sw;
+    mrpt::poses::SO_average<3> ravg;
+    ravg.append(Rm);
+    const double t[3] = {m_ref[0] + mx, m_ref[1] + my, m_ref[2] + mz};
+    st.mean = mrpt::poses::CPose3D(ravg.get_average(),
+                                   mrpt::math::CVectorFixedDouble<3>({t[0], t[1], t[2]}));
+    const double rbar = std::min(1.0, std::hypot(m.scos, m.ssin) / m.sw);
+    st.std_yaw = rbar > 0 ? std::sqrt(-2.0 * std::log(rbar)) : M_PI;
+    m_ref[0] = t[0], m_ref[1] = t[1], m_ref[2] = t[2];
+  }
+  m_essValid = true;
   extendLineage();
+}
+
+std::vector<mrpt::math::TPose3D> CHapticPF::trajectory(std::size_t i) const
+{
+  return lineageLag > 0 ? m_window.trace(m_lin[i]) : m_lineage.trace(m_lin[i]);
 }
 
 void CHapticPF::extendLineage()
 {
-  const std::size_t N = m_particles.size();
+  const std::size_t N = m_logw.size();
+  if (lineageLag > 0)
+  {
+    // one sequential write: this step's poses and each particle's parent in the last step
+    LineageWindow::Node* nd = m_window.push(N, m_lin[m_stats.best]);
+    const long nl = long(N);
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (long il = 0; il < nl; ++il)
+    {
+      const std::size_t i = std::size_t(il);
+      nd[i] = {float(m_f[0][i]), float(m_f[1][i]), float(m_f[2][i]), float(m_f[3][i]),
+               float(m_f[4][i]), float(m_f[5][i]), float(m_f[6][i]), m_lin[i]};
+      m_lin[i] = LineageStore::Id(i);
+    }
+    return;
+  }
   const LineageStore::Id first = m_lineage.grow(N);
   const long n = long(N);
 #pragma omp parallel for schedule(static) num_threads(threads)
-  for (long i = 0; i < n; ++i)
+  for (long il = 0; il < n; ++il)
   {
-    auto& p = m_particles[std::size_t(i)];
+    const std::size_t i = std::size_t(il);
     const auto id = LineageStore::Id(first + LineageStore::Id(i));
-    m_lineage.set(id, p.d.pose, m_step, p.d.lineage);
-    p.d.lineage = id;
+    m_lineage.set(id, m_f[0][i], m_f[1][i], m_f[2][i], m_f[3][i], m_f[4][i], m_f[5][i], m_f[6][i],
+                  m_step, m_lin[i]);
+    m_lin[i] = id;
   }
   const auto limit = [&]()
   {
@@ -395,20 +532,9 @@ void CHapticPF::extendLineage()
   };
   if (m_lineage.size() > limit())
   {
-    std::vector<LineageStore::Id> ids(N);
-    std::size_t best = 0;
-    for (std::size_t i = 0; i < N; ++i)
-    {
-      ids[i] = m_particles[i].d.lineage;
-      if (m_particles[i].log_w > m_particles[best].log_w) best = i;
-    }
-    if (lineageLag > 0 && m_step > lineageLag)
-      m_lineage.collect(ids.data(), N, ids[best], m_step - lineageLag);
-    else
-      m_lineage.collect(ids.data(), N);
+    m_lineage.collect(m_lin.data(), N);
     // room for the steps until the next collection, and no more (no vector doubling)
     m_lineage.setCapacity(limit() + N);
-    for (std::size_t i = 0; i < N; ++i) m_particles[i].d.lineage = ids[i];
   }
 }
 

@@ -124,4 +124,68 @@ std::vector<mrpt::math::TPose3D> LineageStore::trace(Id leaf) const
   std::reverse(out.begin(), out.end());
   return out;
 }
+// --- LineageWindow ------------------------------------------------------------------------
+void LineageWindow::reset(std::size_t lag, std::size_t n)
+{
+  m_slots.resize(std::max<std::size_t>(1, lag));
+  for (auto& s : m_slots) s.assign(n, Node{});
+  m_newest = m_slots.size() - 1;
+  m_count = 0;
+  m_trunk.clear();
+}
+
+LineageWindow::Node* LineageWindow::push(std::size_t n, std::size_t best)
+{
+  if (m_count == m_slots.size())
+  {
+    // the oldest step leaves the ring: keep the ancestor of `best` there
+    std::size_t k = best;
+    for (std::size_t age = 0; age + 1 < m_count; ++age) k = slot(age)[k].parent;
+    m_trunk.push_back(slot(m_count - 1)[k]);
+    --m_count;
+  }
+  m_newest = (m_newest + 1) % m_slots.size();
+  ++m_count;
+  auto& s = m_slots[m_newest];
+  s.resize(n);
+  return s.data();
+}
+
+std::vector<mrpt::math::TPose3D> LineageWindow::trace(std::size_t i) const
+{
+  std::vector<mrpt::math::TPose3D> out;
+  out.reserve(steps());
+  const auto pose = [](const Node& n)
+  {
+    return mrpt::poses::CPose3D(mrpt::math::CQuaternionDouble(n.qw, n.qx, n.qy, n.qz), n.x, n.y,
+                                n.z)
+        .asTPose();
+  };
+  for (const auto& n : m_trunk) out.push_back(pose(n));
+  std::vector<mrpt::math::TPose3D> recent(m_count);
+  std::size_t k = i;
+  for (std::size_t age = 0; age < m_count; ++age)
+  {
+    const Node& n = slot(age)[k];
+    recent[m_count - 1 - age] = pose(n);
+    k = n.parent;
+  }
+  out.insert(out.end(), recent.begin(), recent.end());
+  return out;
+}
+
+std::size_t LineageWindow::nodes() const
+{
+  std::size_t n = m_trunk.size();
+  for (std::size_t a = 0; a < m_count; ++a) n += slot(a).size();
+  return n;
+}
+
+std::size_t LineageWindow::capacityBytes() const
+{
+  std::size_t b = m_trunk.capacity() * sizeof(Node);
+  for (const auto& s : m_slots) b += s.capacity() * sizeof(Node);
+  return b;
+}
+
 }  // namespace hmcl::pf

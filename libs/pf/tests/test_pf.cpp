@@ -108,21 +108,23 @@ TEST(HapticPF, MotionModelSampleMeanAndCovariance)
   mrpt::bayes::CParticleFilter::TParticleFilterOptions o;
   pdf.prediction_and_update(&acts, nullptr, o);
   double mx = 0, my = 0, mz = 0, myaw = 0;
-  for (const auto& p : pdf.m_particles)
+  for (std::size_t i = 0; i < pdf.size(); ++i)
   {
-    mx += p.d.pose.x();
-    my += p.d.pose.y();
-    mz += p.d.pose.z();
-    myaw += p.d.pose.yaw();
+    const auto p = pdf.pose(i);
+    mx += p.x();
+    my += p.y();
+    mz += p.z();
+    myaw += p.yaw();
   }
-  const double n = double(pdf.m_particles.size());
+  const double n = double(pdf.size());
   mx /= n, my /= n, mz /= n, myaw /= n;
   double vx = 0, vz = 0, vyaw = 0;
-  for (const auto& p : pdf.m_particles)
+  for (std::size_t i = 0; i < pdf.size(); ++i)
   {
-    vx += std::pow(p.d.pose.x() - mx, 2);
-    vz += std::pow(p.d.pose.z() - mz, 2);
-    vyaw += std::pow(p.d.pose.yaw() - myaw, 2);
+    const auto p = pdf.pose(i);
+    vx += std::pow(p.x() - mx, 2);
+    vz += std::pow(p.z() - mz, 2);
+    vyaw += std::pow(p.yaw() - myaw, 2);
   }
   // Mean within 4 standard errors, std within 3 % (20k samples: ~0.5 % std error).
   EXPECT_NEAR(mx, 0.1, 4 * 0.01 / std::sqrt(n));
@@ -261,6 +263,7 @@ TEST(LineageStore, FilterMemoryFollowsTheAncestryNotParticlesTimesSteps)
   sf.insert(standingFeet());
   auto opts = defaultOptions(500);
   opts.pf.BETA = 0.9;
+  opts.estimate.lineage_lag = 0;  // the exact, collected store
   // sampled z makes the weights differ, so resampling happens (on flat ground the
   // marginalized weights are all equal)
   opts.motion.vertical = hmcl::pf::TMotionModelOptions::VerticalModel::Sampled;
@@ -272,7 +275,7 @@ TEST(LineageStore, FilterMemoryFollowsTheAncestryNotParticlesTimesSteps)
   // live ancestry at the last collection, and the pool (live + garbage since then)
   EXPECT_LT(pf.lineage().keptAtLastCollect(), std::size_t(500 * 400 / 10));
   EXPECT_LE(pf.lineage().size(), 2 * pf.lineage().keptAtLastCollect() + 5 * 500);
-  for (const auto& p : pf.m_particles) ASSERT_EQ(pf.lineage().trace(p.d.lineage).size(), 401u);
+  for (std::size_t i = 0; i < pf.size(); ++i) ASSERT_EQ(pf.trajectory(i).size(), 401u);
   EXPECT_EQ(loc.bestTrajectory().size(), 401u);
 }
 
@@ -322,11 +325,59 @@ TEST(LineageStore, FixedLagKeepsRecentBranchesAndOneTrunk)
     for (int k = 0; k < 300; ++k)
       loc.step(motion(mrpt::poses::CPose3D(0.01, 0, 0, 0, 0, 0), 0.002, 0.002, 0.05), sf);
     EXPECT_EQ(loc.bestTrajectory().size(), 301u);
-    for (const auto& p : loc.particles().m_particles)
-      EXPECT_EQ(loc.particles().lineage().trace(p.d.lineage).size(), 301u);
-    return loc.particles().lineage().size();
+    for (std::size_t i = 0; i < loc.particles().size(); ++i)
+      EXPECT_EQ(loc.particles().trajectory(i).size(), 301u);
+    return loc.particles().lineageNodes();
   };
   const auto exact = run(0), lagged = run(20);
   EXPECT_GE(exact, std::size_t(300 * 301));   // every chain whole: nothing to collect
   EXPECT_LT(lagged, std::size_t(300 * 100));  // live ~N x 20 + trunk, pool < 2x live + 4N
+}
+
+TEST(LineageWindow, SameTrajectoriesAsTheExactStoreWhileWithinTheLag)
+{
+  // resampling every step on a sloped map: with a ring longer than the run, every
+  // particle's trajectory equals the exact store's node for node; with a short ring, the
+  // last `lag` steps still do, and the trunk holds one pose per older step
+  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  for (std::size_t iy = 0; iy < 501; ++iy)
+    for (std::size_t ix = 0; ix < 501; ++ix)
+      map->cell(ix, iy) = float(0.1 * std::sin(0.03 * double(ix)) * std::cos(0.02 * double(iy)));
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(standingFeet());
+  auto run = [&](int lag)
+  {
+    auto opts = defaultOptions(400);
+    opts.pf.BETA = 0.9;
+    opts.estimate.lineage_lag = lag;
+    auto loc = std::make_unique<CHapticLocalizer>(opts, map, 6);
+    loc->initialize(mrpt::poses::CPose3D(0, 0, 0.5, 0, 0, 0));
+    for (int k = 0; k < 60; ++k)
+      loc->step(motion(mrpt::poses::CPose3D(0.03, 0, 0, 0, 0, 0), 0.004, 0.003, 0.1), sf);
+    return loc;
+  };
+  const auto exact = run(0), ring = run(1000), shortRing = run(10);
+  int resampled = 0;
+  ASSERT_EQ(exact->particles().size(), ring->particles().size());
+  for (std::size_t i = 0; i < exact->particles().size(); ++i)
+  {
+    const auto a = exact->particles().trajectory(i), b = ring->particles().trajectory(i),
+               c = shortRing->particles().trajectory(i);
+    ASSERT_EQ(a.size(), 61u);
+    ASSERT_EQ(b.size(), 61u);
+    ASSERT_EQ(c.size(), 61u);
+    for (std::size_t k = 0; k < a.size(); ++k)
+    {
+      ASSERT_EQ(a[k].x, b[k].x) << "particle " << i << ", step " << k;
+      ASSERT_EQ(a[k].yaw, b[k].yaw);
+      if (k >= 50)
+      {
+        ASSERT_EQ(a[k].x, c[k].x) << "particle " << i << ", step " << k;
+      }
+    }
+    resampled += a[30].x != exact->particles().trajectory(0)[30].x;
+  }
+  EXPECT_EQ(shortRing->particles().lineageWindow().lag(), 11u);
+  EXPECT_LT(shortRing->particles().lineageNodes(), std::size_t(400 * 11 + 61));
+  EXPECT_GT(resampled, 0);  // the particles do not all share one history
 }

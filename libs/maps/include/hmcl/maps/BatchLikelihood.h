@@ -1,22 +1,16 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <hmcl/kernels/kernels.h>
 #include <mrpt/obs/CObservation.h>
 
 #include <cstddef>
 
 namespace hmcl::maps
 {
-/** Many particle poses as a structure of arrays: positions and row-major rotation
- *  matrices (R[9 i + 3 r + c] is row r, column c of pose i). */
-struct TPoseBatch
-{
-  std::size_t n = 0;
-  const double* x = nullptr;
-  const double* y = nullptr;
-  const double* z = nullptr;
-  const double* R = nullptr;
-};
+/** Many particle poses as a structure of arrays: positions and rotation matrices
+ *  (R[3 r + c][i] is row r, column c of pose i). */
+using TPoseBatch = hmcl::kernels::TPoseBatch;
 
 /** The fast path beside MRPT's per-pose `computeObservationLikelihood`: one call weighs
  *  every pose for one observation, over contiguous data, with no virtual call, allocation

@@ -111,6 +111,11 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   float& cell(std::size_t ix, std::size_t iy) { return m_z[iy * m_nx + ix]; }
   float cell(std::size_t ix, std::size_t iy) const { return m_z[iy * m_nx + ix]; }
   const std::vector<float>& data() const { return m_z; }
+  /** The grid as the vectorized kernels take it (valid while the map is unchanged). */
+  hmcl::kernels::TGrid kernelGrid() const
+  {
+    return {m_z.data(), long(m_nx), long(m_ny), m_xMin, m_yMin, m_res};
+  }
 
   /** Replaces each height by its mean over a disc of `radius` metres (edges replicate). */
   void smoothDisc(double radius);

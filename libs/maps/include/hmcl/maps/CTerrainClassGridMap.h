@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -154,6 +155,23 @@ class CTerrainClassGridMap : public CElevationGridMap
    *  (+inf if the class is absent). */
   std::vector<std::vector<float>> m_dist;
   void computeDistanceTransforms();
+  /** Per cell, per class: classLikelihood(distance) as float, for the batch path; built on
+   *  first use and again when sigma_c or the class layer changes (thread-safe). */
+  struct TLikTable
+  {
+    std::vector<float> v;
+    double sigma = -1;
+    std::mutex m;
+    TLikTable() = default;
+    TLikTable(const TLikTable& o) : v(o.v), sigma(o.sigma) {}
+    TLikTable& operator=(const TLikTable& o)
+    {
+      v = o.v, sigma = o.sigma;
+      return *this;
+    }
+  };
+  mutable TLikTable m_lik;
+  const std::vector<float>& likelihoodTable() const;
   /** The observation's class indices mapped to this map's (-1: unknown), by name; empty
    *  when the observation lists exactly this map's classes (the identity, the usual case:
    *  no mapping is built per particle). */

@@ -66,7 +66,8 @@ struct TStepResult
 {
   mrpt::poses::CPose3D estimate;  ///< reported pose x*_k
   mrpt::poses::CPose3D mean;      ///< weighted mean of the particles
-  double std_x = 0, std_y = 0, std_z = 0, std_yaw_deg = 0;
+  double std_x = 0, std_y = 0, std_z = 0;
+  double std_yaw_deg = 0;       ///< circular std. dev. of the yaw, sqrt(-2 ln R)
   double std_xy = 0;            ///< sqrt((var_x + var_y) / 2)
   double ess = 0;               ///< normalized ESS before resampling, in (0, 1]
   double weights_variance = 0;  ///< variance of the linear weights before resampling
@@ -101,7 +102,6 @@ class CHapticLocalizer
   TLocalizerOptions m_opts;
   std::shared_ptr<const mrpt::maps::CMetricMap> m_map;
   CHapticPF m_pdf;
-  std::vector<double> m_w, m_yaw;  ///< per-step scratch of the statistics
   mrpt::bayes::CParticleFilter m_pf;
   mrpt::poses::CPose3D m_lastEstimate;
   bool m_initialized = false;

@@ -3,8 +3,8 @@
 
 #include <hmcl/maps/CElevationGridMap.h>
 #include <hmcl/pf/LineageStore.h>
+#include <mrpt/bayes/CParticleFilter.h>
 #include <mrpt/bayes/CParticleFilterCapable.h>
-#include <mrpt/bayes/CParticleFilterData.h>
 #include <mrpt/config/CLoadableOptions.h>
 #include <mrpt/maps/CMetricMap.h>
 #include <mrpt/math/CMatrixFixed.h>
@@ -21,17 +21,6 @@
 
 namespace hmcl::pf
 {
-/** A 6-DoF pose hypothesis with its trajectory lineage. */
-struct THapticParticle
-{
-  mrpt::poses::CPose3D pose;
-  /** This particle's newest node in CHapticPF::lineage(). */
-  LineageStore::Id lineage = LineageStore::kNone;
-  /** Covariance of the marginalized vertical components (z, rotation about world x,
-   *  rotation about world y) when TMotionModelOptions::vertical is Marginalized. */
-  Eigen::Matrix3d vcov = Eigen::Matrix3d::Zero();
-};
-
 /** Prediction x_k^i ~ N(dx_k * x_{k-1}^i, Sigma_k) (paper eq. 1), sampled in the SE(3)
  *  tangent space: x_k = x_{k-1} (+) dx_k (+) Exp(eps), eps ~ N(0, Sigma'), where Sigma'
  *  is the action's 6x6 covariance (MRPT order x y z yaw pitch roll, mapped to the
@@ -67,16 +56,29 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
 /** Maps MRPT's [x y z yaw pitch roll] covariance to tangent order [x y z rx ry rz]. */
 mrpt::math::CMatrixDouble66 covToTangent(const mrpt::math::CMatrixDouble66& cov);
 
-using THapticParticleData =
-    mrpt::bayes::CParticleFilterData<THapticParticle, mrpt::bayes::particle_storage_mode::VALUE>;
+/** What the particles said at the last step, before any resampling: weighted moments from
+ *  the normalized weights (largest = 1), combined exactly over the chunks. */
+struct TParticleStats
+{
+  double ess = 0;              ///< normalized ESS in (0, 1]
+  double weightsVariance = 0;  ///< variance of the linear weights (as MRPT's stats)
+  mrpt::poses::CPose3D mean;   ///< weighted mean (rotation: MRPT's SO(3) average)
+  double var_x = 0, var_y = 0, var_z = 0;
+  double std_yaw = 0;    ///< circular std. dev. of the yaw [rad]
+  std::size_t best = 0;  ///< index of the most likely particle
+};
 
 /** The haptic particle filter's particle set, run by mrpt::bayes::CParticleFilter
  *  (pfStandardProposal): odometry-driven prediction in the tangent space and weights
  *  from a CMetricMap (a CMultiMetricMap sums every map's log-likelihood, so HL-G /
- *  HL-GC / 3D probing are chosen by the maps declared in the ini). */
-class CHapticPF
-    : public THapticParticleData,
-      public mrpt::bayes::CParticleFilterDataImpl<CHapticPF, THapticParticleData::CParticleList>
+ *  HL-GC / 3D probing are chosen by the maps declared in the ini).
+ *
+ *  The particles are a structure of arrays (position, unit quaternion, the marginalized
+ *  vertical covariance, log-weight, lineage id), processed in chunks of kChunk: each chunk
+ *  is predicted and weighed by the vectorized kernels (hmcl::kernels), and every map that
+ *  implements hmcl::maps::IBatchLikelihood weighs a chunk in one call; any other map is
+ *  asked pose by pose through MRPT's computeObservationLikelihood. */
+class CHapticPF : public mrpt::bayes::CParticleFilterCapable
 {
  public:
   CHapticPF() = default;
@@ -99,6 +101,9 @@ class CHapticPF
    *  particle's chain only (at each collection), so lineage memory is about particles x lag
    *  + steps instead of particles x steps when resampling is rare. 0 = keep it all. */
   uint32_t lineageLag = 0;
+  /** With a lag: the ring of recent steps takes at most this many bytes (the lag is
+   *  shortened for very many particles: 512 MB hold 1600 steps of 10k particles, 160 of 100k). */
+  std::size_t lineageBudgetBytes = std::size_t(512) << 20;
 
   /** N particles from N(mean, cov) with cov in tangent order [x y z rx ry rz], equal
    *  weights, lineage restarted at step 0. */
@@ -108,9 +113,47 @@ class CHapticPF
   /** Number of prediction/update steps done since the reset. */
   uint32_t stepCount() const { return m_step; }
 
-  /** The particles' shared trajectory ancestry (X*_k). */
-  const LineageStore& lineage() const { return m_lineage; }
+  // --- the particles ------------------------------------------------------------------
+  std::size_t size() const { return m_logw.size(); }
+  mrpt::poses::CPose3D pose(std::size_t i) const;
+  double logWeight(std::size_t i) const { return m_logw[i]; }
+  /** Particle i's newest node: an id in lineage(), or with a lag its index in the newest
+   *  step of lineageWindow(). */
+  LineageStore::Id lineageId(std::size_t i) const { return m_lin[i]; }
+  /** Covariance of particle i's marginalized (z, rotation about world x, about world y). */
+  Eigen::Matrix3d verticalCov(std::size_t i) const;
+  /** Overwrites particle i (tests, tools). */
+  void setParticle(std::size_t i, const mrpt::poses::CPose3D& p, double logw,
+                   const Eigen::Matrix3d& vcov = Eigen::Matrix3d::Zero());
+  /** Statistics of the last step (before resampling). */
+  const TParticleStats& lastStats() const { return m_stats; }
+  /** Whether the last executeOn() resampled. */
+  bool resampledLastStep() const { return m_resampled; }
 
+  /** Trajectory X_k of particle i: its pose at every step since the reset (with a lag,
+   *  steps older than the lag follow the trunk). */
+  std::vector<mrpt::math::TPose3D> trajectory(std::size_t i) const;
+  /** Exact ancestry (lineageLag = 0): the pooled, collected store. */
+  const LineageStore& lineage() const { return m_lineage; }
+  /** Fixed lag: the ring of recent steps and the trunk. */
+  const LineageWindow& lineageWindow() const { return m_window; }
+  /** Memory held by the trajectory ancestry [bytes], and its node count. */
+  std::size_t lineageBytes() const
+  {
+    return lineageLag > 0 ? m_window.capacityBytes() : m_lineage.capacityBytes();
+  }
+  std::size_t lineageNodes() const { return lineageLag > 0 ? m_window.nodes() : m_lineage.size(); }
+
+  // --- CParticleFilterCapable -----------------------------------------------------------
+  double getW(size_t i) const override { return m_logw[i]; }
+  void setW(size_t i, double w) override
+  {
+    m_logw[i] = w;
+    m_essValid = false;
+  }
+  size_t particlesCount() const override { return m_logw.size(); }
+  double normalizeWeights(double* out_max_log_w = nullptr) override;
+  double ESS() const override;
   /** Replaces the particles by the copies in `indx` and resets every weight to equal.
    *  MRPT 2.5.8's CParticleFilterCapable::performResampling() resets the weights only
    *  for an explicit output count, so with the default the survivors kept their old
@@ -133,7 +176,16 @@ class CHapticPF
   const hmcl::maps::CElevationGridMap* elevationMap() const;
   uint32_t m_step = 0;
   LineageStore m_lineage;
-  std::vector<THapticParticleData::CParticleData> m_scratch;  ///< performSubstitution's buffer
+  LineageWindow m_window;
+  /** Fields: 0-2 x y z, 3-6 qw qx qy qz, 7-12 vertical covariance P00 P01 P02 P11 P12 P22. */
+  static constexpr int kFields = 13;
+  hmcl::kernels::AlignedVector<double> m_f[kFields], m_swap[kFields];
+  hmcl::kernels::AlignedVector<double> m_logw;
+  std::vector<LineageStore::Id> m_lin, m_linSwap;
+  TParticleStats m_stats;
+  bool m_essValid = false, m_resampled = false;
+  double m_ref[3] = {0, 0, 0};  ///< moments' reference point (the last mean)
+  void resize(std::size_t n);
   /** Appends this step's node of every particle; collects unreachable nodes when the
    *  pool has grown by half since the last collection. */
   void extendLineage();

@@ -39,6 +39,13 @@ class LineageStore
    *  fills them, from any thread. Returns the first id. */
   Id grow(std::size_t n);
   void set(Id id, const mrpt::poses::CPose3D& pose, uint32_t step, Id parent);
+  /** The same from a position and a unit quaternion (w, x, y, z). */
+  void set(Id id, double x, double y, double z, double qw, double qx, double qy, double qz,
+           uint32_t step, Id parent)
+  {
+    m_nodes[id] = {float(x),  float(y),  float(z), float(qw), float(qx),
+                   float(qy), float(qz), parent,   step};
+  }
   void reserve(std::size_t n) { m_nodes.reserve(n); }
   /** Makes the pool's allocation max(n, size()) nodes, within 25 % (gives memory back). */
   void setCapacity(std::size_t n);
@@ -66,4 +73,42 @@ class LineageStore
   std::vector<Id> m_remap;  // scratch of collect(), kept to avoid reallocating
   std::size_t m_kept = 0;
 };
+/** Fixed-lag ancestry in a ring of `lag` steps: each step stores every particle's pose and
+ *  the index of its parent at the step before (the particle it was resampled from, itself
+ *  otherwise). A step leaving the ring is kept only along the trunk: the ancestor, at that
+ *  step, of the then most likely particle (one pose per step). Memory is lag x particles x 32
+ *  bytes plus 32 bytes a step, fixed once the ring is full, and a step costs one sequential
+ *  write of the particles' nodes: no collection. */
+class LineageWindow
+{
+ public:
+  struct Node
+  {
+    float x, y, z, qw, qx, qy, qz;
+    uint32_t parent;  ///< index in the previous step's slot
+  };
+  /** Empties the ring; it will hold `lag` >= 1 steps of n particles, allocated (and
+   *  touched) here, so that no step allocates or page-faults. */
+  void reset(std::size_t lag, std::size_t n);
+  /** The slot for a new step of n particles, to be filled by the caller. When the ring is
+   *  full, the oldest step first goes to the trunk, along the ancestry of particle `best`
+   *  of the newest step. */
+  Node* push(std::size_t n, std::size_t best);
+  /** Poses from the first step to the newest, along the ancestry of particle i. */
+  std::vector<mrpt::math::TPose3D> trace(std::size_t i) const;
+  std::size_t steps() const { return m_trunk.size() + m_count; }
+  std::size_t nodes() const;
+  std::size_t capacityBytes() const;
+  std::size_t lag() const { return m_slots.size(); }
+
+ private:
+  std::vector<std::vector<Node>> m_slots;
+  std::size_t m_newest = 0, m_count = 0;  ///< ring position of the newest step; steps held
+  std::vector<Node> m_trunk;
+  const std::vector<Node>& slot(std::size_t age) const  ///< age 0 = newest
+  {
+    return m_slots[(m_newest + m_slots.size() - age) % m_slots.size()];
+  }
+};
+
 }  // namespace hmcl::pf

@@ -1,0 +1,176 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+// The filter's vectorized inner loops, over particles stored as structures of arrays.
+//
+// This library is compiled on its own, with the build machine's instruction set
+// (-march=native unless HMCL_NATIVE_KERNELS=OFF) and hidden symbols, so Eigen's packet math
+// (AVX2 / AVX-512 log, exp, sin, cos) runs here without the rest of the project, or MRPT's
+// libraries, being built for that CPU. Only the plain-pointer functions below are exported.
+// Every function is deterministic: the same inputs give the same outputs bit for bit on a
+// given build, whatever thread calls it.
+
+#include <cstddef>
+#include <cstdint>
+#include <new>
+#include <vector>
+
+#if defined(__GNUC__)
+#define HMCL_KERNEL_API __attribute__((visibility("default")))
+#else
+#define HMCL_KERNEL_API
+#endif
+
+namespace hmcl::kernels
+{
+/** Arrays the kernels read and write must start on a 64-byte boundary (and chunks at
+ *  multiples of 8 elements): vectorized code peels a scalar prologue off unaligned data,
+ *  whose transcendental functions round differently from the packet ones, so results would
+ *  depend on where a buffer happened to be allocated (and so on the thread count). */
+constexpr std::size_t kAlign = 64;
+template <class T>
+struct AlignedAllocator
+{
+  using value_type = T;
+  AlignedAllocator() = default;
+  template <class U>
+  AlignedAllocator(const AlignedAllocator<U>&)
+  {
+  }
+  T* allocate(std::size_t n)
+  {
+    return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(kAlign)));
+  }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(kAlign)); }
+  template <class U>
+  bool operator==(const AlignedAllocator<U>&) const
+  {
+    return true;
+  }
+  template <class U>
+  bool operator!=(const AlignedAllocator<U>&) const
+  {
+    return false;
+  }
+};
+template <class T>
+using AlignedVector = std::vector<T, AlignedAllocator<T>>;
+
+/** The instruction set the kernels were built for ("native: ...", "baseline"). */
+HMCL_KERNEL_API const char* isa();
+
+/** n poses: position and unit quaternion (w, x, y, z), each field its own array. */
+struct TPoseSoA
+{
+  double *x, *y, *z, *qw, *qx, *qy, *qz;
+};
+
+/** Read-only poses with their rotation matrices, as the maps' batch likelihoods take them:
+ *  R[3 r + c][i] is row r, column c of pose i's rotation. */
+struct TPoseBatch
+{
+  std::size_t n = 0;
+  const double* x = nullptr;
+  const double* y = nullptr;
+  const double* z = nullptr;
+  const double* R[9] = {};
+};
+
+/** R[k][i] = rotation matrix of quaternion i (row-major index k). */
+HMCL_KERNEL_API void quaternionsToMatrices(std::size_t n, const double* qw, const double* qx,
+                                           const double* qy, const double* qz, double* const R[9]);
+
+/** Prediction x_k = x_{k-1} (+) delta (+) Exp(eps), eps = L z (tangent order x y z rx ry
+ *  rz; translation noise in the frame after delta, rotation noise on the right). */
+struct TPredictParams
+{
+  double Rd[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};  ///< delta rotation, row-major
+  double td[3] = {0, 0, 0};                    ///< delta translation
+  int ndims = 0;                               ///< noise dimensions drawn (0: none)
+  int dims[6] = {};                            ///< their tangent indices
+  double L[6][6] = {};                         ///< lower Cholesky factor over dims
+};
+/** `normals[d * n + i]` is draw d of particle i (N(0, 1), d < ndims). */
+HMCL_KERNEL_API void predict(const TPredictParams& p, const float* normals, std::size_t n,
+                             const TPoseSoA& pose);
+
+/** A 2.5D grid of heights at cell centres (x_min + ix res, y_min + iy res), row-major in iy. */
+struct TGrid
+{
+  const float* z = nullptr;
+  long nx = 0, ny = 0;
+  double xMin = 0, yMin = 0, res = 1;
+};
+
+/** The feet one observation selects, in the base frame. */
+struct TFeet
+{
+  int n = 0;
+  double p[4][3] = {};
+};
+
+/** Rao-Blackwellized vertical update (doc/filter.md): each particle's Gaussian over
+ *  (z, rotation about world x, about world y) gets Q added, then one scalar Kalman step per
+ *  foot whose predictive density is at least rho; the pose takes the posterior mean shift
+ *  and logw gains pw times the marginal log-likelihood (rejected feet count log rho, feet off
+ *  the grid log outside). P[6] = P00 P01 P02 P11 P12 P22. */
+struct TVerticalParams
+{
+  TGrid grid;
+  TFeet feet;
+  double sigma2 = 1e-4;  ///< foot height variance [m^2]
+  double rho = 0.4432, logRho = 0, logOutside = 0;
+  double Q[3] = {0, 0, 0};
+  double pw = 1;
+};
+HMCL_KERNEL_API void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& pose,
+                                    double* const P[6], double* logw);
+
+/** out[i] += sum over feet of log max(rho, N(d_z - M(d_x, d_y); 0, sigma)), or
+ *  log outsideLik off the grid (paper eqs. 2-3). */
+struct TElevationParams
+{
+  TGrid grid;
+  TFeet feet;
+  double sigma = 0.01, rho = 0.4432, outsideLik = 0.4432;
+};
+HMCL_KERNEL_API void elevationLogLikelihood(const TElevationParams& p, const TPoseBatch& poses,
+                                            double* out);
+
+/** Terrain-class likelihood (paper eqs. 6-8) from a per-cell table lik[cell * K + c] of the
+ *  class-distance likelihood: per foot, l = sum_c w[c] lik[cell, c] + w0 (soft, or one class
+ *  with weight 1 for argmax), l = max(rho_c, l), or outsideLik off the grid or on an
+ *  unclassified cell (cls[cell] == 255). The nearest cell is used (lround). */
+struct TClassParams
+{
+  const float* lik = nullptr;
+  const uint8_t* cls = nullptr;
+  int K = 0;
+  long nx = 0, ny = 0;
+  double xMin = 0, yMin = 0, res = 1;
+  int nfeet = 0;
+  double p[4][3] = {};       ///< feet in the base frame
+  const double* w[4] = {};   ///< per foot: K class weights
+  double w0[4] = {};         ///< per foot: constant term
+  double rho = 0.08864, outsideLik = 0.08864;
+};
+HMCL_KERNEL_API void classLogLikelihood(const TClassParams& p, const TPoseBatch& poses,
+                                        double* out);
+
+/** Weighted sums of one chunk, relative to its largest log-weight `maxLogW`: with
+ *  w_i = exp(logw_i - maxLogW): sw = sum w, sw2 = sum w^2, and sum w * (x - ref, y - ref,
+ *  z - ref, their squares, R[0..8], cos yaw, sin yaw). The filter combines chunks exactly
+ *  (log-sum-exp) into the step's weighted mean, spread and ESS. */
+struct TMoments
+{
+  double maxLogW = 0;
+  double sw = 0, sw2 = 0;
+  double sx = 0, sy = 0, sz = 0, sxx = 0, syy = 0, szz = 0;
+  double sR[9] = {};
+  double scos = 0, ssin = 0;
+  /** Adds `o`, rescaling whichever has the smaller maxLogW. */
+  HMCL_KERNEL_API void merge(const TMoments& o);
+};
+HMCL_KERNEL_API TMoments moments(std::size_t n, const double* logw, const TPoseSoA& pose,
+                                 const double ref[3], double* scratch /* 10 n */);
+
+}  // namespace hmcl::kernels

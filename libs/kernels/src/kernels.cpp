@@ -1,0 +1,430 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Each kernel works in stages over a chunk of particles: plain loops over arrays, which the
+// compiler vectorizes, and Eigen array expressions for the transcendental functions (Eigen's
+// packet log / exp / sin / cos). Rotation angles of noise and corrections (at most a few
+// degrees) go through single-precision sin / cos, relative error ~1e-7 of the angle; every
+// quaternion is renormalized in double precision after each product.
+#include <hmcl/kernels/kernels.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace hmcl::kernels
+{
+namespace
+{
+using ArrD = Eigen::Map<Eigen::ArrayXd>;
+using ArrF = Eigen::Map<Eigen::ArrayXf>;
+
+/** Per-thread scratch, grown on demand (no allocation once warm). */
+struct Scratch
+{
+  AlignedVector<double> d;
+  AlignedVector<float> f;
+  double* doubles(std::size_t n)
+  {
+    if (d.size() < n) d.resize(n);
+    return d.data();
+  }
+  float* floats(std::size_t n)
+  {
+    if (f.size() < n) f.resize(n);
+    return f.data();
+  }
+};
+Scratch& scratch()
+{
+  thread_local Scratch s;
+  return s;
+}
+
+struct Rot
+{
+  double m[9];
+};
+inline Rot toMatrix(double w, double x, double y, double z)
+{
+  const double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z,
+               wx = w * x, wy = w * y, wz = w * z;
+  return Rot{{1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy), 2 * (xy + wz), 1 - 2 * (xx + zz),
+              2 * (yz - wx), 2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)}};
+}
+/** a (x) b, then normalized. */
+inline void qmulNormalized(double aw, double ax, double ay, double az, double bw, double bx,
+                           double by, double bz, double& w, double& x, double& y, double& z)
+{
+  w = aw * bw - ax * bx - ay * by - az * bz;
+  x = aw * bx + ax * bw + ay * bz - az * by;
+  y = aw * by - ax * bz + ay * bw + az * bx;
+  z = aw * bz + ax * by - ay * bx + az * bw;
+  const double s = 1.0 / std::sqrt(w * w + x * x + y * y + z * z);
+  w *= s, x *= s, y *= s, z *= s;
+}
+
+/** Bilinear height at (gx, gy); `in` = 1 inside the grid, else 0 (heights at cell
+ *  centres). Written with clamps instead of branches, and 32-bit cell indices, so that the
+ *  loops calling it vectorize (gathers). */
+inline double bilinear(const TGrid& g, double gx, double gy, double& in)
+{
+  const double nx1 = double(g.nx - 1), ny1 = double(g.ny - 1);
+  const double fx = (gx - g.xMin) / g.res, fy = (gy - g.yMin) / g.res;
+  in = (fx >= 0 && fy >= 0 && fx <= nx1 && fy <= ny1) ? 1.0 : 0.0;
+  const double cx = std::min(std::max(fx, 0.0), nx1), cy = std::min(std::max(fy, 0.0), ny1);
+  const int ix = int(std::min(cx, nx1 - 1)), iy = int(std::min(cy, ny1 - 1));
+  const double ax = cx - double(ix), ay = cy - double(iy);
+  const int nx = int(g.nx), k = iy * nx + ix;
+  const double z00 = g.z[k], z01 = g.z[k + 1], z10 = g.z[k + nx], z11 = g.z[k + nx + 1];
+  return (1 - ay) * ((1 - ax) * z00 + ax * z01) + ay * ((1 - ax) * z10 + ax * z11);
+}
+}  // namespace
+
+const char* isa()
+{
+#if defined(__AVX512F__)
+  return "AVX-512";
+#elif defined(__AVX2__)
+  return "AVX2";
+#elif defined(__AVX__)
+  return "AVX";
+#elif defined(__SSE2__)
+  return "SSE2";
+#else
+  return "scalar";
+#endif
+}
+
+void quaternionsToMatrices(std::size_t n, const double* qw, const double* qx, const double* qy,
+                           const double* qz, double* const R[9])
+{
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Rot r = toMatrix(qw[i], qx[i], qy[i], qz[i]);
+    for (int k = 0; k < 9; ++k) R[k][i] = r.m[k];
+  }
+}
+
+namespace
+{
+template <bool Noisy>
+void composeAll(std::size_t n, const TPoseSoA& s, double dw, double dx, double dy, double dz,
+                double tdx, double tdy, double tdz, const double* eps, const float* hf,
+                const float* sh, const float* ch)
+{
+  double *X = s.x, *Y = s.y, *Z = s.z, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Rot R = toMatrix(QW[i], QX[i], QY[i], QZ[i]);
+    double tx = X[i] + R.m[0] * tdx + R.m[1] * tdy + R.m[2] * tdz;
+    double ty = Y[i] + R.m[3] * tdx + R.m[4] * tdy + R.m[5] * tdz;
+    double tz = Z[i] + R.m[6] * tdx + R.m[7] * tdy + R.m[8] * tdz;
+    double w, x, y, z;
+    qmulNormalized(QW[i], QX[i], QY[i], QZ[i], dw, dx, dy, dz, w, x, y, z);
+    if constexpr (Noisy)
+    {
+      const Rot R1 = toMatrix(w, x, y, z);
+      const double ex = eps[i], ey = eps[n + i], ez = eps[2 * n + i];
+      tx += R1.m[0] * ex + R1.m[1] * ey + R1.m[2] * ez;
+      ty += R1.m[3] * ex + R1.m[4] * ey + R1.m[5] * ez;
+      tz += R1.m[6] * ex + R1.m[7] * ey + R1.m[8] * ez;
+      // Exp(w) = (cos(|w|/2), sin(|w|/2) w / |w|)
+      const double th = 2.0 * double(hf[i]);
+      const double k = double(sh[i]) / std::max(th, 1e-300);  // sin(th/2)/th, 0 at th = 0
+      qmulNormalized(w, x, y, z, double(ch[i]), k * eps[3 * n + i], k * eps[4 * n + i],
+                     k * eps[5 * n + i], w, x, y, z);
+    }
+    X[i] = tx, Y[i] = ty, Z[i] = tz;
+    QW[i] = w, QX[i] = x, QY[i] = y, QZ[i] = z;
+  }
+}
+}  // namespace
+
+void predict(const TPredictParams& p, const float* normals, std::size_t n, const TPoseSoA& s)
+{
+  const Eigen::Matrix3d Rd = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.Rd);
+  const Eigen::Quaterniond qd(Rd);
+  const double dw = qd.w(), dx = qd.x(), dy = qd.y(), dz = qd.z();
+  const double tdx = p.td[0], tdy = p.td[1], tdz = p.td[2];
+  double* eps = scratch().doubles(6 * n);
+  float* hf = scratch().floats(3 * n);
+  float *sh = hf + n, *ch = hf + 2 * n;
+  const bool noisy = p.ndims > 0;
+  if (noisy)
+  {
+    // eps = L z, tangent order x y z rx ry rz
+    for (int k = 0; k < 6; ++k)
+    {
+      double* e = eps + std::size_t(k) * n;
+      std::fill(e, e + n, 0.0);
+    }
+    for (int a = 0; a < p.ndims; ++a)
+      for (int b = 0; b <= a; ++b)
+      {
+        const double l = p.L[a][b];
+        if (l == 0) continue;
+        double* e = eps + std::size_t(p.dims[a]) * n;
+        const float* z = normals + std::size_t(b) * n;
+#pragma omp simd
+        for (std::size_t i = 0; i < n; ++i) e[i] += l * double(z[i]);
+      }
+    const double *wx = eps + 3 * n, *wy = eps + 4 * n, *wz = eps + 5 * n;
+#pragma omp simd
+    for (std::size_t i = 0; i < n; ++i)
+      hf[i] = float(0.5 * std::sqrt(wx[i] * wx[i] + wy[i] * wy[i] + wz[i] * wz[i]));
+    ArrF(sh, Eigen::Index(n)) = ArrF(hf, Eigen::Index(n)).sin();
+    ArrF(ch, Eigen::Index(n)) = ArrF(hf, Eigen::Index(n)).cos();
+  }
+  if (noisy)
+    composeAll<true>(n, s, dw, dx, dy, dz, tdx, tdy, tdz, eps, hf, sh, ch);
+  else
+    composeAll<false>(n, s, dw, dx, dy, dz, tdx, tdy, tdz, eps, hf, sh, ch);
+}
+
+namespace
+{
+template <int NF>
+void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
+                     double* const P[6], double* logw)
+{
+  const double sigma2 = p.sigma2;
+  // per foot f: r, J1, J2, inside, s2 (prior), density (prior); then per particle
+  double* buf = scratch().doubles(std::size_t(6 * NF + 6) * n);
+  const auto col = [&](int k) { return buf + std::size_t(k) * n; };
+  double *P00 = P[0], *P01 = P[1], *P02 = P[2], *P11 = P[3], *P12 = P[4], *P22 = P[5];
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    P00[i] += p.Q[0];
+    P11[i] += p.Q[1];
+    P22[i] += p.Q[2];
+  }
+  // stage 1: residuals and Jacobians; gating statistics from the prior
+  for (int f = 0; f < NF; ++f)
+  {
+    const double fx = p.feet.p[f][0], fy = p.feet.p[f][1], fz = p.feet.p[f][2];
+    double *r = col(6 * f), *J1 = col(6 * f + 1), *J2 = col(6 * f + 2), *in = col(6 * f + 3),
+           *s2 = col(6 * f + 4), *m2 = col(6 * f + 5);
+#pragma omp simd
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const Rot R = toMatrix(s.qw[i], s.qx[i], s.qy[i], s.qz[i]);
+      const double ox = R.m[0] * fx + R.m[1] * fy + R.m[2] * fz;
+      const double oy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz;
+      const double gz = R.m[6] * fx + R.m[7] * fy + R.m[8] * fz + s.z[i];
+      double inside;
+      const double h = bilinear(p.grid, ox + s.x[i], oy + s.y[i], inside);
+      const double ri = gz - h;
+      r[i] = ri;
+      J1[i] = oy;
+      J2[i] = -ox;
+      in[i] = inside;
+      // a = (1, J1, J2): s2 = a' P a + sigma^2
+      const double pa0 = P00[i] + P01[i] * oy - P02[i] * ox;
+      const double pa1 = P01[i] + P11[i] * oy - P12[i] * ox;
+      const double pa2 = P02[i] + P12[i] * oy - P22[i] * ox;
+      const double v = pa0 + oy * pa1 - ox * pa2 + sigma2;
+      s2[i] = v;
+      m2[i] = ri * ri / v;
+    }
+    // density of the prior prediction: exp(-m2 / 2) / sqrt(2 pi s2), in m2's place
+    ArrD M(m2, Eigen::Index(n)), S(s2, Eigen::Index(n));
+    M = (-0.5 * M).exp() * (2 * M_PI * S).rsqrt();
+  }
+  // stage 2: sequential scalar Kalman updates over the accepted feet
+  double *lv = col(6 * NF), *prod = col(6 * NF + 1), *ddz = col(6 * NF + 2),
+         *dda = col(6 * NF + 3), *ddb = col(6 * NF + 4);
+  const double rho = p.rho, logRho = p.logRho, logOut = p.logOutside;
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    double p00 = P00[i], p01 = P01[i], p02 = P02[i], p11 = P11[i], p12 = P12[i], p22 = P22[i];
+    double d0 = 0, d1 = 0, d2 = 0, q = 0, pr = 1, base = 0;
+#pragma GCC unroll 4
+    for (int f = 0; f < NF; ++f)
+    {
+      const double a1 = buf[std::size_t(6 * f + 1) * n + i], a2 = buf[std::size_t(6 * f + 2) * n + i];
+      const bool inside = buf[std::size_t(6 * f + 3) * n + i] != 0;
+      const bool acc = inside & (buf[std::size_t(6 * f + 5) * n + i] >= rho);
+      base += inside ? (acc ? 0.0 : logRho) : logOut;
+      const double pa0 = p00 + p01 * a1 + p02 * a2;
+      const double pa1 = p01 + p11 * a1 + p12 * a2;
+      const double pa2 = p02 + p12 * a1 + p22 * a2;
+      const double s2 = pa0 + a1 * pa1 + a2 * pa2 + sigma2;
+      const double ri = buf[std::size_t(6 * f) * n + i] + d0 + a1 * d1 + a2 * d2;
+      const double g = acc ? 1.0 / s2 : 0.0;
+      q += ri * ri * g;
+      pr *= acc ? 2 * M_PI * s2 : 1.0;
+      d0 -= pa0 * g * ri, d1 -= pa1 * g * ri, d2 -= pa2 * g * ri;
+      p00 -= pa0 * pa0 * g, p01 -= pa0 * pa1 * g, p02 -= pa0 * pa2 * g;
+      p11 -= pa1 * pa1 * g, p12 -= pa1 * pa2 * g, p22 -= pa2 * pa2 * g;
+    }
+    P00[i] = p00, P01[i] = p01, P02[i] = p02, P11[i] = p11, P12[i] = p12, P22[i] = p22;
+    lv[i] = base - 0.5 * q;
+    prod[i] = pr;
+    ddz[i] = d0, dda[i] = d1, ddb[i] = d2;
+  }
+  ArrD(logw, Eigen::Index(n)) +=
+      p.pw * (ArrD(lv, Eigen::Index(n)) - 0.5 * ArrD(prod, Eigen::Index(n)).log());
+  // stage 3: the mean shift, x' = (Rx(da) Ry(db)) x with z += dz (through the base origin)
+  float* hf = scratch().floats(6 * n);
+  float *ha = hf, *hb = hf + n, *sa = hf + 2 * n, *ca = hf + 3 * n, *sb = hf + 4 * n,
+        *cb = hf + 5 * n;
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i) ha[i] = float(0.5 * dda[i]), hb[i] = float(0.5 * ddb[i]);
+  ArrF(sa, Eigen::Index(n)) = ArrF(ha, Eigen::Index(n)).sin();
+  ArrF(ca, Eigen::Index(n)) = ArrF(ha, Eigen::Index(n)).cos();
+  ArrF(sb, Eigen::Index(n)) = ArrF(hb, Eigen::Index(n)).sin();
+  ArrF(cb, Eigen::Index(n)) = ArrF(hb, Eigen::Index(n)).cos();
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double A = sa[i], B = ca[i], C = sb[i], D = cb[i];
+    double w, x, y, z;
+    qmulNormalized(B * D, A * D, B * C, A * C, s.qw[i], s.qx[i], s.qy[i], s.qz[i], w, x, y, z);
+    s.qw[i] = w, s.qx[i] = x, s.qy[i] = y, s.qz[i] = z;
+    s.z[i] += ddz[i];
+  }
+}
+}  // namespace
+
+void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, double* const P[6],
+                    double* logw)
+{
+  switch (p.feet.n)
+  {
+    case 0: return verticalUpdateN<0>(p, n, s, P, logw);
+    case 1: return verticalUpdateN<1>(p, n, s, P, logw);
+    case 2: return verticalUpdateN<2>(p, n, s, P, logw);
+    case 3: return verticalUpdateN<3>(p, n, s, P, logw);
+    default: return verticalUpdateN<4>(p, n, s, P, logw);
+  }
+}
+
+void elevationLogLikelihood(const TElevationParams& p, const TPoseBatch& b, double* out)
+{
+  const std::size_t n = b.n;
+  const int nf = p.feet.n;
+  if (nf == 0 || n == 0) return;
+  double* buf = scratch().doubles(std::size_t(2 * nf) * n);
+  const double inv2s2 = 0.5 / (p.sigma * p.sigma);
+  const double c = 1.0 / (std::sqrt(2 * M_PI) * p.sigma);
+  for (int f = 0; f < nf; ++f)
+  {
+    const double fx = p.feet.p[f][0], fy = p.feet.p[f][1], fz = p.feet.p[f][2];
+    double *e = buf + std::size_t(2 * f) * n, *in = e + n;
+#pragma omp simd
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const double gx = b.R[0][i] * fx + b.R[1][i] * fy + b.R[2][i] * fz + b.x[i];
+      const double gy = b.R[3][i] * fx + b.R[4][i] * fy + b.R[5][i] * fz + b.y[i];
+      const double gz = b.R[6][i] * fx + b.R[7][i] * fy + b.R[8][i] * fz + b.z[i];
+      double inside;
+      const double r = gz - bilinear(p.grid, gx, gy, inside);
+      e[i] = -r * r * inv2s2;
+      in[i] = inside;
+    }
+    ArrD E(e, Eigen::Index(n)), I(in, Eigen::Index(n));
+    E = (I != 0).select((c * E.exp()).max(p.rho), p.outsideLik).log();
+  }
+  for (int f = 0; f < nf; ++f)
+  {
+    const double* e = buf + std::size_t(2 * f) * n;
+#pragma omp simd
+    for (std::size_t i = 0; i < n; ++i) out[i] += e[i];
+  }
+}
+
+void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
+{
+  const std::size_t n = b.n;
+  const int nf = p.nfeet, K = p.K;
+  if (nf == 0 || n == 0) return;
+  double* l = scratch().doubles(n);
+  const double floor = std::max(p.rho, 1e-300);
+  for (int f = 0; f < nf; ++f)
+  {
+    const double fx = p.p[f][0], fy = p.p[f][1], fz = p.p[f][2];
+    const double* w = p.w[f];
+    const double w0 = p.w0[f];
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const double gx = b.R[0][i] * fx + b.R[1][i] * fy + b.R[2][i] * fz + b.x[i];
+      const double gy = b.R[3][i] * fx + b.R[4][i] * fy + b.R[5][i] * fz + b.y[i];
+      const double u = (gx - p.xMin) / p.res, v = (gy - p.yMin) / p.res;
+      double li = p.outsideLik;
+      // lround(u) in [0, nx) <=> u in (-0.5, nx - 0.5)
+      if (u > -0.5 && v > -0.5 && u < double(p.nx) - 0.5 && v < double(p.ny) - 0.5)
+      {
+        const long cell = long(std::lround(v)) * p.nx + long(std::lround(u));
+        if (p.cls[cell] != 255)
+        {
+          const float* t = p.lik + cell * K;
+          double s = w0;
+          for (int c = 0; c < K; ++c) s += w[c] * double(t[c]);
+          li = s;
+        }
+      }
+      l[i] = std::max(floor, li);
+    }
+    ArrD L(l, Eigen::Index(n));
+    ArrD(out, Eigen::Index(n)) += L.log();
+  }
+}
+
+void TMoments::merge(const TMoments& o)
+{
+  if (o.sw == 0) return;
+  if (sw == 0)
+  {
+    *this = o;
+    return;
+  }
+  TMoments a = o.maxLogW > maxLogW ? o : *this;       // the larger reference
+  const TMoments& b = o.maxLogW > maxLogW ? *this : o;
+  const double k = std::exp(b.maxLogW - a.maxLogW);
+  a.sw += k * b.sw;
+  a.sw2 += k * k * b.sw2;
+  a.sx += k * b.sx, a.sy += k * b.sy, a.sz += k * b.sz;
+  a.sxx += k * b.sxx, a.syy += k * b.syy, a.szz += k * b.szz;
+  for (int j = 0; j < 9; ++j) a.sR[j] += k * b.sR[j];
+  a.scos += k * b.scos, a.ssin += k * b.ssin;
+  *this = a;
+}
+
+TMoments moments(std::size_t n, const double* logw, const TPoseSoA& s, const double ref[3],
+                 double* w)
+{
+  TMoments m;
+  if (n == 0) return m;
+  m.maxLogW = *std::max_element(logw, logw + n);
+  ArrD W(w, Eigen::Index(n));
+  W = (Eigen::Map<const Eigen::ArrayXd>(logw, Eigen::Index(n)) - m.maxLogW).exp();
+  double sw = 0, sw2 = 0, sx = 0, sy = 0, sz = 0, sxx = 0, syy = 0, szz = 0, sc = 0, ss = 0;
+  double r0 = 0, r1 = 0, r2 = 0, r3 = 0, r4 = 0, r5 = 0, r6 = 0, r7 = 0, r8 = 0;
+#pragma omp simd reduction(+ : sw, sw2, sx, sy, sz, sxx, syy, szz, sc, ss, r0, r1, r2, r3, r4, r5, r6, r7, r8)
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double wi = w[i];
+    const double dx = s.x[i] - ref[0], dy = s.y[i] - ref[1], dz = s.z[i] - ref[2];
+    const Rot R = toMatrix(s.qw[i], s.qx[i], s.qy[i], s.qz[i]);
+    const double h = std::sqrt(R.m[0] * R.m[0] + R.m[3] * R.m[3]);
+    const double ih = h > 0 ? 1.0 / h : 0.0;
+    sw += wi, sw2 += wi * wi;
+    sx += wi * dx, sy += wi * dy, sz += wi * dz;
+    sxx += wi * dx * dx, syy += wi * dy * dy, szz += wi * dz * dz;
+    sc += wi * (h > 0 ? R.m[0] * ih : 1.0), ss += wi * R.m[3] * ih;
+    r0 += wi * R.m[0], r1 += wi * R.m[1], r2 += wi * R.m[2], r3 += wi * R.m[3], r4 += wi * R.m[4];
+    r5 += wi * R.m[5], r6 += wi * R.m[6], r7 += wi * R.m[7], r8 += wi * R.m[8];
+  }
+  m.sw = sw, m.sw2 = sw2, m.sx = sx, m.sy = sy, m.sz = sz, m.sxx = sxx, m.syy = syy, m.szz = szz;
+  m.scos = sc, m.ssin = ss;
+  const double r[9] = {r0, r1, r2, r3, r4, r5, r6, r7, r8};
+  for (int j = 0; j < 9; ++j) m.sR[j] = r[j];
+  return m;
+}
+
+}  // namespace hmcl::kernels
