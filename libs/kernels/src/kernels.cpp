@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <vector>
 
 namespace hmcl::kernels
@@ -47,10 +48,19 @@ struct Rot
 };
 inline Rot toMatrix(double w, double x, double y, double z)
 {
-  const double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z,
-               wx = w * x, wy = w * y, wz = w * z;
+  const double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x,
+               wy = w * y, wz = w * z;
   return Rot{{1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy), 2 * (xy + wz), 1 - 2 * (xx + zz),
               2 * (yz - wx), 2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)}};
+}
+/** a (x) b. */
+inline void qmul(double aw, double ax, double ay, double az, double bw, double bx, double by,
+                 double bz, double& w, double& x, double& y, double& z)
+{
+  w = aw * bw - ax * bx - ay * by - az * bz;
+  x = aw * bx + ax * bw + ay * bz - az * by;
+  y = aw * by - ax * bz + ay * bw + az * bx;
+  z = aw * bz + ax * by - ay * bx + az * bw;
 }
 /** a (x) b, then normalized. */
 inline void qmulNormalized(double aw, double ax, double ay, double az, double bw, double bx,
@@ -64,19 +74,39 @@ inline void qmulNormalized(double aw, double ax, double ay, double az, double bw
   w *= s, x *= s, y *= s, z *= s;
 }
 
+inline float lowFloat(uint64_t v)
+{
+  const uint32_t u = uint32_t(v);
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+inline float highFloat(uint64_t v)
+{
+  const uint32_t u = uint32_t(v >> 32);
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+
 /** Bilinear height at (gx, gy); `in` = 1 inside the grid, else 0 (heights at cell
  *  centres). Written with clamps instead of branches, and 32-bit cell indices, so that the
  *  loops calling it vectorize (gathers). */
 inline double bilinear(const TGrid& g, double gx, double gy, double& in)
 {
   const double nx1 = double(g.nx - 1), ny1 = double(g.ny - 1);
-  const double fx = (gx - g.xMin) / g.res, fy = (gy - g.yMin) / g.res;
+  const double inv = 1.0 / g.res;  // hoisted out of the loops by the compiler
+  const double fx = (gx - g.xMin) * inv, fy = (gy - g.yMin) * inv;
   in = (fx >= 0 && fy >= 0 && fx <= nx1 && fy <= ny1) ? 1.0 : 0.0;
   const double cx = std::min(std::max(fx, 0.0), nx1), cy = std::min(std::max(fy, 0.0), ny1);
   const int ix = int(std::min(cx, nx1 - 1)), iy = int(std::min(cy, ny1 - 1));
   const double ax = cx - double(ix), ay = cy - double(iy);
   const int nx = int(g.nx), k = iy * nx + ix;
-  const double z00 = g.z[k], z01 = g.z[k + 1], z10 = g.z[k + nx], z11 = g.z[k + nx + 1];
+  // each row's two neighbours in one 64-bit load: half as many gathered elements
+  uint64_t r0, r1;
+  std::memcpy(&r0, g.z + k, 8);
+  std::memcpy(&r1, g.z + k + nx, 8);
+  const double z00 = lowFloat(r0), z01 = highFloat(r0), z10 = lowFloat(r1), z11 = highFloat(r1);
   return (1 - ay) * ((1 - ax) * z00 + ax * z01) + ay * ((1 - ax) * z10 + ax * z11);
 }
 }  // namespace
@@ -123,9 +153,10 @@ void composeAll(std::size_t n, const TPoseSoA& s, double dw, double dx, double d
     double ty = Y[i] + R.m[3] * tdx + R.m[4] * tdy + R.m[5] * tdz;
     double tz = Z[i] + R.m[6] * tdx + R.m[7] * tdy + R.m[8] * tdz;
     double w, x, y, z;
-    qmulNormalized(QW[i], QX[i], QY[i], QZ[i], dw, dx, dy, dz, w, x, y, z);
     if constexpr (Noisy)
     {
+      // both products of unit quaternions; one normalization after the second
+      qmul(QW[i], QX[i], QY[i], QZ[i], dw, dx, dy, dz, w, x, y, z);
       const Rot R1 = toMatrix(w, x, y, z);
       const double ex = eps[i], ey = eps[n + i], ez = eps[2 * n + i];
       tx += R1.m[0] * ex + R1.m[1] * ey + R1.m[2] * ez;
@@ -137,6 +168,8 @@ void composeAll(std::size_t n, const TPoseSoA& s, double dw, double dx, double d
       qmulNormalized(w, x, y, z, double(ch[i]), k * eps[3 * n + i], k * eps[4 * n + i],
                      k * eps[5 * n + i], w, x, y, z);
     }
+    else
+      qmulNormalized(QW[i], QX[i], QY[i], QZ[i], dw, dx, dy, dz, w, x, y, z);
     X[i] = tx, Y[i] = ty, Z[i] = tz;
     QW[i] = w, QX[i] = x, QY[i] = y, QZ[i] = z;
   }
@@ -187,8 +220,8 @@ void predict(const TPredictParams& p, const float* normals, std::size_t n, const
 namespace
 {
 template <int NF>
-void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
-                     double* const P[6], double* logw)
+void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, double* const P[6],
+                     double* logw)
 {
   const double sigma2 = p.sigma2;
   // per foot f: r, J1, J2, inside, s2 (prior), density (prior); then per particle
@@ -202,41 +235,45 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
     P11[i] += p.Q[1];
     P22[i] += p.Q[2];
   }
-  // stage 1: residuals and Jacobians; gating statistics from the prior
-  for (int f = 0; f < NF; ++f)
-  {
-    const double fx = p.feet.p[f][0], fy = p.feet.p[f][1], fz = p.feet.p[f][2];
-    double *r = col(6 * f), *J1 = col(6 * f + 1), *J2 = col(6 * f + 2), *in = col(6 * f + 3),
-           *s2 = col(6 * f + 4), *m2 = col(6 * f + 5);
+  // stage 1: residuals and Jacobians of all feet (one rotation matrix per particle);
+  // gating statistics from the prior
 #pragma omp simd
-    for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Rot R = toMatrix(s.qw[i], s.qx[i], s.qy[i], s.qz[i]);
+#pragma GCC unroll 4
+    for (int f = 0; f < NF; ++f)
     {
-      const Rot R = toMatrix(s.qw[i], s.qx[i], s.qy[i], s.qz[i]);
+      const double fx = p.feet.p[f][0], fy = p.feet.p[f][1], fz = p.feet.p[f][2];
       const double ox = R.m[0] * fx + R.m[1] * fy + R.m[2] * fz;
       const double oy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz;
       const double gz = R.m[6] * fx + R.m[7] * fy + R.m[8] * fz + s.z[i];
       double inside;
       const double h = bilinear(p.grid, ox + s.x[i], oy + s.y[i], inside);
       const double ri = gz - h;
-      r[i] = ri;
-      J1[i] = oy;
-      J2[i] = -ox;
-      in[i] = inside;
+      double* c = buf + std::size_t(6 * f) * n + i;
+      c[0] = ri;
+      c[n] = oy;
+      c[2 * n] = -ox;
+      c[3 * n] = inside;
       // a = (1, J1, J2): s2 = a' P a + sigma^2
       const double pa0 = P00[i] + P01[i] * oy - P02[i] * ox;
       const double pa1 = P01[i] + P11[i] * oy - P12[i] * ox;
       const double pa2 = P02[i] + P12[i] * oy - P22[i] * ox;
       const double v = pa0 + oy * pa1 - ox * pa2 + sigma2;
-      s2[i] = v;
-      m2[i] = ri * ri / v;
+      c[4 * n] = v;
+      c[5 * n] = ri * ri / v;
     }
+  }
+  for (int f = 0; f < NF; ++f)
+  {
     // density of the prior prediction: exp(-m2 / 2) / sqrt(2 pi s2), in m2's place
-    ArrD M(m2, Eigen::Index(n)), S(s2, Eigen::Index(n));
+    ArrD M(col(6 * f + 5), Eigen::Index(n)), S(col(6 * f + 4), Eigen::Index(n));
     M = (-0.5 * M).exp() * (2 * M_PI * S).rsqrt();
   }
   // stage 2: sequential scalar Kalman updates over the accepted feet
-  double *lv = col(6 * NF), *prod = col(6 * NF + 1), *ddz = col(6 * NF + 2),
-         *dda = col(6 * NF + 3), *ddb = col(6 * NF + 4);
+  double *lv = col(6 * NF), *prod = col(6 * NF + 1), *ddz = col(6 * NF + 2), *dda = col(6 * NF + 3),
+         *ddb = col(6 * NF + 4);
   const double rho = p.rho, logRho = p.logRho, logOut = p.logOutside;
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
@@ -246,7 +283,8 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
 #pragma GCC unroll 4
     for (int f = 0; f < NF; ++f)
     {
-      const double a1 = buf[std::size_t(6 * f + 1) * n + i], a2 = buf[std::size_t(6 * f + 2) * n + i];
+      const double a1 = buf[std::size_t(6 * f + 1) * n + i],
+                   a2 = buf[std::size_t(6 * f + 2) * n + i];
       const bool inside = buf[std::size_t(6 * f + 3) * n + i] != 0;
       const bool acc = inside & (buf[std::size_t(6 * f + 5) * n + i] >= rho);
       base += inside ? (acc ? 0.0 : logRho) : logOut;
@@ -296,11 +334,16 @@ void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, 
 {
   switch (p.feet.n)
   {
-    case 0: return verticalUpdateN<0>(p, n, s, P, logw);
-    case 1: return verticalUpdateN<1>(p, n, s, P, logw);
-    case 2: return verticalUpdateN<2>(p, n, s, P, logw);
-    case 3: return verticalUpdateN<3>(p, n, s, P, logw);
-    default: return verticalUpdateN<4>(p, n, s, P, logw);
+    case 0:
+      return verticalUpdateN<0>(p, n, s, P, logw);
+    case 1:
+      return verticalUpdateN<1>(p, n, s, P, logw);
+    case 2:
+      return verticalUpdateN<2>(p, n, s, P, logw);
+    case 3:
+      return verticalUpdateN<3>(p, n, s, P, logw);
+    default:
+      return verticalUpdateN<4>(p, n, s, P, logw);
   }
 }
 
@@ -343,33 +386,62 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
   const std::size_t n = b.n;
   const int nf = p.nfeet, K = p.K;
   if (nf == 0 || n == 0) return;
-  double* l = scratch().doubles(n);
-  const double floor = std::max(p.rho, 1e-300);
+  double* l = scratch().doubles(4 * n);
+  int* ix = reinterpret_cast<int*>(scratch().floats(2 * n));
+  int* iy = ix + n;
+  const double floor = std::max(p.rho, 1e-300), inv = 1.0 / p.res;
+  const double ux = double(p.nx) - 0.5, uy = double(p.ny) - 0.5;
+  const int nx = int(p.nx), ny = int(p.ny);
   for (int f = 0; f < nf; ++f)
   {
     const double fx = p.p[f][0], fy = p.p[f][1], fz = p.p[f][2];
     const double* w = p.w[f];
-    const double w0 = p.w0[f];
+    // the nearest cell (lround(u) = int(u + 0.5) for u > -0.5); -1 off the grid
+    int x0 = nx, x1 = -1, y0 = ny, y1 = -1;
+#pragma omp simd reduction(min : x0, y0) reduction(max : x1, y1)
     for (std::size_t i = 0; i < n; ++i)
     {
       const double gx = b.R[0][i] * fx + b.R[1][i] * fy + b.R[2][i] * fz + b.x[i];
       const double gy = b.R[3][i] * fx + b.R[4][i] * fy + b.R[5][i] * fz + b.y[i];
-      const double u = (gx - p.xMin) / p.res, v = (gy - p.yMin) / p.res;
-      double li = p.outsideLik;
-      // lround(u) in [0, nx) <=> u in (-0.5, nx - 0.5)
-      if (u > -0.5 && v > -0.5 && u < double(p.nx) - 0.5 && v < double(p.ny) - 0.5)
-      {
-        const long cell = long(std::lround(v)) * p.nx + long(std::lround(u));
-        if (p.cls[cell] != 255)
-        {
-          const float* t = p.lik + cell * K;
-          double s = w0;
-          for (int c = 0; c < K; ++c) s += w[c] * double(t[c]);
-          li = s;
-        }
-      }
-      l[i] = std::max(floor, li);
+      const double u = (gx - p.xMin) * inv, v = (gy - p.yMin) * inv;
+      const bool in = (u > -0.5) & (v > -0.5) & (u < ux) & (v < uy);
+      const int cx = int(std::min(std::max(u, 0.0), ux) + 0.5);
+      const int cy = int(std::min(std::max(v, 0.0), uy) + 0.5);
+      ix[i] = in ? cx : -1;
+      iy[i] = cy;
+      x0 = std::min(x0, in ? cx : nx), x1 = std::max(x1, in ? cx : -1);
+      y0 = std::min(y0, in ? cy : ny), y1 = std::max(y1, in ? cy : -1);
     }
+    // The likelihood of each cell the feet fall in: l(cell) = w0 + sum_c w[c] lik[cell, c]
+    // (outsideLik if unclassified). When the chunk's feet span few cells (the usual case),
+    // it is tabulated over their bounding box first, so each particle then reads one value.
+    const auto cellLik = [&](int cx, int cy)
+    {
+      const long cell = long(cy) * nx + cx;
+      const float* t = p.lik + cell * K;
+      double v = p.w0[f];
+      for (int c = 0; c < K; ++c) v += w[c] * double(t[c]);
+      return p.classified[cell] != 0 ? v : p.outsideLik;
+    };
+    const long bw = long(x1) - x0 + 1, bh = long(y1) - y0 + 1;
+    if (x1 < 0)
+      std::fill(l, l + n, std::max(floor, p.outsideLik));
+    else if (bw * bh <= long(3 * n))
+    {
+      double* box = l + n;
+      for (long r = 0; r < bh; ++r)
+        for (long c = 0; c < bw; ++c) box[r * bw + c] = cellLik(int(x0 + c), int(y0 + r));
+#pragma omp simd
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        const bool in = ix[i] >= 0;
+        const long k = in ? long(iy[i] - y0) * bw + (ix[i] - x0) : 0;
+        l[i] = std::max(floor, in ? box[k] : p.outsideLik);
+      }
+    }
+    else
+      for (std::size_t i = 0; i < n; ++i)
+        l[i] = std::max(floor, ix[i] >= 0 ? cellLik(ix[i], iy[i]) : p.outsideLik);
     ArrD L(l, Eigen::Index(n));
     ArrD(out, Eigen::Index(n)) += L.log();
   }
@@ -383,7 +455,7 @@ void TMoments::merge(const TMoments& o)
     *this = o;
     return;
   }
-  TMoments a = o.maxLogW > maxLogW ? o : *this;       // the larger reference
+  TMoments a = o.maxLogW > maxLogW ? o : *this;  // the larger reference
   const TMoments& b = o.maxLogW > maxLogW ? *this : o;
   const double k = std::exp(b.maxLogW - a.maxLogW);
   a.sw += k * b.sw;

@@ -232,6 +232,10 @@ void CTerrainClassGridMap::setClassLayer(const std::vector<uint8_t>& cls)
 
 void CTerrainClassGridMap::computeDistanceTransforms()
 {
+  {
+    std::lock_guard<std::mutex> lock(m_lik.m);
+    m_lik.sigma = -1;  // the likelihood table follows the new layer at its next use
+  }
   const int nx = int(sizeX()), ny = int(sizeY());
   m_dist.assign(m_classes.size(), {});
   for (std::size_t c = 0; c < m_classes.size(); ++c)
@@ -352,8 +356,13 @@ const std::vector<float>& CTerrainClassGridMap::likelihoodTable() const
 {
   std::lock_guard<std::mutex> lock(m_lik.m);
   const std::size_t K = m_classes.size(), cells = m_cls.size();
-  if (m_lik.sigma == classOptions.sigma_c && m_lik.v.size() == K * cells) return m_lik.v;
+  if (m_lik.sigma == classOptions.sigma_c && m_lik.v.size() == K * cells &&
+      m_lik.classified.size() == cells)
+    return m_lik.v;
   m_lik.v.resize(K * cells);
+  m_lik.classified.resize(cells);
+  for (std::size_t cell = 0; cell < cells; ++cell)
+    m_lik.classified[cell] = m_cls[cell] == kNoClass ? 0.0f : 1.0f;
   for (std::size_t cell = 0; cell < cells; ++cell)
     for (std::size_t c = 0; c < K; ++c)
       m_lik.v[cell * K + c] = float(classOptions.classLikelihood(m_dist[c][cell]));
@@ -374,7 +383,7 @@ bool CTerrainClassGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& 
   const bool identity = toMap.empty();
   hmcl::kernels::TClassParams k;
   k.lik = likelihoodTable().data();
-  k.cls = m_cls.data();
+  k.classified = m_lik.classified.data();
   k.K = int(K);
   k.nx = long(sizeX()), k.ny = long(sizeY());
   k.xMin = xMin(), k.yMin = yMin(), k.res = resolution();

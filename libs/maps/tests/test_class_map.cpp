@@ -239,62 +239,82 @@ TEST(CTerrainClassGridMap, SerializationRoundTrip)
 
 TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
 {
-  // class map with heights, random 6-DoF poses, both observation types, every mode/variant
+  // class map with heights and an unclassified patch, 6-DoF poses spread over the map (the
+  // batch class path reads the table per particle) or clustered (it tabulates the cells the
+  // chunk's feet span first), both observation types, every mode/variant
   auto m = tileMap();
   for (std::size_t iy = 0; iy < m.sizeY(); ++iy)
     for (std::size_t ix = 0; ix < m.sizeX(); ++ix)
       m.cell(ix, iy) = float(0.05 * std::sin(0.2 * double(ix)) + 0.02 * double(iy) * 0.02);
-  hmcl::obs::CObservationFootContacts fc;
-  const float sx[4] = {1, 1, -1, -1}, sy[4] = {1, -1, 1, -1};
-  for (int f = 0; f < 4; ++f)
   {
-    fc.feet[f].position = {0.3f * sx[f], 0.2f * sy[f], -0.45f};
-    fc.feet[f].contact = f != 2;
+    std::vector<uint8_t> cls(m.sizeX() * m.sizeY());
+    for (std::size_t iy = 0; iy < m.sizeY(); ++iy)
+      for (std::size_t ix = 0; ix < m.sizeX(); ++ix) cls[iy * m.sizeX() + ix] = m.classCell(ix, iy);
+    // unclassified where the clustered poses' foot 0 lands, class "c" near foot 3's cells
+    for (std::size_t iy = 30; iy < 40; ++iy)
+      for (std::size_t ix = 90; ix < 100; ++ix)
+        cls[iy * m.sizeX() + ix] = CTerrainClassGridMap::kNoClass;
+    for (std::size_t iy = 16; iy < 19; ++iy)
+      for (std::size_t ix = 68; ix < 71; ++ix) cls[iy * m.sizeX() + ix] = 2;
+    m.setClassLayer(cls);
   }
-  auto tc = oneFoot({0.1f, 0.6f, 0.3f}, 0.3f, 0.2f);
-  tc->footPositions[0].z = -0.45f;
-  tc->probabilities[3] = {0.5f, 0.2f, 0.3f};
-  tc->footPositions[3] = {-0.3f, -0.2f, -0.45f};
-  mrpt::random::CRandomGenerator rng(11);
-  const std::size_t n = 200;
-  std::vector<double> x(n), y(n), z(n);
-  std::vector<std::vector<double>> R(9, std::vector<double>(n));
-  std::vector<mrpt::poses::CPose3D> poses;
-  for (std::size_t i = 0; i < n; ++i)
+  for (const double spread : {1.0, 0.03})
   {
-    const mrpt::poses::CPose3D p(rng.drawUniform(-0.2, 2.2), rng.drawUniform(-0.2, 1.2),
-                                 rng.drawUniform(0.4, 0.5), rng.drawUniform(-3.1, 3.1),
-                                 rng.drawUniform(-0.1, 0.1), rng.drawUniform(-0.1, 0.1));
-    poses.push_back(p);
-    x[i] = p.x(), y[i] = p.y(), z[i] = p.z();
-    for (int k = 0; k < 9; ++k) R[std::size_t(k)][i] = p.getRotationMatrix()(k / 3, k % 3);
-  }
-  hmcl::maps::TPoseBatch batch;
-  batch.n = n, batch.x = x.data(), batch.y = y.data(), batch.z = z.data();
-  for (int k = 0; k < 9; ++k) batch.R[k] = R[std::size_t(k)].data();
-  for (auto mode : {HapticMode::Geometry, HapticMode::GeometryClass, HapticMode::Class})
-    for (auto variant : {ClassVariant::Argmax, ClassVariant::Soft})
+    hmcl::obs::CObservationFootContacts fc;
+    const float sx[4] = {1, 1, -1, -1}, sy[4] = {1, -1, 1, -1};
+    for (int f = 0; f < 4; ++f)
     {
-      m.classOptions.mode = mode;
-      m.classOptions.variant = variant;
-      for (const mrpt::obs::CObservation* o :
-           {static_cast<const mrpt::obs::CObservation*>(&fc),
-            static_cast<const mrpt::obs::CObservation*>(tc.get())})
-      {
-        std::vector<double> out(n, 1.5);  // adds to what is there
-        ASSERT_TRUE(m.addLogLikelihoodBatch(*o, batch, out.data()));
-        for (std::size_t i = 0; i < n; ++i)
-          // the batch path reads the class likelihood from a float table: 1e-7 relative
-          ASSERT_NEAR(out[i] - 1.5, m.computeObservationLikelihood(*o, poses[i]), 1e-6)
-              << "pose " << i << ", mode " << int(mode) << ", variant " << int(variant);
-      }
+      fc.feet[f].position = {0.3f * sx[f], 0.2f * sy[f], -0.45f};
+      fc.feet[f].contact = f != 2;
     }
-  // the plain elevation map too, and an observation it does not weigh
-  const CElevationGridMap& e = m;
-  std::vector<double> out(n, 0.0);
-  ASSERT_TRUE(e.CElevationGridMap::addLogLikelihoodBatch(fc, batch, out.data()));
-  for (std::size_t i = 0; i < n; ++i)
-    ASSERT_NEAR(out[i], e.footContactsLogLikelihood(fc, poses[i]), 1e-9);
-  mrpt::obs::CObservationRobotPose other;
-  EXPECT_FALSE(m.addLogLikelihoodBatch(other, batch, out.data()));
+    auto tc = oneFoot({0.1f, 0.6f, 0.3f}, 0.3f, 0.2f);
+    tc->footPositions[0].z = -0.45f;
+    tc->probabilities[3] = {0.5f, 0.2f, 0.3f};
+    tc->footPositions[3] = {-0.3f, -0.2f, -0.45f};
+    mrpt::random::CRandomGenerator rng(11);
+    const std::size_t n = 200;
+    std::vector<double> x(n), y(n), z(n);
+    std::vector<std::vector<double>> R(9, std::vector<double>(n));
+    std::vector<mrpt::poses::CPose3D> poses;
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const mrpt::poses::CPose3D p(
+          spread == 1.0 ? rng.drawUniform(-0.2, 2.2) : 1.6 + rng.drawUniform(-spread, spread),
+          spread == 1.0 ? rng.drawUniform(-0.2, 1.2) : 0.5 + rng.drawUniform(-spread, spread),
+          rng.drawUniform(0.4, 0.5),
+          spread == 1.0 ? rng.drawUniform(-3.1, 3.1) : rng.drawUniform(-spread, spread),
+          rng.drawUniform(-0.1, 0.1), rng.drawUniform(-0.1, 0.1));
+      poses.push_back(p);
+      x[i] = p.x(), y[i] = p.y(), z[i] = p.z();
+      for (int k = 0; k < 9; ++k) R[std::size_t(k)][i] = p.getRotationMatrix()(k / 3, k % 3);
+    }
+    hmcl::maps::TPoseBatch batch;
+    batch.n = n, batch.x = x.data(), batch.y = y.data(), batch.z = z.data();
+    for (int k = 0; k < 9; ++k) batch.R[k] = R[std::size_t(k)].data();
+    for (auto mode : {HapticMode::Geometry, HapticMode::GeometryClass, HapticMode::Class})
+      for (auto variant : {ClassVariant::Argmax, ClassVariant::Soft})
+      {
+        m.classOptions.mode = mode;
+        m.classOptions.variant = variant;
+        for (const mrpt::obs::CObservation* o :
+             {static_cast<const mrpt::obs::CObservation*>(&fc),
+              static_cast<const mrpt::obs::CObservation*>(tc.get())})
+        {
+          std::vector<double> out(n, 1.5);  // adds to what is there
+          ASSERT_TRUE(m.addLogLikelihoodBatch(*o, batch, out.data()));
+          for (std::size_t i = 0; i < n; ++i)
+            // the batch path reads the class likelihood from a float table: 1e-7 relative
+            ASSERT_NEAR(out[i] - 1.5, m.computeObservationLikelihood(*o, poses[i]), 1e-6)
+                << "pose " << i << ", mode " << int(mode) << ", variant " << int(variant);
+        }
+      }
+    // the plain elevation map too, and an observation it does not weigh
+    const CElevationGridMap& e = m;
+    std::vector<double> out(n, 0.0);
+    ASSERT_TRUE(e.CElevationGridMap::addLogLikelihoodBatch(fc, batch, out.data()));
+    for (std::size_t i = 0; i < n; ++i)
+      ASSERT_NEAR(out[i], e.footContactsLogLikelihood(fc, poses[i]), 1e-9);
+    mrpt::obs::CObservationRobotPose other;
+    EXPECT_FALSE(m.addLogLikelihoodBatch(other, batch, out.data()));
+  }
 }

@@ -139,18 +139,18 @@ HMCL_KERNEL_API void elevationLogLikelihood(const TElevationParams& p, const TPo
 /** Terrain-class likelihood (paper eqs. 6-8) from a per-cell table lik[cell * K + c] of the
  *  class-distance likelihood: per foot, l = sum_c w[c] lik[cell, c] + w0 (soft, or one class
  *  with weight 1 for argmax), l = max(rho_c, l), or outsideLik off the grid or on an
- *  unclassified cell (cls[cell] == 255). The nearest cell is used (lround). */
+ *  unclassified cell (classified[cell] == 0). The nearest cell is used (lround). */
 struct TClassParams
 {
   const float* lik = nullptr;
-  const uint8_t* cls = nullptr;
+  const float* classified = nullptr;
   int K = 0;
   long nx = 0, ny = 0;
   double xMin = 0, yMin = 0, res = 1;
   int nfeet = 0;
-  double p[4][3] = {};       ///< feet in the base frame
-  const double* w[4] = {};   ///< per foot: K class weights
-  double w0[4] = {};         ///< per foot: constant term
+  double p[4][3] = {};      ///< feet in the base frame
+  const double* w[4] = {};  ///< per foot: K class weights
+  double w0[4] = {};        ///< per foot: constant term
   double rho = 0.08864, outsideLik = 0.08864;
 };
 HMCL_KERNEL_API void classLogLikelihood(const TClassParams& p, const TPoseBatch& poses,

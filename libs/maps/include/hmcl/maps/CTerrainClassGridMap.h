@@ -160,13 +160,14 @@ class CTerrainClassGridMap : public CElevationGridMap
   struct TLikTable
   {
     std::vector<float> v;
+    std::vector<float> classified;  ///< per cell: 1 if it has a class
     double sigma = -1;
     std::mutex m;
     TLikTable() = default;
-    TLikTable(const TLikTable& o) : v(o.v), sigma(o.sigma) {}
+    TLikTable(const TLikTable& o) : v(o.v), classified(o.classified), sigma(o.sigma) {}
     TLikTable& operator=(const TLikTable& o)
     {
-      v = o.v, sigma = o.sigma;
+      v = o.v, classified = o.classified, sigma = o.sigma;
       return *this;
     }
   };

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <hmcl/kernels/kernels.h>
 #include <mrpt/math/TPose3D.h>
 #include <mrpt/poses/CPose3D.h>
 
@@ -102,10 +103,10 @@ class LineageWindow
   std::size_t lag() const { return m_slots.size(); }
 
  private:
-  std::vector<std::vector<Node>> m_slots;
+  std::vector<hmcl::kernels::AlignedVector<Node>> m_slots;
   std::size_t m_newest = 0, m_count = 0;  ///< ring position of the newest step; steps held
   std::vector<Node> m_trunk;
-  const std::vector<Node>& slot(std::size_t age) const  ///< age 0 = newest
+  const hmcl::kernels::AlignedVector<Node>& slot(std::size_t age) const  ///< age 0 = newest
   {
     return m_slots[(m_newest + m_slots.size() - age) % m_slots.size()];
   }
