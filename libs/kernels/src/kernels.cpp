@@ -224,7 +224,7 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
                      double* logw)
 {
   const double sigma2 = p.sigma2;
-  // per foot f: r, J1, J2, inside, s2 (prior), density (prior); then per particle
+  // per foot f: r, J1, J2, inside, 1 / s2 (prior), density (prior); then per particle
   double* buf = scratch().doubles(std::size_t(6 * NF + 6) * n);
   const auto col = [&](int k) { return buf + std::size_t(k) * n; };
   double *P00 = P[0], *P01 = P[1], *P02 = P[2], *P11 = P[3], *P12 = P[4], *P22 = P[5];
@@ -260,16 +260,16 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
       const double pa0 = P00[i] + P01[i] * oy - P02[i] * ox;
       const double pa1 = P01[i] + P11[i] * oy - P12[i] * ox;
       const double pa2 = P02[i] + P12[i] * oy - P22[i] * ox;
-      const double v = pa0 + oy * pa1 - ox * pa2 + sigma2;
-      c[4 * n] = v;
-      c[5 * n] = ri * ri / v;
+      const double iv = 1.0 / (pa0 + oy * pa1 - ox * pa2 + sigma2);
+      c[4 * n] = iv;
+      c[5 * n] = ri * ri * iv;
     }
   }
   for (int f = 0; f < NF; ++f)
   {
     // density of the prior prediction: exp(-m2 / 2) / sqrt(2 pi s2), in m2's place
-    ArrD M(col(6 * f + 5), Eigen::Index(n)), S(col(6 * f + 4), Eigen::Index(n));
-    M = (-0.5 * M).exp() * (2 * M_PI * S).rsqrt();
+    ArrD M(col(6 * f + 5), Eigen::Index(n)), IS(col(6 * f + 4), Eigen::Index(n));
+    M = (-0.5 * M).exp() * (IS * (0.5 / M_PI)).sqrt();
   }
   // stage 2: sequential scalar Kalman updates over the accepted feet
   double *lv = col(6 * NF), *prod = col(6 * NF + 1), *ddz = col(6 * NF + 2), *dda = col(6 * NF + 3),

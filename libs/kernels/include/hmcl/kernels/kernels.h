@@ -170,7 +170,8 @@ struct TMoments
   /** Adds `o`, rescaling whichever has the smaller maxLogW. */
   HMCL_KERNEL_API void merge(const TMoments& o);
 };
+/** `w`: n doubles of scratch. */
 HMCL_KERNEL_API TMoments moments(std::size_t n, const double* logw, const TPoseSoA& pose,
-                                 const double ref[3], double* scratch /* 10 n */);
+                                 const double ref[3], double* w);
 
 }  // namespace hmcl::kernels
