@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// One haptic filter step (prediction + 4-foot update + resampling when due) against the
-// particle count, through our CHapticPF and through MRPT's stock CMonteCarloLocalization3D
+// One haptic filter step (prediction + 4-foot update + resampling when due, after 3 warm-up
+// steps) against the particle count, through our CHapticPF and through MRPT's stock CMonteCarloLocalization3D
 // with the same map, observation and action, in one binary and one run:
 //   pf_step/HLG/<ours|ours_sampled|ours_2threads|stock>/N   Experiment 1 course, 4 feet
 //   pf_step/HLGC/<ours|ours_2threads|stock>/N               Experiment 3 class map, 4 feet
@@ -73,6 +73,10 @@ const Scene& scene(bool withClass)
   return withClass ? gc : g;
 }
 
+/** Steps run before the timed ones, for both filters: the first steps touch fresh memory
+ *  (resampling buffers, the first ring slots), which a long run pays once. */
+constexpr int kWarmUp = 3;
+
 mrpt::bayes::CParticleFilter::TParticleFilterOptions pfOptions(std::size_t n)
 {
   mrpt::bayes::CParticleFilter::TParticleFilterOptions o;
@@ -92,6 +96,7 @@ void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOption
   o.threads = threads;
   hmcl::pf::CHapticLocalizer loc(o, s.map, 1);
   loc.initialize(s.x0);
+  for (int k = 0; k < kWarmUp; ++k) loc.step(s.acts, s.sf);
   for (auto _ : st) benchmark::DoNotOptimize(loc.step(s.acts, s.sf));
   st.SetComplexityN(st.range(0));
   st.SetItemsProcessed(st.iterations() * st.range(0));
@@ -110,6 +115,7 @@ void stockStep(benchmark::State& st, bool withClass)
       int(st.range(0)));
   mrpt::bayes::CParticleFilter pf;
   pf.m_options = pfOptions(std::size_t(st.range(0)));
+  for (int k = 0; k < kWarmUp; ++k) pf.executeOn(pdf, &s.acts, &s.sf);
   for (auto _ : st) pf.executeOn(pdf, &s.acts, &s.sf);
   st.SetComplexityN(st.range(0));
   st.SetItemsProcessed(st.iterations() * st.range(0));
