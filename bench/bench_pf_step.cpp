@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // One haptic filter step (prediction + 4-foot update + resampling when due, after 3 warm-up
-// steps) against the particle count, through our CHapticPF and through MRPT's stock CMonteCarloLocalization3D
-// with the same map, observation and action, in one binary and one run:
+// steps) against the particle count, through our CHapticPF and through MRPT's stock
+// CMonteCarloLocalization3D with the same map, observation and action, in one binary and one run:
 //   pf_step/HLG/<ours|ours_sampled|ours_2threads|stock>/N   Experiment 1 course, 4 feet
 //   pf_step/HLGC/<ours|ours_2threads|stock>/N               Experiment 3 class map, 4 feet
 //                                                           + one terrain-class estimate

@@ -176,11 +176,12 @@ void composeAll(std::size_t n, const TPoseSoA& s, double dw, double dx, double d
 }
 }  // namespace
 
-void predict(const TPredictParams& p, const float* normals, std::size_t n, const TPoseSoA& s)
+namespace
 {
-  const Eigen::Matrix3d Rd = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.Rd);
-  const Eigen::Quaterniond qd(Rd);
-  const double dw = qd.w(), dx = qd.x(), dy = qd.y(), dz = qd.z();
+/** predict() on n <= kBlock particles; draw d of particle i at normals[d * stride + i]. */
+void predictBlock(const TPredictParams& p, double dw, double dx, double dy, double dz,
+                  const float* normals, std::size_t stride, std::size_t n, const TPoseSoA& s)
+{
   const double tdx = p.td[0], tdy = p.td[1], tdz = p.td[2];
   double* eps = scratch().doubles(6 * n);
   float* hf = scratch().floats(3 * n);
@@ -200,7 +201,7 @@ void predict(const TPredictParams& p, const float* normals, std::size_t n, const
         const double l = p.L[a][b];
         if (l == 0) continue;
         double* e = eps + std::size_t(p.dims[a]) * n;
-        const float* z = normals + std::size_t(b) * n;
+        const float* z = normals + std::size_t(b) * stride;
 #pragma omp simd
         for (std::size_t i = 0; i < n; ++i) e[i] += l * double(z[i]);
       }
@@ -215,6 +216,18 @@ void predict(const TPredictParams& p, const float* normals, std::size_t n, const
     composeAll<true>(n, s, dw, dx, dy, dz, tdx, tdy, tdz, eps, hf, sh, ch);
   else
     composeAll<false>(n, s, dw, dx, dy, dz, tdx, tdy, tdz, eps, hf, sh, ch);
+}
+}  // namespace
+
+void predict(const TPredictParams& p, const float* normals, std::size_t n, const TPoseSoA& s)
+{
+  const Eigen::Matrix3d Rd = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.Rd);
+  const Eigen::Quaterniond qd(Rd);
+  // in blocks whose scratch stays in L1 (per particle: blocking changes no result)
+  constexpr std::size_t kBlock = 128;
+  for (std::size_t o = 0; o < n; o += kBlock)
+    predictBlock(p, qd.w(), qd.x(), qd.y(), qd.z(), normals + o, n, std::min(kBlock, n - o),
+                 TPoseSoA{s.x + o, s.y + o, s.z + o, s.qw + o, s.qx + o, s.qy + o, s.qz + o});
 }
 
 namespace
@@ -332,18 +345,31 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
 void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, double* const P[6],
                     double* logw)
 {
-  switch (p.feet.n)
+  // In blocks of kBlock particles, so that the per-foot scratch columns stay in L1 (every
+  // stage is per particle: blocking changes no result).
+  constexpr std::size_t kBlock = 64;
+  for (std::size_t o = 0; o < n; o += kBlock)
   {
-    case 0:
-      return verticalUpdateN<0>(p, n, s, P, logw);
-    case 1:
-      return verticalUpdateN<1>(p, n, s, P, logw);
-    case 2:
-      return verticalUpdateN<2>(p, n, s, P, logw);
-    case 3:
-      return verticalUpdateN<3>(p, n, s, P, logw);
-    default:
-      return verticalUpdateN<4>(p, n, s, P, logw);
+    const std::size_t m = std::min(kBlock, n - o);
+    const TPoseSoA so{s.x + o, s.y + o, s.z + o, s.qw + o, s.qx + o, s.qy + o, s.qz + o};
+    double* const Po[6] = {P[0] + o, P[1] + o, P[2] + o, P[3] + o, P[4] + o, P[5] + o};
+    switch (p.feet.n)
+    {
+      case 0:
+        verticalUpdateN<0>(p, m, so, Po, logw + o);
+        break;
+      case 1:
+        verticalUpdateN<1>(p, m, so, Po, logw + o);
+        break;
+      case 2:
+        verticalUpdateN<2>(p, m, so, Po, logw + o);
+        break;
+      case 3:
+        verticalUpdateN<3>(p, m, so, Po, logw + o);
+        break;
+      default:
+        verticalUpdateN<4>(p, m, so, Po, logw + o);
+    }
   }
 }
 
