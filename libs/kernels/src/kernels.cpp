@@ -126,17 +126,6 @@ const char* isa()
 #endif
 }
 
-void quaternionsToMatrices(std::size_t n, const double* qw, const double* qx, const double* qy,
-                           const double* qz, double* const R[9])
-{
-#pragma omp simd
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    const Rot r = toMatrix(qw[i], qx[i], qy[i], qz[i]);
-    for (int k = 0; k < 9; ++k) R[k][i] = r.m[k];
-  }
-}
-
 namespace
 {
 template <bool Noisy>
@@ -388,9 +377,10 @@ void elevationLogLikelihood(const TElevationParams& p, const TPoseBatch& b, doub
 #pragma omp simd
     for (std::size_t i = 0; i < n; ++i)
     {
-      const double gx = b.R[0][i] * fx + b.R[1][i] * fy + b.R[2][i] * fz + b.x[i];
-      const double gy = b.R[3][i] * fx + b.R[4][i] * fy + b.R[5][i] * fz + b.y[i];
-      const double gz = b.R[6][i] * fx + b.R[7][i] * fy + b.R[8][i] * fz + b.z[i];
+      const Rot R = toMatrix(b.qw[i], b.qx[i], b.qy[i], b.qz[i]);
+      const double gx = R.m[0] * fx + R.m[1] * fy + R.m[2] * fz + b.x[i];
+      const double gy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz + b.y[i];
+      const double gz = R.m[6] * fx + R.m[7] * fy + R.m[8] * fz + b.z[i];
       double inside;
       const double r = gz - bilinear(p.grid, gx, gy, inside);
       e[i] = -r * r * inv2s2;
@@ -427,8 +417,9 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
 #pragma omp simd reduction(min : x0, y0) reduction(max : x1, y1)
     for (std::size_t i = 0; i < n; ++i)
     {
-      const double gx = b.R[0][i] * fx + b.R[1][i] * fy + b.R[2][i] * fz + b.x[i];
-      const double gy = b.R[3][i] * fx + b.R[4][i] * fy + b.R[5][i] * fz + b.y[i];
+      const Rot R = toMatrix(b.qw[i], b.qx[i], b.qy[i], b.qz[i]);
+      const double gx = R.m[0] * fx + R.m[1] * fy + R.m[2] * fz + b.x[i];
+      const double gy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz + b.y[i];
       const double u = (gx - p.xMin) * inv, v = (gy - p.yMin) * inv;
       const bool in = (u > -0.5) & (v > -0.5) & (u < ux) & (v < uy);
       const int cx = int(std::min(std::max(u, 0.0), ux) + 0.5);

@@ -295,12 +295,9 @@ bool CElevationGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& obs
   {
     // a sensor frame other than the base: the generic path, pose by pose
     for (std::size_t i = 0; i < P.n; ++i)
-    {
-      mrpt::math::CMatrixDouble33 R;
-      for (int k = 0; k < 9; ++k) R(k / 3, k % 3) = P.R[k][i];
       out[i] += footContactsLogLikelihood(
-          o, mrpt::poses::CPose3D(R, mrpt::math::CVectorFixedDouble<3>({P.x[i], P.y[i], P.z[i]})));
-    }
+          o, mrpt::poses::CPose3D(mrpt::math::CQuaternionDouble(P.qw[i], P.qx[i], P.qy[i], P.qz[i]),
+                                  P.x[i], P.y[i], P.z[i]));
     return true;
   }
   hmcl::kernels::TElevationParams k;

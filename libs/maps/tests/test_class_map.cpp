@@ -274,7 +274,7 @@ TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
     mrpt::random::CRandomGenerator rng(11);
     const std::size_t n = 200;
     std::vector<double> x(n), y(n), z(n);
-    std::vector<std::vector<double>> R(9, std::vector<double>(n));
+    std::vector<std::vector<double>> R(4, std::vector<double>(n));  // quaternions w x y z
     std::vector<mrpt::poses::CPose3D> poses;
     for (std::size_t i = 0; i < n; ++i)
     {
@@ -286,11 +286,13 @@ TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
           rng.drawUniform(-0.1, 0.1), rng.drawUniform(-0.1, 0.1));
       poses.push_back(p);
       x[i] = p.x(), y[i] = p.y(), z[i] = p.z();
-      for (int k = 0; k < 9; ++k) R[std::size_t(k)][i] = p.getRotationMatrix()(k / 3, k % 3);
+      mrpt::math::CQuaternionDouble q;
+      p.getAsQuaternion(q);
+      R[0][i] = q.r(), R[1][i] = q.x(), R[2][i] = q.y(), R[3][i] = q.z();
     }
     hmcl::maps::TPoseBatch batch;
     batch.n = n, batch.x = x.data(), batch.y = y.data(), batch.z = z.data();
-    for (int k = 0; k < 9; ++k) batch.R[k] = R[std::size_t(k)].data();
+    batch.qw = R[0].data(), batch.qx = R[1].data(), batch.qy = R[2].data(), batch.qz = R[3].data();
     for (auto mode : {HapticMode::Geometry, HapticMode::GeometryClass, HapticMode::Class})
       for (auto variant : {ClassVariant::Argmax, ClassVariant::Soft})
       {

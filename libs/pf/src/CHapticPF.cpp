@@ -405,7 +405,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
 #pragma omp parallel num_threads(threads)
   {
     hmcl::kernels::AlignedVector<float> normals(6 * kChunk);
-    hmcl::kernels::AlignedVector<double> rot(9 * kChunk), lik(kChunk), w(kChunk);
+    hmcl::kernels::AlignedVector<double> lik(kChunk), w(kChunk);
 #pragma omp for schedule(static)
     for (long cl = 0; cl < nc; ++cl)
     {
@@ -433,19 +433,9 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
           m_f[7][off + i] += vp.Q[0], m_f[10][off + i] += vp.Q[1], m_f[12][off + i] += vp.Q[2];
       if (!pairs.empty())
       {
-        double* const R[9] = {rot.data(),
-                              rot.data() + kChunk,
-                              rot.data() + 2 * kChunk,
-                              rot.data() + 3 * kChunk,
-                              rot.data() + 4 * kChunk,
-                              rot.data() + 5 * kChunk,
-                              rot.data() + 6 * kChunk,
-                              rot.data() + 7 * kChunk,
-                              rot.data() + 8 * kChunk};
-        hmcl::kernels::quaternionsToMatrices(n, s.qw, s.qx, s.qy, s.qz, R);
         hmcl::kernels::TPoseBatch b;
         b.n = n, b.x = s.x, b.y = s.y, b.z = s.z;
-        for (int k = 0; k < 9; ++k) b.R[k] = R[k];
+        b.qw = s.qw, b.qx = s.qx, b.qy = s.qy, b.qz = s.qz;
         std::fill(lik.begin(), lik.begin() + long(n), 0.0);
         for (const auto& pr : pairs)
           if (!(pr.batch && pr.batch->addLogLikelihoodBatch(*pr.obs, b, lik.data())))

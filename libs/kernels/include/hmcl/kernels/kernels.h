@@ -64,20 +64,16 @@ struct TPoseSoA
   double *x, *y, *z, *qw, *qx, *qy, *qz;
 };
 
-/** Read-only poses with their rotation matrices, as the maps' batch likelihoods take them:
- *  R[3 r + c][i] is row r, column c of pose i's rotation. */
+/** Read-only poses, as the maps' batch likelihoods take them: position and unit quaternion
+ *  (w, x, y, z), each field its own array. */
 struct TPoseBatch
 {
   std::size_t n = 0;
   const double* x = nullptr;
   const double* y = nullptr;
   const double* z = nullptr;
-  const double* R[9] = {};
+  const double *qw = nullptr, *qx = nullptr, *qy = nullptr, *qz = nullptr;
 };
-
-/** R[k][i] = rotation matrix of quaternion i (row-major index k). */
-HMCL_KERNEL_API void quaternionsToMatrices(std::size_t n, const double* qw, const double* qx,
-                                           const double* qy, const double* qz, double* const R[9]);
 
 /** Prediction x_k = x_{k-1} (+) delta (+) Exp(eps), eps = L z (tangent order x y z rx ry
  *  rz; translation noise in the frame after delta, rotation noise on the right). */
