@@ -337,28 +337,17 @@ void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, 
   // In blocks of kBlock particles, so that the per-foot scratch columns stay in L1 (every
   // stage is per particle: blocking changes no result).
   constexpr std::size_t kBlock = 64;
+  using Fn =
+      void (*)(const TVerticalParams&, std::size_t, const TPoseSoA&, double* const*, double*);
+  static constexpr Fn kByFeet[5] = {verticalUpdateN<0>, verticalUpdateN<1>, verticalUpdateN<2>,
+                                    verticalUpdateN<3>, verticalUpdateN<4>};
+  const Fn fn = kByFeet[std::clamp(p.feet.n, 0, 4)];
   for (std::size_t o = 0; o < n; o += kBlock)
   {
     const std::size_t m = std::min(kBlock, n - o);
     const TPoseSoA so{s.x + o, s.y + o, s.z + o, s.qw + o, s.qx + o, s.qy + o, s.qz + o};
     double* const Po[6] = {P[0] + o, P[1] + o, P[2] + o, P[3] + o, P[4] + o, P[5] + o};
-    switch (p.feet.n)
-    {
-      case 0:
-        verticalUpdateN<0>(p, m, so, Po, logw + o);
-        break;
-      case 1:
-        verticalUpdateN<1>(p, m, so, Po, logw + o);
-        break;
-      case 2:
-        verticalUpdateN<2>(p, m, so, Po, logw + o);
-        break;
-      case 3:
-        verticalUpdateN<3>(p, m, so, Po, logw + o);
-        break;
-      default:
-        verticalUpdateN<4>(p, m, so, Po, logw + o);
-    }
+    fn(p, m, so, Po, logw + o);
   }
 }
 
