@@ -66,24 +66,15 @@ inline void qmul(double aw, double ax, double ay, double az, double bw, double b
 inline void qmulNormalized(double aw, double ax, double ay, double az, double bw, double bx,
                            double by, double bz, double& w, double& x, double& y, double& z)
 {
-  w = aw * bw - ax * bx - ay * by - az * bz;
-  x = aw * bx + ax * bw + ay * bz - az * by;
-  y = aw * by - ax * bz + ay * bw + az * bx;
-  z = aw * bz + ax * by - ay * bx + az * bw;
+  qmul(aw, ax, ay, az, bw, bx, by, bz, w, x, y, z);
   const double s = 1.0 / std::sqrt(w * w + x * x + y * y + z * z);
   w *= s, x *= s, y *= s, z *= s;
 }
 
-inline float lowFloat(uint64_t v)
+/** The float in bits [shift, shift + 32) of v. */
+inline float floatBits(uint64_t v, int shift)
 {
-  const uint32_t u = uint32_t(v);
-  float f;
-  std::memcpy(&f, &u, 4);
-  return f;
-}
-inline float highFloat(uint64_t v)
-{
-  const uint32_t u = uint32_t(v >> 32);
+  const uint32_t u = uint32_t(v >> shift);
   float f;
   std::memcpy(&f, &u, 4);
   return f;
@@ -106,7 +97,8 @@ inline double bilinear(const TGrid& g, double gx, double gy, double& in)
   uint64_t r0, r1;
   std::memcpy(&r0, g.z + k, 8);
   std::memcpy(&r1, g.z + k + nx, 8);
-  const double z00 = lowFloat(r0), z01 = highFloat(r0), z10 = lowFloat(r1), z11 = highFloat(r1);
+  const double z00 = floatBits(r0, 0), z01 = floatBits(r0, 32), z10 = floatBits(r1, 0),
+               z11 = floatBits(r1, 32);
   return (1 - ay) * ((1 - ax) * z00 + ax * z01) + ay * ((1 - ax) * z10 + ax * z11);
 }
 }  // namespace
@@ -175,8 +167,7 @@ void predictBlock(const TPredictParams& p, double dw, double dx, double dy, doub
   double* eps = scratch().doubles(6 * n);
   float* hf = scratch().floats(3 * n);
   float *sh = hf + n, *ch = hf + 2 * n;
-  const bool noisy = p.ndims > 0;
-  if (noisy)
+  if (p.ndims > 0)
   {
     // eps = L z, tangent order x y z rx ry rz
     for (int k = 0; k < 6; ++k)
@@ -200,9 +191,8 @@ void predictBlock(const TPredictParams& p, double dw, double dx, double dy, doub
       hf[i] = float(0.5 * std::sqrt(wx[i] * wx[i] + wy[i] * wy[i] + wz[i] * wz[i]));
     ArrF(sh, Eigen::Index(n)) = ArrF(hf, Eigen::Index(n)).sin();
     ArrF(ch, Eigen::Index(n)) = ArrF(hf, Eigen::Index(n)).cos();
-  }
-  if (noisy)
     composeAll<true>(n, s, dw, dx, dy, dz, tdx, tdy, tdz, eps, hf, sh, ch);
+  }
   else
     composeAll<false>(n, s, dw, dx, dy, dz, tdx, tdy, tdz, eps, hf, sh, ch);
 }
@@ -219,6 +209,18 @@ void predict(const TPredictParams& p, const float* normals, std::size_t n, const
                  TPoseSoA{s.x + o, s.y + o, s.z + o, s.qw + o, s.qx + o, s.qy + o, s.qz + o});
 }
 
+void addVerticalNoise(const double Q[3], std::size_t n, double* const P[6])
+{
+  double *P00 = P[0], *P11 = P[3], *P22 = P[5];
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    P00[i] += Q[0];
+    P11[i] += Q[1];
+    P22[i] += Q[2];
+  }
+}
+
 namespace
 {
 template <int NF>
@@ -230,13 +232,7 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
   double* buf = scratch().doubles(std::size_t(6 * NF + 6) * n);
   const auto col = [&](int k) { return buf + std::size_t(k) * n; };
   double *P00 = P[0], *P01 = P[1], *P02 = P[2], *P11 = P[3], *P12 = P[4], *P22 = P[5];
-#pragma omp simd
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    P00[i] += p.Q[0];
-    P11[i] += p.Q[1];
-    P22[i] += p.Q[2];
-  }
+  addVerticalNoise(p.Q, n, P);
   // stage 1: residuals and Jacobians of all feet (one rotation matrix per particle);
   // gating statistics from the prior
 #pragma omp simd
@@ -478,7 +474,8 @@ TMoments moments(std::size_t n, const double* logw, const TPoseSoA& s, const dou
 {
   TMoments m;
   if (n == 0) return m;
-  m.maxLogW = *std::max_element(logw, logw + n);
+  m.best = std::size_t(std::max_element(logw, logw + n) - logw);
+  m.maxLogW = logw[m.best];
   ArrD W(w, Eigen::Index(n));
   W = (Eigen::Map<const Eigen::ArrayXd>(logw, Eigen::Index(n)) - m.maxLogW).exp();
   double sw = 0, sw2 = 0, sx = 0, sy = 0, sz = 0, sxx = 0, syy = 0, szz = 0, sc = 0, ss = 0;

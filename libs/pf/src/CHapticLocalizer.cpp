@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/common/ini.h>
+#include <hmcl/kernels/kernels.h>
 #include <hmcl/pf/CHapticLocalizer.h>
-#include <mrpt/math/wrap2pi.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/random/RandomGenerators.h>
 
@@ -143,7 +143,8 @@ void TLocalizerOptions::dumpToTextStream(std::ostream& o) const
   init.dumpToTextStream(o);
   o << "[Estimate]\n";
   estimate.dumpToTextStream(o);
-  o << "[Execution]\n  threads = " << threads << " (the result does not depend on it)\n";
+  o << "[Execution]\n  threads = " << threads << " (the result does not depend on it)\n"
+    << "  kernels built for " << hmcl::kernels::isa() << "\n";
 }
 
 // --- localizer -------------------------------------------------------------------------

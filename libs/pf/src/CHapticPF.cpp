@@ -78,16 +78,27 @@ uint32_t streamSeed(uint32_t seed, uint32_t step, uint32_t chunk)
 }
 
 /** Lower Cholesky factor of a PSD matrix (tiny jitter when it is only semi-definite). */
-Eigen::Matrix<double, 6, 6> choleskyL(const Eigen::Matrix<double, 6, 6>& C)
+template <class Matrix>
+Matrix choleskyL(const Matrix& C)
 {
-  Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(C);
+  Eigen::LLT<Matrix> llt(C);
   if (llt.info() == Eigen::Success) return llt.matrixL();
-  Eigen::Matrix<double, 6, 6> J = C;
+  Matrix J = C;
   J.diagonal().array() += 1e-12 + 1e-9 * C.diagonal().cwiseAbs().maxCoeff();
   llt.compute(J);
   if (llt.info() != Eigen::Success)
     throw std::runtime_error("motion model: odometry covariance is not positive semi-definite");
   return llt.matrixL();
+}
+
+/** Removes z, rx, ry (tangent 2, 3, 4) from a covariance: they are marginalized. */
+void dropVertical(Eigen::Matrix<double, 6, 6>& C)
+{
+  for (int i : {2, 3, 4})
+  {
+    C.row(i).setZero();
+    C.col(i).setZero();
+  }
 }
 
 void sampleTangent(mrpt::random::CRandomGenerator& rng, const Eigen::Matrix<double, 6, 6>& L,
@@ -162,11 +173,7 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
     // z, rx, ry are carried as a Gaussian per particle instead of being sampled.
     V0.diagonal() << std::max(C0(2, 2), 1e-12), std::max(C0(3, 3), 1e-14),
         std::max(C0(4, 4), 1e-14);
-    for (int i : {2, 3, 4})
-    {
-      C0.row(i).setZero();
-      C0.col(i).setZero();
-    }
+    dropVertical(C0);
   }
   const Eigen::Matrix<double, 6, 6> L = C0.isZero(0.0) ? C0 : choleskyL(C0);
   resize(N);
@@ -201,8 +208,7 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
     LineageWindow::Node* nd = m_window.push(N, 0);
     for (std::size_t i = 0; i < N; ++i)
     {
-      nd[i] = {float(m_f[0][i]), float(m_f[1][i]), float(m_f[2][i]), float(m_f[3][i]),
-               float(m_f[4][i]), float(m_f[5][i]), float(m_f[6][i]), uint32_t(i)};
+      nd[i] = windowNode(i, uint32_t(i));
       m_lin[i] = LineageStore::Id(i);
     }
   }
@@ -315,11 +321,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   {
     vp.Q[0] = C(2, 2);
     vp.Q[1] = vp.Q[2] = 0.5 * (C(3, 3) + C(4, 4));
-    for (int i : {2, 3, 4})
-    {
-      C.row(i).setZero();
-      C.col(i).setZero();
-    }
+    dropVertical(C);
   }
   // the prediction: delta, and the Cholesky factor over the dimensions with noise
   hmcl::kernels::TPredictParams pp;
@@ -334,16 +336,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
       Eigen::MatrixXd Cs(pp.ndims, pp.ndims);
       for (int a = 0; a < pp.ndims; ++a)
         for (int b = 0; b < pp.ndims; ++b) Cs(a, b) = C(pp.dims[a], pp.dims[b]);
-      Eigen::LLT<Eigen::MatrixXd> llt(Cs);
-      if (llt.info() != Eigen::Success)
-      {
-        // only semi-definite (correlated components): a tiny jitter, as at the reset
-        Cs.diagonal().array() += 1e-12 + 1e-9 * Cs.diagonal().cwiseAbs().maxCoeff();
-        llt.compute(Cs);
-      }
-      if (llt.info() != Eigen::Success)
-        throw std::runtime_error("motion model: odometry covariance is not positive semi-definite");
-      const Eigen::MatrixXd L = llt.matrixL();
+      const Eigen::MatrixXd L = choleskyL(Cs);
       for (int a = 0; a < pp.ndims; ++a)
         for (int b = 0; b <= a; ++b) pp.L[a][b] = L(a, b);
     }
@@ -400,7 +393,6 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   const std::size_t N = m_logw.size();
   const std::size_t nChunks = (N + kChunk - 1) / kChunk;
   std::vector<hmcl::kernels::TMoments> chunkMoments(nChunks);
-  std::vector<std::size_t> chunkBest(nChunks);
   const long nc = long(nChunks);
 #pragma omp parallel num_threads(threads)
   {
@@ -422,15 +414,12 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
         rng.fill(z, cv::RNG::NORMAL, 0.0, 1.0);
       }
       hmcl::kernels::predict(pp, normals.data(), n, s);
+      double* const P[6] = {m_f[7].data() + off,  m_f[8].data() + off,  m_f[9].data() + off,
+                            m_f[10].data() + off, m_f[11].data() + off, m_f[12].data() + off};
       if (vertical)
-      {
-        double* const P[6] = {m_f[7].data() + off,  m_f[8].data() + off,  m_f[9].data() + off,
-                              m_f[10].data() + off, m_f[11].data() + off, m_f[12].data() + off};
         hmcl::kernels::verticalUpdate(vp, n, s, P, logw);
-      }
       else if (marginal)
-        for (std::size_t i = 0; i < n; ++i)
-          m_f[7][off + i] += vp.Q[0], m_f[10][off + i] += vp.Q[1], m_f[12][off + i] += vp.Q[2];
+        hmcl::kernels::addVerticalNoise(vp.Q, n, P);
       if (!pairs.empty())
       {
         hmcl::kernels::TPoseBatch b;
@@ -444,7 +433,6 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
         for (std::size_t i = 0; i < n; ++i) logw[i] += pw * lik[i];
       }
       chunkMoments[c] = hmcl::kernels::moments(n, logw, s, m_ref, w.data());
-      chunkBest[c] = off + std::size_t(std::max_element(logw, logw + n) - logw);
     }
   }
   // --- the step's statistics, merged in chunk order ----------------------------------------
@@ -453,7 +441,8 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   for (std::size_t c = 0; c < nChunks; ++c)
   {
     m.merge(chunkMoments[c]);
-    if (m_logw[chunkBest[c]] > m_logw[best]) best = chunkBest[c];
+    const std::size_t b = c * kChunk + chunkMoments[c].best;
+    if (m_logw[b] > m_logw[best]) best = b;
   }
   TParticleStats& st = m_stats;
   st.best = best;
@@ -481,6 +470,12 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   extendLineage();
 }
 
+LineageWindow::Node CHapticPF::windowNode(std::size_t i, uint32_t parent) const
+{
+  return {float(m_f[0][i]), float(m_f[1][i]), float(m_f[2][i]), float(m_f[3][i]),
+          float(m_f[4][i]), float(m_f[5][i]), float(m_f[6][i]), parent};
+}
+
 std::vector<mrpt::math::TPose3D> CHapticPF::trajectory(std::size_t i) const
 {
   return lineageLag > 0 ? m_window.trace(m_lin[i]) : m_lineage.trace(m_lin[i]);
@@ -498,8 +493,7 @@ void CHapticPF::extendLineage()
     for (long il = 0; il < nl; ++il)
     {
       const std::size_t i = std::size_t(il);
-      nd[i] = {float(m_f[0][i]), float(m_f[1][i]), float(m_f[2][i]), float(m_f[3][i]),
-               float(m_f[4][i]), float(m_f[5][i]), float(m_f[6][i]), m_lin[i]};
+      nd[i] = windowNode(i, m_lin[i]);
       m_lin[i] = LineageStore::Id(i);
     }
     return;

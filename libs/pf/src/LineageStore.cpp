@@ -34,51 +34,17 @@ void LineageStore::set(Id id, const mrpt::poses::CPose3D& p, uint32_t step, Id p
 {
   // rotation matrix -> quaternion (no angles: cheaper than yaw/pitch/roll)
   const Eigen::Quaterniond q(p.getRotationMatrix().asEigen());
-  m_nodes[id] = {float(p.x()), float(p.y()), float(p.z()), float(q.w()), float(q.x()),
-                 float(q.y()), float(q.z()), parent,       step};
+  set(id, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), step, parent);
 }
 
-std::size_t LineageStore::collect(Id* live, std::size_t n, Id trunk, uint32_t cutoff)
+std::size_t LineageStore::collect(Id* live, std::size_t n)
 {
   // Mark: walk up from every live node until an already-marked one (each node once).
   constexpr Id kDead = kNone, kMarked = kNone - 1;
   m_remap.assign(m_nodes.size(), kDead);
-  if (trunk != kNone)
-  {
-    // the trunk first, with its node at every step before the cutoff
-    std::vector<Id> atStep;
-    for (Id k = trunk; k != kNone; k = m_nodes[k].parent)
-    {
+  for (std::size_t i = 0; i < n; ++i)
+    for (Id k = live[i]; k != kNone && m_remap[k] == kDead; k = m_nodes[k].parent)
       m_remap[k] = kMarked;
-      const uint32_t st = m_nodes[k].step;
-      if (st < cutoff)
-      {
-        if (atStep.size() <= st) atStep.resize(st + 1, kNone);
-        atStep[st] = k;
-      }
-    }
-    // other chains: their own nodes back to the cutoff, then onto the trunk
-    for (std::size_t i = 0; i < n; ++i)
-    {
-      Id prev = kNone;
-      for (Id k = live[i]; k != kNone && m_remap[k] == kDead;)
-      {
-        const uint32_t st = m_nodes[k].step;
-        if (st < cutoff && prev != kNone && st < atStep.size() && atStep[st] != kNone)
-        {
-          m_nodes[prev].parent = atStep[st];  // re-attached; k is no longer reached from here
-          break;
-        }
-        m_remap[k] = kMarked;
-        prev = k;
-        k = m_nodes[k].parent;
-      }
-    }
-  }
-  else
-    for (std::size_t i = 0; i < n; ++i)
-      for (Id k = live[i]; k != kNone && m_remap[k] == kDead; k = m_nodes[k].parent)
-        m_remap[k] = kMarked;
   // Compact in place, keeping the order: a parent is always older (smaller index) than its
   // children, so it has been moved (and its new index known) before they are.
   Id next = 0;

@@ -120,6 +120,8 @@ struct TVerticalParams
 };
 HMCL_KERNEL_API void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& pose,
                                     double* const P[6], double* logw);
+/** The prediction part alone (a step without foot contacts): P += diag(Q). */
+HMCL_KERNEL_API void addVerticalNoise(const double Q[3], std::size_t n, double* const P[6]);
 
 /** out[i] += sum over feet of log max(rho, N(d_z - M(d_x, d_y); 0, sigma)), or
  *  log outsideLik off the grid (paper eqs. 2-3). */
@@ -159,6 +161,7 @@ HMCL_KERNEL_API void classLogLikelihood(const TClassParams& p, const TPoseBatch&
 struct TMoments
 {
   double maxLogW = 0;
+  std::size_t best = 0;  ///< index of the (first) largest log-weight in the chunk (not merged)
   double sw = 0, sw2 = 0;
   double sx = 0, sy = 0, sz = 0, sxx = 0, syy = 0, szz = 0;
   double sR[9] = {};

@@ -52,12 +52,8 @@ class LineageStore
   void setCapacity(std::size_t n);
 
   /** Keeps only the nodes reachable from the ids `live[0..n)` (rewritten in place to the
-   *  new indices). Returns the number of nodes kept.
-   *
-   *  With `trunk != kNone`, history older than step `cutoff` is kept along the chain of
-   *  `trunk` only (the best particle's): every other chain is re-attached to that trunk at
-   *  the step it crosses the cutoff (fixed-lag ancestry: memory ~ particles x lag + steps). */
-  std::size_t collect(Id* live, std::size_t n, Id trunk = kNone, uint32_t cutoff = 0);
+   *  new indices). Returns the number of nodes kept. (A fixed lag is LineageWindow's.) */
+  std::size_t collect(Id* live, std::size_t n);
 
   /** Poses from the root to `leaf` (oldest first). */
   std::vector<mrpt::math::TPose3D> trace(Id leaf) const;
