@@ -298,37 +298,43 @@ std::vector<int> CTerrainClassGridMap::classIndexMap(
   return toMap;
 }
 
+double CTerrainClassGridMap::classWeights(const std::vector<float>& p,
+                                          const std::vector<int>& toMap, double* w) const
+{
+  const bool identity = toMap.empty();
+  const std::size_t known = identity ? m_classes.size() : toMap.size();
+  const auto mapped = [&](std::size_t i) { return identity ? int(i) : toMap[i]; };
+  std::fill(w, w + m_classes.size(), 0.0);
+  if (classOptions.variant == ClassVariant::Argmax)
+  {
+    const std::size_t best = std::size_t(std::max_element(p.begin(), p.end()) - p.begin());
+    const int c = best < known ? mapped(best) : -1;
+    if (c < 0) return classOptions.rho_c;  // a class the map cannot place: the floor
+    w[c] = 1.0;
+    return 0.0;
+  }
+  double placed = 0;
+  for (std::size_t i = 0; i < p.size() && i < known; ++i)
+    if (mapped(i) >= 0)
+    {
+      w[mapped(i)] += double(p[i]);
+      placed += p[i];
+    }
+  return (1.0 - placed) * classOptions.rho_c;
+}
+
 double CTerrainClassGridMap::footClassLogLikelihood(const std::vector<float>& p,
                                                     const std::vector<int>& toMap, double gx,
                                                     double gy) const
 {
   const auto& opt = classOptions;
-  const bool identity = toMap.empty();
-  const std::size_t known = identity ? m_classes.size() : toMap.size();
-  const auto mapped = [&](std::size_t i) { return identity ? int(i) : toMap[i]; };
-  double l;
-  if (classAt(gx, gy) < 0)
-    l = opt.outside_likelihood;
-  else if (opt.variant == ClassVariant::Argmax)
+  double l = opt.outside_likelihood;
+  if (classAt(gx, gy) >= 0)
   {
-    std::size_t best = 0;
-    for (std::size_t i = 1; i < p.size(); ++i)
-      if (p[i] > p[best]) best = i;
-    const int c = best < known ? mapped(best) : -1;
-    // a class the map does not know cannot be placed: the floor for every particle
-    l = c < 0 ? opt.rho_c : opt.classLikelihood(distanceToClass(gx, gy, std::size_t(c)));
-  }
-  else
-  {
-    l = 0;
-    double placed = 0;
-    for (std::size_t i = 0; i < p.size() && i < known; ++i)
-      if (mapped(i) >= 0)
-      {
-        l += double(p[i]) * opt.classLikelihood(distanceToClass(gx, gy, std::size_t(mapped(i))));
-        placed += p[i];
-      }
-    l += (1.0 - placed) * opt.rho_c;
+    double w[256];
+    l = classWeights(p, toMap, w);
+    for (std::size_t c = 0; c < m_classes.size(); ++c)
+      if (w[c] != 0) l += w[c] * opt.classLikelihood(distanceToClass(gx, gy, c));
   }
   return std::log(std::max(opt.rho_c, std::max(l, 1e-300)));
 }
@@ -380,7 +386,6 @@ bool CTerrainClassGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& 
   if (classOptions.mode == HapticMode::Geometry || m_cls.empty()) return true;
   const auto toMap = classIndexMap(o);
   const std::size_t K = m_classes.size();
-  const bool identity = toMap.empty();
   hmcl::kernels::TClassParams k;
   k.lik = likelihoodTable().data();
   k.classified = m_lik.classified.data();
@@ -398,28 +403,7 @@ bool CTerrainClassGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& 
     const int j = k.nfeet++;
     const auto& q = o.footPositions[f];
     o.sensorPose.composePoint(q.x, q.y, q.z, k.p[j][0], k.p[j][1], k.p[j][2]);
-    const std::size_t known = identity ? K : toMap.size();
-    const auto mapped = [&](std::size_t i) { return identity ? int(i) : toMap[i]; };
-    if (classOptions.variant == ClassVariant::Argmax)
-    {
-      const std::size_t best = std::size_t(std::max_element(p.begin(), p.end()) - p.begin());
-      const int c = best < known ? mapped(best) : -1;
-      if (c < 0)
-        k.w0[j] = classOptions.rho_c;  // a class the map cannot place: the floor
-      else
-        w[j][c] = 1.0;
-    }
-    else
-    {
-      double placed = 0;
-      for (std::size_t i = 0; i < p.size() && i < known; ++i)
-        if (mapped(i) >= 0)
-        {
-          w[j][mapped(i)] += double(p[i]);
-          placed += p[i];
-        }
-      k.w0[j] = (1.0 - placed) * classOptions.rho_c;
-    }
+    k.w0[j] = classWeights(p, toMap, w[j]);
     k.w[j] = w[j];
   }
   hmcl::kernels::classLogLikelihood(k, P, out);

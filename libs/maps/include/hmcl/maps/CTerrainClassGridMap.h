@@ -177,6 +177,11 @@ class CTerrainClassGridMap : public CElevationGridMap
    *  when the observation lists exactly this map's classes (the identity, the usual case:
    *  no mapping is built per particle). */
   std::vector<int> classIndexMap(const hmcl::obs::CObservationTerrainClass& o) const;
+  /** One foot's estimate `p` as weights over this map's classes (w, classes().size()
+   *  entries) plus the returned constant: L = constant + sum_c w[c] classLikelihood(d_c).
+   *  Soft: w = the probabilities of the classes the map knows, constant = the rest x rho_c;
+   *  argmax: w = 1 for the most probable class, or constant = rho_c if the map lacks it. */
+  double classWeights(const std::vector<float>& p, const std::vector<int>& toMap, double* w) const;
   /** log max(rho_c, L) of one foot's estimate `p` at world (gx, gy); `toMap` as returned
    *  by classIndexMap(). */
   double footClassLogLikelihood(const std::vector<float>& p, const std::vector<int>& toMap,
