@@ -121,49 +121,21 @@ void stockStep(benchmark::State& st, bool withClass)
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }
 
-using VM = hmcl::pf::TMotionModelOptions::VerticalModel;
-void pf_step_HLG_ours(benchmark::State& st)
-{
-  oursStep(st, false, VM::Marginalized, 1);
-}
-void pf_step_HLG_ours_sampled(benchmark::State& st)
-{
-  oursStep(st, false, VM::Sampled, 1);
-}
-void pf_step_HLG_ours_2threads(benchmark::State& st)
-{
-  oursStep(st, false, VM::Marginalized, 2);
-}
-void pf_step_HLG_stock(benchmark::State& st)
-{
-  stockStep(st, false);
-}
-void pf_step_HLGC_ours(benchmark::State& st)
-{
-  oursStep(st, true, VM::Marginalized, 1);
-}
-void pf_step_HLGC_ours_2threads(benchmark::State& st)
-{
-  oursStep(st, true, VM::Marginalized, 2);
-}
-void pf_step_HLGC_stock(benchmark::State& st)
-{
-  stockStep(st, true);
-}
 }  // namespace
 
-#define HMCL_PF_BENCH(fn, name)       \
-  BENCHMARK(fn)                       \
-      ->Name(name)                    \
+using VM = hmcl::pf::TMotionModelOptions::VerticalModel;
+#define HMCL_PF_BENCH(name, ...)      \
+  BENCHMARK_CAPTURE(__VA_ARGS__)      \
+      ->Name("pf_step/" name)         \
       ->RangeMultiplier(10)           \
       ->Range(1000, 1000000)          \
       ->Unit(benchmark::kMillisecond) \
       ->Complexity(benchmark::oN)
 
-HMCL_PF_BENCH(pf_step_HLG_ours, "pf_step/HLG/ours");
-HMCL_PF_BENCH(pf_step_HLG_ours_sampled, "pf_step/HLG/ours_sampled");
-HMCL_PF_BENCH(pf_step_HLG_ours_2threads, "pf_step/HLG/ours_2threads");
-HMCL_PF_BENCH(pf_step_HLG_stock, "pf_step/HLG/stock");
-HMCL_PF_BENCH(pf_step_HLGC_ours, "pf_step/HLGC/ours");
-HMCL_PF_BENCH(pf_step_HLGC_ours_2threads, "pf_step/HLGC/ours_2threads");
-HMCL_PF_BENCH(pf_step_HLGC_stock, "pf_step/HLGC/stock");
+HMCL_PF_BENCH("HLG/ours", oursStep, HLG_ours, false, VM::Marginalized, 1);
+HMCL_PF_BENCH("HLG/ours_sampled", oursStep, HLG_ours_sampled, false, VM::Sampled, 1);
+HMCL_PF_BENCH("HLG/ours_2threads", oursStep, HLG_ours_2threads, false, VM::Marginalized, 2);
+HMCL_PF_BENCH("HLG/stock", stockStep, HLG_stock, false);
+HMCL_PF_BENCH("HLGC/ours", oursStep, HLGC_ours, true, VM::Marginalized, 1);
+HMCL_PF_BENCH("HLGC/ours_2threads", oursStep, HLGC_ours_2threads, true, VM::Marginalized, 2);
+HMCL_PF_BENCH("HLGC/stock", stockStep, HLGC_stock, true);

@@ -93,6 +93,18 @@ std::string editedIni(const std::string& ini, const std::string& pattern, const 
   writeBytes(dir + "/bad.ini", std::regex_replace(s.str(), std::regex(pattern), repl));
   return dir + "/bad.ini";
 }
+/** Each file `out`/f is written and equal, byte for byte, to the committed `dir`/f. */
+void expectCommittedFiles(const std::string& out, const std::string& dir,
+                          std::initializer_list<const char*> files)
+{
+  for (const char* f : files)
+  {
+    const auto written = fileBytes(out + "/" + f);
+    EXPECT_FALSE(written.empty()) << f;
+    EXPECT_TRUE(written == fileBytes(kSrc + "/" + dir + "/" + f)) << dir << "/" << f << " is stale";
+  }
+}
+
 }  // namespace
 
 TEST(HapticLocalize, HlgHalvesOdometryErrorOnCommittedRawlog)
@@ -272,12 +284,7 @@ TEST(HapticSimulate, Exp2WritesTheCommittedRoomSurvey)
   const auto r = run(kBin + "/haptic-simulate --config " + kSrc +
                      "/config_ini/exp2_sim.ini --seed 2 --out-dir " + out);
   ASSERT_EQ(r.code, 0) << r.out;
-  for (const char* f : {"map_room.txt", "map_elevation.png"})
-  {
-    const auto written = fileBytes(out + "/" + f);
-    EXPECT_FALSE(written.empty()) << f;
-    EXPECT_TRUE(written == fileBytes(kSrc + "/maps/exp2/" + f)) << "maps/exp2/" << f << " is stale";
-  }
+  expectCommittedFiles(out, "maps/exp2", {"map_room.txt", "map_elevation.png"});
 }
 
 TEST(HapticLocalize, Exp3ClassesBeatGeometryOnCommittedRawlog)
@@ -324,12 +331,7 @@ TEST(HapticSimulate, Exp3WritesTheCommittedClassMap)
   const auto r = run(kBin + "/haptic-simulate --config " + kSrc +
                      "/config_ini/exp3_sim.ini --trial 9 --seed 3 --distance 0.5 --out-dir " + out);
   ASSERT_EQ(r.code, 0) << r.out;
-  for (const char* f : {"map_class.png", "map_class_classes.png"})
-  {
-    const auto written = fileBytes(out + "/" + f);
-    EXPECT_FALSE(written.empty()) << f;
-    EXPECT_TRUE(written == fileBytes(kSrc + "/maps/exp3/" + f)) << "maps/exp3/" << f << " is stale";
-  }
+  expectCommittedFiles(out, "maps/exp3", {"map_class.png", "map_class_classes.png"});
 }
 
 TEST(TerrainTrain, FoldsInParallelProcessesGiveTheSameResult)

@@ -309,10 +309,11 @@ TEST(HapticLocalizer, SameSeedSameTrajectoryWhateverTheThreadCount)
   EXPECT_EQ(one, three);
 }
 
-TEST(LineageStore, FixedLagKeepsRecentBranchesAndOneTrunk)
+TEST(LineageWindow, FixedLagKeepsRecentBranchesAndOneTrunk)
 {
   // no resampling (flat map, equal weights): without a lag every particle keeps its whole
-  // chain; with a lag of 20 steps the pool is ~N x 20 + steps and X*_k is still complete
+  // chain in the exact store; with a lag of 20 steps the ring holds N x 21 nodes plus one
+  // trunk node per older step, and X*_k is still complete
   auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
   mrpt::obs::CSensoryFrame sf;
   sf.insert(standingFeet());
@@ -331,7 +332,7 @@ TEST(LineageStore, FixedLagKeepsRecentBranchesAndOneTrunk)
   };
   const auto exact = run(0), lagged = run(20);
   EXPECT_GE(exact, std::size_t(300 * 301));   // every chain whole: nothing to collect
-  EXPECT_LT(lagged, std::size_t(300 * 100));  // live ~N x 20 + trunk, pool < 2x live + 4N
+  EXPECT_LT(lagged, std::size_t(300 * 100));  // 300 x 21 + 280 trunk nodes
 }
 
 TEST(LineageWindow, SameTrajectoriesAsTheExactStoreWhileWithinTheLag)
