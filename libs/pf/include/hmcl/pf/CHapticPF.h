@@ -101,8 +101,9 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
    *  particle's chain only (at each collection), so lineage memory is about particles x lag
    *  + steps instead of particles x steps when resampling is rare. 0 = keep it all. */
   uint32_t lineageLag = 0;
-  /** With a lag: the ring of recent steps takes at most this many bytes (the lag is
-   *  shortened for very many particles: 512 MB hold 1600 steps of 10k particles, 160 of 100k). */
+  /** With a lag: the ring of recent steps takes at most this many bytes, holding
+   *  min(lag + 1, budget / (32 bytes x particles)) steps (512 MiB: 1677 steps of 10k
+   *  particles, 167 of 100k). */
   std::size_t lineageBudgetBytes = std::size_t(512) << 20;
 
   /** N particles from N(mean, cov) with cov in tangent order [x y z rx ry rz], equal
