@@ -29,26 +29,22 @@ constexpr double kInvSqrt2Pi = 0.39894228040143267794;
 }
 
 // ---------------------------------------------------------------------------------------
+namespace
+{
+const hmcl::common::TEnumName<ContactSelection> kContactNames[] = {
+    {ContactSelection::Standing, "standing"},
+    {ContactSelection::Probe, "probe"},
+    {ContactSelection::All, "all"}};
+}
+
 ContactSelection parseContactSelection(const std::string& s, const std::string& where)
 {
-  if (s == "standing") return ContactSelection::Standing;
-  if (s == "probe") return ContactSelection::Probe;
-  if (s == "all") return ContactSelection::All;
-  throw std::runtime_error(where + ": key 'contacts' must be standing, probe or all, not '" + s +
-                           "'");
+  return hmcl::common::enumValue(s, kContactNames, "contacts", where);
 }
 
 const char* toString(ContactSelection s)
 {
-  switch (s)
-  {
-    case ContactSelection::Standing:
-      return "standing";
-    case ContactSelection::Probe:
-      return "probe";
-    default:
-      return "all";
-  }
+  return hmcl::common::enumName(s, kContactNames);
 }
 
 void TElevationLikelihoodOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,

@@ -56,25 +56,23 @@ std::vector<std::string> words(const std::string& s)
 }  // namespace
 
 // ---------------------------------------------------------------------------------------
+namespace
+{
+const hmcl::common::TEnumName<HapticMode> kModeNames[] = {{HapticMode::Geometry, "HL-G"},
+                                                          {HapticMode::GeometryClass, "HL-GC"},
+                                                          {HapticMode::Class, "HL-C"}};
+const hmcl::common::TEnumName<ClassVariant> kVariantNames[] = {{ClassVariant::Argmax, "argmax"},
+                                                               {ClassVariant::Soft, "soft"}};
+}  // namespace
+
 HapticMode parseHapticMode(const std::string& s, const std::string& where)
 {
-  if (s == "HL-G") return HapticMode::Geometry;
-  if (s == "HL-GC") return HapticMode::GeometryClass;
-  if (s == "HL-C") return HapticMode::Class;
-  throw std::runtime_error(where + ": key 'mode' must be HL-G, HL-GC or HL-C, not '" + s + "'");
+  return hmcl::common::enumValue(s, kModeNames, "mode", where);
 }
 
 const char* toString(HapticMode m)
 {
-  switch (m)
-  {
-    case HapticMode::Geometry:
-      return "HL-G";
-    case HapticMode::GeometryClass:
-      return "HL-GC";
-    default:
-      return "HL-C";
-  }
+  return hmcl::common::enumName(m, kModeNames);
 }
 
 void TClassLikelihoodOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
@@ -83,14 +81,9 @@ void TClassLikelihoodOptions::loadFromConfigFile(const mrpt::config::CConfigFile
   const std::string where = "file " + hmcl::common::configFileName(c) + ", section [" + s + "]";
   hmcl::common::checkKnownKeys(c, s, {"mode", "variant", "sigma_c", "rho_c", "outside_likelihood"});
   mode = parseHapticMode(c.read_string(s, "mode", toString(mode)), where);
-  const std::string v =
-      c.read_string(s, "variant", variant == ClassVariant::Soft ? "soft" : "argmax");
-  if (v == "argmax")
-    variant = ClassVariant::Argmax;
-  else if (v == "soft")
-    variant = ClassVariant::Soft;
-  else
-    throw std::runtime_error(where + ": key 'variant' must be argmax or soft, not '" + v + "'");
+  variant = hmcl::common::enumValue(
+      c.read_string(s, "variant", hmcl::common::enumName(variant, kVariantNames)), kVariantNames,
+      "variant", where);
   sigma_c = hmcl::common::readDoubleInRange(c, s, "sigma_c", sigma_c, 1e-4, 100.0);
   // the floor defaults to N(3 sigma_c) for the sigma_c given
   const double floor3 = kInvSqrt2Pi / sigma_c * std::exp(-4.5);
@@ -102,7 +95,7 @@ void TClassLikelihoodOptions::loadFromConfigFile(const mrpt::config::CConfigFile
 void TClassLikelihoodOptions::dumpToTextStream(std::ostream& o) const
 {
   o << "  mode               = " << toString(mode) << "\n"
-    << "  variant            = " << (variant == ClassVariant::Soft ? "soft" : "argmax") << "\n"
+    << "  variant            = " << hmcl::common::enumName(variant, kVariantNames) << "\n"
     << "  sigma_c            = " << sigma_c << " m\n"
     << "  rho_c              = " << rho_c << " 1/m (per-foot class likelihood floor)\n"
     << "  outside_likelihood = " << outside_likelihood << " 1/m\n";
@@ -506,7 +499,7 @@ void CTerrainClassGridMap::saveWithIni(const std::string& dir, const std::string
   f << "\n"
     << "[MAPS_terrainClassGridMap_00_classLikelihoodOpts]\n"
     << "mode    = " << toString(classOptions.mode) << "   // HL-G | HL-GC | HL-C\n"
-    << "variant = " << (classOptions.variant == ClassVariant::Soft ? "soft" : "argmax")
+    << "variant = " << hmcl::common::enumName(classOptions.variant, kVariantNames)
     << "   // soft | argmax (the paper's)\n"
     << "sigma_c = " << classOptions.sigma_c << "   // [m]\n";
 }

@@ -18,6 +18,13 @@
 
 namespace hmcl::pf
 {
+namespace
+{
+using VerticalModel = TMotionModelOptions::VerticalModel;
+const hmcl::common::TEnumName<VerticalModel> kVerticalNames[] = {
+    {VerticalModel::Sampled, "sampled"}, {VerticalModel::Marginalized, "marginalized"}};
+}  // namespace
+
 void TMotionModelOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
                                              const std::string& s)
 {
@@ -31,17 +38,9 @@ void TMotionModelOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase
   extra_std_yaw_deg = readDoubleInRange(c, s, "extra_std_yaw_deg", extra_std_yaw_deg, 0.0, 180.0);
   extra_std_rollpitch_deg =
       readDoubleInRange(c, s, "extra_std_rollpitch_deg", extra_std_rollpitch_deg, 0.0, 180.0);
-  {
-    const std::string v = c.read_string(s, "vertical", "marginalized");
-    if (v == "sampled")
-      vertical = VerticalModel::Sampled;
-    else if (v == "marginalized")
-      vertical = VerticalModel::Marginalized;
-    else
-      throw std::runtime_error("file " + hmcl::common::configFileName(c) + ", section [" + s +
-                               "]: key 'vertical' must be sampled or marginalized, not '" + v +
-                               "'");
-  }
+  vertical = hmcl::common::enumValue(
+      c.read_string(s, "vertical", enumName(vertical, kVerticalNames)), kVerticalNames, "vertical",
+      "file " + hmcl::common::configFileName(c) + ", section [" + s + "]");
 }
 
 void TMotionModelOptions::dumpToTextStream(std::ostream& o) const
@@ -51,8 +50,7 @@ void TMotionModelOptions::dumpToTextStream(std::ostream& o) const
     << "  extra_std_z             = " << extra_std_z << " m/step\n"
     << "  extra_std_yaw_deg       = " << extra_std_yaw_deg << " deg/step\n"
     << "  extra_std_rollpitch_deg = " << extra_std_rollpitch_deg << " deg/step\n"
-    << "  vertical                = "
-    << (vertical == VerticalModel::Marginalized ? "marginalized" : "sampled") << "\n";
+    << "  vertical                = " << hmcl::common::enumName(vertical, kVerticalNames) << "\n";
 }
 
 mrpt::math::CMatrixDouble66 covToTangent(const mrpt::math::CMatrixDouble66& cov)

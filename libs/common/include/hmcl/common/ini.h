@@ -4,8 +4,10 @@
 #include <mrpt/config/CConfigFileBase.h>
 #include <mrpt/config/CConfigFileMemory.h>
 
+#include <cstddef>
 #include <memory>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -49,5 +51,36 @@ double readDoubleInRange(const mrpt::config::CConfigFileBase& cfg, const std::st
 
 /** The closest string in `candidates` to `s` (edit distance), or "" if none is close. */
 std::string closestMatch(const std::string& s, const std::set<std::string>& candidates);
+
+/** An enum value and its name in ini files; a table of these reads and writes the enum. */
+template <class E>
+struct TEnumName
+{
+  E value;
+  const char* name;
+};
+
+/** The name of `v` in `table` (the first entry's if it is not there). */
+template <class E, std::size_t N>
+const char* enumName(E v, const TEnumName<E> (&table)[N])
+{
+  for (const auto& t : table)
+    if (t.value == v) return t.name;
+  return table[0].name;
+}
+
+/** The value named `s` in `table`; else throws "<where>: key 'k' must be a, b or c, not 's'". */
+template <class E, std::size_t N>
+E enumValue(const std::string& s, const TEnumName<E> (&table)[N], const std::string& key,
+            const std::string& where)
+{
+  std::string names;
+  for (std::size_t i = 0; i < N; ++i)
+  {
+    if (s == table[i].name) return table[i].value;
+    names += (i == 0 ? "" : i + 1 == N ? " or " : ", ") + std::string(table[i].name);
+  }
+  throw std::runtime_error(where + ": key '" + key + "' must be " + names + ", not '" + s + "'");
+}
 
 }  // namespace hmcl::common
