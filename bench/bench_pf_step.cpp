@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // One haptic filter step (prediction + 4-foot update + resampling when due, after 3 warm-up
 // steps) against the particle count, through our CHapticPF and through MRPT's stock
-// CMonteCarloLocalization3D with the same map, observation and action, in one binary and one run:
+// CMonteCarloLocalization3D with the same map, observation and actions, in one binary and one run.
+// The steps go 6.5 cm forward and back in turn, so that however many iterations the benchmark
+// runs, the particles stay on the course (a run that checks it has left it fails):
 //   pf_step/HLG/<ours|ours_sampled|ours_2threads|stock>/N   Experiment 1 course, 4 feet
 //   pf_step/HLGC/<ours|ours_2threads|stock>/N               Experiment 3 class map, 4 feet
 //                                                           + one terrain-class estimate
@@ -23,7 +25,7 @@ namespace
 struct Scene
 {
   mrpt::maps::CMultiMetricMap::Ptr map;
-  mrpt::obs::CActionCollection acts;
+  mrpt::obs::CActionCollection acts[2];  ///< forward, back
   mrpt::obs::CSensoryFrame sf;
   mrpt::poses::CPose3D x0;
 
@@ -43,7 +45,9 @@ struct Scene
     mv.poseChange.cov(2, 2) = std::pow(0.002, 2);
     mv.poseChange.cov(3, 3) = std::pow(0.15 * M_PI / 180, 2);
     mv.poseChange.cov(4, 4) = mv.poseChange.cov(5, 5) = std::pow(0.05 * M_PI / 180, 2);
-    acts.insert(mv);
+    acts[0].insert(mv);
+    mv.poseChange.mean = mrpt::poses::CPose3D(-0.065, 0, 0, 0, 0, 0);
+    acts[1].insert(mv);
     auto fc = hmcl::obs::CObservationFootContacts::Create();
     const double sx[4] = {1, 1, -1, -1}, sy[4] = {1, -1, 1, -1};
     for (int f = 0; f < 4; ++f)
@@ -77,6 +81,13 @@ const Scene& scene(bool withClass)
  *  (resampling buffers, the first ring slots), which a long run pays once. */
 constexpr int kWarmUp = 3;
 
+/** Fails the benchmark if the filter's mean has left the start's neighbourhood. */
+void checkOnCourse(benchmark::State& st, const Scene& s, const mrpt::poses::CPose3D& mean)
+{
+  if (std::hypot(mean.x() - s.x0.x(), mean.y() - s.x0.y()) > 0.5)
+    st.SkipWithError("the particles left the course: the benchmark measured the wrong case");
+}
+
 mrpt::bayes::CParticleFilter::TParticleFilterOptions pfOptions(std::size_t n)
 {
   mrpt::bayes::CParticleFilter::TParticleFilterOptions o;
@@ -96,8 +107,10 @@ void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOption
   o.threads = threads;
   hmcl::pf::CHapticLocalizer loc(o, s.map, 1);
   loc.initialize(s.x0);
-  for (int k = 0; k < kWarmUp; ++k) loc.step(s.acts, s.sf);
-  for (auto _ : st) benchmark::DoNotOptimize(loc.step(s.acts, s.sf));
+  int k = 0;
+  for (; k < kWarmUp; ++k) loc.step(s.acts[k & 1], s.sf);
+  for (auto _ : st) benchmark::DoNotOptimize(loc.step(s.acts[k++ & 1], s.sf));
+  checkOnCourse(st, s, loc.particles().lastStats().mean);
   st.SetComplexityN(st.range(0));
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }
@@ -115,8 +128,10 @@ void stockStep(benchmark::State& st, bool withClass)
       int(st.range(0)));
   mrpt::bayes::CParticleFilter pf;
   pf.m_options = pfOptions(std::size_t(st.range(0)));
-  for (int k = 0; k < kWarmUp; ++k) pf.executeOn(pdf, &s.acts, &s.sf);
-  for (auto _ : st) pf.executeOn(pdf, &s.acts, &s.sf);
+  int k = 0;
+  for (; k < kWarmUp; ++k) pf.executeOn(pdf, &s.acts[k & 1], &s.sf);
+  for (auto _ : st) pf.executeOn(pdf, &s.acts[k++ & 1], &s.sf);
+  checkOnCourse(st, s, pdf.getMeanVal());
   st.SetComplexityN(st.range(0));
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }

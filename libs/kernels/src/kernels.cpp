@@ -387,16 +387,18 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
   const std::size_t n = b.n;
   const int nf = p.nfeet, K = p.K;
   if (nf == 0 || n == 0) return;
-  double* l = scratch().doubles(4 * n);
+  double* l = scratch().doubles(2 * n);
   int* ix = reinterpret_cast<int*>(scratch().floats(2 * n));
   int* iy = ix + n;
   const double floor = std::max(p.rho, 1e-300), inv = 1.0 / p.res;
   const double ux = double(p.nx) - 0.5, uy = double(p.ny) - 0.5;
   const int nx = int(p.nx), ny = int(p.ny);
+  const double outside = std::max(floor, p.outsideLik);
   for (int f = 0; f < nf; ++f)
   {
     const double fx = p.p[f][0], fy = p.p[f][1], fz = p.p[f][2];
     const double* w = p.w[f];
+    const double w0 = p.w0[f];
     // the nearest cell (lround(u) = int(u + 0.5) for u > -0.5); -1 off the grid
     int x0 = nx, x1 = -1, y0 = ny, y1 = -1;
 #pragma omp simd reduction(min : x0, y0) reduction(max : x1, y1)
@@ -414,38 +416,52 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
       x0 = std::min(x0, in ? cx : nx), x1 = std::max(x1, in ? cx : -1);
       y0 = std::min(y0, in ? cy : ny), y1 = std::max(y1, in ? cy : -1);
     }
-    // The likelihood of each cell the feet fall in: l(cell) = w0 + sum_c w[c] lik[cell, c]
-    // (outsideLik if unclassified). When the chunk's feet span few cells (the usual case),
-    // it is tabulated over their bounding box first, so each particle then reads one value.
-    const auto cellLik = [&](int cx, int cy)
-    {
-      const long cell = long(cy) * nx + cx;
-      const float* t = p.lik + cell * K;
-      double v = p.w0[f];
-      for (int c = 0; c < K; ++c) v += w[c] * double(t[c]);
-      return p.classified[cell] != 0 ? v : p.outsideLik;
-    };
+    // The likelihood of the cell a foot falls in: l(cell) = w0 + sum_c w[c] lik[cell, c]
+    // (outsideLik if unclassified), floored at rho. When the chunk's feet span at most n
+    // cells (a converged cloud), its log is tabulated over their bounding box first and
+    // each particle reads one value; otherwise each particle's cell is weighed directly.
     const long bw = long(x1) - x0 + 1, bh = long(y1) - y0 + 1;
+    ArrD L(l, Eigen::Index(n));
     if (x1 < 0)
-      std::fill(l, l + n, std::max(floor, p.outsideLik));
-    else if (bw * bh <= long(3 * n))
+      L.setConstant(std::log(outside));
+    else if (bw * bh <= long(n))
     {
+      const Eigen::Index nb = Eigen::Index(bw * bh);
       double* box = l + n;
       for (long r = 0; r < bh; ++r)
-        for (long c = 0; c < bw; ++c) box[r * bw + c] = cellLik(int(x0 + c), int(y0 + r));
+        for (long c = 0; c < bw; ++c)
+        {
+          const long k = (y0 + r) * long(nx) + (x0 + c);
+          const float* t = p.lik + k * K;
+          double v = w0;
+          for (int j = 0; j < K; ++j) v += w[j] * double(t[j]);
+          box[r * bw + c] = std::max(floor, p.classified[k] != 0 ? v : p.outsideLik);
+        }
+      ArrD(box, nb) = ArrD(box, nb).log();
+      const double logOutside = std::log(outside);
 #pragma omp simd
       for (std::size_t i = 0; i < n; ++i)
       {
         const bool in = ix[i] >= 0;
-        const long k = in ? long(iy[i] - y0) * bw + (ix[i] - x0) : 0;
-        l[i] = std::max(floor, in ? box[k] : p.outsideLik);
+        const long j = in ? long(iy[i] - y0) * bw + (ix[i] - x0) : 0;
+        l[i] = in ? box[j] : logOutside;
       }
     }
     else
+    {
+#pragma omp simd
       for (std::size_t i = 0; i < n; ++i)
-        l[i] = std::max(floor, ix[i] >= 0 ? cellLik(ix[i], iy[i]) : p.outsideLik);
-    ArrD L(l, Eigen::Index(n));
-    ArrD(out, Eigen::Index(n)) += L.log();
+      {
+        const bool in = ix[i] >= 0;
+        const long kk = in ? long(iy[i]) * nx + ix[i] : 0;
+        const float* t = p.lik + kk * K;
+        double v = w0;
+        for (int j = 0; j < K; ++j) v += w[j] * double(t[j]);
+        l[i] = std::max(floor, in && p.classified[kk] != 0 ? v : p.outsideLik);
+      }
+      L = L.log();
+    }
+    ArrD(out, Eigen::Index(n)) += L;
   }
 }
 
@@ -474,8 +490,12 @@ TMoments moments(std::size_t n, const double* logw, const TPoseSoA& s, const dou
 {
   TMoments m;
   if (n == 0) return m;
-  m.best = std::size_t(std::max_element(logw, logw + n) - logw);
-  m.maxLogW = logw[m.best];
+  // the largest log-weight by a (vectorized) reduction, then its first index
+  double mx = logw[0];
+#pragma omp simd reduction(max : mx)
+  for (std::size_t i = 0; i < n; ++i) mx = std::max(mx, logw[i]);
+  m.maxLogW = mx;
+  m.best = std::size_t(std::find(logw, logw + n, mx) - logw);
   ArrD W(w, Eigen::Index(n));
   W = (Eigen::Map<const Eigen::ArrayXd>(logw, Eigen::Index(n)) - m.maxLogW).exp();
   double sw = 0, sw2 = 0, sx = 0, sy = 0, sz = 0, sxx = 0, syy = 0, szz = 0, sc = 0, ss = 0;

@@ -388,7 +388,7 @@ bool CTerrainClassGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& 
   k.rho = classOptions.rho_c;
   k.outsideLik = classOptions.outside_likelihood;
   // per foot with an estimate: its position in the robot frame and the class weights
-  double w[hmcl::obs::kNumFeet][256] = {};
+  double w[hmcl::obs::kNumFeet][256];  // classWeights fills the first K of a foot's row
   for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
   {
     const auto& p = o.probabilities[f];

@@ -269,7 +269,7 @@ TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
     }
     auto tc = oneFoot({0.1f, 0.6f, 0.3f}, 0.3f, 0.2f);
     tc->footPositions[0].z = -0.45f;
-    tc->probabilities[3] = {0.5f, 0.2f, 0.3f};
+    tc->probabilities[3] = {0.5f, 0.2f, 0.1f};  // sums to 0.8: the floor term w0 > 0
     tc->footPositions[3] = {-0.3f, -0.2f, -0.45f};
     mrpt::random::CRandomGenerator rng(11);
     const std::size_t n = 200;
