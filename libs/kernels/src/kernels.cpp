@@ -387,21 +387,20 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
   const std::size_t n = b.n;
   const int nf = p.nfeet, K = p.K;
   if (nf == 0 || n == 0) return;
-  double* l = scratch().doubles(2 * n);
-  int* ix = reinterpret_cast<int*>(scratch().floats(2 * n));
-  int* iy = ix + n;
+  double* l = scratch().doubles(n);
+  int* cell = reinterpret_cast<int*>(scratch().floats(n));
   const double floor = std::max(p.rho, 1e-300), inv = 1.0 / p.res;
   const double ux = double(p.nx) - 0.5, uy = double(p.ny) - 0.5;
-  const int nx = int(p.nx), ny = int(p.ny);
-  const double outside = std::max(floor, p.outsideLik);
+  const int nx = int(p.nx);
+  const double logOutside = std::log(std::max(floor, p.outsideLik));
   for (int f = 0; f < nf; ++f)
   {
     const double fx = p.p[f][0], fy = p.p[f][1], fz = p.p[f][2];
     const double* w = p.w[f];
     const double w0 = p.w0[f];
+    const uint64_t tag = uint64_t(p.epoch[f]) << 32;
     // the nearest cell (lround(u) = int(u + 0.5) for u > -0.5); -1 off the grid
-    int x0 = nx, x1 = -1, y0 = ny, y1 = -1;
-#pragma omp simd reduction(min : x0, y0) reduction(max : x1, y1)
+#pragma omp simd
     for (std::size_t i = 0; i < n; ++i)
     {
       const Rot R = toMatrix(b.qw[i], b.qx[i], b.qy[i], b.qz[i]);
@@ -411,57 +410,38 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
       const bool in = (u > -0.5) & (v > -0.5) & (u < ux) & (v < uy);
       const int cx = int(std::min(std::max(u, 0.0), ux) + 0.5);
       const int cy = int(std::min(std::max(v, 0.0), uy) + 0.5);
-      ix[i] = in ? cx : -1;
-      iy[i] = cy;
-      x0 = std::min(x0, in ? cx : nx), x1 = std::max(x1, in ? cx : -1);
-      y0 = std::min(y0, in ? cy : ny), y1 = std::max(y1, in ? cy : -1);
+      cell[i] = in ? cy * nx + cx : -1;
     }
-    // The likelihood of the cell a foot falls in: l(cell) = w0 + sum_c w[c] lik[cell, c]
-    // (outsideLik if unclassified), floored at rho. When the chunk's feet span at most n
-    // cells (a converged cloud), its log is tabulated over their bounding box first and
-    // each particle reads one value; otherwise each particle's cell is weighed directly.
-    const long bw = long(x1) - x0 + 1, bh = long(y1) - y0 + 1;
-    ArrD L(l, Eigen::Index(n));
-    if (x1 < 0)
-      L.setConstant(std::log(outside));
-    else if (bw * bh <= long(n))
+    // log l per cell, from the memo or computed (a few thousand distinct cells a step)
+    for (std::size_t i = 0; i < n; ++i)
     {
-      const Eigen::Index nb = Eigen::Index(bw * bh);
-      double* box = l + n;
-      for (long r = 0; r < bh; ++r)
-        for (long c = 0; c < bw; ++c)
-        {
-          const long k = (y0 + r) * long(nx) + (x0 + c);
-          const float* t = p.lik + k * K;
-          double v = w0;
-          for (int j = 0; j < K; ++j) v += w[j] * double(t[j]);
-          box[r * bw + c] = std::max(floor, p.classified[k] != 0 ? v : p.outsideLik);
-        }
-      ArrD(box, nb) = ArrD(box, nb).log();
-      const double logOutside = std::log(outside);
-#pragma omp simd
-      for (std::size_t i = 0; i < n; ++i)
+      const int k = cell[i];
+      if (k < 0)
       {
-        const bool in = ix[i] >= 0;
-        const long j = in ? long(iy[i] - y0) * bw + (ix[i] - x0) : 0;
-        l[i] = in ? box[j] : logOutside;
+        l[i] = logOutside;
+        continue;
       }
-    }
-    else
-    {
-#pragma omp simd
-      for (std::size_t i = 0; i < n; ++i)
+      const uint64_t e = __atomic_load_n(p.memo + k, __ATOMIC_RELAXED);
+      if ((e & 0xffffffff00000000ull) == tag)
       {
-        const bool in = ix[i] >= 0;
-        const long kk = in ? long(iy[i]) * nx + ix[i] : 0;
-        const float* t = p.lik + kk * K;
-        double v = w0;
+        l[i] = double(floatBits(e, 0));
+        continue;
+      }
+      double v = p.outsideLik;
+      if (p.classified[k] != 0)
+      {
+        const float* t = p.lik + long(k) * K;
+        v = w0;
         for (int j = 0; j < K; ++j) v += w[j] * double(t[j]);
-        l[i] = std::max(floor, in && p.classified[kk] != 0 ? v : p.outsideLik);
       }
-      L = L.log();
+      const float lv = float(std::log(std::max(floor, v)));
+      uint32_t bits;
+      std::memcpy(&bits, &lv, 4);
+      __atomic_store_n(p.memo + k, tag | bits, __ATOMIC_RELAXED);
+      l[i] = double(lv);
     }
-    ArrD(out, Eigen::Index(n)) += L;
+#pragma omp simd
+    for (std::size_t i = 0; i < n; ++i) out[i] += l[i];
   }
 }
 

@@ -282,20 +282,73 @@ double CElevationGridMap::footContactsLogLikelihood(const hmcl::obs::CObservatio
   return logLik;
 }
 
-bool CElevationGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& obs,
-                                              const TPoseBatch& P, double* out) const
+namespace
 {
-  if (!IS_CLASS(obs, hmcl::obs::CObservationFootContacts)) return false;
+/** Any per-pose likelihood as a batch: pose by pose through `lik`. */
+template <class F>
+class PerPoseBatch : public IBatchLikelihood::Batch
+{
+ public:
+  explicit PerPoseBatch(F lik) : m_lik(std::move(lik)) {}
+  void addLogLikelihood(const TPoseBatch& P, double* out) const override
+  {
+    for (std::size_t i = 0; i < P.n; ++i)
+      out[i] += m_lik(mrpt::poses::CPose3D(
+          mrpt::math::CQuaternionDouble(P.qw[i], P.qx[i], P.qy[i], P.qz[i]), P.x[i], P.y[i],
+          P.z[i]));
+  }
+
+ private:
+  F m_lik;
+};
+template <class F>
+std::unique_ptr<const IBatchLikelihood::Batch> perPoseBatch(F lik)
+{
+  return std::make_unique<PerPoseBatch<F>>(std::move(lik));
+}
+
+class ElevationBatch : public IBatchLikelihood::Batch
+{
+ public:
+  explicit ElevationBatch(const hmcl::kernels::TElevationParams& k) : m_k(k) {}
+  void addLogLikelihood(const TPoseBatch& P, double* out) const override
+  {
+    hmcl::kernels::elevationLogLikelihood(m_k, P, out);
+  }
+
+ private:
+  hmcl::kernels::TElevationParams m_k;
+};
+
+/** Adds a constant to every pose. */
+class ConstantBatch : public IBatchLikelihood::Batch
+{
+ public:
+  explicit ConstantBatch(double c) : m_c(c) {}
+  void addLogLikelihood(const TPoseBatch& P, double* out) const override
+  {
+    for (std::size_t i = 0; i < P.n; ++i) out[i] += m_c;
+  }
+
+ private:
+  double m_c;
+};
+}  // namespace
+
+std::unique_ptr<const IBatchLikelihood::Batch> IBatchLikelihood::constantBatch(double c)
+{
+  return std::make_unique<ConstantBatch>(c);
+}
+
+std::unique_ptr<const IBatchLikelihood::Batch> CElevationGridMap::prepareBatch(
+    const mrpt::obs::CObservation& obs) const
+{
+  if (!IS_CLASS(obs, hmcl::obs::CObservationFootContacts)) return nullptr;
   const auto& o = static_cast<const hmcl::obs::CObservationFootContacts&>(obs);
   if (!isIdentityPose(o.sensorPose))
-  {
     // a sensor frame other than the base: the generic path, pose by pose
-    for (std::size_t i = 0; i < P.n; ++i)
-      out[i] += footContactsLogLikelihood(
-          o, mrpt::poses::CPose3D(mrpt::math::CQuaternionDouble(P.qw[i], P.qx[i], P.qy[i], P.qz[i]),
-                                  P.x[i], P.y[i], P.z[i]));
-    return true;
-  }
+    return perPoseBatch([this, &o](const mrpt::poses::CPose3D& p)
+                        { return footContactsLogLikelihood(o, p); });
   hmcl::kernels::TElevationParams k;
   k.grid = kernelGrid();
   for (const auto& ft : o.feet)
@@ -307,14 +360,9 @@ bool CElevationGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& obs
   k.sigma = likelihoodOptions.sigma_z;
   k.rho = likelihoodOptions.rho;
   k.outsideLik = likelihoodOptions.outside_likelihood;
-  if (m_z.empty())
-  {
-    // no grid: every selected foot is outside
-    for (std::size_t i = 0; i < P.n; ++i) out[i] += k.feet.n * std::log(k.outsideLik);
-    return true;
-  }
-  hmcl::kernels::elevationLogLikelihood(k, P, out);
-  return true;
+  // no grid: every selected foot is outside
+  if (m_z.empty()) return constantBatch(k.feet.n * std::log(k.outsideLik));
+  return std::make_unique<ElevationBatch>(k);
 }
 
 std::size_t CElevationGridMap::contactResiduals(const hmcl::obs::CObservationFootContacts& o,

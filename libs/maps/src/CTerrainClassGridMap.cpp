@@ -351,44 +351,69 @@ double CTerrainClassGridMap::terrainClassLogLikelihood(const hmcl::obs::CObserva
   return logLik;
 }
 
-const std::vector<float>& CTerrainClassGridMap::likelihoodTable() const
+const std::vector<float>& CTerrainClassGridMap::likelihoodTable(int n, uint32_t* epochs,
+                                                                uint64_t*& memo) const
 {
   std::lock_guard<std::mutex> lock(m_lik.m);
   const std::size_t K = m_classes.size(), cells = m_cls.size();
-  if (m_lik.sigma == classOptions.sigma_c && m_lik.v.size() == K * cells &&
-      m_lik.classified.size() == cells)
-    return m_lik.v;
-  m_lik.v.resize(K * cells);
-  m_lik.classified.resize(cells);
-  for (std::size_t cell = 0; cell < cells; ++cell)
-    m_lik.classified[cell] = m_cls[cell] == kNoClass ? 0.0f : 1.0f;
-  for (std::size_t cell = 0; cell < cells; ++cell)
-    for (std::size_t c = 0; c < K; ++c)
-      m_lik.v[cell * K + c] = float(classOptions.classLikelihood(m_dist[c][cell]));
-  m_lik.sigma = classOptions.sigma_c;
+  if (!(m_lik.sigma == classOptions.sigma_c && m_lik.v.size() == K * cells &&
+        m_lik.classified.size() == cells))
+  {
+    m_lik.v.resize(K * cells);
+    m_lik.classified.resize(cells);
+    for (std::size_t cell = 0; cell < cells; ++cell)
+      m_lik.classified[cell] = m_cls[cell] == kNoClass ? 0.0f : 1.0f;
+    for (std::size_t cell = 0; cell < cells; ++cell)
+      for (std::size_t c = 0; c < K; ++c)
+        m_lik.v[cell * K + c] = float(classOptions.classLikelihood(m_dist[c][cell]));
+    m_lik.sigma = classOptions.sigma_c;
+    m_lik.memo.clear();  // its values came from the old table
+  }
+  if (m_lik.memo.size() != cells || uint64_t(m_lik.epoch) + uint64_t(n) > 0xffffffffull)
+  {
+    // fresh memo (first use, new table, or the epochs wrapped around): all entries stale
+    m_lik.memo.assign(cells, 0);
+    m_lik.epoch = 0;
+  }
+  for (int i = 0; i < n; ++i) epochs[i] = ++m_lik.epoch;
+  memo = m_lik.memo.data();
   return m_lik.v;
 }
 
-bool CTerrainClassGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& obs,
-                                                 const TPoseBatch& P, double* out) const
+namespace
+{
+/** The class likelihood of one prepared estimate: the kernel's parameters and the class
+ *  weights they point to. */
+class ClassBatch : public IBatchLikelihood::Batch
+{
+ public:
+  hmcl::kernels::TClassParams k;
+  double w[hmcl::obs::kNumFeet][256];  ///< per foot: the first K entries are used
+
+  void addLogLikelihood(const TPoseBatch& P, double* out) const override
+  {
+    hmcl::kernels::classLogLikelihood(k, P, out);
+  }
+};
+}  // namespace
+
+std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareBatch(
+    const mrpt::obs::CObservation& obs) const
 {
   if (IS_CLASS(obs, hmcl::obs::CObservationFootContacts))
-    return providesGeometry() ? CElevationGridMap::addLogLikelihoodBatch(obs, P, out) : true;
-  if (!IS_CLASS(obs, hmcl::obs::CObservationTerrainClass)) return false;
+    return providesGeometry() ? CElevationGridMap::prepareBatch(obs) : constantBatch(0.0);
+  if (!IS_CLASS(obs, hmcl::obs::CObservationTerrainClass)) return nullptr;
   const auto& o = static_cast<const hmcl::obs::CObservationTerrainClass&>(obs);
-  if (classOptions.mode == HapticMode::Geometry || m_cls.empty()) return true;
+  if (classOptions.mode == HapticMode::Geometry || m_cls.empty()) return constantBatch(0.0);
   const auto toMap = classIndexMap(o);
-  const std::size_t K = m_classes.size();
-  hmcl::kernels::TClassParams k;
-  k.lik = likelihoodTable().data();
-  k.classified = m_lik.classified.data();
-  k.K = int(K);
+  auto b = std::make_unique<ClassBatch>();
+  auto& k = b->k;
+  k.K = int(m_classes.size());
   k.nx = long(sizeX()), k.ny = long(sizeY());
   k.xMin = xMin(), k.yMin = yMin(), k.res = resolution();
   k.rho = classOptions.rho_c;
   k.outsideLik = classOptions.outside_likelihood;
   // per foot with an estimate: its position in the robot frame and the class weights
-  double w[hmcl::obs::kNumFeet][256];  // classWeights fills the first K of a foot's row
   for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
   {
     const auto& p = o.probabilities[f];
@@ -396,11 +421,12 @@ bool CTerrainClassGridMap::addLogLikelihoodBatch(const mrpt::obs::CObservation& 
     const int j = k.nfeet++;
     const auto& q = o.footPositions[f];
     o.sensorPose.composePoint(q.x, q.y, q.z, k.p[j][0], k.p[j][1], k.p[j][2]);
-    k.w0[j] = classWeights(p, toMap, w[j]);
-    k.w[j] = w[j];
+    k.w0[j] = classWeights(p, toMap, b->w[j]);
+    k.w[j] = b->w[j];
   }
-  hmcl::kernels::classLogLikelihood(k, P, out);
-  return true;
+  k.lik = likelihoodTable(k.nfeet, k.epoch, k.memo).data();
+  k.classified = m_lik.classified.data();
+  return b;
 }
 
 bool CTerrainClassGridMap::internal_canComputeObservationLikelihood(

@@ -313,7 +313,9 @@ TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
     // the plain elevation map too, and an observation it does not weigh
     const CElevationGridMap& e = m;
     std::vector<double> out(n, 0.0);
-    ASSERT_TRUE(e.CElevationGridMap::addLogLikelihoodBatch(fc, batch, out.data()));
+    const auto eb = e.CElevationGridMap::prepareBatch(fc);
+    ASSERT_TRUE(eb);
+    eb->addLogLikelihood(batch, out.data());
     for (std::size_t i = 0; i < n; ++i)
       ASSERT_NEAR(out[i], e.footContactsLogLikelihood(fc, poses[i]), 1e-9);
     mrpt::obs::CObservationRobotPose other;

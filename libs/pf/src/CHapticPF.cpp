@@ -372,7 +372,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   struct Pair
   {
     const mrpt::maps::CMetricMap* map;
-    const hmcl::maps::IBatchLikelihood* batch;
+    std::unique_ptr<const hmcl::maps::IBatchLikelihood::Batch> batch;  ///< or the generic path
     const mrpt::obs::CObservation* obs;
   };
   std::vector<Pair> pairs;
@@ -387,7 +387,10 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
       for (const auto& o : *observation)
         if (o && m->canComputeObservationLikelihood(*o) &&
             !(marginal && m == em && IS_CLASS(*o, hmcl::obs::CObservationFootContacts)))
-          pairs.push_back({m, dynamic_cast<const hmcl::maps::IBatchLikelihood*>(m), o.get()});
+        {
+          const auto* bl = dynamic_cast<const hmcl::maps::IBatchLikelihood*>(m);
+          pairs.push_back({m, bl ? bl->prepareBatch(*o) : nullptr, o.get()});
+        }
   }
 
   // --- the per-particle work, in chunks of kChunk particles: each chunk draws from its own
@@ -430,7 +433,9 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
         b.qw = s.qw, b.qx = s.qx, b.qy = s.qy, b.qz = s.qz;
         std::fill(lik.begin(), lik.begin() + long(n), 0.0);
         for (const auto& pr : pairs)
-          if (!(pr.batch && pr.batch->addLogLikelihoodBatch(*pr.obs, b, lik.data())))
+          if (pr.batch)
+            pr.batch->addLogLikelihood(b, lik.data());
+          else
             for (std::size_t i = 0; i < n; ++i)
               lik[i] += pr.map->computeObservationLikelihood(*pr.obs, pose(off + i));
         for (std::size_t i = 0; i < n; ++i) logw[i] += pw * lik[i];

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <gtest/gtest.h>
 #include <hmcl/maps/CElevationGridMap.h>
+#include <hmcl/maps/CTerrainClassGridMap.h>
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/obs/CObservationTerrainClass.h>
 #include <hmcl/pf/CHapticLocalizer.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 
@@ -281,14 +283,29 @@ TEST(LineageStore, FilterMemoryFollowsTheAncestryNotParticlesTimesSteps)
 
 TEST(HapticLocalizer, SameSeedSameTrajectoryWhateverTheThreadCount)
 {
-  // a sloped map, so weights differ and resampling happens; 3000 particles = 3 chunks
-  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  // a sloped class map (tiles of 4 classes) with a class estimate at each step, so weights
+  // differ, resampling happens and the threads share the class memo; 3000 particles =
+  // 3 chunks
+  auto map = std::make_shared<hmcl::maps::CTerrainClassGridMap>(
+      -5.0, -5.0, 0.02, 501, 501, std::vector<std::string>{"a", "b", "c", "d"});
+  std::vector<uint8_t> cls(501 * 501);
   for (std::size_t iy = 0; iy < 501; ++iy)
     for (std::size_t ix = 0; ix < 501; ++ix)
+    {
       map->cell(ix, iy) =
           float(0.1 * std::sin(0.02 * double(ix)) + 0.05 * std::cos(0.03 * double(iy)));
+      cls[iy * 501 + ix] = uint8_t((ix / 15 + 2 * (iy / 15)) % 4);
+    }
+  map->setClassLayer(cls);
+  map->classOptions.mode = hmcl::maps::HapticMode::GeometryClass;
   mrpt::obs::CSensoryFrame sf;
   sf.insert(standingFeet());
+  auto tc = hmcl::obs::CObservationTerrainClass::Create();
+  tc->classNames = map->classes();
+  tc->probabilities[0] = {0.1f, 0.6f, 0.2f, 0.1f};
+  tc->footPositions[0] = standingFeet()->feet[0].position;
+  sf.insert(tc);
+  int resampled = 0;
   auto run = [&](int threads)
   {
     auto opts = defaultOptions(3000);
@@ -301,10 +318,12 @@ TEST(HapticLocalizer, SameSeedSameTrajectoryWhateverTheThreadCount)
       const auto r =
           loc.step(motion(mrpt::poses::CPose3D(0.05, 0, 0, 0, 0, 0), 0.005, 0.003, 0.1), sf);
       out.insert(out.end(), {r.estimate.x(), r.estimate.y(), r.estimate.z(), r.ess});
+      resampled += r.resampled;
     }
     return out;
   };
   const auto one = run(1), two = run(2), three = run(3);
+  EXPECT_GT(resampled, 0);
   EXPECT_EQ(one, two);
   EXPECT_EQ(one, three);
 }

@@ -137,11 +137,17 @@ HMCL_KERNEL_API void elevationLogLikelihood(const TElevationParams& p, const TPo
 /** Terrain-class likelihood (paper eqs. 6-8) from a per-cell table lik[cell * K + c] of the
  *  class-distance likelihood: per foot, l = sum_c w[c] lik[cell, c] + w0 (soft, or one class
  *  with weight 1 for argmax), l = max(rho_c, l), or outsideLik off the grid or on an
- *  unclassified cell (classified[cell] == 0). The nearest cell is used (lround). */
+ *  unclassified cell (classified[cell] == 0). The nearest cell is used (lround).
+ *
+ *  log l of a cell is computed once per foot estimate: `memo` (one 64-bit word per cell,
+ *  read and written atomically, so threads may share it) holds (epoch << 32 | float bits
+ *  of log l); an entry whose epoch is not the foot's `epoch[f]` (never 0) is recomputed.
+ *  The value is the same whoever computes it, so results do not depend on the threads. */
 struct TClassParams
 {
   const float* lik = nullptr;
   const float* classified = nullptr;
+  uint64_t* memo = nullptr;  ///< nx * ny entries
   int K = 0;
   long nx = 0, ny = 0;
   double xMin = 0, yMin = 0, res = 1;
@@ -149,6 +155,7 @@ struct TClassParams
   double p[4][3] = {};      ///< feet in the base frame
   const double* w[4] = {};  ///< per foot: K class weights
   double w0[4] = {};        ///< per foot: constant term
+  uint32_t epoch[4] = {};   ///< per foot: this estimate's memo epoch (> 0)
   double rho = 0.08864, outsideLik = 0.08864;
 };
 HMCL_KERNEL_API void classLogLikelihood(const TClassParams& p, const TPoseBatch& poses,

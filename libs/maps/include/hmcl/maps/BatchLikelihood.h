@@ -5,6 +5,7 @@
 #include <mrpt/obs/CObservation.h>
 
 #include <cstddef>
+#include <memory>
 
 namespace hmcl::maps
 {
@@ -12,16 +13,40 @@ namespace hmcl::maps
  *  (R[3 r + c][i] is row r, column c of pose i). */
 using TPoseBatch = hmcl::kernels::TPoseBatch;
 
-/** The fast path beside MRPT's per-pose `computeObservationLikelihood`: one call weighs
- *  every pose for one observation, over contiguous data, with no virtual call, allocation
- *  or CPose3D per pose. Both paths give the same values (tests). */
+/** The fast path beside MRPT's per-pose `computeObservationLikelihood`: one observation is
+ *  prepared once (a step: the feet in the base frame, the class weights), then weighs chunk
+ *  after chunk of poses over contiguous data, with no virtual call, allocation or CPose3D
+ *  per pose. Both paths give the same values (tests). */
 class IBatchLikelihood
 {
  public:
+  /** One observation's likelihood, ready to weigh poses; `addLogLikelihood` may be called
+   *  from several threads at once. It refers to the map and the observation, which must
+   *  outlive it. */
+  class Batch
+  {
+   public:
+    virtual ~Batch() = default;
+    /** out[i] += log p(obs | pose i) for i < poses.n. */
+    virtual void addLogLikelihood(const TPoseBatch& poses, double* out) const = 0;
+  };
+
   virtual ~IBatchLikelihood() = default;
-  /** out[i] += log p(obs | pose i) for i < poses.n. Returns false (adding nothing) for an
-   *  observation this map does not weigh. */
-  virtual bool addLogLikelihoodBatch(const mrpt::obs::CObservation& obs, const TPoseBatch& poses,
-                                     double* out) const = 0;
+  /** The observation prepared for weighing, or nullptr for one this map does not weigh. */
+  virtual std::unique_ptr<const Batch> prepareBatch(const mrpt::obs::CObservation& obs) const = 0;
+
+  /** prepareBatch, then one batch: out[i] += log p(obs | pose i) for i < poses.n. Returns
+   *  false (adding nothing) for an observation this map does not weigh. */
+  bool addLogLikelihoodBatch(const mrpt::obs::CObservation& obs, const TPoseBatch& poses,
+                             double* out) const
+  {
+    const auto b = prepareBatch(obs);
+    if (b) b->addLogLikelihood(poses, out);
+    return bool(b);
+  }
+
+ protected:
+  /** A batch adding `c` to every pose. */
+  static std::unique_ptr<const Batch> constantBatch(double c);
 };
 }  // namespace hmcl::maps

@@ -150,8 +150,7 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
                                std::size_t* outside = nullptr) const;
 
   /** Batch form of footContactsLogLikelihood (IBatchLikelihood). */
-  bool addLogLikelihoodBatch(const mrpt::obs::CObservation& obs, const TPoseBatch& poses,
-                             double* out) const override;
+  std::unique_ptr<const Batch> prepareBatch(const mrpt::obs::CObservation& obs) const override;
 
   /** Whether this map's foot-height likelihood is in use (a class map in HL-C mode
    *  keeps its heights for display only); the filter marginalizes z, roll and pitch

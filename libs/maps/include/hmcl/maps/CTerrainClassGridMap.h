@@ -113,8 +113,7 @@ class CTerrainClassGridMap : public CElevationGridMap
                                    const mrpt::poses::CPose3D& robotPose) const;
 
   /** Batch form of both likelihoods (IBatchLikelihood). */
-  bool addLogLikelihoodBatch(const mrpt::obs::CObservation& obs, const TPoseBatch& poses,
-                             double* out) const override;
+  std::unique_ptr<const Batch> prepareBatch(const mrpt::obs::CObservation& obs) const override;
 
   /** Whether the elevation term is used (HL-G, HL-GC). */
   bool providesGeometry() const override { return classOptions.mode != HapticMode::Class; }
@@ -156,23 +155,29 @@ class CTerrainClassGridMap : public CElevationGridMap
   std::vector<std::vector<float>> m_dist;
   void computeDistanceTransforms();
   /** Per cell, per class: classLikelihood(distance) as float, for the batch path; built on
-   *  first use and again when sigma_c or the class layer changes (thread-safe). */
+   *  first use and again when sigma_c or the class layer changes (thread-safe). And the
+   *  batch path's per-cell memo of one foot estimate's log-likelihood (see
+   *  hmcl::kernels::TClassParams), each prepared estimate taking the next epoch. */
   struct TLikTable
   {
     std::vector<float> v;
     std::vector<float> classified;  ///< per cell: 1 if it has a class
     double sigma = -1;
+    std::vector<uint64_t> memo;  ///< per cell: epoch << 32 | float bits of log l
+    uint32_t epoch = 0;          ///< the last epoch given out
     std::mutex m;
     TLikTable() = default;
     TLikTable(const TLikTable& o) : v(o.v), classified(o.classified), sigma(o.sigma) {}
     TLikTable& operator=(const TLikTable& o)
     {
       v = o.v, classified = o.classified, sigma = o.sigma;
+      memo.clear(), epoch = 0;
       return *this;
     }
   };
   mutable TLikTable m_lik;
-  const std::vector<float>& likelihoodTable() const;
+  /** The likelihood table (built if needed) and `n` fresh memo epochs. */
+  const std::vector<float>& likelihoodTable(int n, uint32_t* epochs, uint64_t*& memo) const;
   /** The observation's class indices mapped to this map's (-1: unknown), by name; empty
    *  when the observation lists exactly this map's classes (the identity, the usual case:
    *  no mapping is built per particle). */
