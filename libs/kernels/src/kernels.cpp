@@ -223,98 +223,146 @@ void addVerticalNoise(const double Q[3], std::size_t n, double* const P[6])
 
 namespace
 {
+/** bilinear() in single precision, at grid coordinates (u, v) in cells from the first
+ *  cell centre. */
+inline float bilinearCells(const TGrid& g, float u, float v, float& in)
+{
+  const float nx1 = float(g.nx - 1), ny1 = float(g.ny - 1);
+  in = (u >= 0 && v >= 0 && u <= nx1 && v <= ny1) ? 1.0f : 0.0f;
+  const float cx = std::min(std::max(u, 0.0f), nx1), cy = std::min(std::max(v, 0.0f), ny1);
+  const int ix = int(std::min(cx, nx1 - 1)), iy = int(std::min(cy, ny1 - 1));
+  const float ax = cx - float(ix), ay = cy - float(iy);
+  const int nx = int(g.nx), k = iy * nx + ix;
+  uint64_t r0, r1;
+  std::memcpy(&r0, g.z + k, 8);
+  std::memcpy(&r1, g.z + k + nx, 8);
+  const float z00 = floatBits(r0, 0), z01 = floatBits(r0, 32), z10 = floatBits(r1, 0),
+              z11 = floatBits(r1, 32);
+  return (1 - ay) * ((1 - ax) * z00 + ax * z01) + ay * ((1 - ax) * z10 + ax * z11);
+}
+
+/** The vertical update of n <= kBlock particles. The per-foot work (residuals, gating, the
+ *  sequential Kalman steps) runs in single precision, twice the lanes of double: positions
+ *  enter as grid coordinates computed in double, heights and covariances are well inside
+ *  float's range and precision (cm, mrad). The pose, P and logw stay double. */
 template <int NF>
 void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, double* const P[6],
                      double* logw)
 {
-  const double sigma2 = p.sigma2;
-  // per foot f: r, J1, J2, inside, 1 / s2 (prior), density (prior); then per particle
-  double* buf = scratch().doubles(std::size_t(6 * NF + 6) * n);
+  // per foot f: r, J1, J2, inside, 1 / s2, -m2 (prior); then per particle: P + Q (6), d (3),
+  // sin and cos of the two half angles (4)
+  float* buf = scratch().floats(std::size_t(6 * NF + 13) * n);
   const auto col = [&](int k) { return buf + std::size_t(k) * n; };
-  double *P00 = P[0], *P01 = P[1], *P02 = P[2], *P11 = P[3], *P12 = P[4], *P22 = P[5];
-  addVerticalNoise(p.Q, n, P);
-  // stage 1: residuals and Jacobians of all feet (one rotation matrix per particle);
-  // gating statistics from the prior
+  float* const Pf[6] = {col(6 * NF), col(6 * NF + 1), col(6 * NF + 2),
+                        col(6 * NF + 3), col(6 * NF + 4), col(6 * NF + 5)};
+  float *ddz = col(6 * NF + 6), *dda = col(6 * NF + 7), *ddb = col(6 * NF + 8);
+  const float sigma2 = float(p.sigma2);
+  const double inv = 1.0 / p.grid.res;
+  const float invf = float(inv);
+  const float Q0 = float(p.Q[0]), Q1 = float(p.Q[1]), Q2 = float(p.Q[2]);
+  // stage 1: residuals and Jacobians of all feet (one rotation matrix per particle), and
+  // their gating statistics under the prior
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
-    const Rot R = toMatrix(s.qw[i], s.qx[i], s.qy[i], s.qz[i]);
+    const float qw = float(s.qw[i]), qx = float(s.qx[i]), qy = float(s.qy[i]), qz = float(s.qz[i]);
+    const float xx = qx * qx, yy = qy * qy, zz = qz * qz, xy = qx * qy, xz = qx * qz,
+                yz = qy * qz, wx = qw * qx, wy = qw * qy, wz = qw * qz;
+    const float R0 = 1 - 2 * (yy + zz), R1 = 2 * (xy - wz), R2 = 2 * (xz + wy);
+    const float R3 = 2 * (xy + wz), R4 = 1 - 2 * (xx + zz), R5 = 2 * (yz - wx);
+    const float R6 = 2 * (xz - wy), R7 = 2 * (yz + wx), R8 = 1 - 2 * (xx + yy);
+    const float u0 = float((s.x[i] - p.grid.xMin) * inv), v0 = float((s.y[i] - p.grid.yMin) * inv);
+    const float z = float(s.z[i]);
+    const float p00 = float(P[0][i]) + Q0, p01 = float(P[1][i]), p02 = float(P[2][i]);
+    const float p11 = float(P[3][i]) + Q1, p12 = float(P[4][i]), p22 = float(P[5][i]) + Q2;
+    Pf[0][i] = p00, Pf[1][i] = p01, Pf[2][i] = p02, Pf[3][i] = p11, Pf[4][i] = p12, Pf[5][i] = p22;
 #pragma GCC unroll 4
     for (int f = 0; f < NF; ++f)
     {
-      const double fx = p.feet.p[f][0], fy = p.feet.p[f][1], fz = p.feet.p[f][2];
-      const double ox = R.m[0] * fx + R.m[1] * fy + R.m[2] * fz;
-      const double oy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz;
-      const double gz = R.m[6] * fx + R.m[7] * fy + R.m[8] * fz + s.z[i];
-      double inside;
-      const double h = bilinear(p.grid, ox + s.x[i], oy + s.y[i], inside);
-      const double ri = gz - h;
-      double* c = buf + std::size_t(6 * f) * n + i;
+      const float fx = float(p.feet.p[f][0]), fy = float(p.feet.p[f][1]),
+                  fz = float(p.feet.p[f][2]);
+      const float ox = R0 * fx + R1 * fy + R2 * fz;
+      const float oy = R3 * fx + R4 * fy + R5 * fz;
+      const float gz = R6 * fx + R7 * fy + R8 * fz + z;
+      float inside;
+      const float ri = gz - bilinearCells(p.grid, u0 + ox * invf, v0 + oy * invf, inside);
+      // a = (1, J1, J2) = (1, oy, -ox): s2 = a' P a + sigma^2
+      const float pa0 = p00 + p01 * oy - p02 * ox;
+      const float pa1 = p01 + p11 * oy - p12 * ox;
+      const float pa2 = p02 + p12 * oy - p22 * ox;
+      const float iv = 1.0f / (pa0 + oy * pa1 - ox * pa2 + sigma2);
+      float* c = buf + std::size_t(6 * f) * n + i;
       c[0] = ri;
       c[n] = oy;
       c[2 * n] = -ox;
       c[3 * n] = inside;
-      // a = (1, J1, J2): s2 = a' P a + sigma^2
-      const double pa0 = P00[i] + P01[i] * oy - P02[i] * ox;
-      const double pa1 = P01[i] + P11[i] * oy - P12[i] * ox;
-      const double pa2 = P02[i] + P12[i] * oy - P22[i] * ox;
-      const double iv = 1.0 / (pa0 + oy * pa1 - ox * pa2 + sigma2);
       c[4 * n] = iv;
-      c[5 * n] = ri * ri * iv;
+      c[5 * n] = -ri * ri * iv;
     }
   }
+  // the prior predictive density N(r; 0, s2) >= rho  <=>  exp(-m2) / s2 >= 2 pi rho^2;
+  // exp(-m2) in -m2's place
   for (int f = 0; f < NF; ++f)
   {
-    // density of the prior prediction: exp(-m2 / 2) / sqrt(2 pi s2), in m2's place
-    ArrD M(col(6 * f + 5), Eigen::Index(n)), IS(col(6 * f + 4), Eigen::Index(n));
-    M = (-0.5 * M).exp() * (IS * (0.5 / M_PI)).sqrt();
+    ArrF M(col(6 * f + 5), Eigen::Index(n));
+    M = M.exp();
   }
-  // stage 2: sequential scalar Kalman updates over the accepted feet
-  double *lv = col(6 * NF), *prod = col(6 * NF + 1), *ddz = col(6 * NF + 2), *dda = col(6 * NF + 3),
-         *ddb = col(6 * NF + 4);
-  const double rho = p.rho, logRho = p.logRho, logOut = p.logOutside;
+  const float gate = float(2 * M_PI * p.rho * p.rho);
+  // stage 2: sequential scalar Kalman updates over the accepted feet, all in float (no
+  // double in the loop, so that it vectorizes): the normalizers as prod_f s2_f / sigma^2
+  // (>= 1, no underflow) and the count of accepted feet
+  const float logRho = float(p.logRho), logOut = float(p.logOutside);
+  const float invSigma2 = 1.0f / sigma2, log2piSigma2 = float(std::log(2 * M_PI * p.sigma2));
+  float *lvf = col(6 * NF + 9), *prf = col(6 * NF + 10);
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
-    double p00 = P00[i], p01 = P01[i], p02 = P02[i], p11 = P11[i], p12 = P12[i], p22 = P22[i];
-    double d0 = 0, d1 = 0, d2 = 0, q = 0, pr = 1, base = 0;
+    float p00 = Pf[0][i], p01 = Pf[1][i], p02 = Pf[2][i], p11 = Pf[3][i], p12 = Pf[4][i],
+          p22 = Pf[5][i];
+    float d0 = 0, d1 = 0, d2 = 0, q = 0, pr = 1, base = 0, nacc = 0;
 #pragma GCC unroll 4
     for (int f = 0; f < NF; ++f)
     {
-      const double a1 = buf[std::size_t(6 * f + 1) * n + i],
-                   a2 = buf[std::size_t(6 * f + 2) * n + i];
-      const bool inside = buf[std::size_t(6 * f + 3) * n + i] != 0;
-      const bool acc = inside & (buf[std::size_t(6 * f + 5) * n + i] >= rho);
-      base += inside ? (acc ? 0.0 : logRho) : logOut;
-      const double pa0 = p00 + p01 * a1 + p02 * a2;
-      const double pa1 = p01 + p11 * a1 + p12 * a2;
-      const double pa2 = p02 + p12 * a1 + p22 * a2;
-      const double s2 = pa0 + a1 * pa1 + a2 * pa2 + sigma2;
-      const double ri = buf[std::size_t(6 * f) * n + i] + d0 + a1 * d1 + a2 * d2;
-      const double g = acc ? 1.0 / s2 : 0.0;
+      const float* c = buf + std::size_t(6 * f) * n + i;
+      const float a1 = c[n], a2 = c[2 * n];
+      const bool inside = c[3 * n] != 0;
+      const bool acc = inside & (c[5 * n] * c[4 * n] >= gate);
+      base += inside ? (acc ? 0.0f : logRho) : logOut;
+      const float pa0 = p00 + p01 * a1 + p02 * a2;
+      const float pa1 = p01 + p11 * a1 + p12 * a2;
+      const float pa2 = p02 + p12 * a1 + p22 * a2;
+      const float s2 = pa0 + a1 * pa1 + a2 * pa2 + sigma2;
+      const float ri = c[0] + d0 + a1 * d1 + a2 * d2;
+      const float g = acc ? 1.0f / s2 : 0.0f;
       q += ri * ri * g;
-      pr *= acc ? 2 * M_PI * s2 : 1.0;
+      pr *= acc ? s2 * invSigma2 : 1.0f;
+      nacc += acc ? 1.0f : 0.0f;
       d0 -= pa0 * g * ri, d1 -= pa1 * g * ri, d2 -= pa2 * g * ri;
       p00 -= pa0 * pa0 * g, p01 -= pa0 * pa1 * g, p02 -= pa0 * pa2 * g;
       p11 -= pa1 * pa1 * g, p12 -= pa1 * pa2 * g, p22 -= pa2 * pa2 * g;
     }
-    P00[i] = p00, P01[i] = p01, P02[i] = p02, P11[i] = p11, P12[i] = p12, P22[i] = p22;
-    lv[i] = base - 0.5 * q;
-    prod[i] = pr;
-    ddz[i] = d0, dda[i] = d1, ddb[i] = d2;
+    Pf[0][i] = p00, Pf[1][i] = p01, Pf[2][i] = p02, Pf[3][i] = p11, Pf[4][i] = p12, Pf[5][i] = p22;
+    lvf[i] = base - 0.5f * (q + nacc * log2piSigma2);
+    prf[i] = pr;
+    ddz[i] = d0, dda[i] = 0.5f * d1, ddb[i] = 0.5f * d2;
   }
-  ArrD(logw, Eigen::Index(n)) +=
-      p.pw * (ArrD(lv, Eigen::Index(n)) - 0.5 * ArrD(prod, Eigen::Index(n)).log());
-  // stage 3: the mean shift, x' = (Rx(da) Ry(db)) x with z += dz (through the base origin)
-  float* hf = scratch().floats(6 * n);
-  float *ha = hf, *hb = hf + n, *sa = hf + 2 * n, *ca = hf + 3 * n, *sb = hf + 4 * n,
-        *cb = hf + 5 * n;
+  ArrF(prf, Eigen::Index(n)) = ArrF(prf, Eigen::Index(n)).log();
+  const double pw = p.pw;
 #pragma omp simd
-  for (std::size_t i = 0; i < n; ++i) ha[i] = float(0.5 * dda[i]), hb[i] = float(0.5 * ddb[i]);
-  ArrF(sa, Eigen::Index(n)) = ArrF(ha, Eigen::Index(n)).sin();
-  ArrF(ca, Eigen::Index(n)) = ArrF(ha, Eigen::Index(n)).cos();
-  ArrF(sb, Eigen::Index(n)) = ArrF(hb, Eigen::Index(n)).sin();
-  ArrF(cb, Eigen::Index(n)) = ArrF(hb, Eigen::Index(n)).cos();
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    logw[i] += pw * (double(lvf[i]) - 0.5 * double(prf[i]));
+    P[0][i] = Pf[0][i], P[1][i] = Pf[1][i], P[2][i] = Pf[2][i];
+    P[3][i] = Pf[3][i], P[4][i] = Pf[4][i], P[5][i] = Pf[5][i];
+  }
+  // stage 3: the mean shift, x' = (Rx(da) Ry(db)) x with z += dz (through the base origin);
+  // half angles in dda, ddb
+  float *sa = col(6 * NF + 9), *ca = col(6 * NF + 10), *sb = col(6 * NF + 11),
+        *cb = col(6 * NF + 12);  // lvf and prf are used up
+  ArrF(sa, Eigen::Index(n)) = ArrF(dda, Eigen::Index(n)).sin();
+  ArrF(ca, Eigen::Index(n)) = ArrF(dda, Eigen::Index(n)).cos();
+  ArrF(sb, Eigen::Index(n)) = ArrF(ddb, Eigen::Index(n)).sin();
+  ArrF(cb, Eigen::Index(n)) = ArrF(ddb, Eigen::Index(n)).cos();
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
@@ -322,7 +370,7 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
     double w, x, y, z;
     qmulNormalized(B * D, A * D, B * C, A * C, s.qw[i], s.qx[i], s.qy[i], s.qz[i], w, x, y, z);
     s.qw[i] = w, s.qx[i] = x, s.qy[i] = y, s.qz[i] = z;
-    s.z[i] += ddz[i];
+    s.z[i] += double(ddz[i]);
   }
 }
 }  // namespace
