@@ -12,6 +12,9 @@
 #include <cmath>
 #include <cstring>
 #include <vector>
+#if defined(__x86_64__) || defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 namespace hmcl::kernels
 {
@@ -493,6 +496,34 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
   }
 }
 
+void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, void* out)
+{
+  const double *X = s.x, *Y = s.y, *Z = s.z, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;
+  auto* o = static_cast<unsigned char*>(out);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    alignas(32) float r[8] = {float(X[i]),  float(Y[i]),  float(Z[i]), float(QW[i]),
+                              float(QX[i]), float(QY[i]), float(QZ[i])};
+    std::memcpy(&r[7], &lin[i], 4);
+    unsigned char* d = o + 32 * i;
+#if defined(__AVX__)
+    _mm256_stream_si256(reinterpret_cast<__m256i*>(d),
+                        _mm256_load_si256(reinterpret_cast<const __m256i*>(r)));
+#elif defined(__SSE2__)
+    _mm_stream_si128(reinterpret_cast<__m128i*>(d),
+                     _mm_load_si128(reinterpret_cast<const __m128i*>(r)));
+    _mm_stream_si128(reinterpret_cast<__m128i*>(d + 16),
+                     _mm_load_si128(reinterpret_cast<const __m128i*>(r + 4)));
+#else
+    std::memcpy(d, r, 32);
+#endif
+    lin[i] = first + uint32_t(i);
+  }
+#if defined(__SSE2__)
+  _mm_sfence();  // the streaming stores are visible before the caller goes on
+#endif
+}
+
 void TMoments::merge(const TMoments& o)
 {
   if (o.sw == 0) return;
@@ -528,12 +559,15 @@ TMoments moments(std::size_t n, const double* logw, const TPoseSoA& s, const dou
   W = (Eigen::Map<const Eigen::ArrayXd>(logw, Eigen::Index(n)) - m.maxLogW).exp();
   double sw = 0, sw2 = 0, sx = 0, sy = 0, sz = 0, sxx = 0, syy = 0, szz = 0, sc = 0, ss = 0;
   double r0 = 0, r1 = 0, r2 = 0, r3 = 0, r4 = 0, r5 = 0, r6 = 0, r7 = 0, r8 = 0;
+  // the arrays in locals: read through `s` in the loop, GCC gathers them lane by lane
+  const double *X = s.x, *Y = s.y, *Z = s.z, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;
+  const double rx = ref[0], ry = ref[1], rz = ref[2];
 #pragma omp simd reduction(+ : sw, sw2, sx, sy, sz, sxx, syy, szz, sc, ss, r0, r1, r2, r3, r4, r5, r6, r7, r8)
   for (std::size_t i = 0; i < n; ++i)
   {
     const double wi = w[i];
-    const double dx = s.x[i] - ref[0], dy = s.y[i] - ref[1], dz = s.z[i] - ref[2];
-    const Rot R = toMatrix(s.qw[i], s.qx[i], s.qy[i], s.qz[i]);
+    const double dx = X[i] - rx, dy = Y[i] - ry, dz = Z[i] - rz;
+    const Rot R = toMatrix(QW[i], QX[i], QY[i], QZ[i]);
     const double h = std::sqrt(R.m[0] * R.m[0] + R.m[3] * R.m[3]);
     const double ih = h > 0 ? 1.0 / h : 0.0;
     sw += wi, sw2 += wi * wi;

@@ -495,14 +495,19 @@ void CHapticPF::extendLineage()
   if (lineageLag > 0)
   {
     // one sequential write: this step's poses and each particle's parent in the last step
+    static_assert(sizeof(LineageWindow::Node) == 32 && sizeof(LineageStore::Id) == 4);
     LineageWindow::Node* nd = m_window.push(N, m_lin[m_stats.best]);
-    const long nl = long(N);
+    const std::size_t nc = (N + kChunk - 1) / kChunk;
+    const long ncl = long(nc);
 #pragma omp parallel for schedule(static) num_threads(threads)
-    for (long il = 0; il < nl; ++il)
+    for (long cl = 0; cl < ncl; ++cl)
     {
-      const std::size_t i = std::size_t(il);
-      nd[i] = windowNode(i, m_lin[i]);
-      m_lin[i] = LineageStore::Id(i);
+      const std::size_t off = std::size_t(cl) * kChunk, n = std::min(N - off, kChunk);
+      const hmcl::kernels::TPoseSoA s{m_f[0].data() + off, m_f[1].data() + off,
+                                      m_f[2].data() + off, m_f[3].data() + off,
+                                      m_f[4].data() + off, m_f[5].data() + off,
+                                      m_f[6].data() + off};
+      hmcl::kernels::packPoses(n, s, m_lin.data() + off, uint32_t(off), nd + off);
     }
     return;
   }

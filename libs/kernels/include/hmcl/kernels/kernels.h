@@ -161,6 +161,12 @@ struct TClassParams
 HMCL_KERNEL_API void classLogLikelihood(const TClassParams& p, const TPoseBatch& poses,
                                         double* out);
 
+/** The poses of n particles as 32-byte records {x, y, z, qw, qx, qy, qz as float, lin[i]}
+ *  into `out` (32-byte aligned), with streaming stores: the trajectory ring is written once
+ *  a step and read rarely, so it bypasses the cache. Then lin[i] = first + i. */
+HMCL_KERNEL_API void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first,
+                               void* out);
+
 /** Weighted sums of one chunk, relative to its largest log-weight `maxLogW`: with
  *  w_i = exp(logw_i - maxLogW): sw = sum w, sw2 = sum w^2, and sum w * (x - ref, y - ref,
  *  z - ref, their squares, R[0..8], cos yaw, sin yaw). The filter combines chunks exactly
