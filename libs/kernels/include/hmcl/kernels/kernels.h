@@ -162,7 +162,7 @@ HMCL_KERNEL_API void classLogLikelihood(const TClassParams& p, const TPoseBatch&
                                         double* out);
 
 /** The poses of n particles as 32-byte records {x, y, z, qw, qx, qy, qz as float, lin[i]}
- *  into `out` (32-byte aligned), with streaming stores: the trajectory ring is written once
+ *  into `out` (64-byte aligned), with streaming stores: the trajectory ring is written once
  *  a step and read rarely, so it bypasses the cache. Then lin[i] = first + i. */
 HMCL_KERNEL_API void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first,
                                void* out);
