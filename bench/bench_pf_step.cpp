@@ -107,10 +107,12 @@ void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOption
   o.threads = threads;
   hmcl::pf::CHapticLocalizer loc(o, s.map, 1);
   loc.initialize(s.x0);
-  int k = 0;
+  int k = 0, resampled = 0;
   for (; k < kWarmUp; ++k) loc.step(s.acts[k & 1], s.sf);
-  for (auto _ : st) benchmark::DoNotOptimize(loc.step(s.acts[k++ & 1], s.sf));
+  for (auto _ : st) resampled += loc.step(s.acts[k++ & 1], s.sf).resampled;
   checkOnCourse(st, s, loc.particles().lastStats().mean);
+  // the share of timed steps that resampled (ESS / N < BETA)
+  st.counters["resampled"] = double(resampled) / double(st.iterations());
   st.SetComplexityN(st.range(0));
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }

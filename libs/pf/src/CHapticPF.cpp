@@ -431,14 +431,17 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
         hmcl::kernels::TPoseBatch b;
         b.n = n, b.x = s.x, b.y = s.y, b.z = s.z;
         b.qw = s.qw, b.qx = s.qx, b.qy = s.qy, b.qz = s.qz;
-        std::fill(lik.begin(), lik.begin() + long(n), 0.0);
+        // with powFactor 1 (the default) the likelihoods go straight into logw
+        double* const acc = pw == 1 ? logw : lik.data();
+        if (pw != 1) std::fill(lik.begin(), lik.begin() + long(n), 0.0);
         for (const auto& pr : pairs)
           if (pr.batch)
-            pr.batch->addLogLikelihood(b, lik.data());
+            pr.batch->addLogLikelihood(b, acc);
           else
             for (std::size_t i = 0; i < n; ++i)
-              lik[i] += pr.map->computeObservationLikelihood(*pr.obs, pose(off + i));
-        for (std::size_t i = 0; i < n; ++i) logw[i] += pw * lik[i];
+              acc[i] += pr.map->computeObservationLikelihood(*pr.obs, pose(off + i));
+        if (pw != 1)
+          for (std::size_t i = 0; i < n; ++i) logw[i] += pw * lik[i];
       }
       chunkMoments[c] = hmcl::kernels::moments(n, logw, s, m_ref, w.data());
     }
