@@ -125,27 +125,33 @@ namespace
 {
 template <bool Noisy>
 void composeAll(std::size_t n, const TPoseSoA& s, double dw, double dx, double dy, double dz,
-                double tdx, double tdy, double tdz, const double* eps, const float* hf,
-                const float* sh, const float* ch)
+                const double* Rd, double tdx, double tdy, double tdz, const double* eps,
+                const float* hf, const float* sh, const float* ch)
 {
   double *X = s.x, *Y = s.y, *Z = s.z, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;
+  const double d0 = Rd[0], d1 = Rd[1], d2 = Rd[2], d3 = Rd[3], d4 = Rd[4], d5 = Rd[5],
+               d6 = Rd[6], d7 = Rd[7], d8 = Rd[8];
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
     const Rot R = toMatrix(QW[i], QX[i], QY[i], QZ[i]);
-    double tx = X[i] + R.m[0] * tdx + R.m[1] * tdy + R.m[2] * tdz;
-    double ty = Y[i] + R.m[3] * tdx + R.m[4] * tdy + R.m[5] * tdz;
-    double tz = Z[i] + R.m[6] * tdx + R.m[7] * tdy + R.m[8] * tdz;
+    // t' = t + R (td + Rd eps): the translation noise is in the frame after delta
+    double vx = tdx, vy = tdy, vz = tdz;
+    if constexpr (Noisy)
+    {
+      const double ex = eps[i], ey = eps[n + i], ez = eps[2 * n + i];
+      vx += d0 * ex + d1 * ey + d2 * ez;
+      vy += d3 * ex + d4 * ey + d5 * ez;
+      vz += d6 * ex + d7 * ey + d8 * ez;
+    }
+    const double tx = X[i] + R.m[0] * vx + R.m[1] * vy + R.m[2] * vz;
+    const double ty = Y[i] + R.m[3] * vx + R.m[4] * vy + R.m[5] * vz;
+    const double tz = Z[i] + R.m[6] * vx + R.m[7] * vy + R.m[8] * vz;
     double w, x, y, z;
     if constexpr (Noisy)
     {
       // both products of unit quaternions; one normalization after the second
       qmul(QW[i], QX[i], QY[i], QZ[i], dw, dx, dy, dz, w, x, y, z);
-      const Rot R1 = toMatrix(w, x, y, z);
-      const double ex = eps[i], ey = eps[n + i], ez = eps[2 * n + i];
-      tx += R1.m[0] * ex + R1.m[1] * ey + R1.m[2] * ez;
-      ty += R1.m[3] * ex + R1.m[4] * ey + R1.m[5] * ez;
-      tz += R1.m[6] * ex + R1.m[7] * ey + R1.m[8] * ez;
       // Exp(w) = (cos(|w|/2), sin(|w|/2) w / |w|)
       const double th = 2.0 * double(hf[i]);
       const double k = double(sh[i]) / std::max(th, 1e-300);  // sin(th/2)/th, 0 at th = 0
@@ -194,10 +200,10 @@ void predictBlock(const TPredictParams& p, double dw, double dx, double dy, doub
       hf[i] = float(0.5 * std::sqrt(wx[i] * wx[i] + wy[i] * wy[i] + wz[i] * wz[i]));
     ArrF(sh, Eigen::Index(n)) = ArrF(hf, Eigen::Index(n)).sin();
     ArrF(ch, Eigen::Index(n)) = ArrF(hf, Eigen::Index(n)).cos();
-    composeAll<true>(n, s, dw, dx, dy, dz, tdx, tdy, tdz, eps, hf, sh, ch);
+    composeAll<true>(n, s, dw, dx, dy, dz, p.Rd, tdx, tdy, tdz, eps, hf, sh, ch);
   }
   else
-    composeAll<false>(n, s, dw, dx, dy, dz, tdx, tdy, tdz, eps, hf, sh, ch);
+    composeAll<false>(n, s, dw, dx, dy, dz, p.Rd, tdx, tdy, tdz, eps, hf, sh, ch);
 }
 }  // namespace
 

@@ -138,6 +138,46 @@ TEST(HapticPF, MotionModelSampleMeanAndCovariance)
   EXPECT_NEAR(std::sqrt(vyaw / n), M_PI / 180, 0.03 * M_PI / 180);
 }
 
+TEST(HapticPF, MotionNoiseStaysInTheOdometrysFrame)
+{
+  // The increment's covariance is MRPT's: of (x, y, z, yaw, pitch, roll) of the pose change,
+  // in the frame before it. From the origin, after a 45 deg turn with very different x and y
+  // noise, the particles' world x and y spread as that covariance says (x wide, y narrow,
+  // uncorrelated), not rotated by the turn.
+  hmcl::pf::CHapticPF pdf;
+  pdf.seed(12);
+  pdf.motion.vertical = hmcl::pf::TMotionModelOptions::VerticalModel::Sampled;
+  pdf.motion.extra_std_rollpitch_deg = 0;
+  mrpt::math::CMatrixDouble66 zero;
+  zero.setIdentity();
+  zero *= 1e-18;
+  pdf.resetGaussian(mrpt::poses::CPose3D(), zero, 20000);
+  mrpt::obs::CActionCollection acts;
+  mrpt::obs::CActionRobotMovement3D mv;
+  mv.poseChange.mean = mrpt::poses::CPose3D(0.1, 0.0, 0.0, M_PI / 4, 0, 0);
+  mv.poseChange.cov.setZero();
+  mv.poseChange.cov(0, 0) = 0.02 * 0.02;
+  mv.poseChange.cov(1, 1) = 0.002 * 0.002;
+  mv.poseChange.cov(2, 2) = 1e-8;
+  mv.poseChange.cov(3, 3) = mv.poseChange.cov(4, 4) = mv.poseChange.cov(5, 5) = 1e-10;
+  acts.insert(mv);
+  mrpt::bayes::CParticleFilter::TParticleFilterOptions o;
+  pdf.prediction_and_update(&acts, nullptr, o);
+  const double n = double(pdf.size());
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < pdf.size(); ++i) mx += pdf.pose(i).x(), my += pdf.pose(i).y();
+  mx /= n, my /= n;
+  double vx = 0, vy = 0, cxy = 0;
+  for (std::size_t i = 0; i < pdf.size(); ++i)
+  {
+    const double dx = pdf.pose(i).x() - mx, dy = pdf.pose(i).y() - my;
+    vx += dx * dx, vy += dy * dy, cxy += dx * dy;
+  }
+  EXPECT_NEAR(std::sqrt(vx / n), 0.02, 0.03 * 0.02);
+  EXPECT_NEAR(std::sqrt(vy / n), 0.002, 0.03 * 0.002);
+  EXPECT_NEAR(cxy / n / (0.02 * 0.002), 0.0, 0.05);  // correlation
+}
+
 TEST(HapticLocalizer, ResamplesOnlyWhenEssFallsBelowBeta)
 {
   auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);

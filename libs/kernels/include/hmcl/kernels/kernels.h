@@ -76,7 +76,8 @@ struct TPoseBatch
 };
 
 /** Prediction x_k = x_{k-1} (+) delta (+) Exp(eps), eps = L z (tangent order x y z rx ry
- *  rz; translation noise in the frame after delta, rotation noise on the right). */
+ *  rz; translation noise in the frame after delta, rotation noise on the right), composed as
+ *  t' = t + R (td + Rd eps_t). */
 struct TPredictParams
 {
   double Rd[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};  ///< delta rotation, row-major

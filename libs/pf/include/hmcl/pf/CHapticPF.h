@@ -53,8 +53,13 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
   void dumpToTextStream(std::ostream& out) const override;
 };
 
-/** Maps MRPT's [x y z yaw pitch roll] covariance to tangent order [x y z rx ry rz]. */
-mrpt::math::CMatrixDouble66 covToTangent(const mrpt::math::CMatrixDouble66& cov);
+/** The covariance of an increment `delta` (MRPT's: of its [x y z yaw pitch roll], the
+ *  translation in the frame before it) as the covariance of the tangent perturbation eps
+ *  in delta (+) Exp(eps), order [x y z rx ry rz]: the translation block turned into the
+ *  frame after delta (R_delta^T), the angles mapped to rotation components (first order,
+ *  exact for small increments of roll and pitch). */
+mrpt::math::CMatrixDouble66 covToTangent(const mrpt::math::CMatrixDouble66& cov,
+                                         const mrpt::poses::CPose3D& delta);
 
 /** What the particles said at the last step, before any resampling: weighted moments from
  *  the normalized weights (largest = 1), combined exactly over the chunks. */
