@@ -504,6 +504,17 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
   }
 }
 
+double normalizeLogWeights(std::size_t n, double* logw, double* min)
+{
+  double mx = logw[0], mn = logw[0];
+#pragma omp simd reduction(max : mx) reduction(min : mn)
+  for (std::size_t i = 0; i < n; ++i) mx = std::max(mx, logw[i]), mn = std::min(mn, logw[i]);
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i) logw[i] -= mx;
+  *min = mn;
+  return mx;
+}
+
 void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, void* out)
 {
   const double *X = s.x, *Y = s.y, *Z = s.z, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;

@@ -224,14 +224,8 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
 double CHapticPF::normalizeWeights(double* out_max_log_w)
 {
   if (m_logw.empty()) return 0;
-  // plain reductions (vectorized), not std::minmax_element (an index per element)
-  const std::size_t n = m_logw.size();
-  double* const l = m_logw.data();
-  double mx = l[0], mn = l[0];
-#pragma omp simd reduction(max : mx) reduction(min : mn)
-  for (std::size_t i = 0; i < n; ++i) mx = std::max(mx, l[i]), mn = std::min(mn, l[i]);
-#pragma omp simd
-  for (std::size_t i = 0; i < n; ++i) l[i] -= mx;
+  double mn;
+  const double mx = hmcl::kernels::normalizeLogWeights(m_logw.size(), m_logw.data(), &mn);
   if (out_max_log_w) *out_max_log_w = mx;
   return std::exp(mx - mn);  // as MRPT's: the ratio of the largest to the smallest weight
 }

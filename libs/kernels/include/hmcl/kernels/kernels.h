@@ -162,6 +162,10 @@ struct TClassParams
 HMCL_KERNEL_API void classLogLikelihood(const TClassParams& p, const TPoseBatch& poses,
                                         double* out);
 
+/** logw[i] -= max over logw (n > 0); returns that max, and the min before the shift in
+ *  *min. */
+HMCL_KERNEL_API double normalizeLogWeights(std::size_t n, double* logw, double* min);
+
 /** The poses of n particles as 32-byte records {x, y, z, qw, qx, qy, qz as float, lin[i]}
  *  into `out` (64-byte aligned), with streaming stores: the trajectory ring is written once
  *  a step and read rarely, so it bypasses the cache. Then lin[i] = first + i. */
