@@ -18,7 +18,9 @@
 #include <mrpt/random/RandomGenerators.h>
 #include <mrpt/slam/CMonteCarloLocalization3D.h>
 
+#include <cstdio>
 #include <memory>
+#include <stdexcept>
 
 namespace
 {
@@ -28,6 +30,7 @@ struct Scene
   mrpt::obs::CActionCollection acts[2];  ///< forward, back
   mrpt::obs::CSensoryFrame sf;
   mrpt::poses::CPose3D x0;
+  double course[4];  ///< [Evaluation] region_course: x_min, x_max, y_min, y_max
 
   /** HL-G: on the Experiment 1 ramp; HL-GC: on the Experiment 3 course at a tile corner. */
   explicit Scene(bool withClass)
@@ -36,6 +39,9 @@ struct Scene
         std::string(HMCL_SOURCE_DIR) +
         (withClass ? "/config_ini/exp3_hlgc.ini" : "/config_ini/exp1_hlg.ini"));
     map = hmcl::maps::load_maps(ini);
+    const auto r = ini.read_string("Evaluation", "region_course", "", true);
+    if (std::sscanf(r.c_str(), "%lf,%lf,%lf,%lf", &course[0], &course[1], &course[2], &course[3]) != 4)
+      throw std::runtime_error("bench: [Evaluation] region_course is not x0,x1,y0,y1: " + r);
     x0 = withClass ? mrpt::poses::CPose3D(1.0, 1.0, 0.45, 0, 0, 0)
                    : mrpt::poses::CPose3D(0.5, 0.0, 0.56, 0, -12 * M_PI / 180, 0);
     mrpt::obs::CActionRobotMovement3D mv;
@@ -81,10 +87,13 @@ const Scene& scene(bool withClass)
  *  (resampling buffers, the first ring slots), which a long run pays once. */
 constexpr int kWarmUp = 3;
 
-/** Fails the benchmark if the filter's mean has left the start's neighbourhood. */
+/** Fails the benchmark if the filter's mean has left the course (the ini's region_course:
+ *  off the map every foot would weigh the same constant). With one fixed observation the
+ *  cloud may drift across the course to tiles that fit it as well. */
 void checkOnCourse(benchmark::State& st, const Scene& s, const mrpt::poses::CPose3D& mean)
 {
-  if (std::hypot(mean.x() - s.x0.x(), mean.y() - s.x0.y()) > 0.5)
+  const double* c = s.course;
+  if (!(mean.x() >= c[0] && mean.x() <= c[1] && mean.y() >= c[2] && mean.y() <= c[3]))
     st.SkipWithError("the particles left the course: the benchmark measured the wrong case");
 }
 

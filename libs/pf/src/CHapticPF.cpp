@@ -185,11 +185,11 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
   if (lineageLag == 0)
     m_lineage.reserve(4 * N);
   else
-    m_window.reset(
-        std::min<std::size_t>(
-            lineageLag + 1,
-            std::max<std::size_t>(2, lineageBudgetBytes / (N * sizeof(LineageWindow::Node)))),
-        N);
+  {
+    // steps kept: lag + 1, or what fits in the budget beside the slot being written
+    const std::size_t fit = lineageBudgetBytes / (N * sizeof(LineageWindow::Node));
+    m_window.reset(std::min<std::size_t>(lineageLag + 1, std::max<std::size_t>(2, fit) - 1), N);
+  }
   m_resampled = false;
   mrpt::poses::Lie::SE<3>::tangent_vector eps;
   for (std::size_t i = 0; i < N; ++i)
@@ -208,12 +208,13 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
   }
   if (lineageLag > 0)
   {
-    LineageWindow::Node* nd = m_window.push(N, 0);
+    LineageWindow::Node* nd = m_window.open(N);
     for (std::size_t i = 0; i < N; ++i)
     {
       nd[i] = windowNode(i, uint32_t(i));
       m_lin[i] = LineageStore::Id(i);
     }
+    m_window.commit(0);
   }
   m_ref[0] = mean.x(), m_ref[1] = mean.y(), m_ref[2] = mean.z();
   m_stats = TParticleStats();
@@ -398,6 +399,10 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   const std::size_t N = m_logw.size();
   const std::size_t nChunks = (N + kChunk - 1) / kChunk;
   std::vector<hmcl::kernels::TMoments> chunkMoments(nChunks);
+  // the ring's slot for this step: each chunk writes its poses and parents there once done
+  // with them (still in cache), and the slot is committed after the statistics
+  LineageWindow::Node* const ring = lineageLag > 0 ? m_window.open(N) : nullptr;
+  static_assert(sizeof(LineageWindow::Node) == 32 && sizeof(LineageStore::Id) == 4);
   const long nc = long(nChunks);
 #pragma omp parallel num_threads(threads)
   {
@@ -443,6 +448,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
           for (std::size_t i = 0; i < n; ++i) logw[i] += pw * lik[i];
       }
       chunkMoments[c] = hmcl::kernels::moments(n, logw, s, m_ref, w.data());
+      if (ring) hmcl::kernels::packPoses(n, s, m_lin.data() + off, uint32_t(off), ring + off);
     }
   }
   // --- the step's statistics, merged in chunk order ----------------------------------------
@@ -477,7 +483,10 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     m_ref[0] = t[0], m_ref[1] = t[1], m_ref[2] = t[2];
   }
   m_essValid = true;
-  extendLineage();
+  if (ring)
+    m_window.commit(best);
+  else
+    extendLineage();
 }
 
 LineageWindow::Node CHapticPF::windowNode(std::size_t i, uint32_t parent) const
@@ -493,26 +502,8 @@ std::vector<mrpt::math::TPose3D> CHapticPF::trajectory(std::size_t i) const
 
 void CHapticPF::extendLineage()
 {
+  // the exact store (lineageLag = 0); the ring is written in the chunk loop
   const std::size_t N = m_logw.size();
-  if (lineageLag > 0)
-  {
-    // one sequential write: this step's poses and each particle's parent in the last step
-    static_assert(sizeof(LineageWindow::Node) == 32 && sizeof(LineageStore::Id) == 4);
-    LineageWindow::Node* nd = m_window.push(N, m_lin[m_stats.best]);
-    const std::size_t nc = (N + kChunk - 1) / kChunk;
-    const long ncl = long(nc);
-#pragma omp parallel for schedule(static) num_threads(threads)
-    for (long cl = 0; cl < ncl; ++cl)
-    {
-      const std::size_t off = std::size_t(cl) * kChunk, n = std::min(N - off, kChunk);
-      const hmcl::kernels::TPoseSoA s{m_f[0].data() + off, m_f[1].data() + off,
-                                      m_f[2].data() + off, m_f[3].data() + off,
-                                      m_f[4].data() + off, m_f[5].data() + off,
-                                      m_f[6].data() + off};
-      hmcl::kernels::packPoses(n, s, m_lin.data() + off, uint32_t(off), nd + off);
-    }
-    return;
-  }
   const LineageStore::Id first = m_lineage.grow(N);
   const long n = long(N);
 #pragma omp parallel for schedule(static) num_threads(threads)

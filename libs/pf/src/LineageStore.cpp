@@ -93,28 +93,34 @@ std::vector<mrpt::math::TPose3D> LineageStore::trace(Id leaf) const
 // --- LineageWindow ------------------------------------------------------------------------
 void LineageWindow::reset(std::size_t lag, std::size_t n)
 {
-  m_slots.resize(std::max<std::size_t>(1, lag));
+  m_slots.resize(std::max<std::size_t>(1, lag) + 1);
   for (auto& s : m_slots) s.assign(n, Node{});
   m_newest = m_slots.size() - 1;
   m_count = 0;
   m_trunk.clear();
 }
 
-LineageWindow::Node* LineageWindow::push(std::size_t n, std::size_t best)
+LineageWindow::Node* LineageWindow::open(std::size_t n)
 {
-  if (m_count == m_slots.size())
+  // the slot after the newest: free, since at most lag() = slots - 1 steps are held
+  auto& s = m_slots[(m_newest + 1) % m_slots.size()];
+  s.resize(n);
+  return s.data();
+}
+
+void LineageWindow::commit(std::size_t best)
+{
+  const auto& opened = m_slots[(m_newest + 1) % m_slots.size()];
+  if (m_count == lag())
   {
     // the oldest step leaves the ring: keep the ancestor of `best` there
-    std::size_t k = best;
+    std::size_t k = opened[best].parent;
     for (std::size_t age = 0; age + 1 < m_count; ++age) k = slot(age)[k].parent;
     m_trunk.push_back(slot(m_count - 1)[k]);
     --m_count;
   }
   m_newest = (m_newest + 1) % m_slots.size();
   ++m_count;
-  auto& s = m_slots[m_newest];
-  s.resize(n);
-  return s.data();
 }
 
 std::vector<mrpt::math::TPose3D> LineageWindow::trace(std::size_t i) const

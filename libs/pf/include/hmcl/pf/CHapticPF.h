@@ -107,8 +107,8 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
    *  + steps instead of particles x steps when resampling is rare. 0 = keep it all. */
   uint32_t lineageLag = 0;
   /** With a lag: the ring of recent steps takes at most this many bytes, holding
-   *  min(lag + 1, budget / (32 bytes x particles)) steps (512 MiB: 1677 steps of 10k
-   *  particles, 167 of 100k). */
+   *  min(lag + 1, budget / (32 bytes x particles) - 1) steps plus the one being written
+   *  (512 MiB: 1676 steps of 10k particles, 166 of 100k). */
   std::size_t lineageBudgetBytes = std::size_t(512) << 20;
 
   /** N particles from N(mean, cov) with cov in tangent order [x y z rx ry rz], equal
@@ -194,8 +194,9 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   void resize(std::size_t n);
   /** Particle i's pose as a node of lineageWindow(). */
   LineageWindow::Node windowNode(std::size_t i, uint32_t parent) const;
-  /** Appends this step's node of every particle; collects unreachable nodes when the
-   *  pool has grown by half since the last collection. */
+  /** Exact store (lineageLag = 0): appends this step's node of every particle; collects
+   *  unreachable nodes when the pool has grown by half since the last collection. (With a
+   *  lag the chunk loop writes the ring.) */
   void extendLineage();
 };
 

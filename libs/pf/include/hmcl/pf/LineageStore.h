@@ -70,7 +70,8 @@ class LineageStore
   std::vector<Id> m_remap;  // scratch of collect(), kept to avoid reallocating
   std::size_t m_kept = 0;
 };
-/** Fixed-lag ancestry in a ring of `lag` steps: each step stores every particle's pose and
+/** Fixed-lag ancestry in a ring of `lag` steps (plus one slot for the step being written):
+ *  each step stores every particle's pose and
  *  the index of its parent at the step before (the particle it was resampled from, itself
  *  otherwise). A step leaving the ring is kept only along the trunk: the ancestor, at that
  *  step, of the then most likely particle (one pose per step). Memory is lag x particles x 32
@@ -84,19 +85,21 @@ class LineageWindow
     float x, y, z, qw, qx, qy, qz;
     uint32_t parent;  ///< index in the previous step's slot
   };
-  /** Empties the ring; it will hold `lag` >= 1 steps of n particles, allocated (and
-   *  touched) here, so that no step allocates or page-faults. */
+  /** Empties the ring; it will hold `lag` >= 1 steps of n particles (lag + 1 slots),
+   *  allocated (and touched) here, so that no step allocates or page-faults. */
   void reset(std::size_t lag, std::size_t n);
-  /** The slot for a new step of n particles, to be filled by the caller. When the ring is
-   *  full, the oldest step first goes to the trunk, along the ancestry of particle `best`
-   *  of the newest step. */
-  Node* push(std::size_t n, std::size_t best);
+  /** The slot for a new step of n particles, to be filled by the caller (from any thread)
+   *  before commit(); the steps already held stay readable meanwhile. */
+  Node* open(std::size_t n);
+  /** The opened step becomes the newest. When the ring was full, the oldest step first goes
+   *  to the trunk, along the ancestry of the new step's particle `best`. */
+  void commit(std::size_t best);
   /** Poses from the first step to the newest, along the ancestry of particle i. */
   std::vector<mrpt::math::TPose3D> trace(std::size_t i) const;
   std::size_t steps() const { return m_trunk.size() + m_count; }
   std::size_t nodes() const;
   std::size_t capacityBytes() const;
-  std::size_t lag() const { return m_slots.size(); }
+  std::size_t lag() const { return m_slots.size() - 1; }
 
  private:
   std::vector<hmcl::kernels::AlignedVector<Node>> m_slots;
