@@ -5,7 +5,8 @@
 // The steps go 6.5 cm forward and back in turn, so that however many iterations the benchmark
 // runs, the particles stay on the course (a run that checks it has left it fails):
 //   pf_step/HLG/<ours|ours_sampled|ours_2threads|stock>/N   Experiment 1 course, 4 feet
-//   pf_step/HLGC/<ours|ours_2threads|stock>/N               Experiment 3 class map, 4 feet
+//   pf_step/HLGC/<ours|ours_2threads|ours_resample_always|stock>/N
+//                                                           Experiment 3 class map, 4 feet
 //                                                           + one terrain-class estimate
 //   build/bin/hmcl-bench --benchmark_filter=pf_step
 #include <benchmark/benchmark.h>
@@ -107,11 +108,12 @@ mrpt::bayes::CParticleFilter::TParticleFilterOptions pfOptions(std::size_t n)
 }
 
 void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOptions::VerticalModel vm,
-              int threads)
+              int threads, double beta = 0.5)
 {
   const auto& s = scene(withClass);
   hmcl::pf::TLocalizerOptions o;
   o.pf = pfOptions(std::size_t(st.range(0)));
+  o.pf.BETA = beta;
   o.motion.vertical = vm;
   o.threads = threads;
   hmcl::pf::CHapticLocalizer loc(o, s.map, 1);
@@ -164,4 +166,7 @@ HMCL_PF_BENCH("HLG/ours_2threads", oursStep, HLG_ours_2threads, false, VM::Margi
 HMCL_PF_BENCH("HLG/stock", stockStep, HLG_stock, false);
 HMCL_PF_BENCH("HLGC/ours", oursStep, HLGC_ours, true, VM::Marginalized, 1);
 HMCL_PF_BENCH("HLGC/ours_2threads", oursStep, HLGC_ours_2threads, true, VM::Marginalized, 2);
+// every step resampled (BETA = 1: ESS / N < 1 unless all weights are equal)
+HMCL_PF_BENCH("HLGC/ours_resample_always", oursStep, HLGC_ours_resample_always, true,
+              VM::Marginalized, 1, 1.0);
 HMCL_PF_BENCH("HLGC/stock", stockStep, HLGC_stock, true);
