@@ -83,26 +83,32 @@ inline float floatBits(uint64_t v, int shift)
   return f;
 }
 
-/** Bilinear height at (gx, gy); `in` = 1 inside the grid, else 0 (heights at cell
- *  centres). Written with clamps instead of branches, and 32-bit cell indices, so that the
- *  loops calling it vectorize (gathers). */
-inline double bilinear(const TGrid& g, double gx, double gy, double& in)
+/** Bilinear height at grid coordinates (u, v), in cells from the first cell centre; `in` =
+ *  1 inside the grid, else 0 (heights at cell centres). Written with clamps instead of
+ *  branches, and 32-bit cell indices, so that the loops calling it vectorize (gathers); T is
+ *  double or float (the vertical update's single-precision lanes). */
+template <class T>
+inline T bilinearCells(const TGrid& g, T u, T v, T& in)
 {
-  const double nx1 = double(g.nx - 1), ny1 = double(g.ny - 1);
-  const double inv = 1.0 / g.res;  // hoisted out of the loops by the compiler
-  const double fx = (gx - g.xMin) * inv, fy = (gy - g.yMin) * inv;
-  in = (fx >= 0 && fy >= 0 && fx <= nx1 && fy <= ny1) ? 1.0 : 0.0;
-  const double cx = std::min(std::max(fx, 0.0), nx1), cy = std::min(std::max(fy, 0.0), ny1);
+  const T nx1 = T(g.nx - 1), ny1 = T(g.ny - 1);
+  in = (u >= 0 && v >= 0 && u <= nx1 && v <= ny1) ? T(1) : T(0);
+  const T cx = std::min(std::max(u, T(0)), nx1), cy = std::min(std::max(v, T(0)), ny1);
   const int ix = int(std::min(cx, nx1 - 1)), iy = int(std::min(cy, ny1 - 1));
-  const double ax = cx - double(ix), ay = cy - double(iy);
+  const T ax = cx - T(ix), ay = cy - T(iy);
   const int nx = int(g.nx), k = iy * nx + ix;
   // each row's two neighbours in one 64-bit load: half as many gathered elements
   uint64_t r0, r1;
   std::memcpy(&r0, g.z + k, 8);
   std::memcpy(&r1, g.z + k + nx, 8);
-  const double z00 = floatBits(r0, 0), z01 = floatBits(r0, 32), z10 = floatBits(r1, 0),
-               z11 = floatBits(r1, 32);
+  const T z00 = floatBits(r0, 0), z01 = floatBits(r0, 32), z10 = floatBits(r1, 0),
+          z11 = floatBits(r1, 32);
   return (1 - ay) * ((1 - ax) * z00 + ax * z01) + ay * ((1 - ax) * z10 + ax * z11);
+}
+/** Bilinear height at world (gx, gy). */
+inline double bilinear(const TGrid& g, double gx, double gy, double& in)
+{
+  const double inv = 1.0 / g.res;  // hoisted out of the loops by the compiler
+  return bilinearCells(g, (gx - g.xMin) * inv, (gy - g.yMin) * inv, in);
 }
 }  // namespace
 
@@ -232,24 +238,6 @@ void addVerticalNoise(const double Q[3], std::size_t n, double* const P[6])
 
 namespace
 {
-/** bilinear() in single precision, at grid coordinates (u, v) in cells from the first
- *  cell centre. */
-inline float bilinearCells(const TGrid& g, float u, float v, float& in)
-{
-  const float nx1 = float(g.nx - 1), ny1 = float(g.ny - 1);
-  in = (u >= 0 && v >= 0 && u <= nx1 && v <= ny1) ? 1.0f : 0.0f;
-  const float cx = std::min(std::max(u, 0.0f), nx1), cy = std::min(std::max(v, 0.0f), ny1);
-  const int ix = int(std::min(cx, nx1 - 1)), iy = int(std::min(cy, ny1 - 1));
-  const float ax = cx - float(ix), ay = cy - float(iy);
-  const int nx = int(g.nx), k = iy * nx + ix;
-  uint64_t r0, r1;
-  std::memcpy(&r0, g.z + k, 8);
-  std::memcpy(&r1, g.z + k + nx, 8);
-  const float z00 = floatBits(r0, 0), z01 = floatBits(r0, 32), z10 = floatBits(r1, 0),
-              z11 = floatBits(r1, 32);
-  return (1 - ay) * ((1 - ax) * z00 + ax * z01) + ay * ((1 - ax) * z10 + ax * z11);
-}
-
 /** The vertical update of n <= kBlock particles. The per-foot work (residuals, gating, the
  *  sequential Kalman steps) runs in single precision, twice the lanes of double: positions
  *  enter as grid coordinates computed in double, heights and covariances are well inside

@@ -44,6 +44,22 @@ mrpt::obs::CActionCollection motion(const mrpt::poses::CPose3D& d, double sxy, d
   return acts;
 }
 
+/** No map: 20k particles at the origin (all vertical components sampled, no extra noise)
+ *  after one prediction with `acts`. */
+void predictFromOrigin(hmcl::pf::CHapticPF& pdf, uint32_t seed,
+                       const mrpt::obs::CActionCollection& acts)
+{
+  pdf.seed(seed);
+  pdf.motion.vertical = hmcl::pf::TMotionModelOptions::VerticalModel::Sampled;
+  pdf.motion.extra_std_rollpitch_deg = 0;
+  mrpt::math::CMatrixDouble66 zero;
+  zero.setIdentity();
+  zero *= 1e-18;
+  pdf.resetGaussian(mrpt::poses::CPose3D(), zero, 20000);
+  mrpt::bayes::CParticleFilter::TParticleFilterOptions o;
+  pdf.prediction_and_update(&acts, nullptr, o);
+}
+
 TLocalizerOptions defaultOptions(int n)
 {
   TLocalizerOptions o;
@@ -98,17 +114,8 @@ TEST(HapticPF, MotionModelSampleMeanAndCovariance)
 {
   // No map: prediction only. 20k particles from the origin, one increment.
   hmcl::pf::CHapticPF pdf;
-  pdf.seed(11);
-  pdf.motion.vertical = hmcl::pf::TMotionModelOptions::VerticalModel::Sampled;
-  pdf.motion.extra_std_rollpitch_deg = 0;
-  mrpt::math::CMatrixDouble66 zero;
-  zero.setIdentity();
-  zero *= 1e-18;
-  pdf.resetGaussian(mrpt::poses::CPose3D(), zero, 20000);
-  const mrpt::poses::CPose3D d(0.1, 0.02, 0.0, 0.05, 0, 0);
-  auto acts = motion(d, 0.01, 0.005, 1.0);
-  mrpt::bayes::CParticleFilter::TParticleFilterOptions o;
-  pdf.prediction_and_update(&acts, nullptr, o);
+  predictFromOrigin(pdf, 11,
+                    motion(mrpt::poses::CPose3D(0.1, 0.02, 0.0, 0.05, 0, 0), 0.01, 0.005, 1.0));
   double mx = 0, my = 0, mz = 0, myaw = 0;
   for (std::size_t i = 0; i < pdf.size(); ++i)
   {
@@ -144,14 +151,6 @@ TEST(HapticPF, MotionNoiseStaysInTheOdometrysFrame)
   // in the frame before it. From the origin, after a 45 deg turn with very different x and y
   // noise, the particles' world x and y spread as that covariance says (x wide, y narrow,
   // uncorrelated), not rotated by the turn.
-  hmcl::pf::CHapticPF pdf;
-  pdf.seed(12);
-  pdf.motion.vertical = hmcl::pf::TMotionModelOptions::VerticalModel::Sampled;
-  pdf.motion.extra_std_rollpitch_deg = 0;
-  mrpt::math::CMatrixDouble66 zero;
-  zero.setIdentity();
-  zero *= 1e-18;
-  pdf.resetGaussian(mrpt::poses::CPose3D(), zero, 20000);
   mrpt::obs::CActionCollection acts;
   mrpt::obs::CActionRobotMovement3D mv;
   mv.poseChange.mean = mrpt::poses::CPose3D(0.1, 0.0, 0.0, M_PI / 4, 0, 0);
@@ -161,8 +160,8 @@ TEST(HapticPF, MotionNoiseStaysInTheOdometrysFrame)
   mv.poseChange.cov(2, 2) = 1e-8;
   mv.poseChange.cov(3, 3) = mv.poseChange.cov(4, 4) = mv.poseChange.cov(5, 5) = 1e-10;
   acts.insert(mv);
-  mrpt::bayes::CParticleFilter::TParticleFilterOptions o;
-  pdf.prediction_and_update(&acts, nullptr, o);
+  hmcl::pf::CHapticPF pdf;
+  predictFromOrigin(pdf, 12, acts);
   const double n = double(pdf.size());
   double mx = 0, my = 0;
   for (std::size_t i = 0; i < pdf.size(); ++i) mx += pdf.pose(i).x(), my += pdf.pose(i).y();
