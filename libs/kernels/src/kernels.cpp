@@ -224,15 +224,16 @@ void predict(const TPredictParams& p, const float* normals, std::size_t n, const
                  TPoseSoA{s.x + o, s.y + o, s.z + o, s.qw + o, s.qx + o, s.qy + o, s.qz + o});
 }
 
-void addVerticalNoise(const double Q[3], std::size_t n, double* const P[6])
+void addVerticalNoise(const double Q[3], std::size_t n, float* const P[6])
 {
-  double *P00 = P[0], *P11 = P[3], *P22 = P[5];
+  float *P00 = P[0], *P11 = P[3], *P22 = P[5];
+  const float q0 = float(Q[0]), q1 = float(Q[1]), q2 = float(Q[2]);
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
-    P00[i] += Q[0];
-    P11[i] += Q[1];
-    P22[i] += Q[2];
+    P00[i] += q0;
+    P11[i] += q1;
+    P22[i] += q2;
   }
 }
 
@@ -241,18 +242,18 @@ namespace
 /** The vertical update of n <= kBlock particles. The per-foot work (residuals, gating, the
  *  sequential Kalman steps) runs in single precision, twice the lanes of double: positions
  *  enter as grid coordinates computed in double, heights and covariances are well inside
- *  float's range and precision (cm, mrad). The pose, P and logw stay double. */
+ *  float's range and precision (cm, mrad). P is stored in float and updated in place; the
+ *  pose and logw stay double. */
 template <int NF>
-void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, double* const P[6],
+void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, float* const P[6],
                      double* logw)
 {
-  // per foot f: r, J1, J2, inside, 1 / s2, -m2 (prior); then per particle: P + Q (6), d (3),
-  // sin and cos of the two half angles (4)
-  float* buf = scratch().floats(std::size_t(6 * NF + 13) * n);
+  // per foot f: r, J1, J2, inside, 1 / s2, -m2 (prior); then per particle: d (3), sin and
+  // cos of the two half angles (4). P is updated in place (P + Q in stage 1).
+  float* buf = scratch().floats(std::size_t(6 * NF + 7) * n);
   const auto col = [&](int k) { return buf + std::size_t(k) * n; };
-  float* const Pf[6] = {col(6 * NF), col(6 * NF + 1), col(6 * NF + 2),
-                        col(6 * NF + 3), col(6 * NF + 4), col(6 * NF + 5)};
-  float *ddz = col(6 * NF + 6), *dda = col(6 * NF + 7), *ddb = col(6 * NF + 8);
+  float* const Pf[6] = {P[0], P[1], P[2], P[3], P[4], P[5]};
+  float *ddz = col(6 * NF), *dda = col(6 * NF + 1), *ddb = col(6 * NF + 2);
   const float sigma2 = float(p.sigma2);
   const double inv = 1.0 / p.grid.res;
   const float invf = float(inv);
@@ -270,8 +271,8 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
     const float R6 = 2 * (xz - wy), R7 = 2 * (yz + wx), R8 = 1 - 2 * (xx + yy);
     const float u0 = float((s.x[i] - p.grid.xMin) * inv), v0 = float((s.y[i] - p.grid.yMin) * inv);
     const float z = float(s.z[i]);
-    const float p00 = float(P[0][i]) + Q0, p01 = float(P[1][i]), p02 = float(P[2][i]);
-    const float p11 = float(P[3][i]) + Q1, p12 = float(P[4][i]), p22 = float(P[5][i]) + Q2;
+    const float p00 = P[0][i] + Q0, p01 = P[1][i], p02 = P[2][i];
+    const float p11 = P[3][i] + Q1, p12 = P[4][i], p22 = P[5][i] + Q2;
     Pf[0][i] = p00, Pf[1][i] = p01, Pf[2][i] = p02, Pf[3][i] = p11, Pf[4][i] = p12, Pf[5][i] = p22;
 #pragma GCC unroll 4
     for (int f = 0; f < NF; ++f)
@@ -310,7 +311,7 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
   // (>= 1, no underflow) and the count of accepted feet
   const float logRho = float(p.logRho), logOut = float(p.logOutside);
   const float invSigma2 = 1.0f / sigma2, log2piSigma2 = float(std::log(2 * M_PI * p.sigma2));
-  float *lvf = col(6 * NF + 9), *prf = col(6 * NF + 10);
+  float *lvf = col(6 * NF + 3), *prf = col(6 * NF + 4);
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
@@ -346,16 +347,11 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
   ArrF(prf, Eigen::Index(n)) = ArrF(prf, Eigen::Index(n)).log();
   const double pw = p.pw;
 #pragma omp simd
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    logw[i] += pw * (double(lvf[i]) - 0.5 * double(prf[i]));
-    P[0][i] = Pf[0][i], P[1][i] = Pf[1][i], P[2][i] = Pf[2][i];
-    P[3][i] = Pf[3][i], P[4][i] = Pf[4][i], P[5][i] = Pf[5][i];
-  }
+  for (std::size_t i = 0; i < n; ++i) logw[i] += pw * (double(lvf[i]) - 0.5 * double(prf[i]));
   // stage 3: the mean shift, x' = (Rx(da) Ry(db)) x with z += dz (through the base origin);
   // half angles in dda, ddb
-  float *sa = col(6 * NF + 9), *ca = col(6 * NF + 10), *sb = col(6 * NF + 11),
-        *cb = col(6 * NF + 12);  // lvf and prf are used up
+  float *sa = col(6 * NF + 3), *ca = col(6 * NF + 4), *sb = col(6 * NF + 5),
+        *cb = col(6 * NF + 6);  // lvf and prf are used up
   ArrF(sa, Eigen::Index(n)) = ArrF(dda, Eigen::Index(n)).sin();
   ArrF(ca, Eigen::Index(n)) = ArrF(dda, Eigen::Index(n)).cos();
   ArrF(sb, Eigen::Index(n)) = ArrF(ddb, Eigen::Index(n)).sin();
@@ -372,7 +368,7 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
 }
 }  // namespace
 
-void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, double* const P[6],
+void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, float* const P[6],
                     double* logw)
 {
   // In blocks of kBlock particles, so that the per-foot scratch columns (37 floats a
@@ -381,7 +377,7 @@ void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, 
   // particle: blocking changes no result.
   constexpr std::size_t kBlock = 256;
   using Fn =
-      void (*)(const TVerticalParams&, std::size_t, const TPoseSoA&, double* const*, double*);
+      void (*)(const TVerticalParams&, std::size_t, const TPoseSoA&, float* const*, double*);
   static constexpr Fn kByFeet[5] = {verticalUpdateN<0>, verticalUpdateN<1>, verticalUpdateN<2>,
                                     verticalUpdateN<3>, verticalUpdateN<4>};
   const Fn fn = kByFeet[std::clamp(p.feet.n, 0, 4)];
@@ -389,7 +385,7 @@ void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, 
   {
     const std::size_t m = std::min(kBlock, n - o);
     const TPoseSoA so{s.x + o, s.y + o, s.z + o, s.qw + o, s.qx + o, s.qy + o, s.qz + o};
-    double* const Po[6] = {P[0] + o, P[1] + o, P[2] + o, P[3] + o, P[4] + o, P[5] + o};
+    float* const Po[6] = {P[0] + o, P[1] + o, P[2] + o, P[3] + o, P[4] + o, P[5] + o};
     fn(p, m, so, Po, logw + o);
   }
 }

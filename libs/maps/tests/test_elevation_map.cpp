@@ -237,16 +237,19 @@ TEST(VerticalUpdateKernel, MatchesAPerParticleKalmanUpdateInDouble)
       for (int c = 0; c < 3; ++c) A(r, c) = rng.drawGaussian1D(0, r == 0 ? 0.01 : 0.003);
     const Eigen::Matrix3d P = A * A.transpose() + 1e-7 * Eigen::Matrix3d::Identity();
     const double pv[6] = {P(0, 0), P(0, 1), P(0, 2), P(1, 1), P(1, 2), P(2, 2)};
-    for (int k = 0; k < 6; ++k) f[7 + k][i] = pv[k];
+    for (int k = 0; k < 6; ++k) f[7 + k][i] = double(float(pv[k]));  // stored as float
     logw[i] = rng.drawUniform(-3, 0);
   }
   auto g = f;
   auto lw = logw;
   const hmcl::kernels::TPoseSoA s{g[0].data(), g[1].data(), g[2].data(), g[3].data(),
                                   g[4].data(), g[5].data(), g[6].data()};
-  double* const P[6] = {g[7].data(),  g[8].data(),  g[9].data(),
-                        g[10].data(), g[11].data(), g[12].data()};
+  std::vector<std::vector<float>> Pk(6);
+  for (int k = 0; k < 6; ++k) Pk[k].assign(f[7 + k].begin(), f[7 + k].end());
+  float* const P[6] = {Pk[0].data(), Pk[1].data(), Pk[2].data(),
+                       Pk[3].data(), Pk[4].data(), Pk[5].data()};
   hmcl::kernels::verticalUpdate(vp, n, s, P, lw.data());
+  for (int k = 0; k < 6; ++k) g[7 + k].assign(Pk[k].begin(), Pk[k].end());
 
   std::size_t accepted = 0, rejected = 0, outside = 0;
   for (std::size_t i = 0; i < n; ++i)

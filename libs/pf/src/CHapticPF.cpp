@@ -135,6 +135,7 @@ const hmcl::maps::CElevationGridMap* CHapticPF::elevationMap() const
 void CHapticPF::resize(std::size_t n)
 {
   for (auto& f : m_f) f.resize(n);
+  for (auto& f : m_P) f.resize(n);
   m_logw.resize(n);
   m_lin.resize(n);
 }
@@ -149,8 +150,8 @@ mrpt::poses::CPose3D CHapticPF::pose(std::size_t i) const
 Eigen::Matrix3d CHapticPF::verticalCov(std::size_t i) const
 {
   Eigen::Matrix3d P;
-  P << m_f[7][i], m_f[8][i], m_f[9][i], m_f[8][i], m_f[10][i], m_f[11][i], m_f[9][i], m_f[11][i],
-      m_f[12][i];
+  P << m_P[0][i], m_P[1][i], m_P[2][i], m_P[1][i], m_P[3][i], m_P[4][i], m_P[2][i], m_P[4][i],
+      m_P[5][i];
   return P;
 }
 
@@ -158,9 +159,10 @@ void CHapticPF::setParticle(std::size_t i, const mrpt::poses::CPose3D& p, double
                             const Eigen::Matrix3d& V)
 {
   const Eigen::Quaterniond q(p.getRotationMatrix().asEigen());
-  const double v[kFields] = {p.x(),   p.y(),   p.z(),   q.w(),   q.x(),   q.y(),  q.z(),
-                             V(0, 0), V(0, 1), V(0, 2), V(1, 1), V(1, 2), V(2, 2)};
+  const double v[kFields] = {p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z()};
   for (int k = 0; k < kFields; ++k) m_f[k][i] = v[k];
+  const double pv[6] = {V(0, 0), V(0, 1), V(0, 2), V(1, 1), V(1, 2), V(2, 2)};
+  for (int k = 0; k < 6; ++k) m_P[k][i] = float(pv[k]);
   m_logw[i] = logw;
   m_essValid = false;
 }
@@ -259,6 +261,7 @@ void CHapticPF::performSubstitution(const std::vector<size_t>& indx)
   }
   const std::size_t n = idx->size();
   for (auto& f : m_swap) f.resize(n);
+  for (auto& f : m_Pswap) f.resize(n);
   m_linSwap.resize(n);
   const long nl = long(n);
 #pragma omp parallel for schedule(static) num_threads(threads)
@@ -266,9 +269,11 @@ void CHapticPF::performSubstitution(const std::vector<size_t>& indx)
   {
     const std::size_t j = (*idx)[std::size_t(i)];
     for (int k = 0; k < kFields; ++k) m_swap[k][std::size_t(i)] = m_f[k][j];
+    for (int k = 0; k < 6; ++k) m_Pswap[k][std::size_t(i)] = m_P[k][j];
     m_linSwap[std::size_t(i)] = m_lin[j];
   }
   for (int k = 0; k < kFields; ++k) m_f[k].swap(m_swap[k]);
+  for (int k = 0; k < 6; ++k) m_P[k].swap(m_Pswap[k]);
   m_lin.swap(m_linSwap);
   m_logw.assign(n, 0.0);
   m_essValid = false;
@@ -424,8 +429,8 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
         rng.fill(z, cv::RNG::NORMAL, 0.0, 1.0);
       }
       hmcl::kernels::predict(pp, normals.data(), n, s);
-      double* const P[6] = {m_f[7].data() + off,  m_f[8].data() + off,  m_f[9].data() + off,
-                            m_f[10].data() + off, m_f[11].data() + off, m_f[12].data() + off};
+      float* const P[6] = {m_P[0].data() + off, m_P[1].data() + off, m_P[2].data() + off,
+                           m_P[3].data() + off, m_P[4].data() + off, m_P[5].data() + off};
       if (vertical)
         hmcl::kernels::verticalUpdate(vp, n, s, P, logw);
       else if (marginal)

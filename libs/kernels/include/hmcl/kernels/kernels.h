@@ -120,9 +120,9 @@ struct TVerticalParams
   double pw = 1;
 };
 HMCL_KERNEL_API void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& pose,
-                                    double* const P[6], double* logw);
+                                    float* const P[6], double* logw);
 /** The prediction part alone (a step without foot contacts): P += diag(Q). */
-HMCL_KERNEL_API void addVerticalNoise(const double Q[3], std::size_t n, double* const P[6]);
+HMCL_KERNEL_API void addVerticalNoise(const double Q[3], std::size_t n, float* const P[6]);
 
 /** out[i] += sum over feet of log max(rho, N(d_z - M(d_x, d_y); 0, sigma)), or
  *  log outsideLik off the grid (paper eqs. 2-3). */

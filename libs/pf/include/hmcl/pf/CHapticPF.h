@@ -183,9 +183,12 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   uint32_t m_step = 0;
   LineageStore m_lineage;
   LineageWindow m_window;
-  /** Fields: 0-2 x y z, 3-6 qw qx qy qz, 7-12 vertical covariance P00 P01 P02 P11 P12 P22. */
-  static constexpr int kFields = 13;
+  /** Pose fields: 0-2 x y z, 3-6 qw qx qy qz. */
+  static constexpr int kFields = 7;
   hmcl::kernels::AlignedVector<double> m_f[kFields], m_swap[kFields];
+  /** The vertical covariance P00 P01 P02 P11 P12 P22, single precision (the vertical update
+   *  works in float; cm and mrad variances are far inside its range). */
+  hmcl::kernels::AlignedVector<float> m_P[6], m_Pswap[6];
   hmcl::kernels::AlignedVector<double> m_logw;
   std::vector<LineageStore::Id> m_lin, m_linSwap;
   TParticleStats m_stats;
