@@ -41,7 +41,8 @@ struct Scene
         (withClass ? "/config_ini/exp3_hlgc.ini" : "/config_ini/exp1_hlg.ini"));
     map = hmcl::maps::load_maps(ini);
     const auto r = ini.read_string("Evaluation", "region_course", "", true);
-    if (std::sscanf(r.c_str(), "%lf,%lf,%lf,%lf", &course[0], &course[1], &course[2], &course[3]) != 4)
+    if (std::sscanf(r.c_str(), "%lf,%lf,%lf,%lf", &course[0], &course[1], &course[2], &course[3]) !=
+        4)
       throw std::runtime_error("bench: [Evaluation] region_course is not x0,x1,y0,y1: " + r);
     x0 = withClass ? mrpt::poses::CPose3D(1.0, 1.0, 0.45, 0, 0, 0)
                    : mrpt::poses::CPose3D(0.5, 0.0, 0.56, 0, -12 * M_PI / 180, 0);

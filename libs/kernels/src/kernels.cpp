@@ -135,8 +135,8 @@ void composeAll(std::size_t n, const TPoseSoA& s, double dw, double dx, double d
                 const float* hf, const float* sh, const float* ch)
 {
   double *X = s.x, *Y = s.y, *Z = s.z, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;
-  const double d0 = Rd[0], d1 = Rd[1], d2 = Rd[2], d3 = Rd[3], d4 = Rd[4], d5 = Rd[5],
-               d6 = Rd[6], d7 = Rd[7], d8 = Rd[8];
+  const double d0 = Rd[0], d1 = Rd[1], d2 = Rd[2], d3 = Rd[3], d4 = Rd[4], d5 = Rd[5], d6 = Rd[6],
+               d7 = Rd[7], d8 = Rd[8];
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
@@ -264,8 +264,8 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
   for (std::size_t i = 0; i < n; ++i)
   {
     const float qw = float(s.qw[i]), qx = float(s.qx[i]), qy = float(s.qy[i]), qz = float(s.qz[i]);
-    const float xx = qx * qx, yy = qy * qy, zz = qz * qz, xy = qx * qy, xz = qx * qz,
-                yz = qy * qz, wx = qw * qx, wy = qw * qy, wz = qw * qz;
+    const float xx = qx * qx, yy = qy * qy, zz = qz * qz, xy = qx * qy, xz = qx * qz, yz = qy * qz,
+                wx = qw * qx, wy = qw * qy, wz = qw * qz;
     const float R0 = 1 - 2 * (yy + zz), R1 = 2 * (xy - wz), R2 = 2 * (xz + wy);
     const float R3 = 2 * (xy + wz), R4 = 1 - 2 * (xx + zz), R5 = 2 * (yz - wx);
     const float R6 = 2 * (xz - wy), R7 = 2 * (yz + wx), R8 = 1 - 2 * (xx + yy);
@@ -376,8 +376,7 @@ void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, 
   // iterations (64 particles, 4 iterations, measured 5-8 % slower a step). Every stage is per
   // particle: blocking changes no result.
   constexpr std::size_t kBlock = 256;
-  using Fn =
-      void (*)(const TVerticalParams&, std::size_t, const TPoseSoA&, float* const*, double*);
+  using Fn = void (*)(const TVerticalParams&, std::size_t, const TPoseSoA&, float* const*, double*);
   static constexpr Fn kByFeet[5] = {verticalUpdateN<0>, verticalUpdateN<1>, verticalUpdateN<2>,
                                     verticalUpdateN<3>, verticalUpdateN<4>};
   const Fn fn = kByFeet[std::clamp(p.feet.n, 0, 4)];
@@ -546,10 +545,13 @@ void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, 
 
 void TMoments::merge(const TMoments& o)
 {
+  minLogW = std::min(minLogW, o.minLogW);
   if (o.sw == 0) return;
   if (sw == 0)
   {
+    const double mn = minLogW;
     *this = o;
+    minLogW = mn;
     return;
   }
   TMoments a = o.maxLogW > maxLogW ? o : *this;  // the larger reference
@@ -561,6 +563,7 @@ void TMoments::merge(const TMoments& o)
   a.sxx += k * b.sxx, a.syy += k * b.syy, a.szz += k * b.szz;
   for (int j = 0; j < 9; ++j) a.sR[j] += k * b.sR[j];
   a.scos += k * b.scos, a.ssin += k * b.ssin;
+  a.minLogW = minLogW;
   *this = a;
 }
 
@@ -570,10 +573,11 @@ TMoments moments(std::size_t n, const double* logw, const TPoseSoA& s, const dou
   TMoments m;
   if (n == 0) return m;
   // the largest log-weight by a (vectorized) reduction, then its first index
-  double mx = logw[0];
-#pragma omp simd reduction(max : mx)
-  for (std::size_t i = 0; i < n; ++i) mx = std::max(mx, logw[i]);
+  double mx = logw[0], mn = logw[0];
+#pragma omp simd reduction(max : mx) reduction(min : mn)
+  for (std::size_t i = 0; i < n; ++i) mx = std::max(mx, logw[i]), mn = std::min(mn, logw[i]);
   m.maxLogW = mx;
+  m.minLogW = mn;
   m.best = std::size_t(std::find(logw, logw + n, mx) - logw);
   ArrD W(w, Eigen::Index(n));
   W = (Eigen::Map<const Eigen::ArrayXd>(logw, Eigen::Index(n)) - m.maxLogW).exp();

@@ -293,9 +293,9 @@ class PerPoseBatch : public IBatchLikelihood::Batch
   void addLogLikelihood(const TPoseBatch& P, double* out) const override
   {
     for (std::size_t i = 0; i < P.n; ++i)
-      out[i] += m_lik(mrpt::poses::CPose3D(
-          mrpt::math::CQuaternionDouble(P.qw[i], P.qx[i], P.qy[i], P.qz[i]), P.x[i], P.y[i],
-          P.z[i]));
+      out[i] += m_lik(
+          mrpt::poses::CPose3D(mrpt::math::CQuaternionDouble(P.qw[i], P.qx[i], P.qy[i], P.qz[i]),
+                               P.x[i], P.y[i], P.z[i]));
   }
 
  private:

@@ -5,9 +5,9 @@
 #include <hmcl/maps/registration.h>
 #include <mrpt/config/CConfigFile.h>
 #include <mrpt/config/CConfigFileMemory.h>
-#include <mrpt/random/RandomGenerators.h>
 #include <mrpt/io/CMemoryStream.h>
 #include <mrpt/obs/CObservationRobotPose.h>
+#include <mrpt/random/RandomGenerators.h>
 #include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 
@@ -189,8 +189,8 @@ TEST(VerticalUpdateKernel, MatchesAPerParticleKalmanUpdateInDouble)
   CElevationGridMap map(-1.0, -1.0, 0.02, 151, 101, 0.0f);
   for (std::size_t iy = 0; iy < map.sizeY(); ++iy)
     for (std::size_t ix = 0; ix < map.sizeX(); ++ix)
-      map.cell(ix, iy) = float(0.1 * double(ix) * 0.02 + 0.03 * std::sin(0.3 * double(ix)) *
-                                                              std::cos(0.2 * double(iy)));
+      map.cell(ix, iy) = float(0.1 * double(ix) * 0.02 +
+                               0.03 * std::sin(0.3 * double(ix)) * std::cos(0.2 * double(iy)));
   CObservationFootContacts fc;
   const float sx[4] = {1, 1, -1, -1}, sy[4] = {1, -1, 1, -1};
   for (int f = 0; f < 4; ++f)

@@ -135,8 +135,10 @@ const hmcl::maps::CElevationGridMap* CHapticPF::elevationMap() const
 void CHapticPF::resize(std::size_t n)
 {
   for (auto& f : m_f) f.resize(n);
+  applyShift();
   for (auto& f : m_P) f.resize(n);
   m_logw.resize(n);
+  m_extremaValid = false;
   m_lin.resize(n);
 }
 
@@ -163,8 +165,9 @@ void CHapticPF::setParticle(std::size_t i, const mrpt::poses::CPose3D& p, double
   for (int k = 0; k < kFields; ++k) m_f[k][i] = v[k];
   const double pv[6] = {V(0, 0), V(0, 1), V(0, 2), V(1, 1), V(1, 2), V(2, 2)};
   for (int k = 0; k < 6; ++k) m_P[k][i] = float(pv[k]);
+  applyShift();
   m_logw[i] = logw;
-  m_essValid = false;
+  m_essValid = m_extremaValid = false;
 }
 
 void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
@@ -227,10 +230,29 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
 double CHapticPF::normalizeWeights(double* out_max_log_w)
 {
   if (m_logw.empty()) return 0;
-  double mn;
-  const double mx = hmcl::kernels::normalizeLogWeights(m_logw.size(), m_logw.data(), &mn);
+  double mx, mn;
+  if (m_extremaValid && m_shift == 0)
+  {
+    // after a step: its weighting pass found the extrema; the shift is applied next step
+    mx = m_maxLogW, mn = m_minLogW;
+    m_shift = -mx;
+    m_extremaValid = false;
+  }
+  else
+  {
+    applyShift();
+    mx = hmcl::kernels::normalizeLogWeights(m_logw.size(), m_logw.data(), &mn);
+  }
   if (out_max_log_w) *out_max_log_w = mx;
   return std::exp(mx - mn);  // as MRPT's: the ratio of the largest to the smallest weight
+}
+
+void CHapticPF::applyShift()
+{
+  if (m_shift == 0) return;
+  const double s = m_shift;
+  for (double& l : m_logw) l += s;  // l + (-max) == l - max: as if normalized in place
+  m_shift = 0;
 }
 
 double CHapticPF::ESS() const
@@ -276,6 +298,8 @@ void CHapticPF::performSubstitution(const std::vector<size_t>& indx)
   for (int k = 0; k < 6; ++k) m_P[k].swap(m_Pswap[k]);
   m_lin.swap(m_linSwap);
   m_logw.assign(n, 0.0);
+  m_shift = 0;
+  m_extremaValid = false;
   m_essValid = false;
   m_resampled = true;
 }
@@ -296,7 +320,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
 {
   ++m_step;
   m_resampled = false;
-  m_essValid = false;
+  m_essValid = m_extremaValid = false;
   // --- odometry increment and its covariance in the tangent space -----------------------
   mrpt::obs::CActionRobotMovement3D::Ptr act;
   if (action) act = action->getActionByClass<mrpt::obs::CActionRobotMovement3D>();
@@ -403,6 +427,8 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   // the result does not depend on how the chunks are spread over threads. ----------------
   const std::size_t N = m_logw.size();
   const std::size_t nChunks = (N + kChunk - 1) / kChunk;
+  const double shift = m_shift;
+  m_shift = 0;  // folded into m_logw by the chunks below
   std::vector<hmcl::kernels::TMoments> chunkMoments(nChunks);
   // the ring's slot for this step: each chunk writes its poses and parents there once done
   // with them (still in cache), and the slot is committed after the statistics
@@ -421,6 +447,9 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
                                       m_f[3].data() + off, m_f[4].data() + off, m_f[5].data() + off,
                                       m_f[6].data() + off};
       double* logw = m_logw.data() + off;
+      // the last normalization's shift, applied here (l + (-max): exactly l - max)
+      if (shift != 0)
+        for (std::size_t i = 0; i < n; ++i) logw[i] += shift;
       if (pp.ndims > 0)
       {
         // OpenCV's ziggurat normals (float), one stream per (seed, step, chunk)
@@ -488,6 +517,8 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     m_ref[0] = t[0], m_ref[1] = t[1], m_ref[2] = t[2];
   }
   m_essValid = true;
+  m_maxLogW = m.maxLogW, m_minLogW = m.minLogW;
+  m_extremaValid = N > 0;
   if (ring)
     m_window.commit(best);
   else

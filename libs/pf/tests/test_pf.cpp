@@ -7,6 +7,7 @@
 #include <hmcl/pf/CHapticLocalizer.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 
+#include <algorithm>
 #include <cmath>
 
 using hmcl::maps::CElevationGridMap;
@@ -108,6 +109,46 @@ TEST(HapticPF, MarginalizedVerticalWeightIsTheSameForEqualPoses)
     hi = std::max(hi, pdf.getW(i));
   }
   EXPECT_LT(hi - lo, 0.05);
+}
+
+TEST(HapticPF, NormalizedWeightsAreWhatMRPTExpects)
+{
+  // normalizeWeights() leaves the subtraction to the next step (a pending shift): the
+  // weights MRPT reads (getW), the returned max and ratio, a second call and setW must be
+  // those of a normalization in place
+  auto map = std::make_shared<CElevationGridMap>(-5.0, -5.0, 0.02, 501, 501, 0.0f);
+  for (std::size_t iy = 0; iy < 501; ++iy)
+    for (std::size_t ix = 0; ix < 501; ++ix)
+      map->cell(ix, iy) =
+          float(0.1 * std::sin(0.02 * double(ix)) + 0.05 * std::cos(0.03 * double(iy)));
+  hmcl::pf::CHapticPF pdf;
+  pdf.map = map.get();
+  pdf.seed(8);
+  mrpt::math::CMatrixDouble66 cov;
+  cov.setIdentity();
+  cov *= 0.01;
+  pdf.resetGaussian(mrpt::poses::CPose3D(0, 0, 0.5, 0, 0, 0), cov, 3000);
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(standingFeet());
+  const auto acts = motion(mrpt::poses::CPose3D(0.05, 0, 0, 0, 0, 0), 0.005, 0.003, 0.1);
+  mrpt::bayes::CParticleFilter::TParticleFilterOptions o;
+  pdf.prediction_and_update(&acts, &sf, o);
+  std::vector<double> before(pdf.size());
+  for (std::size_t i = 0; i < pdf.size(); ++i) before[i] = pdf.getW(i);
+  const double mx = *std::max_element(before.begin(), before.end());
+  const double mn = *std::min_element(before.begin(), before.end());
+  ASSERT_LT(mn, mx);
+  double outMax = 0;
+  EXPECT_DOUBLE_EQ(pdf.normalizeWeights(&outMax), std::exp(mx - mn));
+  EXPECT_EQ(outMax, mx);
+  for (std::size_t i = 0; i < pdf.size(); ++i) ASSERT_EQ(pdf.getW(i), before[i] - mx);
+  pdf.normalizeWeights(&outMax);
+  EXPECT_EQ(outMax, 0.0);
+  for (std::size_t i = 0; i < pdf.size(); ++i) ASSERT_EQ(pdf.getW(i), before[i] - mx);
+  pdf.setW(3, -1.5);
+  EXPECT_EQ(pdf.getW(3), -1.5);
+  EXPECT_EQ(pdf.getW(4), before[4] - mx);
+  EXPECT_EQ(pdf.logWeight(4), before[4] - mx);
 }
 
 TEST(HapticPF, MotionModelSampleMeanAndCovariance)

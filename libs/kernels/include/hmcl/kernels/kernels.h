@@ -9,6 +9,7 @@
 // Every function is deterministic: the same inputs give the same outputs bit for bit on a
 // given build, whatever thread calls it.
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <new>
@@ -179,7 +180,8 @@ HMCL_KERNEL_API void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, 
 struct TMoments
 {
   double maxLogW = 0;
-  std::size_t best = 0;  ///< index of the (first) largest log-weight in the chunk (not merged)
+  double minLogW = HUGE_VAL;  ///< the smallest log-weight (merged: of all chunks)
+  std::size_t best = 0;       ///< index of the (first) largest log-weight in the chunk (not merged)
   double sw = 0, sw2 = 0;
   double sx = 0, sy = 0, sz = 0, sxx = 0, syy = 0, szz = 0;
   double sR[9] = {};

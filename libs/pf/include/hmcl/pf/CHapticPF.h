@@ -122,7 +122,7 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   // --- the particles ------------------------------------------------------------------
   std::size_t size() const { return m_logw.size(); }
   mrpt::poses::CPose3D pose(std::size_t i) const;
-  double logWeight(std::size_t i) const { return m_logw[i]; }
+  double logWeight(std::size_t i) const { return m_logw[i] + m_shift; }
   /** Particle i's newest node: an id in lineage(), or with a lag its index in the newest
    *  step of lineageWindow(). */
   LineageStore::Id lineageId(std::size_t i) const { return m_lin[i]; }
@@ -151,11 +151,12 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   std::size_t lineageNodes() const { return lineageLag > 0 ? m_window.nodes() : m_lineage.size(); }
 
   // --- CParticleFilterCapable -----------------------------------------------------------
-  double getW(size_t i) const override { return m_logw[i]; }
+  double getW(size_t i) const override { return m_logw[i] + m_shift; }
   void setW(size_t i, double w) override
   {
+    applyShift();
     m_logw[i] = w;
-    m_essValid = false;
+    m_essValid = m_extremaValid = false;
   }
   size_t particlesCount() const override { return m_logw.size(); }
   double normalizeWeights(double* out_max_log_w = nullptr) override;
@@ -190,6 +191,14 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
    *  works in float; cm and mrad variances are far inside its range). */
   hmcl::kernels::AlignedVector<float> m_P[6], m_Pswap[6];
   hmcl::kernels::AlignedVector<double> m_logw;
+  /** The log-weights are m_logw + m_shift: normalizeWeights() only sets the shift, which the
+   *  next step adds chunk by chunk as it updates the weights (no pass of its own). */
+  double m_shift = 0;
+  /** The extrema of m_logw from the last step's weighting pass, while valid. */
+  double m_maxLogW = 0, m_minLogW = 0;
+  bool m_extremaValid = false;
+  /** Folds a pending shift into m_logw. */
+  void applyShift();
   std::vector<LineageStore::Id> m_lin, m_linSwap;
   TParticleStats m_stats;
   bool m_essValid = false, m_resampled = false;
