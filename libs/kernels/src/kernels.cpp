@@ -45,16 +45,20 @@ Scratch& scratch()
   return s;
 }
 
-struct Rot
+/** A rotation matrix, row-major; T is double or float (the vertical update's lanes). */
+template <class T>
+struct RotT
 {
-  double m[9];
+  T m[9];
 };
-inline Rot toMatrix(double w, double x, double y, double z)
+using Rot = RotT<double>;
+template <class T>
+inline RotT<T> toMatrix(T w, T x, T y, T z)
 {
-  const double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x,
-               wy = w * y, wz = w * z;
-  return Rot{{1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy), 2 * (xy + wz), 1 - 2 * (xx + zz),
-              2 * (yz - wx), 2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)}};
+  const T xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x,
+          wy = w * y, wz = w * z;
+  return RotT<T>{{1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy), 2 * (xy + wz), 1 - 2 * (xx + zz),
+                  2 * (yz - wx), 2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)}};
 }
 /** a (x) b. */
 inline void qmul(double aw, double ax, double ay, double az, double bw, double bx, double by,
@@ -170,10 +174,7 @@ void composeAll(std::size_t n, const TPoseSoA& s, double dw, double dx, double d
     QW[i] = w, QX[i] = x, QY[i] = y, QZ[i] = z;
   }
 }
-}  // namespace
 
-namespace
-{
 /** predict() on n <= kBlock particles; draw d of particle i at normals[d * stride + i]. */
 void predictBlock(const TPredictParams& p, double dw, double dx, double dy, double dz,
                   const float* normals, std::size_t stride, std::size_t n, const TPoseSoA& s)
@@ -252,7 +253,6 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
   // cos of the two half angles (4). P is updated in place (P + Q in stage 1).
   float* buf = scratch().floats(std::size_t(6 * NF + 7) * n);
   const auto col = [&](int k) { return buf + std::size_t(k) * n; };
-  float* const Pf[6] = {P[0], P[1], P[2], P[3], P[4], P[5]};
   float *ddz = col(6 * NF), *dda = col(6 * NF + 1), *ddb = col(6 * NF + 2);
   const float sigma2 = float(p.sigma2);
   const double inv = 1.0 / p.grid.res;
@@ -263,25 +263,21 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
-    const float qw = float(s.qw[i]), qx = float(s.qx[i]), qy = float(s.qy[i]), qz = float(s.qz[i]);
-    const float xx = qx * qx, yy = qy * qy, zz = qz * qz, xy = qx * qy, xz = qx * qz, yz = qy * qz,
-                wx = qw * qx, wy = qw * qy, wz = qw * qz;
-    const float R0 = 1 - 2 * (yy + zz), R1 = 2 * (xy - wz), R2 = 2 * (xz + wy);
-    const float R3 = 2 * (xy + wz), R4 = 1 - 2 * (xx + zz), R5 = 2 * (yz - wx);
-    const float R6 = 2 * (xz - wy), R7 = 2 * (yz + wx), R8 = 1 - 2 * (xx + yy);
+    const RotT<float> R =
+        toMatrix(float(s.qw[i]), float(s.qx[i]), float(s.qy[i]), float(s.qz[i]));
     const float u0 = float((s.x[i] - p.grid.xMin) * inv), v0 = float((s.y[i] - p.grid.yMin) * inv);
     const float z = float(s.z[i]);
     const float p00 = P[0][i] + Q0, p01 = P[1][i], p02 = P[2][i];
     const float p11 = P[3][i] + Q1, p12 = P[4][i], p22 = P[5][i] + Q2;
-    Pf[0][i] = p00, Pf[1][i] = p01, Pf[2][i] = p02, Pf[3][i] = p11, Pf[4][i] = p12, Pf[5][i] = p22;
+    P[0][i] = p00, P[1][i] = p01, P[2][i] = p02, P[3][i] = p11, P[4][i] = p12, P[5][i] = p22;
 #pragma GCC unroll 4
     for (int f = 0; f < NF; ++f)
     {
       const float fx = float(p.feet.p[f][0]), fy = float(p.feet.p[f][1]),
                   fz = float(p.feet.p[f][2]);
-      const float ox = R0 * fx + R1 * fy + R2 * fz;
-      const float oy = R3 * fx + R4 * fy + R5 * fz;
-      const float gz = R6 * fx + R7 * fy + R8 * fz + z;
+      const float ox = R.m[0] * fx + R.m[1] * fy + R.m[2] * fz;
+      const float oy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz;
+      const float gz = R.m[6] * fx + R.m[7] * fy + R.m[8] * fz + z;
       float inside;
       const float ri = gz - bilinearCells(p.grid, u0 + ox * invf, v0 + oy * invf, inside);
       // a = (1, J1, J2) = (1, oy, -ox): s2 = a' P a + sigma^2
@@ -315,8 +311,8 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
-    float p00 = Pf[0][i], p01 = Pf[1][i], p02 = Pf[2][i], p11 = Pf[3][i], p12 = Pf[4][i],
-          p22 = Pf[5][i];
+    float p00 = P[0][i], p01 = P[1][i], p02 = P[2][i], p11 = P[3][i], p12 = P[4][i],
+          p22 = P[5][i];
     float d0 = 0, d1 = 0, d2 = 0, q = 0, pr = 1, base = 0, nacc = 0;
 #pragma GCC unroll 4
     for (int f = 0; f < NF; ++f)
@@ -339,7 +335,7 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
       p00 -= pa0 * pa0 * g, p01 -= pa0 * pa1 * g, p02 -= pa0 * pa2 * g;
       p11 -= pa1 * pa1 * g, p12 -= pa1 * pa2 * g, p22 -= pa2 * pa2 * g;
     }
-    Pf[0][i] = p00, Pf[1][i] = p01, Pf[2][i] = p02, Pf[3][i] = p11, Pf[4][i] = p12, Pf[5][i] = p22;
+    P[0][i] = p00, P[1][i] = p01, P[2][i] = p02, P[3][i] = p11, P[4][i] = p12, P[5][i] = p22;
     lvf[i] = base - 0.5f * (q + nacc * log2piSigma2);
     prf[i] = pr;
     ddz[i] = d0, dda[i] = 0.5f * d1, ddb[i] = 0.5f * d2;
@@ -397,6 +393,8 @@ void elevationLogLikelihood(const TElevationParams& p, const TPoseBatch& b, doub
   double* buf = scratch().doubles(std::size_t(2 * nf) * n);
   const double inv2s2 = 0.5 / (p.sigma * p.sigma);
   const double c = 1.0 / (std::sqrt(2 * M_PI) * p.sigma);
+  // foot by foot, each particle's rotation rebuilt per foot: with the foot loop inside,
+  // its run-time trip count costs more than the rebuild (pf_step/HLG/ours_sampled)
   for (int f = 0; f < nf; ++f)
   {
     const double fx = p.feet.p[f][0], fy = p.feet.p[f][1], fz = p.feet.p[f][2];
@@ -487,11 +485,21 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
   }
 }
 
-double normalizeLogWeights(std::size_t n, double* logw, double* min)
+namespace
 {
-  double mx = logw[0], mn = logw[0];
+/** The largest and smallest of logw[0..n), n > 0 (a vectorized reduction). */
+void extrema(std::size_t n, const double* logw, double& mx, double& mn)
+{
+  mx = logw[0], mn = logw[0];
 #pragma omp simd reduction(max : mx) reduction(min : mn)
   for (std::size_t i = 0; i < n; ++i) mx = std::max(mx, logw[i]), mn = std::min(mn, logw[i]);
+}
+}  // namespace
+
+double normalizeLogWeights(std::size_t n, double* logw, double* min)
+{
+  double mx, mn;
+  extrema(n, logw, mx, mn);
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i) logw[i] -= mx;
   *min = mn;
@@ -545,13 +553,17 @@ void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, 
 
 void TMoments::merge(const TMoments& o)
 {
-  minLogW = std::min(minLogW, o.minLogW);
+  const double mn = std::min(minLogW, o.minLogW);
+  mergeSums(o);
+  minLogW = mn;
+}
+
+void TMoments::mergeSums(const TMoments& o)
+{
   if (o.sw == 0) return;
   if (sw == 0)
   {
-    const double mn = minLogW;
     *this = o;
-    minLogW = mn;
     return;
   }
   TMoments a = o.maxLogW > maxLogW ? o : *this;  // the larger reference
@@ -563,7 +575,6 @@ void TMoments::merge(const TMoments& o)
   a.sxx += k * b.sxx, a.syy += k * b.syy, a.szz += k * b.szz;
   for (int j = 0; j < 9; ++j) a.sR[j] += k * b.sR[j];
   a.scos += k * b.scos, a.ssin += k * b.ssin;
-  a.minLogW = minLogW;
   *this = a;
 }
 
@@ -572,13 +583,9 @@ TMoments moments(std::size_t n, const double* logw, const TPoseSoA& s, const dou
 {
   TMoments m;
   if (n == 0) return m;
-  // the largest log-weight by a (vectorized) reduction, then its first index
-  double mx = logw[0], mn = logw[0];
-#pragma omp simd reduction(max : mx) reduction(min : mn)
-  for (std::size_t i = 0; i < n; ++i) mx = std::max(mx, logw[i]), mn = std::min(mn, logw[i]);
-  m.maxLogW = mx;
-  m.minLogW = mn;
-  m.best = std::size_t(std::find(logw, logw + n, mx) - logw);
+  // the extrema by a reduction, then the first index of the largest
+  extrema(n, logw, m.maxLogW, m.minLogW);
+  m.best = std::size_t(std::find(logw, logw + n, m.maxLogW) - logw);
   ArrD W(w, Eigen::Index(n));
   W = (Eigen::Map<const Eigen::ArrayXd>(logw, Eigen::Index(n)) - m.maxLogW).exp();
   double sw = 0, sw2 = 0, sx = 0, sy = 0, sz = 0, sxx = 0, syy = 0, szz = 0, sc = 0, ss = 0;

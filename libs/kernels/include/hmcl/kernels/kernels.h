@@ -188,6 +188,9 @@ struct TMoments
   double scos = 0, ssin = 0;
   /** Adds `o`, rescaling whichever has the smaller maxLogW. */
   HMCL_KERNEL_API void merge(const TMoments& o);
+
+ private:
+  void mergeSums(const TMoments& o);  ///< merge() without minLogW
 };
 /** `w`: n doubles of scratch. */
 HMCL_KERNEL_API TMoments moments(std::size_t n, const double* logw, const TPoseSoA& pose,
