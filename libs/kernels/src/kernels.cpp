@@ -263,8 +263,7 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
-    const RotT<float> R =
-        toMatrix(float(s.qw[i]), float(s.qx[i]), float(s.qy[i]), float(s.qz[i]));
+    const RotT<float> R = toMatrix(float(s.qw[i]), float(s.qx[i]), float(s.qy[i]), float(s.qz[i]));
     const float u0 = float((s.x[i] - p.grid.xMin) * inv), v0 = float((s.y[i] - p.grid.yMin) * inv);
     const float z = float(s.z[i]);
     const float p00 = P[0][i] + Q0, p01 = P[1][i], p02 = P[2][i];
@@ -311,8 +310,7 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
-    float p00 = P[0][i], p01 = P[1][i], p02 = P[2][i], p11 = P[3][i], p12 = P[4][i],
-          p22 = P[5][i];
+    float p00 = P[0][i], p01 = P[1][i], p02 = P[2][i], p11 = P[3][i], p12 = P[4][i], p22 = P[5][i];
     float d0 = 0, d1 = 0, d2 = 0, q = 0, pr = 1, base = 0, nacc = 0;
 #pragma GCC unroll 4
     for (int f = 0; f < NF; ++f)

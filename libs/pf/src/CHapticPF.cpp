@@ -213,12 +213,11 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
   }
   if (lineageLag > 0)
   {
-    LineageWindow::Node* nd = m_window.open(N);
-    for (std::size_t i = 0; i < N; ++i)
-    {
-      nd[i] = windowNode(i, uint32_t(i));
-      m_lin[i] = LineageStore::Id(i);
-    }
+    // step 0: every particle its own parent
+    for (std::size_t i = 0; i < N; ++i) m_lin[i] = LineageStore::Id(i);
+    const hmcl::kernels::TPoseSoA s{m_f[0].data(), m_f[1].data(), m_f[2].data(), m_f[3].data(),
+                                    m_f[4].data(), m_f[5].data(), m_f[6].data()};
+    hmcl::kernels::packPoses(N, s, m_lin.data(), 0, m_window.open(N));
     m_window.commit(0);
   }
   m_ref[0] = mean.x(), m_ref[1] = mean.y(), m_ref[2] = mean.z();
@@ -523,12 +522,6 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     m_window.commit(best);
   else
     extendLineage();
-}
-
-LineageWindow::Node CHapticPF::windowNode(std::size_t i, uint32_t parent) const
-{
-  return {float(m_f[0][i]), float(m_f[1][i]), float(m_f[2][i]), float(m_f[3][i]),
-          float(m_f[4][i]), float(m_f[5][i]), float(m_f[6][i]), parent};
 }
 
 std::vector<mrpt::math::TPose3D> CHapticPF::trajectory(std::size_t i) const

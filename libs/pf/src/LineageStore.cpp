@@ -102,15 +102,14 @@ void LineageWindow::reset(std::size_t lag, std::size_t n)
 
 LineageWindow::Node* LineageWindow::open(std::size_t n)
 {
-  // the slot after the newest: free, since at most lag() = slots - 1 steps are held
-  auto& s = m_slots[(m_newest + 1) % m_slots.size()];
+  auto& s = m_slots[spare()];
   s.resize(n);
   return s.data();
 }
 
 void LineageWindow::commit(std::size_t best)
 {
-  const auto& opened = m_slots[(m_newest + 1) % m_slots.size()];
+  const auto& opened = m_slots[spare()];
   if (m_count == lag())
   {
     // the oldest step leaves the ring: keep the ancestor of `best` there
@@ -119,7 +118,7 @@ void LineageWindow::commit(std::size_t best)
     m_trunk.push_back(slot(m_count - 1)[k]);
     --m_count;
   }
-  m_newest = (m_newest + 1) % m_slots.size();
+  m_newest = spare();
   ++m_count;
 }
 

@@ -204,8 +204,6 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   bool m_essValid = false, m_resampled = false;
   double m_ref[3] = {0, 0, 0};  ///< moments' reference point (the last mean)
   void resize(std::size_t n);
-  /** Particle i's pose as a node of lineageWindow(). */
-  LineageWindow::Node windowNode(std::size_t i, uint32_t parent) const;
   /** Exact store (lineageLag = 0): appends this step's node of every particle; collects
    *  unreachable nodes when the pool has grown by half since the last collection. (With a
    *  lag the chunk loop writes the ring.) */

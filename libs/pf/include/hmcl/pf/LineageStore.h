@@ -74,9 +74,9 @@ class LineageStore
  *  each step stores every particle's pose and
  *  the index of its parent at the step before (the particle it was resampled from, itself
  *  otherwise). A step leaving the ring is kept only along the trunk: the ancestor, at that
- *  step, of the then most likely particle (one pose per step). Memory is lag x particles x 32
- *  bytes plus 32 bytes a step, fixed once the ring is full, and a step costs one sequential
- *  write of the particles' nodes: no collection. */
+ *  step, of the then most likely particle (one pose per step). Memory is (lag + 1) x
+ *  particles x 32 bytes plus 32 bytes a step, fixed once the ring is full, and a step costs
+ *  one sequential write of the particles' nodes: no collection. */
 class LineageWindow
 {
  public:
@@ -109,6 +109,8 @@ class LineageWindow
   {
     return m_slots[(m_newest + m_slots.size() - age) % m_slots.size()];
   }
+  /** The slot after the newest: free, since at most lag() = slots - 1 steps are held. */
+  std::size_t spare() const { return (m_newest + 1) % m_slots.size(); }
 };
 
 }  // namespace hmcl::pf
