@@ -466,7 +466,7 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
         continue;
       }
       double v = p.outsideLik;
-      if (p.classified[k] != 0)
+      if (p.cls[k] != 255)
       {
         const float* t = p.lik + long(k) * K;
         v = w0;

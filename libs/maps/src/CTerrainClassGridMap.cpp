@@ -356,13 +356,9 @@ const std::vector<float>& CTerrainClassGridMap::likelihoodTable(int n, uint32_t*
 {
   std::lock_guard<std::mutex> lock(m_lik.m);
   const std::size_t K = m_classes.size(), cells = m_cls.size();
-  if (!(m_lik.sigma == classOptions.sigma_c && m_lik.v.size() == K * cells &&
-        m_lik.classified.size() == cells))
+  if (!(m_lik.sigma == classOptions.sigma_c && m_lik.v.size() == K * cells))
   {
     m_lik.v.resize(K * cells);
-    m_lik.classified.resize(cells);
-    for (std::size_t cell = 0; cell < cells; ++cell)
-      m_lik.classified[cell] = m_cls[cell] == kNoClass ? 0.0f : 1.0f;
     for (std::size_t cell = 0; cell < cells; ++cell)
       for (std::size_t c = 0; c < K; ++c)
         m_lik.v[cell * K + c] = float(classOptions.classLikelihood(m_dist[c][cell]));
@@ -425,7 +421,8 @@ std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareBatc
     k.w[j] = b->w[j];
   }
   k.lik = likelihoodTable(k.nfeet, k.epoch, k.memo).data();
-  k.classified = m_lik.classified.data();
+  static_assert(kNoClass == 255, "hmcl::kernels::TClassParams::cls marks no class by 255");
+  k.cls = m_cls.data();
   return b;
 }
 

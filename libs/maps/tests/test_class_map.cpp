@@ -239,9 +239,9 @@ TEST(CTerrainClassGridMap, SerializationRoundTrip)
 
 TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
 {
-  // class map with heights and an unclassified patch, 6-DoF poses spread over the map (the
-  // batch class path reads the table per particle) or clustered (it tabulates the cells the
-  // chunk's feet span first), both observation types, every mode/variant
+  // class map with heights and an unclassified patch, 6-DoF poses spread over the map or
+  // clustered (the batch class path then reads most cells from its memo), both observation
+  // types, every mode/variant (each prepared estimate must not reuse the last one's memo)
   auto m = tileMap();
   for (std::size_t iy = 0; iy < m.sizeY(); ++iy)
     for (std::size_t ix = 0; ix < m.sizeX(); ++ix)
@@ -274,7 +274,7 @@ TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
     mrpt::random::CRandomGenerator rng(11);
     const std::size_t n = 200;
     std::vector<double> x(n), y(n), z(n);
-    std::vector<std::vector<double>> R(4, std::vector<double>(n));  // quaternions w x y z
+    std::vector<std::vector<double>> q(4, std::vector<double>(n));  // quaternions w x y z
     std::vector<mrpt::poses::CPose3D> poses;
     for (std::size_t i = 0; i < n; ++i)
     {
@@ -286,13 +286,13 @@ TEST(IBatchLikelihood, BatchAndPerPoseGiveTheSameLogLikelihoods)
           rng.drawUniform(-0.1, 0.1), rng.drawUniform(-0.1, 0.1));
       poses.push_back(p);
       x[i] = p.x(), y[i] = p.y(), z[i] = p.z();
-      mrpt::math::CQuaternionDouble q;
-      p.getAsQuaternion(q);
-      R[0][i] = q.r(), R[1][i] = q.x(), R[2][i] = q.y(), R[3][i] = q.z();
+      mrpt::math::CQuaternionDouble qi;
+      p.getAsQuaternion(qi);
+      q[0][i] = qi.r(), q[1][i] = qi.x(), q[2][i] = qi.y(), q[3][i] = qi.z();
     }
     hmcl::maps::TPoseBatch batch;
     batch.n = n, batch.x = x.data(), batch.y = y.data(), batch.z = z.data();
-    batch.qw = R[0].data(), batch.qx = R[1].data(), batch.qy = R[2].data(), batch.qz = R[3].data();
+    batch.qw = q[0].data(), batch.qx = q[1].data(), batch.qy = q[2].data(), batch.qz = q[3].data();
     for (auto mode : {HapticMode::Geometry, HapticMode::GeometryClass, HapticMode::Class})
       for (auto variant : {ClassVariant::Argmax, ClassVariant::Soft})
       {

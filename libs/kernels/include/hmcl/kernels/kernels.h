@@ -139,7 +139,7 @@ HMCL_KERNEL_API void elevationLogLikelihood(const TElevationParams& p, const TPo
 /** Terrain-class likelihood (paper eqs. 6-8) from a per-cell table lik[cell * K + c] of the
  *  class-distance likelihood: per foot, l = sum_c w[c] lik[cell, c] + w0 (soft, or one class
  *  with weight 1 for argmax), l = max(rho_c, l), or outsideLik off the grid or on an
- *  unclassified cell (classified[cell] == 0). The nearest cell is used (lround).
+ *  unclassified cell (cls[cell] == 255). The nearest cell is used (lround).
  *
  *  log l of a cell is computed once per foot estimate: `memo` (one 64-bit word per cell,
  *  read and written atomically, so threads may share it) holds (epoch << 32 | float bits
@@ -148,7 +148,7 @@ HMCL_KERNEL_API void elevationLogLikelihood(const TElevationParams& p, const TPo
 struct TClassParams
 {
   const float* lik = nullptr;
-  const float* classified = nullptr;
+  const uint8_t* cls = nullptr;  ///< per cell: class index, 255 unclassified
   uint64_t* memo = nullptr;  ///< nx * ny entries
   int K = 0;
   long nx = 0, ny = 0;

@@ -161,16 +161,15 @@ class CTerrainClassGridMap : public CElevationGridMap
   struct TLikTable
   {
     std::vector<float> v;
-    std::vector<float> classified;  ///< per cell: 1 if it has a class
     double sigma = -1;
     std::vector<uint64_t> memo;  ///< per cell: epoch << 32 | float bits of log l
     uint32_t epoch = 0;          ///< the last epoch given out
     std::mutex m;
     TLikTable() = default;
-    TLikTable(const TLikTable& o) : v(o.v), classified(o.classified), sigma(o.sigma) {}
+    TLikTable(const TLikTable& o) : v(o.v), sigma(o.sigma) {}
     TLikTable& operator=(const TLikTable& o)
     {
-      v = o.v, classified = o.classified, sigma = o.sigma;
+      v = o.v, sigma = o.sigma;
       memo.clear(), epoch = 0;
       return *this;
     }
