@@ -365,10 +365,10 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
 void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, float* const P[6],
                     double* logw)
 {
-  // In blocks of kBlock particles, so that the per-foot scratch columns (37 floats a
-  // particle with 4 feet: 38 KB) stay in L1, and each stage's loop still runs 16 vector
-  // iterations (64 particles, 4 iterations, measured 5-8 % slower a step). Every stage is per
-  // particle: blocking changes no result.
+  // In blocks of kBlock particles, so that the per-foot scratch columns (31 floats a
+  // particle with 4 feet: 32 KB) stay in L1, and each stage's loop still runs 16 vector
+  // iterations (blocks of 64 gave 4, and a slower step). Every stage is per particle:
+  // blocking changes no result.
   constexpr std::size_t kBlock = 256;
   using Fn = void (*)(const TVerticalParams&, std::size_t, const TPoseSoA&, float* const*, double*);
   static constexpr Fn kByFeet[5] = {verticalUpdateN<0>, verticalUpdateN<1>, verticalUpdateN<2>,
@@ -450,7 +450,7 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
       const int cy = int(std::min(std::max(v, 0.0), uy) + 0.5);
       cell[i] = in ? cy * nx + cx : -1;
     }
-    // log l per cell, from the memo or computed (a few thousand distinct cells a step)
+    // log l per cell, from the memo or computed (once per cell and estimate)
     for (std::size_t i = 0; i < n; ++i)
     {
       const int k = cell[i];
