@@ -7,7 +7,7 @@ option(HMCL_NATIVE_KERNELS "Build the filter kernels for this machine's CPU (-ma
 add_library(hmcl_kernels SHARED src/kernels.cpp)
 add_library(hmcl::kernels ALIAS hmcl_kernels)
 target_include_directories(hmcl_kernels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(hmcl_kernels PRIVATE Eigen3::Eigen hmcl_warnings)
+target_link_libraries(hmcl_kernels PRIVATE Eigen3::Eigen opencv_core hmcl_warnings)
 set_target_properties(hmcl_kernels PROPERTIES CXX_VISIBILITY_PRESET hidden
   VISIBILITY_INLINES_HIDDEN ON)
 # GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_*) under Eigen: not ours

@@ -7,7 +7,7 @@ add_library(hmcl::pf ALIAS hmcl_pf)
 target_include_directories(hmcl_pf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmcl_pf
   PUBLIC hmcl_maps mrpt::bayes mrpt::slam mrpt::random mrpt::poses
-  PRIVATE hmcl_common hmcl_kernels opencv_core hmcl_warnings OpenMP::OpenMP_CXX)
+  PRIVATE hmcl_common hmcl_kernels hmcl_warnings OpenMP::OpenMP_CXX)
 
 if(HMCL_BUILD_TESTS)
   hmcl_add_test(NAME test_pf SOURCES tests/test_pf.cpp LIBS hmcl_pf hmcl_maps)

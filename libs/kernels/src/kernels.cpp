@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <opencv2/core.hpp>
 #include <vector>
 #if defined(__x86_64__) || defined(__SSE2__)
 #include <immintrin.h>
@@ -76,6 +77,14 @@ inline void qmulNormalized(double aw, double ax, double ay, double az, double bw
   qmul(aw, ax, ay, az, bw, bx, by, bz, w, x, y, z);
   const double s = 1.0 / std::sqrt(w * w + x * x + y * y + z * z);
   w *= s, x *= s, y *= s, z *= s;
+}
+
+/** splitmix64's finalizer: a well-mixed 64-bit word from any (seed, index) sum. */
+inline uint64_t mix64(uint64_t z)
+{
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
 }
 
 /** The float in bits [shift, shift + 32) of v. */
@@ -223,6 +232,41 @@ void predict(const TPredictParams& p, const float* normals, std::size_t n, const
   for (std::size_t o = 0; o < n; o += kBlock)
     predictBlock(p, qd.w(), qd.x(), qd.y(), qd.z(), normals + o, n, std::min(kBlock, n - o),
                  TPoseSoA{s.x + o, s.y + o, s.z + o, s.qw + o, s.qx + o, s.qy + o, s.qz + o});
+}
+
+void drawNormals(uint64_t seed, std::size_t n, float* out)
+{
+  constexpr int kLanes = 16;
+  cv::RNG g[kLanes];
+  for (int l = 0; l < kLanes; ++l)
+    g[l] = cv::RNG(mix64(seed + uint64_t(l) * 0x9E3779B97F4A7C15ull));
+  const std::size_t h = (n + 1) / 2;
+  constexpr std::size_t kBlock = 256;  // a multiple of kLanes
+  constexpr float kScale = 1.0f / float(1 << 23);
+  alignas(64) float r[kBlock], t[kBlock], c[kBlock];
+  const auto uniforms = [&](float* u, float scale)
+  {
+    for (std::size_t i = 0; i < kBlock; i += kLanes)
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l)
+        u[i + std::size_t(l)] =
+            (float(g[l].next() >> 9) + 0.5f) * scale;  // k + 1/2: 24 bits, exact
+  };
+  for (std::size_t o = 0; o < h; o += kBlock)
+  {
+    const std::size_t m = std::min(kBlock, h - o);
+    uniforms(r, kScale);
+    uniforms(t, float(2 * M_PI) * kScale);
+    // whole aligned blocks: every draw through the same packet code, whatever `out`'s
+    // alignment (Eigen would do unaligned heads and tails with scalar sin / cos)
+    using Block = Eigen::Map<Eigen::Array<float, kBlock, 1>, Eigen::Aligned64>;
+    Block R(r), T(t), C(c);
+    R = (-2.0f * R.log()).sqrt();
+    C = R * T.cos();
+    T = R * T.sin();
+    std::copy(c, c + m, out + o);
+    std::copy(t, t + m, out + h + o);
+  }
 }
 
 void addVerticalNoise(const double Q[3], std::size_t n, float* const P[6])

@@ -13,7 +13,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <opencv2/core.hpp>
 #include <stdexcept>
 
 namespace hmcl::pf
@@ -451,10 +450,10 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
         for (std::size_t i = 0; i < n; ++i) logw[i] += shift;
       if (pp.ndims > 0)
       {
-        // OpenCV's ziggurat normals (float), one stream per (seed, step, chunk)
-        cv::RNG rng(uint64_t(streamSeed(m_seed, m_step, uint32_t(c))) << 32 | 0x5eedu);
-        cv::Mat z(pp.ndims, int(n), CV_32F, normals.data());
-        rng.fill(z, cv::RNG::NORMAL, 0.0, 1.0);
+        // one stream per (seed, step, chunk)
+        hmcl::kernels::drawNormals(
+            uint64_t(streamSeed(m_seed, m_step, uint32_t(c))) << 32 | 0x5eedu,
+            std::size_t(pp.ndims) * n, normals.data());
       }
       hmcl::kernels::predict(pp, normals.data(), n, s);
       float* const P[6] = {m_P[0].data() + off, m_P[1].data() + off, m_P[2].data() + off,

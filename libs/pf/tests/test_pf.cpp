@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <gtest/gtest.h>
+#include <hmcl/kernels/kernels.h>
 #include <hmcl/maps/CElevationGridMap.h>
 #include <hmcl/maps/CTerrainClassGridMap.h>
 #include <hmcl/obs/CObservationFootContacts.h>
@@ -149,6 +150,59 @@ TEST(HapticPF, NormalizedWeightsAreWhatMRPTExpects)
   EXPECT_EQ(pdf.getW(3), -1.5);
   EXPECT_EQ(pdf.getW(4), before[4] - mx);
   EXPECT_EQ(pdf.logWeight(4), before[4] - mx);
+}
+
+TEST(NormalDraws, AreStandardNormalIndependentAndReproducible)
+{
+  // The prediction's N(0, 1) draws (hmcl::kernels::drawNormals): an odd count, so the
+  // last block is partial and one draw of the output is past n.
+  const std::size_t n = 200001, h = (n + 1) / 2;
+  std::vector<float> z(n + 1), again(n + 2), other(n + 1);
+  hmcl::kernels::drawNormals(7, n, z.data());
+  // the same draws whatever the output's alignment
+  hmcl::kernels::drawNormals(7, n, again.data() + 1);
+  again.erase(again.begin());
+  hmcl::kernels::drawNormals(8, n, other.data());
+  EXPECT_EQ(z, again);
+  EXPECT_NE(z, other);
+  z.resize(n);
+  const double dn = double(n);
+  double m = 0, v = 0, tail = 0;
+  for (float x : z)
+  {
+    ASSERT_TRUE(std::isfinite(x));
+    m += x;
+    tail += std::abs(x) > 3 ? 1 : 0;
+  }
+  m /= dn;
+  for (float x : z) v += (x - m) * (x - m);
+  v /= dn - 1;
+  EXPECT_NEAR(m, 0.0, 4 / std::sqrt(dn));
+  EXPECT_NEAR(v, 1.0, 4 * std::sqrt(2 / dn));
+  // P(|z| > 3) = 0.0027, within 5 binomial standard deviations
+  EXPECT_NEAR(tail / dn, 0.0027, 5 * std::sqrt(0.0027 / dn));
+  // Kolmogorov-Smirnov against the normal CDF, at the 1 % level (1.63 / sqrt(n))
+  std::vector<float> s = z;
+  std::sort(s.begin(), s.end());
+  double d = 0;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double F = 0.5 * std::erfc(-double(s[i]) / std::sqrt(2.0));
+    d = std::max({d, std::abs(F - double(i) / dn), std::abs(F - double(i + 1) / dn)});
+  }
+  EXPECT_LT(d, 1.63 / std::sqrt(dn));
+  // uncorrelated: the two draws of a Box-Muller pair, neighbours (two generator lanes), and
+  // draws 16 apart (one lane's successive outputs)
+  const auto corr = [&](std::size_t a, std::size_t b, std::size_t len)
+  {
+    double c = 0;
+    for (std::size_t i = 0; i < len; ++i) c += (z[a + i] - m) * (z[b + i] - m);
+    return c / (double(len) * v);
+  };
+  const std::size_t len = h - 16;
+  EXPECT_NEAR(corr(0, h, len), 0.0, 4 / std::sqrt(double(len)));
+  EXPECT_NEAR(corr(0, 1, len), 0.0, 4 / std::sqrt(double(len)));
+  EXPECT_NEAR(corr(0, 16, len), 0.0, 4 / std::sqrt(double(len)));
 }
 
 TEST(HapticPF, MotionModelSampleMeanAndCovariance)

@@ -87,6 +87,16 @@ struct TPredictParams
   int dims[6] = {};                            ///< their tangent indices
   double L[6][6] = {};                         ///< lower Cholesky factor over dims
 };
+/** n draws of N(0, 1) from one stream, `seed`, into out[0 .. n rounded up to even): the
+ *  Box-Muller transform, in Eigen's vectorized log / sqrt / sin / cos, of uniforms from 16
+ *  interleaved instances of OpenCV's generator (cv::RNG::next, multiply-with-carry, each
+ *  seeded from `seed` and its lane), so that both loops vectorize; OpenCV's own normals are
+ *  scalar (they were a third of a filter step). u = (k + 1/2) 2^-23 for the top 23 bits k
+ *  of a draw, so r = sqrt(-2 ln u1) <= 5.77: the draws are truncated beyond 5.77 sigma, a
+ *  mass of 8e-9. Pair i of block b is (r cos 2 pi u2, r sin 2 pi u2) at out[i], out[h + i],
+ *  h = n/2 rounded up. The same seed and n give the same draws. */
+HMCL_KERNEL_API void drawNormals(uint64_t seed, std::size_t n, float* out);
+
 /** `normals[d * n + i]` is draw d of particle i (N(0, 1), d < ndims). */
 HMCL_KERNEL_API void predict(const TPredictParams& p, const float* normals, std::size_t n,
                              const TPoseSoA& pose);
@@ -149,7 +159,7 @@ struct TClassParams
 {
   const float* lik = nullptr;
   const uint8_t* cls = nullptr;  ///< per cell: class index, 255 unclassified
-  uint64_t* memo = nullptr;  ///< nx * ny entries
+  uint64_t* memo = nullptr;      ///< nx * ny entries
   int K = 0;
   long nx = 0, ny = 0;
   double xMin = 0, yMin = 0, res = 1;
