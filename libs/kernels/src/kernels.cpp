@@ -548,45 +548,76 @@ double normalizeLogWeights(std::size_t n, double* logw, double* min)
   return mx;
 }
 
+namespace
+{
+#if defined(__AVX__)
+/** 8 doubles to 8 floats. */
+inline __m256 toFloat8(const double* p)
+{
+#if defined(__AVX512F__)
+  return _mm512_cvtpd_ps(_mm512_loadu_pd(p));
+#else
+  return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm256_cvtpd_ps(_mm256_loadu_pd(p))),
+                              _mm256_cvtpd_ps(_mm256_loadu_pd(p + 4)), 1);
+#endif
+}
+/** r[k][j] <- r[j][k]: 8 fields of 8 particles to 8 records. */
+inline void transpose8(__m256 r[8])
+{
+  const __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]), t1 = _mm256_unpackhi_ps(r[0], r[1]);
+  const __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]), t3 = _mm256_unpackhi_ps(r[2], r[3]);
+  const __m256 t4 = _mm256_unpacklo_ps(r[4], r[5]), t5 = _mm256_unpackhi_ps(r[4], r[5]);
+  const __m256 t6 = _mm256_unpacklo_ps(r[6], r[7]), t7 = _mm256_unpackhi_ps(r[6], r[7]);
+  const __m256 s0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+  const __m256 s1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+  const __m256 s2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+  const __m256 s3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+  const __m256 s4 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(1, 0, 1, 0));
+  const __m256 s5 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(3, 2, 3, 2));
+  const __m256 s6 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(1, 0, 1, 0));
+  const __m256 s7 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(3, 2, 3, 2));
+  r[0] = _mm256_permute2f128_ps(s0, s4, 0x20), r[4] = _mm256_permute2f128_ps(s0, s4, 0x31);
+  r[1] = _mm256_permute2f128_ps(s1, s5, 0x20), r[5] = _mm256_permute2f128_ps(s1, s5, 0x31);
+  r[2] = _mm256_permute2f128_ps(s2, s6, 0x20), r[6] = _mm256_permute2f128_ps(s2, s6, 0x31);
+  r[3] = _mm256_permute2f128_ps(s3, s7, 0x20), r[7] = _mm256_permute2f128_ps(s3, s7, 0x31);
+}
+#endif
+}  // namespace
+
 void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, void* out)
 {
   const double *X = s.x, *Y = s.y, *Z = s.z, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;
   auto* o = static_cast<float*>(out);
-  // 16 records at a time are assembled in a buffer, then streamed out in whole cache
-  // lines (records assembled and streamed one by one stall on store forwarding)
-  constexpr std::size_t kB = 16;
-  alignas(64) float t[kB][8];
-  for (std::size_t i0 = 0; i0 < n; i0 += kB)
+  std::size_t i0 = 0;
+#if defined(__AVX__)
+  // 8 particles at a time: their fields converted and transposed in registers into 8
+  // records, streamed out in whole cache lines (`out` is 64-byte aligned; records stored
+  // one field at a time, then reloaded whole, stall on store forwarding)
+  for (; i0 + 8 <= n; i0 += 8)
   {
-    const std::size_t m = std::min(kB, n - i0);
-    for (std::size_t j = 0; j < m; ++j)
-    {
-      const std::size_t i = i0 + j;
-      t[j][0] = float(X[i]), t[j][1] = float(Y[i]), t[j][2] = float(Z[i]);
-      t[j][3] = float(QW[i]), t[j][4] = float(QX[i]), t[j][5] = float(QY[i]);
-      t[j][6] = float(QZ[i]);
-      std::memcpy(&t[j][7], &lin[i], 4);
-      lin[i] = first + uint32_t(i);
-    }
+    __m256 r[8] = {
+        toFloat8(X + i0),
+        toFloat8(Y + i0),
+        toFloat8(Z + i0),
+        toFloat8(QW + i0),
+        toFloat8(QX + i0),
+        toFloat8(QY + i0),
+        toFloat8(QZ + i0),
+        _mm256_castsi256_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(lin + i0)))};
+    transpose8(r);
     float* d = o + 8 * i0;
-    if (m < kB)
-    {
-      std::memcpy(d, t, m * 32);
-      continue;
-    }
-#if defined(__AVX512F__)
-    for (std::size_t j = 0; j < kB; j += 2) _mm512_stream_ps(d + 8 * j, _mm512_load_ps(t[j]));
-#elif defined(__AVX__)
-    for (std::size_t j = 0; j < kB; ++j) _mm256_stream_ps(d + 8 * j, _mm256_load_ps(t[j]));
-#elif defined(__SSE2__)
-    for (std::size_t j = 0; j < kB; ++j)
-    {
-      _mm_stream_ps(d + 8 * j, _mm_load_ps(t[j]));
-      _mm_stream_ps(d + 8 * j + 4, _mm_load_ps(t[j] + 4));
-    }
-#else
-    std::memcpy(d, t, sizeof t);
+    for (int j = 0; j < 8; ++j) _mm256_stream_ps(d + 8 * j, r[j]);
+    for (std::size_t j = 0; j < 8; ++j) lin[i0 + j] = first + uint32_t(i0 + j);
+  }
 #endif
+  for (std::size_t i = i0; i < n; ++i)
+  {
+    const float t[7] = {float(X[i]),  float(Y[i]),  float(Z[i]), float(QW[i]),
+                        float(QX[i]), float(QY[i]), float(QZ[i])};
+    float* d = o + 8 * i;
+    std::memcpy(d, t, sizeof t);
+    std::memcpy(d + 7, &lin[i], 4);
+    lin[i] = first + uint32_t(i);
   }
 #if defined(__SSE2__)
   _mm_sfence();  // the streaming stores are visible before the caller goes on
