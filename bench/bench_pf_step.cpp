@@ -8,6 +8,7 @@
 //   pf_step/HLGC/<ours|ours_2threads|ours_resample_always|stock>/N
 //                                                           Experiment 3 class map, 4 feet
 //                                                           + one terrain-class estimate
+//   pf_step/<HLG|HLGC>/ours_1v2threads/100000                1 and 2 threads in turn
 //   build/bin/hmcl-bench --benchmark_filter=pf_step
 #include <benchmark/benchmark.h>
 #include <hmcl/maps/load_maps.h>
@@ -19,6 +20,7 @@
 #include <mrpt/random/RandomGenerators.h>
 #include <mrpt/slam/CMonteCarloLocalization3D.h>
 
+#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
@@ -129,6 +131,47 @@ void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOption
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }
 
+/** Two localizers of the same scene and seed, one on 1 thread and one on 2, stepped in
+ *  turn (the order alternating), each step timed: the machine's slow and fast phases, which
+ *  last seconds, then weigh on both alike, and `speedup` (sum of 1-thread step times over
+ *  sum of 2-thread ones) compares them over the same seconds. */
+void threadsStep(benchmark::State& st, bool withClass)
+{
+  const auto& s = scene(withClass);
+  hmcl::pf::TLocalizerOptions o;
+  o.pf = pfOptions(std::size_t(st.range(0)));
+  o.threads = 1;
+  hmcl::pf::CHapticLocalizer one(o, s.map, 1);
+  o.threads = 2;
+  hmcl::pf::CHapticLocalizer two(o, s.map, 1);
+  one.initialize(s.x0);
+  two.initialize(s.x0);
+  int k = 0;
+  for (; k < kWarmUp; ++k) one.step(s.acts[k & 1], s.sf), two.step(s.acts[k & 1], s.sf);
+  using clock = std::chrono::steady_clock;
+  double t1 = 0, t2 = 0;
+  const auto timed = [&](hmcl::pf::CHapticLocalizer& loc, double& acc)
+  {
+    const auto a = clock::now();
+    loc.step(s.acts[k & 1], s.sf);
+    acc += std::chrono::duration<double>(clock::now() - a).count();
+  };
+  for (auto _ : st)
+  {
+    if (k & 1)
+      timed(one, t1), timed(two, t2);
+    else
+      timed(two, t2), timed(one, t1);
+    ++k;
+  }
+  checkOnCourse(st, s, one.particles().lastStats().mean);
+  checkOnCourse(st, s, two.particles().lastStats().mean);
+  const double n = double(st.iterations());
+  st.counters["ms_1thread"] = 1e3 * t1 / n;
+  st.counters["ms_2threads"] = 1e3 * t2 / n;
+  st.counters["speedup"] = t1 / t2;
+}
+
 void stockStep(benchmark::State& st, bool withClass)
 {
   const auto& s = scene(withClass);
@@ -171,3 +214,12 @@ HMCL_PF_BENCH("HLGC/ours_2threads", oursStep, HLGC_ours_2threads, true, VM::Marg
 HMCL_PF_BENCH("HLGC/ours_resample_always", oursStep, HLGC_ours_resample_always, true,
               VM::Marginalized, 1, 1.0);
 HMCL_PF_BENCH("HLGC/stock", stockStep, HLGC_stock, true);
+// 1 against 2 threads, stepped in turn (100k particles: the case)
+BENCHMARK_CAPTURE(threadsStep, HLG_threads, false)
+    ->Name("pf_step/HLG/ours_1v2threads")
+    ->Arg(100000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(threadsStep, HLGC_threads, true)
+    ->Name("pf_step/HLGC/ours_1v2threads")
+    ->Arg(100000)
+    ->Unit(benchmark::kMillisecond);

@@ -95,6 +95,7 @@ void LineageWindow::reset(std::size_t lag, std::size_t n)
 {
   m_slots.resize(std::max<std::size_t>(1, lag) + 1);
   for (auto& s : m_slots) s.assign(n, Node{});
+  m_ownParents.assign(m_slots.size(), 0);
   m_newest = m_slots.size() - 1;
   m_count = 0;
   m_trunk.clear();
@@ -107,14 +108,20 @@ LineageWindow::Node* LineageWindow::open(std::size_t n)
   return s.data();
 }
 
-void LineageWindow::commit(std::size_t best)
+void LineageWindow::commit(std::size_t best, bool ownParents)
 {
   const auto& opened = m_slots[spare()];
+  m_ownParents[spare()] = ownParents ? 1 : 0;
   if (m_count == lag())
   {
-    // the oldest step leaves the ring: keep the ancestor of `best` there
-    std::size_t k = opened[best].parent;
-    for (std::size_t age = 0; age + 1 < m_count; ++age) k = slot(age)[k].parent;
+    // the oldest step leaves the ring: keep the ancestor of `best` there (a step whose
+    // particles are their own parents maps k to k)
+    std::size_t k = ownParents ? best : opened[best].parent;
+    for (std::size_t age = 0; age + 1 < m_count; ++age)
+    {
+      const std::size_t s = slotIndex(age);
+      if (!m_ownParents[s]) k = m_slots[s][k].parent;
+    }
     m_trunk.push_back(slot(m_count - 1)[k]);
     --m_count;
   }

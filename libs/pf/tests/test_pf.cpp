@@ -462,6 +462,54 @@ TEST(HapticLocalizer, SameSeedSameTrajectoryWhateverTheThreadCount)
   EXPECT_EQ(one, three);
 }
 
+TEST(LineageWindow, StepsWithoutResamplingAreSkippedExactly)
+{
+  // A ring told which steps kept every particle its own parent (the walk back along the
+  // ancestry then skips them) and one not told, against the ancestry computed here from
+  // every step's parents: node (k, i) stores x = k, y = i. Step 0 and every 7th step
+  // permute the parents; the others keep them.
+  const std::size_t n = 50, lag = 12, steps = 60;
+  hmcl::pf::LineageWindow told, plain;
+  told.reset(lag, n);
+  plain.reset(lag, n);
+  std::vector<std::vector<uint32_t>> parents(steps, std::vector<uint32_t>(n));
+  std::vector<std::size_t> best(steps);
+  for (std::size_t k = 0; k < steps; ++k)
+  {
+    const bool own = k % 7 != 0;
+    for (std::size_t i = 0; i < n; ++i) parents[k][i] = uint32_t(own ? i : (i * 13 + k) % n);
+    for (auto* w : {&told, &plain})
+    {
+      auto* s = w->open(n);
+      for (std::size_t i = 0; i < n; ++i) s[i] = {float(k), float(i), 0, 1, 0, 0, 0, parents[k][i]};
+    }
+    best[k] = (k * 5) % n;
+    told.commit(best[k], own);
+    plain.commit(best[k], false);
+  }
+  // the index at step j of the ancestor of particle a at step k
+  const auto ancestor = [&](std::size_t a, std::size_t k, std::size_t j)
+  {
+    for (; k > j; --k) a = parents[k][a];
+    return a;
+  };
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const auto a = told.trace(i), b = plain.trace(i);
+    ASSERT_EQ(a.size(), steps);
+    ASSERT_EQ(b.size(), steps);
+    for (std::size_t j = 0; j < steps; ++j)
+    {
+      // a step older than the lag was kept along the best particle of the step it left at
+      const std::size_t want =
+          j + lag < steps ? ancestor(best[j + lag], j + lag, j) : ancestor(i, steps - 1, j);
+      EXPECT_EQ(a[j].x, double(j));
+      EXPECT_EQ(a[j].y, double(want)) << "told: particle " << i << " step " << j;
+      EXPECT_EQ(b[j].y, double(want)) << "plain: particle " << i << " step " << j;
+    }
+  }
+}
+
 TEST(LineageWindow, FixedLagKeepsRecentBranchesAndOneTrunk)
 {
   // no resampling (flat map, equal weights): without a lag every particle keeps its whole

@@ -92,8 +92,11 @@ class LineageWindow
    *  before commit(); the steps already held stay readable meanwhile. */
   Node* open(std::size_t n);
   /** The opened step becomes the newest. When the ring was full, the oldest step first goes
-   *  to the trunk, along the ancestry of the new step's particle `best`. */
-  void commit(std::size_t best);
+   *  to the trunk, along the ancestry of the new step's particle `best`. `ownParents`: every
+   *  particle of the opened step is its own parent (no resampling since the step before),
+   *  which the walk back along an ancestry then skips (it only follows the steps that
+   *  resampled, instead of one dependent load per step held). */
+  void commit(std::size_t best, bool ownParents = false);
   /** Poses from the first step to the newest, along the ancestry of particle i. */
   std::vector<mrpt::math::TPose3D> trace(std::size_t i) const;
   std::size_t steps() const { return m_trunk.size() + m_count; }
@@ -103,11 +106,16 @@ class LineageWindow
 
  private:
   std::vector<hmcl::kernels::AlignedVector<Node>> m_slots;
+  std::vector<uint8_t> m_ownParents;      ///< per slot: every node's parent is its own index
   std::size_t m_newest = 0, m_count = 0;  ///< ring position of the newest step; steps held
   std::vector<Node> m_trunk;
-  const hmcl::kernels::AlignedVector<Node>& slot(std::size_t age) const  ///< age 0 = newest
+  std::size_t slotIndex(std::size_t age) const  ///< age 0 = newest
   {
-    return m_slots[(m_newest + m_slots.size() - age) % m_slots.size()];
+    return (m_newest + m_slots.size() - age) % m_slots.size();
+  }
+  const hmcl::kernels::AlignedVector<Node>& slot(std::size_t age) const
+  {
+    return m_slots[slotIndex(age)];
   }
   /** The slot after the newest: free, since at most lag() = slots - 1 steps are held. */
   std::size_t spare() const { return (m_newest + 1) % m_slots.size(); }
