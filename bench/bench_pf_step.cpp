@@ -132,9 +132,11 @@ void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOption
 }
 
 /** Two localizers of the same scene and seed, one on 1 thread and one on 2, stepped in
- *  turn (the order alternating), each step timed: the machine's slow and fast phases, which
+ *  turn, 8 steps each (the order alternating): the machine's slow and fast phases, which
  *  last seconds, then weigh on both alike, and `speedup` (sum of 1-thread step times over
- *  sum of 2-thread ones) compares them over the same seconds. */
+ *  sum of 2-thread ones) compares them over the same seconds. Each turn's first step finds
+ *  the other localizer's particles in the caches (and, on 2 threads, the second thread
+ *  asleep): a cost the other steps of a turn do not pay. */
 void threadsStep(benchmark::State& st, bool withClass)
 {
   const auto& s = scene(withClass);
@@ -150,23 +152,25 @@ void threadsStep(benchmark::State& st, bool withClass)
   for (; k < kWarmUp; ++k) one.step(s.acts[k & 1], s.sf), two.step(s.acts[k & 1], s.sf);
   using clock = std::chrono::steady_clock;
   double t1 = 0, t2 = 0;
-  const auto timed = [&](hmcl::pf::CHapticLocalizer& loc, double& acc)
+  constexpr int kTurn = 8;  // steps per turn
+  const auto turn = [&](hmcl::pf::CHapticLocalizer& loc, int k0, double& acc)
   {
     const auto a = clock::now();
-    loc.step(s.acts[k & 1], s.sf);
+    for (int j = 0; j < kTurn; ++j) loc.step(s.acts[(k0 + j) & 1], s.sf);
     acc += std::chrono::duration<double>(clock::now() - a).count();
   };
+  int turns = 0;
   for (auto _ : st)
   {
-    if (k & 1)
-      timed(one, t1), timed(two, t2);
+    if (turns++ & 1)
+      turn(one, k, t1), turn(two, k, t2);
     else
-      timed(two, t2), timed(one, t1);
-    ++k;
+      turn(two, k, t2), turn(one, k, t1);
+    k += kTurn;
   }
   checkOnCourse(st, s, one.particles().lastStats().mean);
   checkOnCourse(st, s, two.particles().lastStats().mean);
-  const double n = double(st.iterations());
+  const double n = double(st.iterations()) * kTurn;  // steps of each localizer
   st.counters["ms_1thread"] = 1e3 * t1 / n;
   st.counters["ms_2threads"] = 1e3 * t2 / n;
   st.counters["speedup"] = t1 / t2;
