@@ -438,7 +438,10 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   {
     hmcl::kernels::AlignedVector<float> normals(6 * kChunk);
     hmcl::kernels::AlignedVector<double> lik(kChunk), w(kChunk);
-#pragma omp for schedule(static)
+    // guided: contiguous runs of chunks (halving), so that a thread whose core the machine
+    // gives less time takes fewer (static halves waited for it; chunk by chunk, as dynamic
+    // hands them out, was slower: neighbouring chunks on different cores)
+#pragma omp for schedule(guided)
     for (long cl = 0; cl < nc; ++cl)
     {
       const std::size_t c = std::size_t(cl), off = c * kChunk, n = std::min(N - off, kChunk);
