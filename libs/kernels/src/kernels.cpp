@@ -587,9 +587,9 @@ inline void transpose8(__m256 r[8])
 bool packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, void* out)
 {
   // every particle its own parent? (a vectorized reduction, before lin is overwritten)
-  bool identity = true;
-#pragma omp simd reduction(&& : identity)
-  for (std::size_t i = 0; i < n; ++i) identity = identity && lin[i] == first + uint32_t(i);
+  uint32_t differs = 0;
+#pragma omp simd reduction(| : differs)
+  for (std::size_t i = 0; i < n; ++i) differs |= lin[i] ^ (first + uint32_t(i));
   const double *X = s.x, *Y = s.y, *Z = s.z, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;
   auto* o = static_cast<float*>(out);
   std::size_t i0 = 0;
@@ -626,7 +626,7 @@ bool packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, 
 #if defined(__SSE2__)
   _mm_sfence();  // the streaming stores are visible before the caller goes on
 #endif
-  return identity;
+  return differs == 0;
 }
 
 void TMoments::merge(const TMoments& o)
