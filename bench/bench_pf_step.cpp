@@ -19,6 +19,7 @@
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/random/RandomGenerators.h>
 #include <mrpt/slam/CMonteCarloLocalization3D.h>
+#include <omp.h>
 
 #include <chrono>
 #include <cstdio>
@@ -136,7 +137,26 @@ void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOption
  *  last seconds, then weigh on both alike, and `speedup` (sum of 1-thread step times over
  *  sum of 2-thread ones) compares them over the same seconds. Each turn's first step finds
  *  the other localizer's particles in the caches (and, on 2 threads, the second thread
- *  asleep): a cost the other steps of a turn do not pay. */
+ *  asleep): a cost the other steps of a turn do not pay. Each turn also times a job with
+ *  nothing shared on 1 and 2 threads (`machine_speedup`): when the host gives the second
+ *  vCPU less time, it drops with ours. */
+/** A job with nothing shared, timed on `threads` threads: 256 blocks of 16k normals, each
+ *  thread drawing its share into its own 64 KB buffer (compute only, in L2). Its 1- over
+ *  2-thread time says how much of a second core the machine is giving at that moment. */
+double parallelJob(int threads, std::vector<hmcl::kernels::AlignedVector<float>>& bufs)
+{
+  constexpr int kBlocks = 256;
+  const auto a = std::chrono::steady_clock::now();
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int b = 0; b < kBlocks; ++b)
+  {
+    auto& buf = bufs[std::size_t(omp_get_thread_num())];
+    hmcl::kernels::drawNormals(uint64_t(b), buf.size(), buf.data());
+    benchmark::DoNotOptimize(buf.data());
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+}
+
 void threadsStep(benchmark::State& st, bool withClass)
 {
   const auto& s = scene(withClass);
@@ -160,12 +180,15 @@ void threadsStep(benchmark::State& st, bool withClass)
     acc += std::chrono::duration<double>(clock::now() - a).count();
   };
   int turns = 0;
+  double j1 = 0, j2 = 0;  // the shared-nothing job on 1 and 2 threads, in the same turns
+  std::vector<hmcl::kernels::AlignedVector<float>> bufs(2,
+                                                        hmcl::kernels::AlignedVector<float>(16384));
   for (auto _ : st)
   {
     if (turns++ & 1)
-      turn(one, k, t1), turn(two, k, t2);
+      turn(one, k, t1), turn(two, k, t2), j1 += parallelJob(1, bufs), j2 += parallelJob(2, bufs);
     else
-      turn(two, k, t2), turn(one, k, t1);
+      turn(two, k, t2), turn(one, k, t1), j2 += parallelJob(2, bufs), j1 += parallelJob(1, bufs);
     k += kTurn;
   }
   checkOnCourse(st, s, one.particles().lastStats().mean);
@@ -174,6 +197,7 @@ void threadsStep(benchmark::State& st, bool withClass)
   st.counters["ms_1thread"] = 1e3 * t1 / n;
   st.counters["ms_2threads"] = 1e3 * t2 / n;
   st.counters["speedup"] = t1 / t2;
+  st.counters["machine_speedup"] = j1 / j2;  // what a job with nothing shared got
 }
 
 void stockStep(benchmark::State& st, bool withClass)
