@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/rawlog_source.h>
+#include <hmcl/common/ini.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/obs/CObservationTerrainClass.h>
 #include <mrpt/io/CFileGZInputStream.h>
@@ -12,25 +13,6 @@
 
 namespace hmcl::apps
 {
-namespace
-{
-/** MRPT exceptions carry call stacks and nest: keep the message lines, outermost first. */
-std::string short_what(const std::exception& e)
-{
-  const std::string w = e.what();
-  std::string out;
-  std::size_t pos = 0;
-  while ((pos = w.find("Message:", pos)) != std::string::npos)
-  {
-    pos += 8;
-    const auto nl = w.find('\n', pos);
-    std::string m = w.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos);
-    const auto b = m.find_first_not_of(" \t"), e2 = m.find_last_not_of(" \t\r");
-    if (b != std::string::npos) out += (out.empty() ? "" : " <- ") + m.substr(b, e2 - b + 1);
-  }
-  return out.empty() ? w : out;
-}
-}  // namespace
 
 std::vector<RawlogStep> read_rawlog(const std::string& file)
 {
@@ -53,7 +35,7 @@ std::vector<RawlogStep> read_rawlog(const std::string& file)
     {
       // A clean end of file: nothing of a new object could be read.
       if (in.getPosition() == posBefore && in.checkEOF()) break;
-      const std::string why = short_what(e);
+      const std::string why = hmcl::common::errorMessage(e);
       const bool unregistered = why.find("not registered") != std::string::npos;
       throw std::runtime_error("rawlog '" + file + "': cannot read entry " + std::to_string(entry) +
                                " (after " + std::to_string(steps.size()) + " complete steps): " +

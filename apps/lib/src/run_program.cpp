@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/run_program.h>
+#include <hmcl/common/ini.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
 
 #include <iostream>
@@ -19,7 +20,7 @@ int run_program(const std::string& name, const std::function<int()>& body)
   }
   catch (const std::exception& e)
   {
-    std::cerr << name << ": error: " << e.what() << "\n";
+    std::cerr << name << ": error: " << hmcl::common::errorMessage(e) << "\n";
     return 1;
   }
 }

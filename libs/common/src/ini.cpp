@@ -84,6 +84,62 @@ std::string where(const mrpt::config::CConfigFileBase& cfg, const std::string& s
 }
 }  // namespace
 
+namespace
+{
+std::string trim(const std::string& s)
+{
+  const auto b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+}  // namespace
+
+std::string errorMessage(const std::exception& e)
+{
+  static const std::string kHead = "==== MRPT exception ====";
+  const std::string w = e.what();
+  const std::size_t first = w.find(kHead);
+  if (first == std::string::npos) return w;
+  std::string out = w.substr(0, first);
+  std::vector<std::string> parts;
+  std::string msg, loc;
+  bool inStack = false, inBlock = false;
+  const auto flush = [&]()
+  {
+    if (!inBlock) return;
+    // "<where>]: <what>" split by MRPT at the bracket: whole again
+    std::string m = !loc.empty() && msg.rfind(": ", 0) == 0 ? loc + "]" + msg : msg;
+    if (!m.empty()) parts.push_back(m);
+    msg.clear(), loc.clear();
+    inBlock = false;
+  };
+  std::istringstream in(w.substr(first));
+  std::string line;
+  while (std::getline(in, line))
+  {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find(kHead) != std::string::npos)
+    {
+      flush();
+      inBlock = true, inStack = false;
+    }
+    else if (line.rfind("Call stack backtrace:", 0) == 0)
+      inStack = true;
+    else if (inStack && line.rfind("[", 0) == 0)
+      continue;  // a frame
+    else if (line.rfind("Message:", 0) == 0)
+      msg = trim(line.substr(8));
+    else if (line.rfind("Location:", 0) == 0)
+      loc = trim(line.substr(9));
+    else if (trim(line) == "Original exception:")
+      continue;  // the nested exception's block follows
+    else if (line.find_first_not_of(" \t]") != std::string::npos)
+      msg += (msg.empty() ? "" : " ") + trim(line);
+  }
+  flush();
+  for (std::size_t i = 0; i < parts.size(); ++i) out += (i ? " <- " : "") + parts[i];
+  return out;
+}
+
 std::string closestMatch(const std::string& s, const std::set<std::string>& candidates)
 {
   std::string best;

@@ -2,6 +2,9 @@
 #include <gtest/gtest.h>
 #include <hmcl/common/ini.h>
 #include <mrpt/config/CConfigFileMemory.h>
+#include <mrpt/core/exceptions.h>
+
+#include <stdexcept>
 
 using hmcl::common::checkKnownKeys;
 
@@ -42,4 +45,53 @@ TEST(Ini, ResolvePath)
 {
   EXPECT_EQ(hmcl::common::resolvePath("/a/b", "c.png"), "/a/b/c.png");
   EXPECT_EQ(hmcl::common::resolvePath("/a/b/", "/abs.png"), "/abs.png");
+}
+
+namespace
+{
+void throwsThroughMRPT(const std::string& what)
+{
+  MRPT_START
+  throw std::invalid_argument(what);
+  MRPT_END
+}
+void nestedMRPT()
+{
+  MRPT_START
+  throwsThroughMRPT("file A.ini, section [S]: key 'k' must be a or b, not 'z'");
+  MRPT_END
+}
+}  // namespace
+
+TEST(Ini, ErrorMessagesLoseMRPTsCallStacksNotTheirText)
+{
+  const std::string ours = "file A.ini, section [S]: key 'k' must be a or b, not 'z'";
+  try
+  {
+    throwsThroughMRPT(ours);
+    FAIL() << "no exception";
+  }
+  catch (const std::exception& e)
+  {
+    // MRPT splits the message at the bracket and appends its call stack
+    ASSERT_NE(std::string(e.what()).find("Call stack backtrace"), std::string::npos) << e.what();
+    EXPECT_EQ(hmcl::common::errorMessage(e), ours);
+    // wrapped again by our own context, as load_maps does
+    const std::runtime_error outer(std::string("file B.ini, section [MAPS]: ") + e.what());
+    EXPECT_EQ(hmcl::common::errorMessage(outer), "file B.ini, section [MAPS]: " + ours);
+  }
+  try
+  {
+    nestedMRPT();
+    FAIL() << "no exception";
+  }
+  catch (const std::exception& e)
+  {
+    const std::string m = hmcl::common::errorMessage(e);
+    EXPECT_NE(m.find(ours), std::string::npos) << m;
+    EXPECT_EQ(m.find("Call stack"), std::string::npos) << m;
+    EXPECT_EQ(m.find("0x"), std::string::npos) << m;
+  }
+  // anything else unchanged
+  EXPECT_EQ(hmcl::common::errorMessage(std::runtime_error("plain [x]: text")), "plain [x]: text");
 }

@@ -39,7 +39,7 @@ mrpt::maps::CMultiMetricMap::Ptr load_maps(const mrpt::config::CConfigFileBase& 
   }
   catch (const std::exception& e)
   {
-    throw std::runtime_error(where + ": " + e.what());
+    throw std::runtime_error(where + ": " + hmcl::common::errorMessage(e));
   }
   if (inits.size() == 0) throw std::runtime_error(where + ": declares no maps");
   if (log)
@@ -54,7 +54,7 @@ mrpt::maps::CMultiMetricMap::Ptr load_maps(const mrpt::config::CConfigFileBase& 
   }
   catch (const std::exception& e)
   {
-    throw std::runtime_error(where + ": cannot build the maps: " + e.what());
+    throw std::runtime_error(where + ": cannot build the maps: " + hmcl::common::errorMessage(e));
   }
   if (mm->maps.empty()) throw std::runtime_error(where + ": no map could be created");
   return mm;

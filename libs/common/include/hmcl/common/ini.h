@@ -5,6 +5,7 @@
 #include <mrpt/config/CConfigFileMemory.h>
 
 #include <cstddef>
+#include <exception>
 #include <memory>
 #include <set>
 #include <stdexcept>
@@ -48,6 +49,14 @@ void requireKey(const mrpt::config::CConfigFileBase& cfg, const std::string& sec
 /** Reads a double and checks lo <= v <= hi; throws naming file, section and key. */
 double readDoubleInRange(const mrpt::config::CConfigFileBase& cfg, const std::string& section,
                          const std::string& key, double defaultValue, double lo, double hi);
+
+/** An exception's message for a person: MRPT's exceptions (ours, once an MRPT call wraps
+ *  them with MRPT_START / MRPT_END) carry call stacks and nest; this keeps any text before
+ *  them and each one's message, outermost first, joined by " <- ". MRPT reads a message of
+ *  the form "<where>]: <what>" as a location and a message ("file F, section [S]: key ..."
+ *  comes out as "Location: file F, section [S" and "Message: : key ..."): they are put back
+ *  together. Any other text is returned unchanged. */
+std::string errorMessage(const std::exception& e);
 
 /** The closest string in `candidates` to `s` (edit distance), or "" if none is close. */
 std::string closestMatch(const std::string& s, const std::set<std::string>& candidates);
