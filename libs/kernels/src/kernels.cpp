@@ -584,12 +584,8 @@ inline void transpose8(__m256 r[8])
 #endif
 }  // namespace
 
-bool packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, void* out)
+void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, void* out)
 {
-  // every particle its own parent? (a vectorized reduction, before lin is overwritten)
-  uint32_t differs = 0;
-#pragma omp simd reduction(| : differs)
-  for (std::size_t i = 0; i < n; ++i) differs |= lin[i] ^ (first + uint32_t(i));
   const double *X = s.x, *Y = s.y, *Z = s.z, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;
   auto* o = static_cast<float*>(out);
   std::size_t i0 = 0;
@@ -611,7 +607,6 @@ bool packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, 
     transpose8(r);
     float* d = o + 8 * i0;
     for (int j = 0; j < 8; ++j) _mm256_stream_ps(d + 8 * j, r[j]);
-    for (std::size_t j = 0; j < 8; ++j) lin[i0 + j] = first + uint32_t(i0 + j);
   }
 #endif
   for (std::size_t i = i0; i < n; ++i)
@@ -621,12 +616,11 @@ bool packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first, 
     float* d = o + 8 * i;
     std::memcpy(d, t, sizeof t);
     std::memcpy(d + 7, &lin[i], 4);
-    lin[i] = first + uint32_t(i);
   }
+  for (std::size_t i = 0; i < n; ++i) lin[i] = first + uint32_t(i);  // the parents are read
 #if defined(__SSE2__)
   _mm_sfence();  // the streaming stores are visible before the caller goes on
 #endif
-  return differs == 0;
 }
 
 void TMoments::merge(const TMoments& o)

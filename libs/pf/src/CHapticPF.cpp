@@ -216,8 +216,8 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
     for (std::size_t i = 0; i < N; ++i) m_lin[i] = LineageStore::Id(i);
     const hmcl::kernels::TPoseSoA s{m_f[0].data(), m_f[1].data(), m_f[2].data(), m_f[3].data(),
                                     m_f[4].data(), m_f[5].data(), m_f[6].data()};
-    const bool own = hmcl::kernels::packPoses(N, s, m_lin.data(), 0, m_window.open(N));
-    m_window.commit(0, own);
+    hmcl::kernels::packPoses(N, s, m_lin.data(), 0, m_window.open(N));
+    m_window.commit(0, true);
   }
   m_ref[0] = mean.x(), m_ref[1] = mean.y(), m_ref[2] = mean.z();
   m_stats = TParticleStats();
@@ -317,6 +317,9 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     const mrpt::bayes::CParticleFilter::TParticleFilterOptions& PF_options)
 {
   ++m_step;
+  // every particle its own parent in this step's ring slot unless the last step resampled
+  // (the substitution is the only thing that reorders m_lin)
+  const bool ownParents = !m_resampled;
   m_resampled = false;
   m_essValid = m_extremaValid = false;
   // --- odometry increment and its covariance in the tangent space -----------------------
@@ -428,7 +431,6 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   const double shift = m_shift;
   m_shift = 0;  // folded into m_logw by the chunks below
   std::vector<hmcl::kernels::TMoments> chunkMoments(nChunks);
-  std::vector<uint8_t> chunkOwnParents(nChunks, 1);  // every particle its own parent
   // the ring's slot for this step: each chunk writes its poses and parents there once done
   // with them (still in cache), and the slot is committed after the statistics
   LineageWindow::Node* const ring = lineageLag > 0 ? m_window.open(N) : nullptr;
@@ -484,9 +486,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
           for (std::size_t i = 0; i < n; ++i) logw[i] += pw * lik[i];
       }
       chunkMoments[c] = hmcl::kernels::moments(n, logw, s, m_ref, w.data());
-      if (ring)
-        chunkOwnParents[c] =
-            hmcl::kernels::packPoses(n, s, m_lin.data() + off, uint32_t(off), ring + off);
+      if (ring) hmcl::kernels::packPoses(n, s, m_lin.data() + off, uint32_t(off), ring + off);
     }
   }
   // --- the step's statistics, merged in chunk order ----------------------------------------
@@ -524,8 +524,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   m_maxLogW = m.maxLogW, m_minLogW = m.minLogW;
   m_extremaValid = N > 0;
   if (ring)
-    m_window.commit(best, std::all_of(chunkOwnParents.begin(), chunkOwnParents.end(),
-                                      [](uint8_t o) { return o != 0; }));
+    m_window.commit(best, ownParents);
   else
     extendLineage();
 }

@@ -179,10 +179,8 @@ HMCL_KERNEL_API double normalizeLogWeights(std::size_t n, double* logw, double* 
 
 /** The poses of n particles as 32-byte records {x, y, z, qw, qx, qy, qz as float, lin[i]}
  *  into `out` (64-byte aligned), with streaming stores: the trajectory ring is written once
- *  a step and read rarely, so it bypasses the cache. Then lin[i] = first + i. Returns
- *  whether every lin[i] was first + i already (every particle its own parent: no
- *  resampling since the last step). */
-HMCL_KERNEL_API bool packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first,
+ *  a step and read rarely, so it bypasses the cache. Then lin[i] = first + i. */
+HMCL_KERNEL_API void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first,
                                void* out);
 
 /** Weighted sums of one chunk, relative to its largest log-weight `maxLogW`: with
