@@ -79,14 +79,6 @@ inline void qmulNormalized(double aw, double ax, double ay, double az, double bw
   w *= s, x *= s, y *= s, z *= s;
 }
 
-/** splitmix64's finalizer: a well-mixed 64-bit word from any (seed, index) sum. */
-inline uint64_t mix64(uint64_t z)
-{
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
 /** The float in bits [shift, shift + 32) of v. */
 inline float floatBits(uint64_t v, int shift)
 {

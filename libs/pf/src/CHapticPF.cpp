@@ -72,11 +72,8 @@ namespace
 /** The seed of chunk c's stream at step k (splitmix64 of the three). */
 uint32_t streamSeed(uint32_t seed, uint32_t step, uint32_t chunk)
 {
-  uint64_t z =
-      (uint64_t(seed) << 32 | step) * 0x9E3779B97F4A7C15ull + chunk * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return uint32_t(z ^ (z >> 31));
+  return uint32_t(hmcl::kernels::mix64((uint64_t(seed) << 32 | step) * 0x9E3779B97F4A7C15ull +
+                                       chunk * 0xBF58476D1CE4E5B9ull));
 }
 
 /** Lower Cholesky factor of a PSD matrix (tiny jitter when it is only semi-definite). */
@@ -456,7 +453,8 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
         for (std::size_t i = 0; i < n; ++i) logw[i] += shift;
       if (pp.ndims > 0)
       {
-        // one stream per (seed, step, chunk)
+        // one stream per (seed, step, chunk) (the 32-bit seed placed as it was for
+        // cv::RNG's state; drawNormals mixes it again per lane, the draws depend on it)
         hmcl::kernels::drawNormals(
             uint64_t(streamSeed(m_seed, m_step, uint32_t(c))) << 32 | 0x5eedu,
             std::size_t(pp.ndims) * n, normals.data());

@@ -87,6 +87,15 @@ struct TPredictParams
   int dims[6] = {};                            ///< their tangent indices
   double L[6][6] = {};                         ///< lower Cholesky factor over dims
 };
+/** splitmix64's finalizer: a well-mixed 64-bit word from any (seed, index) combination
+ *  (the filter's stream seeds, drawNormals' lanes). */
+inline uint64_t mix64(uint64_t z)
+{
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
 /** n draws of N(0, 1) from one stream, `seed`, into out[0 .. n rounded up to even): the
  *  Box-Muller transform, in Eigen's vectorized log / sqrt / sin / cos, of uniforms from 16
  *  interleaved instances of OpenCV's generator (cv::RNG::next, multiply-with-carry, each
