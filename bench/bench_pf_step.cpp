@@ -132,14 +132,6 @@ void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOption
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }
 
-/** Two localizers of the same scene and seed, one on 1 thread and one on 2, stepped in
- *  turn, 8 steps each (the order alternating): the machine's slow and fast phases, which
- *  last seconds, then weigh on both alike, and `speedup` (sum of 1-thread step times over
- *  sum of 2-thread ones) compares them over the same seconds. Each turn's first step finds
- *  the other localizer's particles in the caches (and, on 2 threads, the second thread
- *  asleep): a cost the other steps of a turn do not pay. Each turn also times a job with
- *  nothing shared on 1 and 2 threads (`machine_speedup`): when the host gives the second
- *  vCPU less time, it drops with ours. */
 /** A job with nothing shared, timed on `threads` threads: 256 blocks of 16k normals, each
  *  thread drawing its share into its own 64 KB buffer (compute only, in L2). Its 1- over
  *  2-thread time says how much of a second core the machine is giving at that moment. */
@@ -157,6 +149,14 @@ double parallelJob(int threads, std::vector<hmcl::kernels::AlignedVector<float>>
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
 }
 
+/** Two localizers of the same scene and seed, one on 1 thread and one on 2, stepped in
+ *  turn, 8 steps each (the order alternating): the machine's slow and fast phases, which
+ *  last seconds, then weigh on both alike, and `speedup` (sum of 1-thread step times over
+ *  sum of 2-thread ones) compares them over the same seconds. Each turn's first step finds
+ *  the other localizer's particles in the caches (and, on 2 threads, the second thread
+ *  asleep): a cost the other steps of a turn do not pay. Each turn also times a job with
+ *  nothing shared on 1 and 2 threads (`machine_speedup`): when the host gives the second
+ *  vCPU less time, it drops with ours. */
 void threadsStep(benchmark::State& st, bool withClass)
 {
   const auto& s = scene(withClass);

@@ -2,6 +2,7 @@
 #include <hmcl/common/ini.h>
 #include <mrpt/config/CConfigFile.h>
 #include <mrpt/system/filesystem.h>
+#include <mrpt/system/string_utils.h>
 
 #include <algorithm>
 #include <fstream>
@@ -84,15 +85,6 @@ std::string where(const mrpt::config::CConfigFileBase& cfg, const std::string& s
 }
 }  // namespace
 
-namespace
-{
-std::string trim(const std::string& s)
-{
-  const auto b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
-  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
-}
-}  // namespace
-
 std::string errorMessage(const std::exception& e)
 {
   static const std::string kHead = "==== MRPT exception ====";
@@ -101,6 +93,7 @@ std::string errorMessage(const std::exception& e)
   if (first == std::string::npos) return w;
   std::string out = w.substr(0, first);
   std::vector<std::string> parts;
+  using mrpt::system::trim;
   std::string msg, loc;
   bool inStack = false, inBlock = false;
   const auto flush = [&]()
