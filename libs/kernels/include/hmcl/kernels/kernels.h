@@ -100,9 +100,9 @@ inline uint64_t mix64(uint64_t z)
  *  Box-Muller transform, in Eigen's vectorized log / sqrt / sin / cos, of uniforms from 16
  *  interleaved instances of OpenCV's generator (cv::RNG::next, multiply-with-carry, each
  *  seeded from `seed` and its lane), so that both loops vectorize; OpenCV's own normals are
- *  scalar (they were a quarter of a filter step). u = (k + 1/2) 2^-23 for the top 23 bits k
- *  of a draw, so r = sqrt(-2 ln u1) <= 5.77: the draws are truncated beyond 5.77 sigma, a
- *  mass of 8e-9. Pair i is (r cos 2 pi u2, r sin 2 pi u2) at out[i], out[h + i],
+ *  scalar (about a quarter of a filter step: doc/benchmarks.md). u = (k + 1/2) 2^-23 for
+ *  the top 23 bits k of a draw, so r = sqrt(-2 ln u1) <= 5.77: the draws are truncated
+ *  beyond 5.77 sigma, a mass of 8e-9. Pair i is (r cos 2 pi u2, r sin 2 pi u2) at out[i], out[h + i],
  *  h = n/2 rounded up. The same seed and n give the same draws. */
 HMCL_KERNEL_API void drawNormals(uint64_t seed, std::size_t n, float* out);
 
