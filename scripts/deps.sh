@@ -9,7 +9,7 @@ PACKAGES=(
   libmrpt-dev mrpt-apps libeigen3-dev libopencv-dev
   liboctomap-dev libdynamicedt3d-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  gnuplot-nox
+  gnuplot-nox python3 zlib1g-dev
   libtorch-dev libopenblas0-openmp
 )
 

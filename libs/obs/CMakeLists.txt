@@ -2,10 +2,11 @@
 add_library(hmcl_obs SHARED
   src/CObservationFootContacts.cpp
   src/CObservationTerrainClass.cpp
+  src/increment_cov.cpp
   src/registration.cpp)
 add_library(hmcl::obs ALIAS hmcl_obs)
 target_include_directories(hmcl_obs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(hmcl_obs PUBLIC mrpt::obs PRIVATE hmcl_warnings)
+target_link_libraries(hmcl_obs PUBLIC mrpt::obs mrpt::poses PRIVATE Eigen3::Eigen hmcl_warnings)
 
 if(HMCL_BUILD_TESTS)
   hmcl_add_test(NAME test_obs SOURCES tests/test_obs.cpp LIBS hmcl_obs)

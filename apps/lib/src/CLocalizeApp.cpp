@@ -4,6 +4,7 @@
 #include <hmcl/apps/rawlog_source.h>
 #include <hmcl/apps/run_program.h>
 #include <hmcl/apps/snapshot.h>
+#include <hmcl/apps/step_source.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
 #include <hmcl/maps/CTerrainClassGridMap.h>
@@ -17,6 +18,8 @@
 #include <mrpt/system/filesystem.h>
 
 #include <chrono>
+#include <cmath>
+#include <set>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -55,53 +58,95 @@ void writeAteJson(std::ostream& o, const std::map<std::string, hmcl::eval::AteRe
 }
 }  // namespace
 
-TLocalizeResult CLocalizeApp::run(std::ostream& log)
+namespace
 {
-  const auto t0 = std::chrono::steady_clock::now();
-  auto ini = std::make_unique<hmcl::common::IniFile>(m_p.config, m_p.overrides);
+/** "x y z yaw pitch roll" [m, deg]. */
+mrpt::poses::CPose3D parsePose(const std::string& s)
+{
+  std::istringstream in(s);
+  double v[6];
+  for (double& x : v)
+    if (!(in >> x)) throw std::runtime_error("--initial-pose: '" + s + "' is not 'x y z yaw pitch roll' [m, deg]");
+  std::string rest;
+  if (in >> rest) throw std::runtime_error("--initial-pose: '" + s + "' has more than six numbers");
+  for (double x : v)
+    if (!std::isfinite(x)) throw std::runtime_error("--initial-pose: '" + s + "' is not finite");
+  const double d2r = M_PI / 180;
+  return mrpt::poses::CPose3D(v[0], v[1], v[2], v[3] * d2r, v[4] * d2r, v[5] * d2r);
+}
+}  // namespace
+
+/** One run: the set-up from the ini, the step, the outputs. */
+struct CLocalizeApp::Session
+{
+  const TParams& p;
+  std::ostream& log;
+  std::unique_ptr<hmcl::common::IniFile> ini;
   hmcl::pf::TLocalizerOptions opts;
+  std::map<std::string, hmcl::eval::Box2D> regions;
+  std::optional<mrpt::math::TPoint3D> target;
+  std::unique_ptr<hmcl::terrain::TerrainClassifier> classifier;
+  std::shared_ptr<mrpt::maps::CMultiMetricMap> maps;
+  const hmcl::maps::CTerrainClassGridMap* classMap = nullptr;
+  std::unique_ptr<hmcl::pf::CHapticLocalizer> loc;
+
+  TLocalizeResult res;
+  std::unique_ptr<hmcl::eval::TumWriter> estimateTum;
+  std::ofstream stats, probesCsv;
+  mrpt::poses::CPose3D odo;
+  std::size_t resamplings = 0, zonly = 0;
+  std::size_t classified = 0, classChecked = 0, classAgree = 0;
+  double classifySeconds = 0;
+  std::vector<double> stamps;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+
+  Session(const TParams& params, std::ostream& l) : p(params), log(l) {}
+  void setup();
+  void start(const RawlogStep& first, bool live);
+  hmcl::pf::TStepResult step(const RawlogStep& s, std::size_t k, std::size_t total);
+  void finish();
+};
+
+void CLocalizeApp::Session::setup()
+{
+  ini = std::make_unique<hmcl::common::IniFile>(p.config, p.overrides);
   opts.loadFromConfigFile(*ini);
-  if (m_p.particles > 0) opts.pf.sampleSize = m_p.particles;
-  if (m_p.threads > 0) opts.threads = m_p.threads;
+  if (p.particles > 0) opts.pf.sampleSize = p.particles;
+  if (p.threads > 0) opts.threads = p.threads;
 
   // [Evaluation] region_<name> = xmin,xmax,ymin,ymax: ATE also reported inside each box;
   // target = x,y,z: a map point the robot reaches with a foot using its final estimate.
-  std::map<std::string, hmcl::eval::Box2D> regions;
-  std::optional<mrpt::math::TPoint3D> target;
+  std::vector<std::string> keys;
+  if (ini->sectionExists("Evaluation")) ini->getAllKeys("Evaluation", keys);
+  for (const auto& k : keys)
   {
-    std::vector<std::string> keys;
-    if (ini->sectionExists("Evaluation")) ini->getAllKeys("Evaluation", keys);
-    for (const auto& k : keys)
+    if (k == "target")
     {
-      if (k == "target")
-      {
-        std::istringstream ts(ini->read_string("Evaluation", k, ""));
-        double v[3];
-        char c1 = ',', c2 = ',';
-        if (!(ts >> v[0] >> c1 >> v[1] >> c2 >> v[2]) || c1 != ',' || c2 != ',')
-          throw std::runtime_error("file " + m_p.config +
-                                   ", section [Evaluation]: key 'target' must be x,y,z [m]");
-        target = mrpt::math::TPoint3D(v[0], v[1], v[2]);
-        continue;
-      }
-      if (k.rfind("region_", 0) != 0)
-        throw std::runtime_error("file " + m_p.config + ", section [Evaluation]: unknown key '" +
-                                 k + "' (expected region_<name> = xmin,xmax,ymin,ymax)");
-      try
-      {
-        regions[k.substr(7)] = hmcl::eval::parse_box(ini->read_string("Evaluation", k, ""));
-      }
-      catch (const std::exception& e)
-      {
-        throw std::runtime_error("file " + m_p.config + ", section [Evaluation], key '" + k +
-                                 "': " + e.what());
-      }
+      std::istringstream ts(ini->read_string("Evaluation", k, ""));
+      double v[3];
+      char c1 = ',', c2 = ',';
+      if (!(ts >> v[0] >> c1 >> v[1] >> c2 >> v[2]) || c1 != ',' || c2 != ',')
+        throw std::runtime_error("file " + p.config +
+                                 ", section [Evaluation]: key 'target' must be x,y,z [m]");
+      target = mrpt::math::TPoint3D(v[0], v[1], v[2]);
+      continue;
+    }
+    if (k.rfind("region_", 0) != 0)
+      throw std::runtime_error("file " + p.config + ", section [Evaluation]: unknown key '" + k +
+                               "' (expected region_<name> = xmin,xmax,ymin,ymax)");
+    try
+    {
+      regions[k.substr(7)] = hmcl::eval::parse_box(ini->read_string("Evaluation", k, ""));
+    }
+    catch (const std::exception& e)
+    {
+      throw std::runtime_error("file " + p.config + ", section [Evaluation], key '" + k +
+                               "': " + e.what());
     }
   }
 
   // [TerrainClassifier] model = FILE: run the network on every touchdown signal and add
   // its CObservationTerrainClass to the step (replacing one already in the rawlog).
-  std::unique_ptr<hmcl::terrain::TerrainClassifier> classifier;
   if (ini->sectionExists("TerrainClassifier"))
   {
     hmcl::common::checkKnownKeys(*ini, "TerrainClassifier", {"model"});
@@ -114,7 +159,7 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
     }
     catch (const std::exception& e)
     {
-      throw std::runtime_error("file " + m_p.config +
+      throw std::runtime_error("file " + p.config +
                                ", section [TerrainClassifier], key 'model': " + e.what());
     }
     log << "[TerrainClassifier]\n  model = " << model << " (" << classifier->classes().size()
@@ -122,155 +167,148 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   }
 
   std::unique_ptr<hmcl::common::IniFile> mapsIni;
-  if (!m_p.maps_ini.empty()) mapsIni = std::make_unique<hmcl::common::IniFile>(m_p.maps_ini);
-  log << "haptic-localize: config " << m_p.config << ", seed " << m_p.seed << "\n";
+  if (!p.maps_ini.empty()) mapsIni = std::make_unique<hmcl::common::IniFile>(p.maps_ini);
+  log << "haptic-localize: config " << p.config << ", seed " << p.seed << "\n";
   opts.dumpToTextStream(log);
-  auto maps = hmcl::maps::load_maps(mapsIni ? *mapsIni : *ini, "MAPS", &log);
-
-  log << "Reading rawlog " << m_p.rawlog << " ...\n";
-  const auto steps = read_rawlog(m_p.rawlog);
-  log << "  " << steps.size() << " steps\n";
-  for (std::size_t k = 0; k < steps.size(); ++k) validate_step(steps[k], m_p.rawlog, k);
+  maps = hmcl::maps::load_maps(mapsIni ? *mapsIni : *ini, "MAPS", &log);
+  classMap = maps->mapByClass<hmcl::maps::CTerrainClassGridMap>().get();
 
   std::error_code ec;
-  std::filesystem::create_directories(m_p.out_dir, ec);
-  if (!mrpt::system::directoryExists(m_p.out_dir))
-    throw std::runtime_error("cannot create output directory '" + m_p.out_dir + "'");
+  std::filesystem::create_directories(p.out_dir, ec);
+  if (!mrpt::system::directoryExists(p.out_dir))
+    throw std::runtime_error("cannot create output directory '" + p.out_dir + "'");
+}
 
-  TLocalizeResult res;
-  res.steps = steps.size();
+void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
+{
   mrpt::poses::CPose3D x0 = opts.init.pose();
-  if (opts.init.from_ground_truth)
+  if (!p.initial_pose.empty())
+    x0 = parsePose(p.initial_pose);
+  else if (opts.init.from_ground_truth)
   {
-    auto gt0 = find_pose(*steps.front().sf, "ground_truth");
+    auto gt0 = find_pose(*first.sf, "ground_truth");
     if (!gt0)
       throw std::runtime_error(
-          "file " + m_p.config +
-          ", section [Initialization]: from_ground_truth=true but step 0 of '" + m_p.rawlog +
-          "' has no ground_truth pose; give x, y, z, yaw_deg instead");
+          "file " + p.config + ", section [Initialization]: from_ground_truth=true but " +
+          (live ? std::string("no MOCAP pose had arrived by the first step")
+                : "step 0 of '" + p.rawlog + "' has no ground_truth pose") +
+          "; give x, y, z, yaw_deg or --initial-pose instead");
     x0 = gt0->pose.mean;
   }
   x0 = opts.init.withOffset(x0);
+  odo = x0;
+  loc = std::make_unique<hmcl::pf::CHapticLocalizer>(opts, maps, p.seed);
+  loc->initialize(x0);
 
-  hmcl::pf::CHapticLocalizer loc(opts, maps, m_p.seed);
-  loc.initialize(x0);
-
-  std::ofstream stats(m_p.out_dir + "/stats.csv");
-  std::ofstream probesCsv;
+  estimateTum = std::make_unique<hmcl::eval::TumWriter>(p.out_dir + "/estimate.tum", live);
+  stats.open(p.out_dir + "/stats.csv");
   stats << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,"
-           "contacts\n";
-  hmcl::common::ProgressLine prog("localize", steps.size(), m_p.quiet ? std::clog : std::cerr,
-                                  m_p.quiet ? 1e9 : 1.0);
-  mrpt::poses::CPose3D odo = x0;
-  std::size_t resamplings = 0, zonly = 0;
-  // classifier diagnostics: argmax against the class map under the true foot
-  const hmcl::maps::CTerrainClassGridMap* classMap =
-      maps->mapByClass<hmcl::maps::CTerrainClassGridMap>().get();
-  std::size_t classified = 0, classChecked = 0, classAgree = 0;
-  double classifySeconds = 0;
-  std::vector<double> stamps;
-  for (std::size_t k = 0; k < steps.size(); ++k)
-  {
-    const auto& s = steps[k];
-    static const mrpt::obs::CActionCollection kNoMotion;
-    const auto& acts = s.acts ? *s.acts : kNoMotion;
-    if (classifier)
-      if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
-      {
-        const auto tc0 = std::chrono::steady_clock::now();
-        if (auto tc = classifier->classify(*fc))
-        {
-          while (auto old = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
-            s.sf->eraseByLabel(old->sensorLabel);
-          s.sf->insert(tc);
-          ++classified;
-        }
-        classifySeconds +=
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - tc0).count();
-      }
-    if (classMap)
-      if (auto tc = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
-        if (auto gt = find_pose(*s.sf, "ground_truth"))
-          for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
-          {
-            const int c = tc->argmax(f);
-            if (c < 0) continue;
-            const auto& q = tc->footPositions[f];
-            const auto w = gt->pose.mean.composePoint(mrpt::math::TPoint3D(q.x, q.y, q.z));
-            const int truth = classMap->classAt(w.x, w.y);
-            if (truth < 0) continue;
-            ++classChecked;
-            classAgree += classMap->classes()[std::size_t(truth)] == tc->classNames[std::size_t(c)];
-          }
-    const auto r = loc.step(acts, *s.sf);
-    if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
-      odo = odo + a->poseChange.mean;
+           "contacts,probes\n";
+}
 
-    double t = double(k);
-    std::size_t contacts = 0, probes = 0;
+hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size_t k,
+                                                  std::size_t total)
+{
+  static const mrpt::obs::CActionCollection kNoMotion;
+  const auto& acts = s.acts ? *s.acts : kNoMotion;
+  if (classifier)
     if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
     {
-      t = mrpt::Clock::toDouble(fc->timestamp);
-      contacts = fc->numContacts();
-      probes = contacts - fc->numContacts(true);
-    }
-    if (auto gt = find_pose(*s.sf, "ground_truth"))
-    {
-      res.has_ground_truth = true;
-      res.ground_truth.push_back({t, gt->pose.mean});
-    }
-    stamps.push_back(t);
-    res.estimate.push_back({t, r.estimate});
-    res.odometry.push_back({t, odo});
-    resamplings += r.resampled;
-    zonly += r.zonly;
-    stats << k << "," << std::fixed << std::setprecision(3) << t << std::setprecision(6) << ","
-          << r.ess << "," << r.weights_variance << "," << int(r.resampled) << "," << int(r.zonly)
-          << "," << r.std_x << "," << r.std_y << "," << r.std_z << "," << r.std_yaw_deg << ","
-          << r.std_xy << "," << contacts << "," << probes << "\n";
-    if (probes > 0)
-    {
-      if (!probesCsv.is_open())
-        probesCsv.open(m_p.out_dir + "/probes.csv"),
-            probesCsv << "step,t,probe_contacts,std_x,std_y,std_xy,ess\n";
-      probesCsv << k << "," << std::fixed << std::setprecision(3) << t << "," << probes << ","
-                << std::setprecision(6) << r.std_x << "," << r.std_y << "," << r.std_xy << ","
-                << r.ess << "\n";
-    }
-    for (int sk : m_p.snapshots)
-      if (sk == int(k) || (sk < 0 && k + 1 == steps.size()))
+      const auto tc0 = std::chrono::steady_clock::now();
+      if (auto tc = classifier->classify(*fc))
       {
-        const auto gt = find_pose(*s.sf, "ground_truth");
-        const mrpt::poses::CPose3D truth = gt ? gt->pose.mean : mrpt::poses::CPose3D();
-        const std::string f = m_p.out_dir + "/snapshot_" + std::to_string(k) + ".png";
-        std::ostringstream title;
-        title << "step " << k << (probes ? " (probe)" : "") << ", std x/y " << std::setprecision(3)
-              << r.std_x << "/" << r.std_y << " m";
-        render_snapshot(f, *maps, loc.particles(), *s.sf, gt ? &truth : nullptr, title.str());
-        log << "Snapshot " << f << "\n";
+        while (auto old = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
+          s.sf->eraseByLabel(old->sensorLabel);
+        s.sf->insert(tc);
+        ++classified;
       }
-    if (!m_p.quiet)
-    {
-      std::ostringstream ex;
-      ex << std::fixed << std::setprecision(3) << "ESS " << r.ess << ", std_xy " << r.std_xy
-         << " m";
-      prog.update(k + 1, ex.str());
+      classifySeconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - tc0).count();
     }
+  // classifier diagnostics: argmax against the class map under the true foot
+  if (classMap)
+    if (auto tc = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
+      if (auto gt = find_pose(*s.sf, "ground_truth"))
+        for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
+        {
+          const int c = tc->argmax(f);
+          if (c < 0) continue;
+          const auto& q = tc->footPositions[f];
+          const auto w = gt->pose.mean.composePoint(mrpt::math::TPoint3D(q.x, q.y, q.z));
+          const int truth = classMap->classAt(w.x, w.y);
+          if (truth < 0) continue;
+          ++classChecked;
+          classAgree += classMap->classes()[std::size_t(truth)] == tc->classNames[std::size_t(c)];
+        }
+  const auto r = loc->step(acts, *s.sf);
+  if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
+    odo = odo + a->poseChange.mean;
+
+  double t = double(k);
+  std::size_t contacts = 0, probes = 0;
+  if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
+  {
+    t = mrpt::Clock::toDouble(fc->timestamp);
+    contacts = fc->numContacts();
+    probes = contacts - fc->numContacts(true);
   }
-  if (!m_p.quiet) prog.finish();
+  if (auto gt = find_pose(*s.sf, "ground_truth"))
+  {
+    res.has_ground_truth = true;
+    res.ground_truth.push_back({t, gt->pose.mean});
+  }
+  stamps.push_back(t);
+  res.estimate.push_back({t, r.estimate});
+  estimateTum->write(res.estimate.back());
+  res.odometry.push_back({t, odo});
+  resamplings += r.resampled;
+  zonly += r.zonly;
+  ++res.steps;
+  stats << k << "," << std::fixed << std::setprecision(3) << t << std::setprecision(6) << ","
+        << r.ess << "," << r.weights_variance << "," << int(r.resampled) << "," << int(r.zonly)
+        << "," << r.std_x << "," << r.std_y << "," << r.std_z << "," << r.std_yaw_deg << ","
+        << r.std_xy << "," << contacts << "," << probes << "\n";
+  if (probes > 0)
+  {
+    if (!probesCsv.is_open())
+      probesCsv.open(p.out_dir + "/probes.csv"),
+          probesCsv << "step,t,probe_contacts,std_x,std_y,std_xy,ess\n";
+    probesCsv << k << "," << std::fixed << std::setprecision(3) << t << "," << probes << ","
+              << std::setprecision(6) << r.std_x << "," << r.std_y << "," << r.std_xy << ","
+              << r.ess << "\n";
+  }
+  for (int sk : p.snapshots)
+    if (sk == int(k) || (sk < 0 && total > 0 && k + 1 == total))
+    {
+      const auto gt = find_pose(*s.sf, "ground_truth");
+      const mrpt::poses::CPose3D truth = gt ? gt->pose.mean : mrpt::poses::CPose3D();
+      const std::string f = p.out_dir + "/snapshot_" + std::to_string(k) + ".png";
+      std::ostringstream title;
+      title << "step " << k << (probes ? " (probe)" : "") << ", std x/y " << std::setprecision(3)
+            << r.std_x << "/" << r.std_y << " m";
+      render_snapshot(f, *maps, loc->particles(), *s.sf, gt ? &truth : nullptr, title.str());
+      log << "Snapshot " << f << "\n";
+    }
+  return r;
+}
 
-  const auto bestPoses = loc.bestTrajectory();
-  for (std::size_t k = 0; k < bestPoses.size() && k < stamps.size(); ++k)
-    res.best.push_back({stamps[k], bestPoses[bestPoses.size() - stamps.size() + k]});
-
-  hmcl::eval::save_tum(m_p.out_dir + "/estimate.tum", res.estimate);
-  hmcl::eval::save_tum(m_p.out_dir + "/best_trajectory.tum", res.best);
-  hmcl::eval::save_tum(m_p.out_dir + "/odometry.tum", res.odometry);
+void CLocalizeApp::Session::finish()
+{
+  if (estimateTum) estimateTum->close();
+  stats.close();
+  if (loc)
+  {
+    const auto bestPoses = loc->bestTrajectory();
+    for (std::size_t k = 0; k < bestPoses.size() && k < stamps.size(); ++k)
+      res.best.push_back({stamps[k], bestPoses[bestPoses.size() - stamps.size() + k]});
+  }
+  hmcl::eval::save_tum(p.out_dir + "/best_trajectory.tum", res.best);
+  hmcl::eval::save_tum(p.out_dir + "/odometry.tum", res.odometry);
   if (res.has_ground_truth)
-    hmcl::eval::save_tum(m_p.out_dir + "/ground_truth.tum", res.ground_truth);
+    hmcl::eval::save_tum(p.out_dir + "/ground_truth.tum", res.ground_truth);
 
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  log << "Done: " << steps.size() << " steps, " << resamplings << " resamplings, " << zonly
+  log << "Done: " << res.steps << " steps, " << resamplings << " resamplings, " << zonly
       << " z-only steps, " << std::fixed << std::setprecision(1) << res.seconds << " s\n";
   if (classifier)
     log << "Terrain classifier: " << classified << " touchdowns classified, "
@@ -293,7 +331,7 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
       for (const auto& [rn, box] : regions)
         res.ate[std::string(name) + "@" + rn] = hmcl::eval::compute_ate(
             res.ground_truth, *traj, 0.05,
-            [b = box](const mrpt::poses::CPose3D& p) { return b.contains(p.x(), p.y()); });
+            [b = box](const mrpt::poses::CPose3D& q) { return b.contains(q.x(), q.y()); });
     }
     log << std::setprecision(3) << "ATE [m]  (mean translation error, no alignment)\n";
     for (const auto& [k, a] : res.ate)
@@ -313,12 +351,95 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
           << "Target (" << target->x << ", " << target->y << ", " << target->z << ") reached at "
           << res.target_error << " m from it\n";
     }
-    std::ofstream j(m_p.out_dir + "/ate.json");
+    std::ofstream j(p.out_dir + "/ate.json");
     writeAteJson(j, res.ate, res);
   }
-  log << "Outputs in " << m_p.out_dir << ": estimate.tum best_trajectory.tum odometry.tum stats.csv"
+  log << "Outputs in " << p.out_dir << ": estimate.tum best_trajectory.tum odometry.tum stats.csv"
       << (res.has_ground_truth ? " ground_truth.tum ate.json" : "") << "\n";
-  return res;
+}
+
+CLocalizeApp::CLocalizeApp(TParams p) : m_p(std::move(p)) {}
+CLocalizeApp::~CLocalizeApp() = default;
+
+TLocalizeResult CLocalizeApp::run(std::ostream& log)
+{
+  const bool live = !m_p.listen.empty();
+  if (live == !m_p.rawlog.empty())
+    throw std::runtime_error("give either --rawlog FILE or --listen HOST:PORT");
+  Session s(m_p, log);
+  s.setup();
+
+  std::unique_ptr<IStepSource> source;
+  LiveStepSource* liveSource = nullptr;
+  if (live)
+  {
+    TLiveOptions lo;
+    lo.listen = hmcl::hwdrivers::Endpoint::parse(m_p.listen, "--listen");
+    if (!m_p.reply_to.empty())
+      lo.reply_to = hmcl::hwdrivers::Endpoint::parse(m_p.reply_to, "--reply-to");
+    lo.idle_exit_s = m_p.idle_exit;
+    lo.out_dir = m_p.out_dir;
+    if (s.ini->sectionExists("LiveInput"))
+    {
+      auto keys = hmcl::hwdrivers::TSegmenterOptions::keys();
+      std::set<std::string> allowed(keys.begin(), keys.end());
+      allowed.insert("queue_size");
+      hmcl::common::checkKnownKeys(*s.ini, "LiveInput", allowed);
+      lo.segmentation.loadFromConfigFile(*s.ini, "LiveInput");
+      lo.queue_size = std::size_t(
+          hmcl::common::readDoubleInRange(*s.ini, "LiveInput", "queue_size", 16384, 16, 1 << 24));
+    }
+    auto ls = std::make_unique<LiveStepSource>(lo, log);
+    liveSource = ls.get();
+    source = std::move(ls);
+  }
+  else
+    source = std::make_unique<RawlogStepSource>(m_p.rawlog, log);
+
+  hmcl::common::ProgressLine prog(live ? "live" : "localize", source->total(),
+                                  m_p.quiet ? std::clog : std::cerr, m_p.quiet ? 1e9 : 1.0);
+  RawlogStep step;
+  std::size_t k = 0;
+  try
+  {
+    while (source->next(step))
+    {
+      if (k == 0) s.start(step, live);
+      const auto r = s.step(step, k, source->total());
+      source->stepDone(step, k, r);
+      ++k;
+      if (!m_p.quiet)
+      {
+        std::ostringstream ex;
+        ex << std::fixed << std::setprecision(3) << "ESS " << r.ess << ", std_xy " << r.std_xy
+           << " m";
+        const std::string st = source->status();
+        if (!st.empty()) ex << ", " << st;
+        prog.update(k, ex.str());
+      }
+    }
+  }
+  catch (...)
+  {
+    // a live run keeps what it recorded: close every file before reporting the error
+    if (liveSource) liveSource->finish(log);
+    if (k > 0) s.finish();
+    throw;
+  }
+  if (!m_p.quiet) prog.finish();
+  if (liveSource)
+  {
+    liveSource->finish(log);
+    s.res.latency_ms = liveSource->latenciesMs();
+  }
+  if (k == 0)
+  {
+    if (!live) throw std::runtime_error("rawlog '" + m_p.rawlog + "' holds no steps");
+    log << "No step arrived: nothing localized\n";
+    return s.res;
+  }
+  s.finish();
+  return s.res;
 }
 
 int localize_main(int argc, char** argv)
@@ -327,11 +448,27 @@ int localize_main(int argc, char** argv)
       "haptic-localize",
       [&]() -> int
       {
-        TCLAP::CmdLine cmd("haptic-localize: haptic Monte Carlo localization of a rawlog", ' ',
+        TCLAP::CmdLine cmd("haptic-localize: haptic Monte Carlo localization of a rawlog or of the live robot", ' ',
                            "0.1");
         TCLAP::ValueArg<std::string> cfg("c", "config", "ini file (filter, maps, evaluation)", true,
                                          "", "FILE", cmd);
-        TCLAP::ValueArg<std::string> rawlog("r", "rawlog", "input rawlog", true, "", "FILE", cmd);
+        TCLAP::ValueArg<std::string> rawlog("r", "rawlog", "input rawlog (or --listen)", false,
+                                            "", "FILE", cmd);
+        TCLAP::ValueArg<std::string> listen(
+            "", "listen",
+            "localize live: receive the robot's stream (doc/protocol.md) on HOST:PORT; writes "
+            "OUT/received.rawlog and OUT/live_stats.json; ends on Ctrl-C / SIGTERM",
+            false, "", "HOST:PORT", cmd);
+        TCLAP::ValueArg<std::string> replyTo("", "reply-to",
+                                             "live: send a POSE datagram per step to HOST:PORT",
+                                             false, "", "HOST:PORT", cmd);
+        TCLAP::ValueArg<double> idleExit(
+            "", "idle-exit", "live: end after S seconds without a datagram (default: never)",
+            false, 0, "S", cmd);
+        TCLAP::ValueArg<std::string> initialPose(
+            "", "initial-pose",
+            "initial pose \"x y z yaw pitch roll\" [m, deg] (instead of [Initialization])",
+            false, "", "\"X Y Z YAW PITCH ROLL\"", cmd);
         TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
         TCLAP::ValueArg<unsigned> seed("s", "seed", "random seed (default 1)", false, 1, "N", cmd);
         TCLAP::ValueArg<std::string> mapsIni(
@@ -359,6 +496,12 @@ int localize_main(int argc, char** argv)
         CLocalizeApp::TParams p;
         p.config = cfg.getValue();
         p.rawlog = rawlog.getValue();
+        p.listen = listen.getValue();
+        p.reply_to = replyTo.getValue();
+        p.idle_exit = idleExit.getValue();
+        p.initial_pose = initialPose.getValue();
+        if (p.rawlog.empty() == p.listen.empty())
+          throw std::runtime_error("give either --rawlog FILE or --listen HOST:PORT");
         p.out_dir = out.getValue();
         p.maps_ini = mapsIni.getValue();
         p.seed = seed.getValue();

@@ -9,12 +9,13 @@
 #include <mrpt/system/filesystem.h>
 
 #include <cmath>
+#include <ostream>
 #include <stdexcept>
 
 namespace hmcl::apps
 {
 
-std::vector<RawlogStep> read_rawlog(const std::string& file)
+std::vector<RawlogStep> read_rawlog(const std::string& file, std::ostream* log)
 {
   if (!mrpt::system::fileExists(file)) throw std::runtime_error("rawlog '" + file + "' not found");
   mrpt::io::CFileGZInputStream in;
@@ -23,6 +24,9 @@ std::vector<RawlogStep> read_rawlog(const std::string& file)
   std::vector<RawlogStep> steps;
   mrpt::obs::CActionCollection::Ptr pending;
   std::size_t entry = 0;
+  // MRPT's rawlog-grabber starts a file with an empty sensory frame and never writes the
+  // frame of its last action
+  bool grabberLayout = false;
   for (;;)
   {
     mrpt::serialization::CSerializable::Ptr obj;
@@ -54,6 +58,11 @@ std::vector<RawlogStep> read_rawlog(const std::string& file)
     }
     else if (auto sf = std::dynamic_pointer_cast<mrpt::obs::CSensoryFrame>(obj))
     {
+      if (entry == 1 && sf->size() == 0)
+      {
+        grabberLayout = true;
+        continue;
+      }
       steps.push_back({pending, sf});
       pending.reset();
     }
@@ -65,7 +74,14 @@ std::vector<RawlogStep> read_rawlog(const std::string& file)
       throw std::runtime_error("rawlog '" + file + "': entry " + std::to_string(entry - 1) +
                                " has unexpected class " + obj->GetRuntimeClass()->className);
   }
-  if (pending)
+  if (pending && grabberLayout)
+  {
+    if (log)
+      *log << "  rawlog '" << file
+           << "' (written by rawlog-grabber): its last odometry increment has no sensory "
+              "frame (the grabber does not write it) and is not used\n";
+  }
+  else if (pending)
     throw std::runtime_error("rawlog '" + file +
                              "': truncated: the last action collection has "
                              "no sensory frame");

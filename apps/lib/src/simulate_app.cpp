@@ -15,6 +15,50 @@
 
 namespace hmcl::apps
 {
+void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, double distance,
+                  const std::string& outDir, std::ostream& out)
+{
+  if (ini.sectionExists("Room"))
+  {
+    // Experiment 2: 3D haptic probing in a room.
+    hmcl::sim::TProbingOptions po;
+    po.loadFromConfigFile(ini);
+    out << "haptic-simulate: config " << ini.path() << " (3D probing), seed " << seed << "\n";
+    po.dumpToTextStream(out);
+    const auto s = hmcl::sim::ProbingSimulator(po, seed).run(outDir);
+    out << "Simulated " << s.steps << " steps, " << s.probes << " probes (" << s.probe_contacts
+        << " touched)\nWrote " << outDir
+        << "/{run.rawlog, ground_truth.tum, odometry.tum, maps.ini, map_room.txt, "
+           "map_elevation.png, button.txt}\n";
+    return;
+  }
+  hmcl::sim::TSimulationOptions o;
+  o.loadFromConfigFile(ini, trial);
+  if (distance > 0)
+  {
+    o.trial.duration *= distance / o.trial.distance;
+    o.trial.distance = distance;
+  }
+  out << "haptic-simulate: config " << ini.path() << ", trial " << trial << ", seed " << seed
+      << "\n";
+  o.dumpToTextStream(out);
+  hmcl::sim::Simulator sim(o, seed);
+  const auto s = sim.run(outDir, &std::cerr);
+  out << std::fixed << std::setprecision(2) << "Simulated " << s.steps << " steps, " << s.distance
+      << " m in " << s.duration << " s; odometry ATE " << std::setprecision(3) << s.odometry_ate
+      << " m, final odometry error " << s.odometry_final_error << " m\n"
+      << "Wrote " << outDir
+      << "/{run.rawlog, ground_truth.tum, odometry.tum, map_elevation.png, map_elevation.ini"
+      << (mrpt::system::fileExists(outDir + "/map_class.ini")
+              ? ", map_class.png, map_class_classes.png, map_class.ini"
+              : "")
+      << "}\n";
+  std::ofstream j(outDir + "/sim_summary.json");
+  j << "{\"trial\": " << trial << ", \"seed\": " << seed << ", \"steps\": " << s.steps
+    << ", \"distance\": " << s.distance << ", \"duration\": " << s.duration
+    << ", \"odometry_ate\": " << s.odometry_ate << "}\n";
+}
+
 int simulate_main(int argc, char** argv)
 {
   return run_program(
@@ -63,48 +107,8 @@ int simulate_main(int argc, char** argv)
         if (cfg.getValue().empty())
           throw std::runtime_error("give --config FILE (a run) or --dataset N (a terrain dataset)");
         const hmcl::common::IniFile ini(cfg.getValue(), set.getValue());
-        if (ini.sectionExists("Room"))
-        {
-          // Experiment 2: 3D haptic probing in a room.
-          hmcl::sim::TProbingOptions po;
-          po.loadFromConfigFile(ini);
-          std::cout << "haptic-simulate: config " << cfg.getValue() << " (3D probing), seed "
-                    << seed.getValue() << "\n";
-          po.dumpToTextStream(std::cout);
-          const auto s = hmcl::sim::ProbingSimulator(po, seed.getValue()).run(out.getValue());
-          std::cout << "Simulated " << s.steps << " steps, " << s.probes << " probes ("
-                    << s.probe_contacts << " touched)\nWrote " << out.getValue()
-                    << "/{run.rawlog, ground_truth.tum, odometry.tum, maps.ini, map_room.txt, "
-                       "map_elevation.png, button.txt}\n";
-          return 0;
-        }
-        hmcl::sim::TSimulationOptions o;
-        o.loadFromConfigFile(ini, trial.getValue());
-        if (dist.getValue() > 0)
-        {
-          o.trial.duration *= dist.getValue() / o.trial.distance;
-          o.trial.distance = dist.getValue();
-        }
-        std::cout << "haptic-simulate: config " << cfg.getValue() << ", trial " << trial.getValue()
-                  << ", seed " << seed.getValue() << "\n";
-        o.dumpToTextStream(std::cout);
-        hmcl::sim::Simulator sim(o, seed.getValue());
-        const auto s = sim.run(out.getValue(), &std::cerr);
-        std::cout << std::fixed << std::setprecision(2) << "Simulated " << s.steps << " steps, "
-                  << s.distance << " m in " << s.duration << " s; odometry ATE "
-                  << std::setprecision(3) << s.odometry_ate << " m, final odometry error "
-                  << s.odometry_final_error << " m\n"
-                  << "Wrote " << out.getValue()
-                  << "/{run.rawlog, ground_truth.tum, odometry.tum, map_elevation.png, "
-                     "map_elevation.ini"
-                  << (mrpt::system::fileExists(out.getValue() + "/map_class.ini")
-                          ? ", map_class.png, map_class_classes.png, map_class.ini"
-                          : "")
-                  << "}\n";
-        std::ofstream j(out.getValue() + "/sim_summary.json");
-        j << "{\"trial\": " << trial.getValue() << ", \"seed\": " << seed.getValue()
-          << ", \"steps\": " << s.steps << ", \"distance\": " << s.distance
-          << ", \"duration\": " << s.duration << ", \"odometry_ate\": " << s.odometry_ate << "}\n";
+        simulate_run(ini, trial.getValue(), seed.getValue(), dist.getValue(), out.getValue(),
+                     std::cout);
         return 0;
       });
 }

@@ -34,7 +34,7 @@ void ProgressLine::update(std::size_t done, const std::string& extra)
 
 void ProgressLine::finish(const std::string& extra)
 {
-  m_done = m_total;
+  if (m_total) m_done = m_total;
   print(true, extra);
 }
 
@@ -43,8 +43,8 @@ void ProgressLine::print(bool final, const std::string& extra)
   const double el = std::chrono::duration<double>(Clock::now() - m_start).count();
   const double rate = el > 0 ? double(m_done) / el : 0.0;
   std::ostringstream s;
-  s << m_label << ": " << m_done << "/" << m_total;
-  if (m_total) s << " (" << (100 * m_done / m_total) << "%)";
+  s << m_label << ": " << m_done;
+  if (m_total) s << "/" << m_total << " (" << (100 * m_done / m_total) << "%)";
   if (rate >= 10 || rate == 0)
     s << std::fixed << std::setprecision(0) << ", " << rate << "/s";
   else if (rate >= 1)
@@ -54,7 +54,7 @@ void ProgressLine::print(bool final, const std::string& extra)
   s << std::setprecision(1);
   if (final)
     s << ", " << el << " s total";
-  else if (rate > 0)
+  else if (rate > 0 && m_total)
     s << ", ETA " << double(m_total - m_done) / rate << " s";
   if (!extra.empty()) s << ", " << extra;
   if (m_tty)

@@ -12,20 +12,36 @@
 
 namespace hmcl::eval
 {
+TumWriter::TumWriter(const std::string& file, bool flushEachPose) : m_file(file), m_flush(flushEachPose)
+{
+  m_out.open(file);
+  if (!m_out) throw std::runtime_error("cannot write trajectory file '" + file + "'");
+  m_out << "# timestamp tx ty tz qx qy qz qw\n" << std::fixed;
+  if (m_flush) m_out.flush();
+}
+
+void TumWriter::write(const StampedPose& p)
+{
+  mrpt::math::CQuaternionDouble q;
+  p.pose.getAsQuaternion(q);
+  m_out << std::setprecision(6) << p.t << " " << p.pose.x() << " " << p.pose.y() << " "
+        << p.pose.z() << " " << std::setprecision(9) << q.x() << " " << q.y() << " " << q.z()
+        << " " << q.r() << "\n";
+  if (m_flush) m_out.flush();
+  if (!m_out) throw std::runtime_error("error writing trajectory file '" + m_file + "'");
+}
+
+void TumWriter::close()
+{
+  m_out.close();
+  if (!m_out) throw std::runtime_error("error writing trajectory file '" + m_file + "'");
+}
+
 void save_tum(const std::string& file, const Trajectory& traj)
 {
-  std::ofstream f(file);
-  if (!f) throw std::runtime_error("cannot write trajectory file '" + file + "'");
-  f << "# timestamp tx ty tz qx qy qz qw\n" << std::fixed;
-  for (const auto& p : traj)
-  {
-    mrpt::math::CQuaternionDouble q;
-    p.pose.getAsQuaternion(q);
-    f << std::setprecision(6) << p.t << " " << p.pose.x() << " " << p.pose.y() << " " << p.pose.z()
-      << " " << std::setprecision(9) << q.x() << " " << q.y() << " " << q.z() << " " << q.r()
-      << "\n";
-  }
-  if (!f) throw std::runtime_error("error writing trajectory file '" + file + "'");
+  TumWriter w(file);
+  for (const auto& p : traj) w.write(p);
+  w.close();
 }
 
 Trajectory load_tum(const std::string& file)

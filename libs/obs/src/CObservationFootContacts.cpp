@@ -49,6 +49,11 @@ void CObservationFootContacts::validate() const
   if (touchdownFoot < -1 || touchdownFoot >= static_cast<int8_t>(kNumFeet))
     throw std::runtime_error("CObservationFootContacts: touchdownFoot out of range: " +
                              std::to_string(touchdownFoot));
+  if (signalFoot < -1 || signalFoot >= static_cast<int8_t>(kNumFeet))
+    throw std::runtime_error("CObservationFootContacts: signalFoot out of range: " +
+                             std::to_string(signalFoot));
+  if (!finite3(signalPosition))
+    throw std::runtime_error("CObservationFootContacts: non-finite signalPosition");
   if (!std::isfinite(signalRateHz) || signalRateHz < 0)
     throw std::runtime_error("CObservationFootContacts: invalid signalRateHz");
   for (std::size_t k = 0; k < touchdownSignal.size(); ++k)
@@ -58,9 +63,17 @@ void CObservationFootContacts::validate() const
                                  std::to_string(k));
 }
 
+mrpt::math::TPoint3Df CObservationFootContacts::signalContact() const
+{
+  if (signalFoot >= 0) return signalPosition;
+  if (touchdownFoot >= 0 && touchdownFoot < int8_t(kNumFeet))
+    return feet[std::size_t(touchdownFoot)].position;
+  return {0, 0, 0};
+}
+
 uint8_t CObservationFootContacts::serializeGetVersion() const
 {
-  return 0;
+  return 1;
 }
 
 void CObservationFootContacts::serializeTo(mrpt::serialization::CArchive& out) const
@@ -76,6 +89,7 @@ void CObservationFootContacts::serializeTo(mrpt::serialization::CArchive& out) c
   out.WriteAs<uint32_t>(static_cast<uint32_t>(touchdownSignal.size()));
   if (!touchdownSignal.empty())
     out.WriteBufferFixEndianness(touchdownSignal.front().data(), 6 * touchdownSignal.size());
+  out << signalFoot << signalPosition.x << signalPosition.y << signalPosition.z << signalOnset;
 }
 
 void CObservationFootContacts::serializeFrom(mrpt::serialization::CArchive& in, uint8_t version)
@@ -83,6 +97,7 @@ void CObservationFootContacts::serializeFrom(mrpt::serialization::CArchive& in, 
   switch (version)
   {
     case 0:
+    case 1:
     {
       in >> timestamp >> sensorLabel >> sensorPose;
       for (auto& f : feet)
@@ -99,6 +114,12 @@ void CObservationFootContacts::serializeFrom(mrpt::serialization::CArchive& in, 
                                  std::to_string(n));
       touchdownSignal.resize(n);
       if (n) in.ReadBufferFixEndianness(touchdownSignal.front().data(), 6 * std::size_t(n));
+      signalFoot = -1;
+      signalPosition = {0, 0, 0};
+      signalOnset = {};
+      if (version >= 1)
+        in >> signalFoot >> signalPosition.x >> signalPosition.y >> signalPosition.z >>
+            signalOnset;
     }
     break;
     default:
@@ -121,7 +142,11 @@ void CObservationFootContacts::getDescriptionAsText(std::ostream& o) const
   o << "Touchdown foot: "
     << (touchdownFoot >= 0 ? footName(static_cast<std::size_t>(touchdownFoot)) : "none") << "\n";
   o << "Touchdown F/T signal: " << touchdownSignal.size() << " samples x 6 @ " << signalRateHz
-    << " Hz\n";
+    << " Hz";
+  if (signalFoot >= 0)
+    o << ", of an earlier touchdown of " << footName(std::size_t(signalFoot)) << " at ["
+      << signalPosition.x << " " << signalPosition.y << " " << signalPosition.z << "] m";
+  o << "\n";
 }
 
 }  // namespace hmcl::obs

@@ -52,21 +52,6 @@ void TMotionModelOptions::dumpToTextStream(std::ostream& o) const
     << "  vertical                = " << hmcl::common::enumName(vertical, kVerticalNames) << "\n";
 }
 
-mrpt::math::CMatrixDouble66 covToTangent(const mrpt::math::CMatrixDouble66& cov,
-                                         const mrpt::poses::CPose3D& delta)
-{
-  // MRPT order: 0 x, 1 y, 2 z, 3 yaw, 4 pitch, 5 roll; tangent: x y z rx(roll) ry(pitch) rz(yaw)
-  static const int perm[6] = {0, 1, 2, 5, 4, 3};
-  Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Zero();
-  const auto& R = delta.getRotationMatrix();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) T(i, perm[j]) = R(j, i);  // R^T
-  for (int i = 3; i < 6; ++i) T(i, perm[i]) = 1;
-  mrpt::math::CMatrixDouble66 t;
-  t.asEigen() = T * cov.asEigen() * T.transpose();
-  return t;
-}
-
 namespace
 {
 /** The seed of chunk c's stream at step k (splitmix64 of the three). */

@@ -58,7 +58,8 @@ std::vector<float> TerrainClassifier::classify(const std::vector<float>& s, std:
 hmcl::obs::CObservationTerrainClass::Ptr TerrainClassifier::classify(
     const hmcl::obs::CObservationFootContacts& fc)
 {
-  if (fc.touchdownFoot < 0 || fc.touchdownSignal.empty()) return nullptr;
+  const int foot = fc.signalFootIndex();
+  if (foot < 0 || fc.touchdownSignal.empty()) return nullptr;
   if (numChannels() != 6)
     throw std::runtime_error("TerrainClassifier: the model takes " + std::to_string(numChannels()) +
                              " channels, touchdown signals have 6");
@@ -70,9 +71,9 @@ hmcl::obs::CObservationTerrainClass::Ptr TerrainClassifier::classify(
   o->sensorLabel = "terrain_class";
   o->classNames = m_classes;
   o->sensorPose = fc.sensorPose;
-  const auto f = std::size_t(fc.touchdownFoot);
+  const auto f = std::size_t(foot);
   o->probabilities[f] = classify(s, fc.touchdownSignal.size());
-  o->footPositions[f] = fc.feet[f].position;
+  o->footPositions[f] = fc.signalContact();
   return o;
 }
 }  // namespace hmcl::terrain

@@ -22,9 +22,12 @@ struct TLocalizeResult
   double seconds = 0;
   double target_error = -1;     ///< [m], when [Evaluation] target is set
   double class_agreement = -1;  ///< share of class estimates matching the map at the true foot
+  std::vector<double> latency_ms;  ///< live: per step, touchdown datagram to POSE
 };
 
-/** haptic-localize: runs the haptic filter over a rawlog as configured by an ini file. */
+/** haptic-localize: runs the haptic filter as configured by an ini file over the steps of
+ *  a rawlog or, with TParams::listen, of the live robot (step_source.h): one step loop,
+ *  a source of steps, the filter step and the outputs. */
 class CLocalizeApp
 {
  public:
@@ -37,13 +40,20 @@ class CLocalizeApp
     bool quiet = false;
     std::vector<std::string> overrides;  ///< "Section.key=value", applied over --config
     std::vector<int> snapshots;          ///< steps to render (-1 = last)
+    /** "x y z yaw pitch roll" [m, deg]: the initial pose, over the ini's [Initialization]. */
+    std::string initial_pose;
+    // live input (rawlog empty): listen on HOST:PORT, POSE to reply_to, end after idle_exit
+    std::string listen, reply_to;
+    double idle_exit = 0;  ///< [s], 0 = run until SIGINT / SIGTERM
   };
 
-  explicit CLocalizeApp(TParams p) : m_p(std::move(p)) {}
+  explicit CLocalizeApp(TParams p);
+  ~CLocalizeApp();
   /** Runs and writes the outputs into out_dir; throws on bad input. */
   TLocalizeResult run(std::ostream& log);
 
  private:
+  struct Session;
   TParams m_p;
 };
 

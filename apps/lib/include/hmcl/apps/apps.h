@@ -1,6 +1,14 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <iosfwd>
+#include <string>
+
+namespace hmcl::common
+{
+class IniFile;
+}
+
 namespace hmcl::apps
 {
 /** The programs' logic; each returns the process exit code and prints errors itself
@@ -10,4 +18,10 @@ int simulate_main(int argc, char** argv);
 int eval_main(int argc, char** argv);
 int terrain_train_main(int argc, char** argv);
 int terrain_classify_main(int argc, char** argv);
+int robot_emulator_main(int argc, char** argv);
+
+/** haptic-simulate's run (Experiments 1-3, chosen by the ini): writes DIR/run.rawlog, the
+ *  trajectories and the maps, and reports on `out`. `distance` > 0 overrides the trial's. */
+void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, double distance,
+                  const std::string& outDir, std::ostream& out);
 }  // namespace hmcl::apps

@@ -5,6 +5,7 @@
 #include <mrpt/obs/CObservationRobotPose.h>
 #include <mrpt/obs/CSensoryFrame.h>
 
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -19,8 +20,10 @@ struct RawlogStep
 
 /** Reads every step of a rawlog. Throws std::runtime_error naming the file and the
  *  entry on a missing, truncated or corrupt file, an unregistered class (missing
- *  plugin) or an observation-only rawlog. Never returns a silently shortened log. */
-std::vector<RawlogStep> read_rawlog(const std::string& file);
+ *  plugin) or an observation-only rawlog. Never returns a silently shortened log.
+ *  MRPT's rawlog-grabber writes an empty sensory frame first and no frame for its last
+ *  action: such a file is read, and the dangling action reported on `log`. */
+std::vector<RawlogStep> read_rawlog(const std::string& file, std::ostream* log = nullptr);
 
 /** The CObservationRobotPose with this sensor label in `sf`, or nullptr. */
 mrpt::obs::CObservationRobotPose::Ptr find_pose(const mrpt::obs::CSensoryFrame& sf,

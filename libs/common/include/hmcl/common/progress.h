@@ -8,7 +8,8 @@
 
 namespace hmcl::common
 {
-/** A one-line progress report: "label: 1200/3600 steps (33%), 850 steps/s, ETA 2.8 s".
+/** A one-line progress report: "label: 1200/3600 steps (33%), 850 steps/s, ETA 2.8 s"
+ *  (total 0: an open-ended count, "label: 1200, 850/s").
  *  Rewrites its line on a terminal; prints at most every `minPeriodSec` otherwise. */
 class ProgressLine
 {

@@ -3,6 +3,7 @@
 
 #include <mrpt/poses/CPose3D.h>
 
+#include <fstream>
 #include <functional>
 #include <string>
 #include <vector>
@@ -19,6 +20,21 @@ using Trajectory = std::vector<StampedPose>;
 
 /** Writes "t x y z qx qy qz qw" lines (TUM RGB-D format). Throws naming the file. */
 void save_tum(const std::string& file, const Trajectory& traj);
+
+/** A TUM file written pose by pose (the format of save_tum), flushed after each pose when
+ *  asked (a live run's estimate is readable while it runs). */
+class TumWriter
+{
+ public:
+  explicit TumWriter(const std::string& file, bool flushEachPose = false);
+  void write(const StampedPose& p);
+  void close();
+
+ private:
+  std::string m_file;
+  bool m_flush;
+  std::ofstream m_out;
+};
 /** Reads a TUM file ('#' comments allowed). Throws "file:line: reason" on bad input. */
 Trajectory load_tum(const std::string& file);
 

@@ -58,12 +58,26 @@ class CObservationFootContacts : public mrpt::obs::CObservation
   std::array<TFootState, kNumFeet> feet{};
   /** Index of the foot that just landed (0..3), or -1 if none. */
   int8_t touchdownFoot = -1;
-  /** Touchdown F/T signal of the landing foot, L samples (L may be 0). */
+  /** A touchdown F/T signal completed by this step, L samples (L may be 0): the landing
+   *  foot's (signalFoot == -1) or, on a live robot, that of an earlier touchdown recorded
+   *  until its lift-off (signalFoot >= 0). */
   std::vector<TFTSample> touchdownSignal;
   /** Sample rate of touchdownSignal [Hz]. */
   float signalRateHz = 0.0f;
+  /** The foot whose touchdown the signal is, when it is not the landing foot's (-1). */
+  int8_t signalFoot = -1;
+  /** With signalFoot >= 0: where that touchdown's contact is, in this step's base frame
+   *  [m] (the foothold carried by the odometry from its touchdown to this step). */
+  mrpt::math::TPoint3Df signalPosition{0, 0, 0};
+  /** With signalFoot >= 0: the onset time of that touchdown. */
+  mrpt::Clock::time_point signalOnset{};
   /** Pose of the frame of `feet[*].position` relative to the robot base (identity). */
   mrpt::poses::CPose3D sensorPose;
+
+  /** The foot of touchdownSignal (signalFoot, else touchdownFoot; -1 if none) and where its
+   *  contact is in the base frame. */
+  int signalFootIndex() const { return signalFoot >= 0 ? signalFoot : touchdownFoot; }
+  mrpt::math::TPoint3Df signalContact() const;
 
   /** Number of feet with contact==true (and probe==false if `excludeProbes`). */
   std::size_t numContacts(bool excludeProbes = false) const;

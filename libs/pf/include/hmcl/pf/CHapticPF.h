@@ -2,6 +2,7 @@
 #pragma once
 
 #include <hmcl/maps/CElevationGridMap.h>
+#include <hmcl/obs/increment_cov.h>
 #include <hmcl/pf/LineageStore.h>
 #include <mrpt/bayes/CParticleFilter.h>
 #include <mrpt/bayes/CParticleFilterCapable.h>
@@ -53,13 +54,8 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
   void dumpToTextStream(std::ostream& out) const override;
 };
 
-/** The covariance of an increment `delta` (MRPT's: of its [x y z yaw pitch roll], the
- *  translation in the frame before it) as the covariance of the tangent perturbation eps
- *  in delta (+) Exp(eps), order [x y z rx ry rz]: the translation block turned into the
- *  frame after delta (R_delta^T), the angles mapped to rotation components (first order,
- *  exact for small increments of roll and pitch). */
-mrpt::math::CMatrixDouble66 covToTangent(const mrpt::math::CMatrixDouble66& cov,
-                                         const mrpt::poses::CPose3D& delta);
+/** How the filter reads an odometry increment's covariance (hmcl/obs/increment_cov.h). */
+using hmcl::obs::covToTangent;
 
 /** What the particles said at the last step, before any resampling: weighted moments from
  *  the normalized weights (largest = 1), combined exactly over the chunks. */

@@ -26,8 +26,9 @@ class TerrainClassifier
   /** Class probabilities of one L x C signal (row-major). */
   std::vector<float> classify(const std::vector<float>& signal, std::size_t length);
 
-  /** The observation for a step: probabilities for the foot that just landed (empty for
-   *  the others); nullptr if the step has no touchdown signal. */
+  /** The observation for a step: probabilities for the foot of the step's touchdown signal
+   *  at its contact (signalFootIndex(), signalContact(); empty for the other feet); nullptr
+   *  if the step has no touchdown signal. */
   hmcl::obs::CObservationTerrainClass::Ptr classify(const hmcl::obs::CObservationFootContacts& fc);
 
  private:

@@ -1,0 +1,219 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/apps/step_source.h>
+#include <hmcl/hwdrivers/odometry_cov.h>
+#include <hmcl/obs/CObservationFootContacts.h>
+#include <mrpt/io/CMemoryStream.h>
+#include <mrpt/serialization/CArchive.h>
+
+#include <algorithm>
+#include <csignal>
+#include <iomanip>
+#include <iostream>
+#include <random>
+#include <sstream>
+
+namespace hmcl::apps
+{
+// --- rawlog ----------------------------------------------------------------------------
+RawlogStepSource::RawlogStepSource(const std::string& file, std::ostream& log)
+{
+  log << "Reading rawlog " << file << " ...\n";
+  m_steps = read_rawlog(file, &log);
+  log << "  " << m_steps.size() << " steps\n";
+  for (std::size_t k = 0; k < m_steps.size(); ++k) validate_step(m_steps[k], file, k);
+}
+
+bool RawlogStepSource::next(RawlogStep& s)
+{
+  if (m_next >= m_steps.size()) return false;
+  s = m_steps[m_next++];
+  return true;
+}
+
+// --- live ------------------------------------------------------------------------------
+namespace
+{
+void onSignal(int) { LiveStepSource::stopRequested() = true; }
+
+double percentile(std::vector<double> v, double p)
+{
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = std::min(v.size() - 1, std::size_t(std::ceil(p * double(v.size())) - 1));
+  return v[i];
+}
+}  // namespace
+
+std::atomic<bool>& LiveStepSource::stopRequested()
+{
+  static std::atomic<bool> flag{false};
+  return flag;
+}
+
+LiveStepSource::LiveStepSource(const TLiveOptions& o, std::ostream& log) : m_o(o)
+{
+  stopRequested() = false;
+  struct sigaction sa{};
+  sa.sa_handler = onSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  m_sensor = std::make_unique<hmcl::hwdrivers::CQuadrupedStateSensor>();
+  m_sensor->configure(o.listen, o.segmentation, o.queue_size);
+  m_sensor->initialize();
+  log << "[LiveInput]\n  listening on " << o.listen.host << ":" << m_sensor->localPort()
+      << (o.reply_to ? ", POSE to " + o.reply_to->str() : std::string(", no POSE replies"))
+      << (o.idle_exit_s > 0 ? ", ending after " + std::to_string(o.idle_exit_s) + " s idle"
+                            : std::string())
+      << "\n";
+  o.segmentation.dumpToTextStream(log);
+  if (o.reply_to)
+  {
+    m_reply = hmcl::hwdrivers::UdpSocket::sender();
+    std::random_device rd;  // an identifier of this sender, not part of any result
+    m_replyStream = rd();
+  }
+  m_receivedFile = o.out_dir + "/received.rawlog";
+  m_received.open(m_receivedFile, std::ios::binary | std::ios::trunc);
+  if (!m_received) throw std::runtime_error("cannot write '" + m_receivedFile + "'");
+  m_start = std::chrono::steady_clock::now();
+}
+
+LiveStepSource::~LiveStepSource()
+{
+  if (m_sensor) m_sensor->stop();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+}
+
+bool LiveStepSource::next(RawlogStep& s)
+{
+  for (;;)
+  {
+    while (m_queue.empty())
+    {
+      if (stopRequested())
+      {
+        m_end = "signal";
+        return false;
+      }
+      if (m_o.idle_exit_s > 0 && m_sensor->secondsSinceLastDatagram() > m_o.idle_exit_s)
+      {
+        m_end = "idle";
+        return false;
+      }
+      for (auto& st : m_sensor->poll(100)) m_queue.push_back(std::move(st));
+    }
+    auto st = std::move(m_queue.front());
+    m_queue.pop_front();
+    s.acts = st.acts;
+    s.sf = st.sf;
+    m_completed = st.completed_at;
+    try
+    {
+      validate_step(s, "live stream", m_answered);
+      return true;
+    }
+    catch (const std::exception& e)
+    {
+      ++m_invalid;
+      std::cerr << "haptic-localize: skipped a step: " << e.what() << "\n";
+    }
+  }
+}
+
+void LiveStepSource::stepDone(const RawlogStep& s, std::size_t k, const hmcl::pf::TStepResult& r)
+{
+  int64_t stamp = 0;
+  if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
+    stamp = int64_t(std::llround(mrpt::Clock::toDouble(fc->timestamp) * 1e9));
+  if (m_o.reply_to)
+  {
+    namespace P = hmcl::hwdrivers::protocol;
+    P::Message m;
+    m.header.type = P::MsgType::Pose;
+    m.header.stream_id = m_replyStream;
+    m.header.seq = m_replySeq++;
+    m.header.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                            std::chrono::system_clock::now().time_since_epoch())
+                            .count();
+    P::PoseMsg p;
+    p.step = uint32_t(k);
+    p.flags = (r.zonly ? 1u : 0u) | (r.resampled ? 2u : 0u);
+    p.touchdown_stamp_ns = stamp;
+    p.pose = hmcl::hwdrivers::toPose7(r.estimate);
+    p.cov = {};
+    p.cov[0] = r.std_x * r.std_x;    // (0,0)
+    p.cov[6] = r.std_y * r.std_y;    // (1,1)
+    p.cov[11] = r.std_z * r.std_z;   // (2,2)
+    const double yaw = r.std_yaw_deg * M_PI / 180;
+    p.cov[20] = yaw * yaw;           // (5,5)
+    p.std_xy = float(r.std_xy);
+    p.ess = float(r.ess);
+    m.body = p;
+    const auto d = P::encode(m);
+    m_reply.sendTo(*m_o.reply_to, d.data(), d.size());
+  }
+  m_latMs.push_back(
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - m_completed)
+          .count());
+  ++m_answered;
+  // the step as it went into the filter, flushed: a replay of the file is this run
+  mrpt::io::CMemoryStream buf;
+  auto arch = mrpt::serialization::archiveFrom(buf);
+  static const mrpt::obs::CActionCollection kNoMotion;
+  arch << (s.acts ? *s.acts : kNoMotion) << *s.sf;
+  m_received.write(reinterpret_cast<const char*>(buf.getRawBufferData()),
+                   std::streamsize(buf.getTotalBytesCount()));
+  m_received.flush();
+  if (!m_received) throw std::runtime_error("error writing '" + m_receivedFile + "'");
+}
+
+std::string LiveStepSource::status() const
+{
+  std::ostringstream o;
+  const auto& c = m_sensor->streamCounters();
+  o << std::fixed << std::setprecision(1);
+  const double idle = m_sensor->secondsSinceLastDatagram();
+  if (m_sensor->receivedAny() && idle > m_o.stall_s) o << "STREAM STALLED " << idle << " s, ";
+  if (!m_sensor->receivedAny()) o << "waiting for the robot, ";
+  o << c.datagrams << " datagrams";
+  if (c.lost() || c.malformedTotal() || c.duplicated || c.reordered || c.restarts)
+    o << " (lost " << c.lost() << ", bad " << c.malformedTotal() << ", dup " << c.duplicated
+      << ", reord " << c.reordered << ", restarts " << c.restarts << ")";
+  if (!m_latMs.empty()) o << std::setprecision(2) << ", latency " << m_latMs.back() << " ms";
+  return o.str();
+}
+
+void LiveStepSource::finish(std::ostream& log)
+{
+  if (m_finished) return;
+  m_finished = true;
+  m_sensor->stop();
+  // a last look at what arrived: counters complete (steps still queued are not run)
+  for (auto& st : m_sensor->poll(0)) m_queue.push_back(std::move(st));
+  m_received.close();
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
+  std::ofstream j(m_o.out_dir + "/live_stats.json");
+  j << std::setprecision(6) << "{\n  \"steps\": " << m_answered
+    << ",\n  \"steps_not_run\": " << m_queue.size() << ",\n  \"invalid_steps\": " << m_invalid
+    << ",\n  \"end\": \"" << (m_end.empty() ? "error" : m_end) << "\",\n  \"seconds\": " << secs
+    << ",\n";
+  m_sensor->writeJson(j, "  ");
+  j << ",\n  \"latency_ms\": {\"p50\": " << percentile(m_latMs, 0.5)
+    << ", \"p90\": " << percentile(m_latMs, 0.9) << ", \"p99\": " << percentile(m_latMs, 0.99)
+    << ", \"max\": " << percentile(m_latMs, 1.0) << "}\n}\n";
+  const auto& c = m_sensor->streamCounters();
+  log << "Live input (" << (m_end.empty() ? "error" : m_end) << "): " << m_answered
+      << " steps answered, " << c.datagrams << " datagrams, " << c.accepted << " accepted, "
+      << c.malformedTotal() << " malformed, " << c.duplicated << " duplicated, " << c.reordered
+      << " reordered, " << c.lost() << " lost, " << c.restarts << " restarts, "
+      << c.queue_overflows << " queue overflows\n"
+      << std::fixed << std::setprecision(2) << "  latency touchdown datagram -> POSE [ms]: p50 "
+      << percentile(m_latMs, 0.5) << ", p99 " << percentile(m_latMs, 0.99) << ", max "
+      << percentile(m_latMs, 1.0) << "\n";
+}
+
+}  // namespace hmcl::apps

@@ -1,0 +1,376 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/common/ini.h>
+#include <hmcl/hwdrivers/TouchdownSegmenter.h>
+#include <hmcl/hwdrivers/odometry_cov.h>
+#include <hmcl/obs/increment_cov.h>
+#include <mrpt/obs/CActionRobotMovement3D.h>
+#include <mrpt/obs/CObservationRobotPose.h>
+
+#include <algorithm>
+#include <cmath>
+#include <ostream>
+
+namespace hmcl::hwdrivers
+{
+namespace
+{
+constexpr double kD2R = M_PI / 180.0;
+int64_t ns(double s) { return int64_t(std::llround(s * 1e9)); }
+mrpt::Clock::time_point toClock(int64_t stamp_ns) { return mrpt::Clock::fromDouble(1e-9 * double(stamp_ns)); }
+}  // namespace
+
+// --- options ---------------------------------------------------------------------------
+const std::vector<std::string>& TSegmenterOptions::keys()
+{
+  static const std::vector<std::string> k = {
+      "debounce_s",       "settle_s",        "max_signal_s",    "min_signal_s",
+      "force_on",         "force_off",       "mocap_max_age_s", "cov_std_xy",
+      "cov_std_xy_per_m", "cov_std_z",       "cov_std_z_per_m", "cov_std_yaw_deg",
+      "cov_std_rollpitch_deg", "cov_floor"};
+  return k;
+}
+
+void TSegmenterOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
+                                           const std::string& s)
+{
+  using hmcl::common::readDoubleInRange;
+  debounce_s = readDoubleInRange(c, s, "debounce_s", debounce_s, 0, 1);
+  settle_s = readDoubleInRange(c, s, "settle_s", settle_s, 0, 5);
+  max_signal_s = readDoubleInRange(c, s, "max_signal_s", max_signal_s, 0.01, 60);
+  min_signal_s = readDoubleInRange(c, s, "min_signal_s", min_signal_s, 0, max_signal_s);
+  force_on = readDoubleInRange(c, s, "force_on", force_on, 0, 1e5);
+  force_off = readDoubleInRange(c, s, "force_off", force_off, 0, force_on);
+  mocap_max_age_s = readDoubleInRange(c, s, "mocap_max_age_s", mocap_max_age_s, 0, 10);
+  cov_std_xy = readDoubleInRange(c, s, "cov_std_xy", cov_std_xy, 0, 10);
+  cov_std_xy_per_m = readDoubleInRange(c, s, "cov_std_xy_per_m", cov_std_xy_per_m, 0, 10);
+  cov_std_z = readDoubleInRange(c, s, "cov_std_z", cov_std_z, 0, 10);
+  cov_std_z_per_m = readDoubleInRange(c, s, "cov_std_z_per_m", cov_std_z_per_m, 0, 10);
+  cov_std_yaw_deg = readDoubleInRange(c, s, "cov_std_yaw_deg", cov_std_yaw_deg, 0, 90);
+  cov_std_rollpitch_deg =
+      readDoubleInRange(c, s, "cov_std_rollpitch_deg", cov_std_rollpitch_deg, 0, 90);
+  cov_floor = readDoubleInRange(c, s, "cov_floor", cov_floor, 0, 1);
+}
+
+void TSegmenterOptions::dumpToTextStream(std::ostream& o) const
+{
+  o << "  debounce_s = " << debounce_s << ", settle_s = " << settle_s
+    << ", max_signal_s = " << max_signal_s << ", min_signal_s = " << min_signal_s << "\n"
+    << "  force_on / force_off = " << force_on << " / " << force_off
+    << " N (contact state unknown), mocap_max_age_s = " << mocap_max_age_s << "\n"
+    << "  covariance model (robot reports none): xy " << cov_std_xy << " + " << cov_std_xy_per_m
+    << "/m, z " << cov_std_z << " + " << cov_std_z_per_m << "/m, yaw " << cov_std_yaw_deg
+    << " deg, roll/pitch " << cov_std_rollpitch_deg << " deg per step\n";
+}
+
+// --- segmenter -------------------------------------------------------------------------
+TouchdownSegmenter::TouchdownSegmenter(const TSegmenterOptions& o, std::string label)
+    : m_o(o), m_label(std::move(label))
+{
+}
+
+std::optional<mrpt::poses::CPose3D> TouchdownSegmenter::lastMocap() const
+{
+  if (!m_haveMocap) return std::nullopt;
+  return m_mocap;
+}
+
+void TouchdownSegmenter::addMocap(int64_t stamp_ns, const protocol::MocapMsg& m)
+{
+  ++m_count.mocaps;
+  if (m_haveMocap && stamp_ns < m_mocapStamp) return;  // an older pose: keep the newer
+  m_haveMocap = true;
+  m_mocapStamp = stamp_ns;
+  m_mocap = toPose(m.pose);
+}
+
+float TouchdownSegmenter::rateHz() const
+{
+  if (m_dts.empty()) return 0.0f;
+  std::vector<int64_t> d(m_dts.begin(), m_dts.end());
+  std::nth_element(d.begin(), d.begin() + std::ptrdiff_t(d.size() / 2), d.end());
+  const int64_t med = d[d.size() / 2];
+  return med > 0 ? float(1e9 / double(med)) : 0.0f;
+}
+
+void TouchdownSegmenter::addState(int64_t t, const protocol::StateMsg& s,
+                                  std::vector<TLiveStep>& out,
+                                  std::chrono::steady_clock::time_point arrival)
+{
+  if (m_started && t <= m_lastStamp)
+  {
+    ++m_count.stale_states;
+    return;
+  }
+  ++m_count.states;
+  const mrpt::poses::CPose3D odo = toPose(s.pose);
+  if (!m_started)
+  {
+    m_started = true;
+    m_firstStamp = t;
+    // feet already standing when the stream starts: in stance, their onset unseen
+    for (std::size_t f = 0; f < 4; ++f)
+    {
+      auto& foot = m_feet[f];
+      const auto& fs = s.feet[f];
+      foot.raw = fs.contact == protocol::Contact::Unknown
+                     ? fs.normal_force > m_o.force_on
+                     : fs.contact != protocol::Contact::None;
+      foot.probe = fs.contact == protocol::Contact::Probe;
+      foot.phase = foot.raw ? Phase::Stance : Phase::Air;
+      foot.settled = true;
+      foot.recording = false;
+    }
+  }
+  else
+  {
+    m_dts.push_back(t - m_lastStamp);
+    if (m_dts.size() > 64) m_dts.pop_front();
+  }
+  m_lastStamp = t;
+
+  std::vector<int> settledNow;
+  for (std::size_t f = 0; f < 4; ++f) updateFoot(f, t, s, odo, settledNow);
+
+  const bool firstDue = t - m_firstStamp >= ns(m_o.debounce_s + m_o.settle_s);
+  if (!m_firstEmitted && (firstDue || !settledNow.empty()))
+  {
+    out.push_back(makeStep(t, s, odo, -1, arrival));
+    m_firstEmitted = true;
+  }
+  for (int f : settledNow) out.push_back(makeStep(t, s, odo, f, arrival));
+}
+
+void TouchdownSegmenter::updateFoot(std::size_t f, int64_t t, const protocol::StateMsg& s,
+                                    const mrpt::poses::CPose3D& odo, std::vector<int>& settledNow)
+{
+  auto& foot = m_feet[f];
+  const auto& fs = s.feet[f];
+  bool raw;
+  if (fs.contact == protocol::Contact::Unknown)
+    raw = fs.normal_force > m_o.force_on ? true
+          : fs.normal_force < m_o.force_off ? false
+                                           : foot.raw;
+  else
+    raw = fs.contact != protocol::Contact::None;
+  foot.raw = raw;
+  const int64_t debounce = ns(m_o.debounce_s);
+  auto record = [&]()
+  {
+    if (foot.recording && fs.ft_valid) foot.signal.push_back({t, fs.ft});
+  };
+
+  switch (foot.phase)
+  {
+    case Phase::Air:
+      if (raw)
+      {
+        foot.phase = Phase::Onset;
+        foot.changeSince = t;
+        foot.probe = fs.contact == protocol::Contact::Probe;
+        foot.signal.clear();
+        foot.recording = true;
+        foot.settled = false;
+        record();
+      }
+      break;
+    case Phase::Onset:
+      if (!raw)
+      {
+        ++m_count.flickers;
+        foot.phase = Phase::Air;
+        foot.recording = false;
+        foot.signal.clear();
+        break;
+      }
+      record();
+      if (t - foot.changeSince >= debounce)
+      {
+        ++m_count.touchdowns;
+        foot.phase = Phase::Stance;
+        foot.onset = foot.changeSince;
+      }
+      break;
+    case Phase::Stance:
+      if (!raw)
+      {
+        foot.phase = Phase::LiftPending;
+        foot.changeSince = t;
+      }
+      record();
+      break;
+    case Phase::LiftPending:
+      record();
+      if (raw)
+      {
+        ++m_count.flickers;
+        foot.phase = Phase::Stance;
+      }
+      else if (t - foot.changeSince >= debounce)
+      {
+        // lift-off at the first sample without contact
+        if (foot.recording) finishSignal(foot, f, foot.changeSince);
+        if (!foot.settled) ++m_count.unsettled;
+        foot.phase = Phase::Air;
+        foot.recording = false;
+      }
+      break;
+  }
+  if (foot.phase == Phase::Stance && !foot.settled && t - foot.onset >= ns(m_o.settle_s))
+  {
+    foot.settled = true;
+    const auto& p = fs.position;
+    foot.footholdOdo = odo.composePoint(mrpt::math::TPoint3D(p[0], p[1], p[2]));
+    settledNow.push_back(int(f));
+  }
+  if (foot.recording && foot.phase != Phase::Onset && t - foot.onset >= ns(m_o.max_signal_s))
+  {
+    ++m_count.signals_capped;
+    finishSignal(foot, f, foot.onset + ns(m_o.max_signal_s));
+  }
+}
+
+void TouchdownSegmenter::finishSignal(Foot& foot, std::size_t f, int64_t end)
+{
+  foot.recording = false;
+  auto& sig = foot.signal;
+  sig.erase(std::lower_bound(sig.begin(), sig.end(), end,
+                             [](const Sample& a, int64_t v) { return a.t < v; }),
+            sig.end());
+  const bool shortSignal = sig.size() < 2 || end - foot.onset < ns(m_o.min_signal_s);
+  if (!foot.settled) return;  // counted as unsettled by the caller
+  if (shortSignal)
+  {
+    ++m_count.signals_short;
+    sig.clear();
+    return;
+  }
+  m_completed.push_back({int(f), foot.onset, std::move(sig), foot.footholdOdo});
+  sig.clear();
+}
+
+void TouchdownSegmenter::addLateState(int64_t t, const protocol::StateMsg& s)
+{
+  for (std::size_t f = 0; f < 4; ++f)
+  {
+    auto& foot = m_feet[f];
+    if (!foot.recording || !s.feet[f].ft_valid || foot.phase == Phase::Air) continue;
+    const int64_t start = foot.phase == Phase::Onset ? foot.changeSince : foot.onset;
+    if (t < start) continue;
+    auto& sig = foot.signal;
+    const auto it = std::lower_bound(sig.begin(), sig.end(), t,
+                                     [](const Sample& a, int64_t v) { return a.t < v; });
+    if (it != sig.end() && it->t == t) continue;
+    sig.insert(it, {t, s.feet[f].ft});
+    ++m_count.late_samples;
+  }
+}
+
+mrpt::math::CMatrixDouble66 TouchdownSegmenter::modelCov(const mrpt::poses::CPose3D& inc) const
+{
+  mrpt::math::CMatrixDouble66 c;
+  c.setZero();
+  const double d = inc.norm();
+  const double sxy = m_o.cov_std_xy + m_o.cov_std_xy_per_m * d;
+  const double sz = m_o.cov_std_z + m_o.cov_std_z_per_m * d;
+  c(0, 0) = c(1, 1) = sxy * sxy;
+  c(2, 2) = sz * sz;
+  c(3, 3) = std::pow(m_o.cov_std_yaw_deg * kD2R, 2);
+  c(4, 4) = c(5, 5) = std::pow(m_o.cov_std_rollpitch_deg * kD2R, 2);
+  return c;
+}
+
+TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
+                                       const mrpt::poses::CPose3D& odo, int landing,
+                                       std::chrono::steady_clock::time_point arrival)
+{
+  const auto stamp = toClock(t);
+  const bool first = m_count.steps == 0;
+  const mrpt::poses::CPose3D inc = first ? mrpt::poses::CPose3D() : odo - m_prevOdo;
+  std::optional<mrpt::math::CMatrixDouble66> cov;
+  if (s.has_cov) cov = unpackCov(s.cov);
+
+  auto mv = mrpt::obs::CActionRobotMovement3D::Create();
+  mv->timestamp = stamp;
+  mv->estimationMethod = mrpt::obs::CActionRobotMovement3D::emOdometry;
+  mv->poseChange.mean = inc;
+  if (first)
+  {
+    // a zero increment, with a negligible spread (the filter factors it)
+    mv->poseChange.cov = modelCov(inc);
+    mv->poseChange.cov *= 1e-6;
+  }
+  else if (cov && m_prevCov)
+  {
+    bool repaired = false;
+    const auto Q = incrementCovTangent(*m_prevCov, *cov, inc, m_o.cov_floor, &repaired);
+    m_count.cov_repaired += repaired;
+    mv->poseChange.cov = hmcl::obs::tangentToCov(Q, inc);
+  }
+  else
+  {
+    ++m_count.cov_model;
+    mv->poseChange.cov = modelCov(inc);
+  }
+  m_prevOdo = odo;
+  m_prevCov = cov;
+  auto acts = mrpt::obs::CActionCollection::Create();
+  acts->insert(*mv);
+
+  auto fc = hmcl::obs::CObservationFootContacts::Create();
+  fc->timestamp = stamp;
+  fc->sensorLabel = m_label;
+  fc->touchdownFoot = int8_t(landing);
+  for (std::size_t f = 0; f < 4; ++f)
+  {
+    const auto& foot = m_feet[f];
+    const auto& fs = s.feet[f];
+    auto& o = fc->feet[f];
+    o.position = mrpt::math::TPoint3Df(fs.position[0], fs.position[1], fs.position[2]);
+    o.force = mrpt::math::TPoint3Df(0, 0, fs.normal_force);
+    o.contact = foot.phase == Phase::Stance || foot.phase == Phase::LiftPending;
+    o.probe = o.contact && foot.probe;
+  }
+  if (!m_completed.empty())
+  {
+    auto& c = m_completed.front();
+    fc->signalFoot = int8_t(c.foot);
+    mrpt::math::TPoint3D local;
+    odo.inverseComposePoint(c.footholdOdo, local);
+    fc->signalPosition = mrpt::math::TPoint3Df(float(local.x), float(local.y), float(local.z));
+    fc->signalOnset = toClock(c.onset);
+    fc->signalRateHz = rateHz();
+    fc->touchdownSignal.reserve(c.signal.size());
+    for (const auto& smp : c.signal) fc->touchdownSignal.push_back(smp.ft);
+    m_completed.pop_front();
+    ++m_count.signals;
+  }
+  auto sf = mrpt::obs::CSensoryFrame::Create();
+  sf->insert(fc);
+  auto addPose = [&](const char* label, const mrpt::poses::CPose3D& p)
+  {
+    auto rp = mrpt::obs::CObservationRobotPose::Create();
+    rp->timestamp = stamp;
+    rp->sensorLabel = label;
+    rp->pose.mean = p;
+    rp->pose.cov.setIdentity();
+    rp->pose.cov *= 1e-8;
+    sf->insert(rp);
+  };
+  if (m_haveMocap && std::abs(t - m_mocapStamp) <= ns(m_o.mocap_max_age_s))
+  {
+    addPose("ground_truth", m_mocap);
+    ++m_count.steps_with_ground_truth;
+  }
+  addPose("odometry", odo);
+  ++m_count.steps;
+
+  TLiveStep st;
+  st.acts = acts;
+  st.sf = sf;
+  st.stamp_ns = t;
+  st.touchdown_foot = landing;
+  st.completed_at = arrival;
+  return st;
+}
+
+}  // namespace hmcl::hwdrivers
