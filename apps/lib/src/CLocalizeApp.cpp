@@ -20,6 +20,7 @@
 #include <chrono>
 #include <cmath>
 #include <set>
+#include <tuple>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -97,11 +98,17 @@ struct CLocalizeApp::Session
   std::size_t resamplings = 0, zonly = 0;
   std::size_t classified = 0, classChecked = 0, classAgree = 0;
   double classifySeconds = 0;
+  /** Class probabilities of signals classified ahead of their step, by (foot, onset, length). */
+  std::map<std::tuple<int, int64_t, std::size_t>, std::vector<float>> preclassified;
+  std::size_t preclassifiedUsed = 0;
   std::vector<double> stamps;
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
 
   Session(const TParams& params, std::ostream& l) : p(params), log(l) {}
   void setup();
+  /** Classifies a signal that waits for its step (the live source calls it while idle). */
+  void preclassify(int foot, mrpt::Clock::time_point onset,
+                   const std::vector<hmcl::obs::TFTSample>& signal);
   void start(const RawlogStep& first, bool live);
   hmcl::pf::TStepResult step(const RawlogStep& s, std::size_t k, std::size_t total);
   void finish();
@@ -149,13 +156,15 @@ void CLocalizeApp::Session::setup()
   // its CObservationTerrainClass to the step (replacing one already in the rawlog).
   if (ini->sectionExists("TerrainClassifier"))
   {
-    hmcl::common::checkKnownKeys(*ini, "TerrainClassifier", {"model"});
+    hmcl::common::checkKnownKeys(*ini, "TerrainClassifier", {"model", "threads"});
     hmcl::common::requireKey(*ini, "TerrainClassifier", "model");
+    const int threads =
+        int(hmcl::common::readDoubleInRange(*ini, "TerrainClassifier", "threads", 0, 0, 256));
     const std::string model = hmcl::common::resolvePath(
         hmcl::common::configBaseDir(*ini), ini->read_string("TerrainClassifier", "model", ""));
     try
     {
-      classifier = std::make_unique<hmcl::terrain::TerrainClassifier>(model);
+      classifier = std::make_unique<hmcl::terrain::TerrainClassifier>(model, threads);
     }
     catch (const std::exception& e)
     {
@@ -177,6 +186,19 @@ void CLocalizeApp::Session::setup()
   std::filesystem::create_directories(p.out_dir, ec);
   if (!mrpt::system::directoryExists(p.out_dir))
     throw std::runtime_error("cannot create output directory '" + p.out_dir + "'");
+}
+
+void CLocalizeApp::Session::preclassify(int foot, mrpt::Clock::time_point onset,
+                                        const std::vector<hmcl::obs::TFTSample>& signal)
+{
+  if (!classifier || signal.empty()) return;
+  const auto key = std::make_tuple(foot, int64_t(onset.time_since_epoch().count()), signal.size());
+  if (preclassified.count(key)) return;
+  const auto t0c = std::chrono::steady_clock::now();
+  preclassified[key] = classifier->classify(hmcl::terrain::TerrainClassifier::flatten(signal),
+                                            signal.size());
+  classifySeconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0c).count();
 }
 
 void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
@@ -215,7 +237,20 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
     if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
     {
       const auto tc0 = std::chrono::steady_clock::now();
-      if (auto tc = classifier->classify(*fc))
+      hmcl::obs::CObservationTerrainClass::Ptr tc;
+      const auto key = std::make_tuple(int(fc->signalFoot),
+                                       int64_t(fc->signalOnset.time_since_epoch().count()),
+                                       fc->touchdownSignal.size());
+      if (auto it = preclassified.find(key); fc->signalFoot >= 0 && it != preclassified.end())
+      {
+        // the same network on the same samples: a replay of the step classifies it alike
+        tc = classifier->observation(*fc, std::move(it->second));
+        preclassified.erase(it);
+        ++preclassifiedUsed;
+      }
+      else
+        tc = classifier->classify(*fc);
+      if (tc)
       {
         while (auto old = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
           s.sf->eraseByLabel(old->sensorLabel);
@@ -311,8 +346,8 @@ void CLocalizeApp::Session::finish()
   log << "Done: " << res.steps << " steps, " << resamplings << " resamplings, " << zonly
       << " z-only steps, " << std::fixed << std::setprecision(1) << res.seconds << " s\n";
   if (classifier)
-    log << "Terrain classifier: " << classified << " touchdowns classified, "
-        << std::setprecision(2)
+    log << "Terrain classifier: " << classified << " touchdowns classified ("
+        << preclassifiedUsed << " while waiting for their step), " << std::setprecision(2)
         << 1e3 * classifySeconds / double(std::max<std::size_t>(1, classified)) << " ms each\n";
   if (classChecked > 0)
   {
@@ -389,8 +424,18 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
       lo.queue_size = std::size_t(
           hmcl::common::readDoubleInRange(*s.ini, "LiveInput", "queue_size", 16384, 16, 1 << 24));
     }
-    auto ls = std::make_unique<LiveStepSource>(lo, log);
+    if (s.classifier)
+  {
+    // libtorch's first inferences of a shape allocate and pick kernels (tens of ms): run
+    // them now, not on the robot's first touchdowns
+    for (std::size_t len : {100, 300, 600})
+      s.classifier->classify(std::vector<float>(len * s.classifier->numChannels(), 0.0f), len);
+  }
+  auto ls = std::make_unique<LiveStepSource>(lo, log);
     liveSource = ls.get();
+    ls->setSignalWork([&s](int foot, mrpt::Clock::time_point onset,
+                           const std::vector<hmcl::obs::TFTSample>& sig)
+                      { s.preclassify(foot, onset, sig); });
     source = std::move(ls);
   }
   else
@@ -463,7 +508,7 @@ int localize_main(int argc, char** argv)
                                              "live: send a POSE datagram per step to HOST:PORT",
                                              false, "", "HOST:PORT", cmd);
         TCLAP::ValueArg<double> idleExit(
-            "", "idle-exit", "live: end after S seconds without a datagram (default: never)",
+            "", "idle-exit", "live: end S seconds after the last datagram (default: run until Ctrl-C)",
             false, 0, "S", cmd);
         TCLAP::ValueArg<std::string> initialPose(
             "", "initial-pose",

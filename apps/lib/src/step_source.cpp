@@ -77,6 +77,8 @@ LiveStepSource::LiveStepSource(const TLiveOptions& o, std::ostream& log) : m_o(o
   m_receivedFile = o.out_dir + "/received.rawlog";
   m_received.open(m_receivedFile, std::ios::binary | std::ios::trunc);
   if (!m_received) throw std::runtime_error("cannot write '" + m_receivedFile + "'");
+  m_latencyCsv.open(o.out_dir + "/latency.csv");
+  m_latencyCsv << "step,stamp_ns,latency_ms\n";
   m_start = std::chrono::steady_clock::now();
 }
 
@@ -98,12 +100,16 @@ bool LiveStepSource::next(RawlogStep& s)
         m_end = "signal";
         return false;
       }
-      if (m_o.idle_exit_s > 0 && m_sensor->secondsSinceLastDatagram() > m_o.idle_exit_s)
+      if (m_o.idle_exit_s > 0 && m_sensor->receivedAny() &&
+          m_sensor->secondsSinceLastDatagram() > m_o.idle_exit_s)
       {
         m_end = "idle";
         return false;
       }
       for (auto& st : m_sensor->poll(100)) m_queue.push_back(std::move(st));
+      if (m_queue.empty() && m_signalWork)
+        for (const auto& c : m_sensor->pending())
+          m_signalWork(c.foot, hmcl::hwdrivers::TouchdownSegmenter::clockOf(c.onset), c.samples);
     }
     auto st = std::move(m_queue.front());
     m_queue.pop_front();
@@ -158,6 +164,8 @@ void LiveStepSource::stepDone(const RawlogStep& s, std::size_t k, const hmcl::pf
   m_latMs.push_back(
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - m_completed)
           .count());
+  m_latencyCsv << k << "," << stamp << "," << std::fixed << std::setprecision(3)
+               << m_latMs.back() << "\n";
   ++m_answered;
   // the step as it went into the filter, flushed: a replay of the file is this run
   mrpt::io::CMemoryStream buf;
@@ -194,6 +202,7 @@ void LiveStepSource::finish(std::ostream& log)
   // a last look at what arrived: counters complete (steps still queued are not run)
   for (auto& st : m_sensor->poll(0)) m_queue.push_back(std::move(st));
   m_received.close();
+  m_latencyCsv.close();
   const double secs =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
   std::ofstream j(m_o.out_dir + "/live_stats.json");

@@ -178,7 +178,7 @@ void CQuadrupedStateSensor::writeJson(std::ostream& o, const std::string& in) co
     << ", \"unsettled\": " << s.unsettled << ", \"signals\": " << s.signals
     << ", \"signals_capped\": " << s.signals_capped << ", \"signals_short\": " << s.signals_short
     << ", \"signals_pending\": " << m_seg->pendingSignals()
-    << ", \"late_samples\": " << s.late_samples << ", \"cov_model\": " << s.cov_model
+    << ", \"late_samples\": " << s.late_samples << ", \"filled_samples\": " << s.filled_samples << ", \"cov_model\": " << s.cov_model
     << ", \"cov_repaired\": " << s.cov_repaired
     << ", \"steps_with_ground_truth\": " << s.steps_with_ground_truth << "}";
 }

@@ -16,8 +16,12 @@ namespace
 {
 constexpr double kD2R = M_PI / 180.0;
 int64_t ns(double s) { return int64_t(std::llround(s * 1e9)); }
-mrpt::Clock::time_point toClock(int64_t stamp_ns) { return mrpt::Clock::fromDouble(1e-9 * double(stamp_ns)); }
 }  // namespace
+
+mrpt::Clock::time_point TouchdownSegmenter::clockOf(int64_t stamp_ns)
+{
+  return mrpt::Clock::fromDouble(1e-9 * double(stamp_ns));
+}
 
 // --- options ---------------------------------------------------------------------------
 const std::vector<std::string>& TSegmenterOptions::keys()
@@ -244,8 +248,45 @@ void TouchdownSegmenter::finishSignal(Foot& foot, std::size_t f, int64_t end)
     sig.clear();
     return;
   }
-  m_completed.push_back({int(f), foot.onset, std::move(sig), foot.footholdOdo});
+  TCompletedSignal c{int(f), foot.onset, {}, foot.footholdOdo};
+  resample(sig, end, c.samples);
+  m_completed.push_back(std::move(c));
   sig.clear();
+}
+
+void TouchdownSegmenter::resample(const std::vector<Sample>& sig, int64_t end,
+                                  std::vector<hmcl::obs::TFTSample>& out)
+{
+  // The signal on the stream's sample grid from its first sample: a sample within a quarter
+  // of a period of a grid point is taken as it is; a grid point with none (a datagram lost
+  // on the way) gets the linear interpolation of its neighbours.
+  const float hz = rateHz();
+  const int64_t period = hz > 0 ? int64_t(std::llround(1e9 / double(hz))) : 0;
+  out.clear();
+  if (period <= 0 || sig.size() < 2)
+  {
+    for (const auto& smp : sig) out.push_back(smp.ft);
+    return;
+  }
+  std::size_t j = 0;
+  for (int64_t t = sig.front().t; t < end; t += period)
+  {
+    while (j + 1 < sig.size() && sig[j + 1].t <= t + period / 4) ++j;
+    if (std::abs(sig[j].t - t) <= period / 4)
+      out.push_back(sig[j].ft);
+    else if (j + 1 < sig.size() && sig[j].t < t)
+    {
+      const auto& a = sig[j];
+      const auto& b = sig[j + 1];
+      const float u = float(double(t - a.t) / double(b.t - a.t));
+      hmcl::obs::TFTSample v;
+      for (std::size_t i = 0; i < 6; ++i) v[i] = a.ft[i] + u * (b.ft[i] - a.ft[i]);
+      out.push_back(v);
+      ++m_count.filled_samples;
+    }
+    else
+      break;  // past the last sample
+  }
 }
 
 void TouchdownSegmenter::addLateState(int64_t t, const protocol::StateMsg& s)
@@ -283,7 +324,7 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
                                        const mrpt::poses::CPose3D& odo, int landing,
                                        std::chrono::steady_clock::time_point arrival)
 {
-  const auto stamp = toClock(t);
+  const auto stamp = clockOf(t);
   const bool first = m_count.steps == 0;
   const mrpt::poses::CPose3D inc = first ? mrpt::poses::CPose3D() : odo - m_prevOdo;
   std::optional<mrpt::math::CMatrixDouble66> cov;
@@ -337,10 +378,9 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
     mrpt::math::TPoint3D local;
     odo.inverseComposePoint(c.footholdOdo, local);
     fc->signalPosition = mrpt::math::TPoint3Df(float(local.x), float(local.y), float(local.z));
-    fc->signalOnset = toClock(c.onset);
+    fc->signalOnset = clockOf(c.onset);
     fc->signalRateHz = rateHz();
-    fc->touchdownSignal.reserve(c.signal.size());
-    for (const auto& smp : c.signal) fc->touchdownSignal.push_back(smp.ft);
+    fc->touchdownSignal = std::move(c.samples);
     m_completed.pop_front();
     ++m_count.signals;
   }

@@ -346,3 +346,29 @@ TEST(Generator, StreamCutBackIntoTheSameStepsIncrementsAndCovariances)
       EXPECT_EQ(fc->touchdownSignal[i][1], float(i));
   }
 }
+
+TEST(Segmenter, SamplesOfLostDatagramsAreInterpolatedOnTheStreamsGrid)
+{
+  H::TSegmenterOptions o;
+  H::TouchdownSegmenter seg(o);
+  std::vector<H::TLiveStep> steps;
+  P::StateMsg s;
+  for (auto& f : s.feet) f.contact = P::Contact::Standing, f.ft_valid = true;
+  s.feet[0].contact = P::Contact::None;
+  seg.addState(0, s, steps);
+  s.feet[0].contact = P::Contact::Standing;
+  for (int n = 1; n < 200; ++n)
+  {
+    if (n == 30 || n == 31 || n == 77) continue;  // lost
+    if (n == 100) s.feet[0].contact = P::Contact::None;
+    if (n == 140) s.feet[1].contact = P::Contact::None;
+    if (n == 150) s.feet[1].contact = P::Contact::Standing;
+    s.feet[0].ft[0] = float(n);
+    seg.addState(ns(n / kRate), s, steps);
+  }
+  ASSERT_GE(steps.size(), 3u);
+  const auto fc = steps.back().sf->getObservationByClass<hmcl::obs::CObservationFootContacts>();
+  ASSERT_EQ(fc->touchdownSignal.size(), 99u);
+  for (std::size_t i = 0; i < 99; ++i) EXPECT_FLOAT_EQ(fc->touchdownSignal[i][0], float(i + 1));
+  EXPECT_EQ(seg.counters().filled_samples, 3u);
+}

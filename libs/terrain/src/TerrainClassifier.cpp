@@ -2,6 +2,7 @@
 #include <hmcl/common/ini.h>
 #include <hmcl/terrain/TerrainClassifier.h>
 #include <mrpt/system/filesystem.h>
+#include <torch/torch.h>
 
 #include <sstream>
 #include <stdexcept>
@@ -19,8 +20,9 @@ std::vector<std::string> words(const std::string& s)
 }
 }  // namespace
 
-TerrainClassifier::TerrainClassifier(const std::string& modelFile)
+TerrainClassifier::TerrainClassifier(const std::string& modelFile, int threads)
 {
+  if (threads > 0) torch::set_num_threads(threads);
   const std::string meta = modelFile + ".ini";  // written beside it by terrain-train
   if (!mrpt::system::fileExists(modelFile))
     throw std::runtime_error("terrain model '" + modelFile + "' not found");
@@ -55,25 +57,41 @@ std::vector<float> TerrainClassifier::classify(const std::vector<float>& s, std:
   return m_net->predict({x}, {length}).front();
 }
 
-hmcl::obs::CObservationTerrainClass::Ptr TerrainClassifier::classify(
-    const hmcl::obs::CObservationFootContacts& fc)
+std::vector<float> TerrainClassifier::flatten(const std::vector<hmcl::obs::TFTSample>& signal)
+{
+  std::vector<float> s;
+  s.reserve(signal.size() * 6);
+  for (const auto& r : signal) s.insert(s.end(), r.begin(), r.end());
+  return s;
+}
+
+hmcl::obs::CObservationTerrainClass::Ptr TerrainClassifier::observation(
+    const hmcl::obs::CObservationFootContacts& fc, std::vector<float> probabilities) const
 {
   const int foot = fc.signalFootIndex();
-  if (foot < 0 || fc.touchdownSignal.empty()) return nullptr;
-  if (numChannels() != 6)
-    throw std::runtime_error("TerrainClassifier: the model takes " + std::to_string(numChannels()) +
-                             " channels, touchdown signals have 6");
-  std::vector<float> s;
-  s.reserve(fc.touchdownSignal.size() * 6);
-  for (const auto& r : fc.touchdownSignal) s.insert(s.end(), r.begin(), r.end());
+  if (foot < 0) return nullptr;
+  if (probabilities.size() != m_classes.size())
+    throw std::invalid_argument("TerrainClassifier: " + std::to_string(probabilities.size()) +
+                                " probabilities for " + std::to_string(m_classes.size()) +
+                                " classes");
   auto o = hmcl::obs::CObservationTerrainClass::Create();
   o->timestamp = fc.timestamp;
   o->sensorLabel = "terrain_class";
   o->classNames = m_classes;
   o->sensorPose = fc.sensorPose;
   const auto f = std::size_t(foot);
-  o->probabilities[f] = classify(s, fc.touchdownSignal.size());
+  o->probabilities[f] = std::move(probabilities);
   o->footPositions[f] = fc.signalContact();
   return o;
+}
+
+hmcl::obs::CObservationTerrainClass::Ptr TerrainClassifier::classify(
+    const hmcl::obs::CObservationFootContacts& fc)
+{
+  if (fc.signalFootIndex() < 0 || fc.touchdownSignal.empty()) return nullptr;
+  if (numChannels() != 6)
+    throw std::runtime_error("TerrainClassifier: the model takes " + std::to_string(numChannels()) +
+                             " channels, touchdown signals have 6");
+  return observation(fc, classify(flatten(fc.touchdownSignal), fc.touchdownSignal.size()));
 }
 }  // namespace hmcl::terrain

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <deque>
 #include <fstream>
+#include <functional>
 #include <iosfwd>
 #include <memory>
 #include <optional>
@@ -34,6 +35,15 @@ class IStepSource
   }
   /** Extra text for the progress line. */
   virtual std::string status() const { return {}; }
+  /** Work to do while waiting for a step: called with each touchdown signal that has ended
+   *  and waits for its step (foot, onset stamp of its observations, samples); a live source
+   *  calls it between datagrams, a rawlog source never. */
+  using SignalWork = std::function<void(int, mrpt::Clock::time_point,
+                                        const std::vector<hmcl::obs::TFTSample>&)>;
+  void setSignalWork(SignalWork w) { m_signalWork = std::move(w); }
+
+ protected:
+  SignalWork m_signalWork;
 };
 
 /** Every step of a rawlog, read and validated before the first is handed out (a corrupt
@@ -63,7 +73,8 @@ struct TLiveOptions
 
 /** Steps from the robot's stream (CQuadrupedStateSensor). For every step the filter has
  *  run it sends POSE at once and appends the step, as it went into the filter, to
- *  OUT/received.rawlog (flushed): replaying that file reproduces the run. Ends on
+ *  OUT/received.rawlog (flushed): replaying that file reproduces the run. OUT/latency.csv
+ *  holds each step's latency, OUT/live_stats.json the counters. Ends on
  *  SIGINT/SIGTERM (after the current step) or after idle_exit_s without data. */
 class LiveStepSource : public IStepSource
 {
@@ -93,7 +104,7 @@ class LiveStepSource : public IStepSource
   std::chrono::steady_clock::time_point m_completed{};
   hmcl::hwdrivers::UdpSocket m_reply;
   uint32_t m_replyStream = 0, m_replySeq = 0;
-  std::ofstream m_received;
+  std::ofstream m_received, m_latencyCsv;
   std::string m_receivedFile;
   std::vector<double> m_latMs;
   std::size_t m_invalid = 0, m_answered = 0;

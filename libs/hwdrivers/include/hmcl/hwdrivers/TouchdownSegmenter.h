@@ -65,6 +65,7 @@ struct TSegmenterCounters
   std::size_t signals_capped = 0;    ///< ... of which ended at max_signal_s, not at lift-off
   std::size_t signals_short = 0;     ///< dropped: shorter than min_signal_s
   std::size_t late_samples = 0;      ///< F/T samples of reordered STATEs put back in place
+  std::size_t filled_samples = 0;    ///< F/T samples of lost STATEs interpolated
   std::size_t stale_states = 0;      ///< STATEs not newer than the last one, not reordered
   std::size_t cov_model = 0;         ///< steps whose covariance came from the model
   std::size_t cov_repaired = 0;      ///< increment covariances made positive semi-definite
@@ -93,8 +94,19 @@ class TouchdownSegmenter
   void addMocap(int64_t stamp_ns, const protocol::MocapMsg& m);
 
   const TSegmenterCounters& counters() const { return m_count; }
-  /** Completed signals waiting for a step to ride on. */
+  /** A touchdown signal that ended (lift-off or the cap) and waits for a step to ride on. */
+  struct TCompletedSignal
+  {
+    int foot;
+    int64_t onset;  ///< [ns], robot clock
+    std::vector<hmcl::obs::TFTSample> samples;
+    mrpt::math::TPoint3D footholdOdo;  ///< foothold in the odometry frame, at settle time
+  };
+  /** Completed signals waiting for a step to ride on, oldest first. */
+  const std::deque<TCompletedSignal>& pending() const { return m_completed; }
   std::size_t pendingSignals() const { return m_completed.size(); }
+  /** The time stamp a step's observations carry for a robot time [ns]. */
+  static mrpt::Clock::time_point clockOf(int64_t stamp_ns);
   /** The latest ground-truth pose received, if any. */
   std::optional<mrpt::poses::CPose3D> lastMocap() const;
 
@@ -122,17 +134,12 @@ class TouchdownSegmenter
     std::vector<Sample> signal;
     mrpt::math::TPoint3D footholdOdo;  ///< foothold in the odometry frame, at settle time
   };
-  struct Completed
-  {
-    int foot;
-    int64_t onset;
-    std::vector<Sample> signal;
-    mrpt::math::TPoint3D footholdOdo;
-  };
 
   void updateFoot(std::size_t f, int64_t t, const protocol::StateMsg& s,
                   const mrpt::poses::CPose3D& odo, std::vector<int>& settledNow);
   void finishSignal(Foot& foot, std::size_t f, int64_t end);
+  void resample(const std::vector<Sample>& sig, int64_t end,
+                std::vector<hmcl::obs::TFTSample>& out);
   TLiveStep makeStep(int64_t t, const protocol::StateMsg& s, const mrpt::poses::CPose3D& odo,
                      int landing, std::chrono::steady_clock::time_point arrival);
   mrpt::math::CMatrixDouble66 modelCov(const mrpt::poses::CPose3D& inc) const;
@@ -141,7 +148,7 @@ class TouchdownSegmenter
   TSegmenterOptions m_o;
   std::string m_label;
   std::array<Foot, 4> m_feet;
-  std::deque<Completed> m_completed;
+  std::deque<TCompletedSignal> m_completed;
   TSegmenterCounters m_count;
   bool m_started = false, m_firstEmitted = false;
   int64_t m_firstStamp = 0, m_lastStamp = 0;

@@ -16,8 +16,9 @@ namespace hmcl::terrain
 class TerrainClassifier
 {
  public:
-  /** Loads DIR/model.pt given the path of model.pt; throws naming the file. */
-  explicit TerrainClassifier(const std::string& modelFile);
+  /** Loads DIR/model.pt given the path of model.pt; throws naming the file. `threads` > 0
+   *  sets libtorch's intra-op threads (a process-wide setting); 0 keeps libtorch's default. */
+  explicit TerrainClassifier(const std::string& modelFile, int threads = 0);
   ~TerrainClassifier();
 
   const std::vector<std::string>& classes() const { return m_classes; }
@@ -30,6 +31,12 @@ class TerrainClassifier
    *  at its contact (signalFootIndex(), signalContact(); empty for the other feet); nullptr
    *  if the step has no touchdown signal. */
   hmcl::obs::CObservationTerrainClass::Ptr classify(const hmcl::obs::CObservationFootContacts& fc);
+  /** The observation classify(fc) returns, from probabilities computed beforehand (the live
+   *  localizer classifies a signal as soon as it completes, before its step is due). */
+  hmcl::obs::CObservationTerrainClass::Ptr observation(const hmcl::obs::CObservationFootContacts& fc,
+                                                       std::vector<float> probabilities) const;
+  /** A touchdown signal as the L x 6 row-major input of classify(signal, L). */
+  static std::vector<float> flatten(const std::vector<hmcl::obs::TFTSample>& signal);
 
  private:
   std::unique_ptr<TerrainNet> m_net;
