@@ -7,6 +7,7 @@
 #include <hmcl/apps/step_source.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
+#include <hmcl/maps/BatchLikelihood.h>
 #include <hmcl/maps/CTerrainClassGridMap.h>
 #include <hmcl/maps/load_maps.h>
 #include <hmcl/obs/CObservationFootContacts.h>
@@ -219,7 +220,7 @@ void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
   }
   x0 = opts.init.withOffset(x0);
   odo = x0;
-  loc = std::make_unique<hmcl::pf::CHapticLocalizer>(opts, maps, p.seed);
+  if (!loc) loc = std::make_unique<hmcl::pf::CHapticLocalizer>(opts, maps, p.seed);
   loc->initialize(x0);
 
   estimateTum = std::make_unique<hmcl::eval::TumWriter>(p.out_dir + "/estimate.tum", live);
@@ -424,12 +425,22 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
       lo.queue_size = std::size_t(
           hmcl::common::readDoubleInRange(*s.ini, "LiveInput", "queue_size", 16384, 16, 1 << 24));
     }
-    if (s.classifier)
+    // memory and libtorch's first inferences before the robot's first touchdown
+  s.loc = std::make_unique<hmcl::pf::CHapticLocalizer>(s.opts, s.maps, m_p.seed);
+  s.loc->prepare();
+  if (s.classifier)
   {
     // libtorch's first inferences of a shape allocate and pick kernels (tens of ms): run
     // them now, not on the robot's first touchdowns
     for (std::size_t len : {100, 300, 600})
       s.classifier->classify(std::vector<float>(len * s.classifier->numChannels(), 0.0f), len);
+    // and the maps' tables for class observations (built on their first use)
+    hmcl::obs::CObservationTerrainClass tc;
+    tc.classNames = s.classifier->classes();
+    tc.probabilities[0].assign(tc.classNames.size(), 1.0f / float(tc.classNames.size()));
+    for (const auto& m : s.maps->maps)
+      if (const auto* b = dynamic_cast<const hmcl::maps::IBatchLikelihood*>(m.get()))
+        b->prepareBatch(tc);
   }
   auto ls = std::make_unique<LiveStepSource>(lo, log);
     liveSource = ls.get();

@@ -2,6 +2,7 @@
 #include <hmcl/apps/apps.h>
 #include <hmcl/apps/rawlog_source.h>
 #include <hmcl/apps/run_program.h>
+#include <hmcl/apps/step_source.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
 #include <hmcl/eval/trajectory.h>
@@ -27,36 +28,6 @@ namespace hmcl::apps
 {
 namespace
 {
-/** A simulated run's steps as the emulator streams them. */
-std::vector<hmcl::hwdrivers::TEmulatedStep> emulatedSteps(const std::string& rawlog)
-{
-  std::vector<hmcl::hwdrivers::TEmulatedStep> out;
-  const auto steps = read_rawlog(rawlog);
-  for (std::size_t k = 0; k < steps.size(); ++k)
-  {
-    const auto& s = steps[k];
-    validate_step(s, rawlog, k);
-    hmcl::hwdrivers::TEmulatedStep e;
-    auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>();
-    const auto gt = find_pose(*s.sf, "ground_truth");
-    const auto od = find_pose(*s.sf, "odometry");
-    if (!fc || !gt || !od)
-      throw std::runtime_error("rawlog '" + rawlog + "', step " + std::to_string(k) +
-                               ": the emulator needs foot contacts and the ground_truth and "
-                               "odometry poses (a simulated run)");
-    e.t = mrpt::Clock::toDouble(fc->timestamp);
-    e.truth = gt->pose.mean;
-    e.odometry = od->pose.mean;
-    e.feet = *fc;
-    e.cov.setZero();
-    if (s.acts)
-      if (auto a = s.acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>())
-        e.cov = a->poseChange.cov;
-    out.push_back(std::move(e));
-  }
-  return out;
-}
-
 std::pair<std::size_t, double> parseStall(const std::string& s)
 {
   std::istringstream in(s);
@@ -67,6 +38,58 @@ std::pair<std::size_t, double> parseStall(const std::string& s)
   return {std::size_t(step), secs};
 }
 }  // namespace
+
+TEmulatorReport emulate_stream(hmcl::hwdrivers::StateStreamGenerator& gen,
+                               const hmcl::hwdrivers::Endpoint& to, const TEmulatorPlan& plan,
+                               hmcl::common::ProgressLine* progress)
+{
+  TEmulatorReport rep;
+  auto sock = hmcl::hwdrivers::UdpSocket::sender();
+  hmcl::hwdrivers::FaultInjector faults(plan.faults,
+                                        [&](const std::vector<uint8_t>& d)
+                                        { rep.send_errors += !sock.sendTo(to, d.data(), d.size()); });
+  uint32_t stream = 0x5eed0000u ^ plan.stream_seed;
+  uint32_t seq = 0;
+  bool stalled = false;
+  const auto wall0 = std::chrono::steady_clock::now();
+  double pausedSecs = 0;
+  hmcl::hwdrivers::protocol::Message m;
+  std::size_t step = 0;
+  while (gen.next(m, step))
+  {
+    if (plan.restart_at >= 0 && step >= std::size_t(plan.restart_at) && rep.restarts == 0)
+    {
+      faults.flush();
+      ++rep.restarts;
+      stream = stream * 2654435761u + 1u;  // a new stream id
+      seq = 0;
+    }
+    if (plan.stall_s > 0 && !stalled && step >= plan.stall_step)
+    {
+      stalled = true;
+      ++rep.stalls;
+      faults.flush();
+      std::this_thread::sleep_for(std::chrono::duration<double>(plan.stall_s));
+      pausedSecs += plan.stall_s;
+    }
+    const double due = (gen.time() - gen.startTime()) / plan.rate_factor + pausedSecs;
+    std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                              std::chrono::duration<double>(due)));
+    m.header.stream_id = stream;
+    m.header.seq = seq++;
+    faults.push(hmcl::hwdrivers::protocol::encode(m));
+    ++rep.messages;
+    if (const auto* mo = std::get_if<hmcl::hwdrivers::protocol::MocapMsg>(&m.body))
+      rep.ground_truth.push_back({gen.time(), hmcl::hwdrivers::toPose(mo->pose)});
+    else if (const auto* st = std::get_if<hmcl::hwdrivers::protocol::StateMsg>(&m.body))
+      if (rep.odometry.size() < rep.ground_truth.size())
+        rep.odometry.push_back({gen.time(), hmcl::hwdrivers::toPose(st->pose)});
+    if (progress) progress->update(step);
+  }
+  faults.flush();
+  rep.faults = faults.counters();
+  return rep;
+}
 
 int robot_emulator_main(int argc, char** argv)
 {
@@ -162,76 +185,37 @@ int robot_emulator_main(int argc, char** argv)
         so.contact_state = !noContact.getValue();
         so.covariance = !noCov.getValue();
         so.seed = seed.getValue();
-        hmcl::hwdrivers::StateStreamGenerator gen(emulatedSteps(rawlogFile), so);
+        hmcl::hwdrivers::StateStreamGenerator gen(emulated_steps(rawlogFile), so);
         if (outDir.empty() && !simDir.empty()) std::filesystem::remove_all(simDir, ec);
 
-        hmcl::hwdrivers::TFaultOptions fo;
-        fo.loss = loss.getValue();
-        fo.reorder = reorder.getValue();
-        fo.duplicate = duplicate.getValue();
-        fo.garbage = garbage.getValue();
-        fo.truncate = truncate.getValue();
-        fo.seed = seed.getValue() * 7919u + 17u;
-        auto sock = hmcl::hwdrivers::UdpSocket::sender();
-        std::size_t sendErrors = 0;
-        hmcl::hwdrivers::FaultInjector faults(
-            fo, [&](const std::vector<uint8_t>& d)
-            { sendErrors += !sock.sendTo(dest, d.data(), d.size()); });
-
+        TEmulatorPlan plan;
+        plan.rate_factor = rateFactor.getValue();
+        plan.faults.loss = loss.getValue();
+        plan.faults.reorder = reorder.getValue();
+        plan.faults.duplicate = duplicate.getValue();
+        plan.faults.garbage = garbage.getValue();
+        plan.faults.truncate = truncate.getValue();
+        plan.faults.seed = seed.getValue() * 7919u + 17u;
+        plan.restart_at = restartAt.getValue();
+        plan.stall_step = stall.first;
+        plan.stall_s = stall.second;
+        plan.stream_seed = seed.getValue();
         std::cout << "robot-emulator: " << gen.numSteps() << " steps over "
                   << std::setprecision(1) << std::fixed << gen.endTime() - gen.startTime()
                   << " s of robot time, STATE at " << so.rate_hz << " Hz, MOCAP at "
-                  << so.mocap_hz << " Hz, to " << dest.str() << " at " << rateFactor.getValue()
+                  << so.mocap_hz << " Hz, to " << dest.str() << " at " << plan.rate_factor
                   << "x real time\n"
                   << std::flush;
-
-        hmcl::eval::Trajectory gtSent, odoSent;
-        uint32_t stream = 0x5eed0000u ^ seed.getValue();
-        uint32_t seq = 0;
-        std::size_t restarts = 0, stalls = 0, messages = 0;
-        bool stalled = false;
         hmcl::common::ProgressLine prog("emulate", gen.numSteps(),
                                         quiet.getValue() ? std::clog : std::cerr,
                                         quiet.getValue() ? 1e9 : 1.0);
-        const auto wall0 = std::chrono::steady_clock::now();
-        double pausedSecs = 0;
-        hmcl::hwdrivers::protocol::Message m;
-        std::size_t step = 0;
-        while (gen.next(m, step))
-        {
-          if (restartAt.getValue() >= 0 && step >= std::size_t(restartAt.getValue()) &&
-              restarts == 0)
-          {
-            faults.flush();
-            ++restarts;
-            stream = stream * 2654435761u + 1u;  // a new stream id
-            seq = 0;
-          }
-          if (stall.second > 0 && !stalled && step >= stall.first)
-          {
-            stalled = true;
-            ++stalls;
-            faults.flush();
-            std::this_thread::sleep_for(std::chrono::duration<double>(stall.second));
-            pausedSecs += stall.second;
-          }
-          const double due = (gen.time() - gen.startTime()) / rateFactor.getValue() + pausedSecs;
-          std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                                    std::chrono::duration<double>(due)));
-          m.header.stream_id = stream;
-          m.header.seq = seq++;
-          faults.push(hmcl::hwdrivers::protocol::encode(m));
-          ++messages;
-          if (const auto* mo = std::get_if<hmcl::hwdrivers::protocol::MocapMsg>(&m.body))
-            gtSent.push_back({gen.time(), hmcl::hwdrivers::toPose(mo->pose)});
-          else if (const auto* st = std::get_if<hmcl::hwdrivers::protocol::StateMsg>(&m.body))
-            if (odoSent.size() < gtSent.size())
-              odoSent.push_back({gen.time(), hmcl::hwdrivers::toPose(st->pose)});
-          prog.update(step);
-        }
-        faults.flush();
+        const auto rep = emulate_stream(gen, dest, plan, &prog);
         prog.finish();
-        const auto& c = faults.counters();
+        const auto& c = rep.faults;
+        const std::size_t messages = rep.messages, restarts = rep.restarts, stalls = rep.stalls,
+                          sendErrors = rep.send_errors;
+        const auto& gtSent = rep.ground_truth;
+        const auto& odoSent = rep.odometry;
         std::cout << "Sent " << c.sent << " datagrams (" << messages << " messages): dropped "
                   << c.dropped << ", reordered " << c.reordered << ", duplicated " << c.duplicated
                   << ", garbage " << c.garbage << ", truncated " << c.truncated << ", restarts "

@@ -113,6 +113,17 @@ const hmcl::maps::CElevationGridMap* CHapticPF::elevationMap() const
 }
 
 // --- the particle arrays ---------------------------------------------------------------
+void CHapticPF::prepare(std::size_t N)
+{
+  resize(N);
+  if (lineageLag > 0)
+  {
+    // steps kept: lag + 1, or what fits in the budget beside the slot being written
+    const std::size_t fit = lineageBudgetBytes / (N * sizeof(LineageWindow::Node));
+    m_window.reset(std::min<std::size_t>(lineageLag + 1, std::max<std::size_t>(2, fit) - 1), N);
+  }
+}
+
 void CHapticPF::resize(std::size_t n)
 {
   for (auto& f : m_f) f.resize(n);
@@ -165,17 +176,10 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
     dropVertical(C0);
   }
   const Eigen::Matrix<double, 6, 6> L = C0.isZero(0.0) ? C0 : choleskyL(C0);
-  resize(N);
+  prepare(N);
   m_step = 0;
   m_lineage.clear();
-  if (lineageLag == 0)
-    m_lineage.reserve(4 * N);
-  else
-  {
-    // steps kept: lag + 1, or what fits in the budget beside the slot being written
-    const std::size_t fit = lineageBudgetBytes / (N * sizeof(LineageWindow::Node));
-    m_window.reset(std::min<std::size_t>(lineageLag + 1, std::max<std::size_t>(2, fit) - 1), N);
-  }
+  if (lineageLag == 0) m_lineage.reserve(4 * N);
   m_resampled = false;
   mrpt::poses::Lie::SE<3>::tangent_vector eps;
   for (std::size_t i = 0; i < N; ++i)

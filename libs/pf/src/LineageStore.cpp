@@ -94,7 +94,9 @@ std::vector<mrpt::math::TPose3D> LineageStore::trace(Id leaf) const
 void LineageWindow::reset(std::size_t lag, std::size_t n)
 {
   m_slots.resize(std::max<std::size_t>(1, lag) + 1);
-  for (auto& s : m_slots) s.assign(n, Node{});
+  // a ring already of this shape is reused as it is: every node is written before it is read
+  for (auto& s : m_slots)
+    if (s.size() != n) s.assign(n, Node{});
   m_ownParents.assign(m_slots.size(), 0);
   m_newest = m_slots.size() - 1;
   m_count = 0;

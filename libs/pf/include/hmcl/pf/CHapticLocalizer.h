@@ -83,6 +83,9 @@ class CHapticLocalizer
   CHapticLocalizer(const TLocalizerOptions& opts, std::shared_ptr<const mrpt::maps::CMetricMap> map,
                    uint32_t seed);
 
+  /** Allocates everything initialize() needs (the particle arrays, the lineage ring), so
+   *  that the first step after it does not wait for memory. Optional. */
+  void prepare() { m_pdf.prepare(std::size_t(m_opts.pf.sampleSize)); }
   /** Samples the initial particles around x0 and resets the trajectory. */
   void initialize(const mrpt::poses::CPose3D& x0);
   bool initialized() const { return m_initialized; }

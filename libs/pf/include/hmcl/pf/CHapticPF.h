@@ -107,6 +107,11 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
    *  (512 MiB: 1676 steps of 10k particles, 166 of 100k). */
   std::size_t lineageBudgetBytes = std::size_t(512) << 20;
 
+  /** Allocates (and touches) the arrays and the lineage ring for N particles, which
+   *  resetGaussian() with N then reuses: a live run does it before the robot's first step
+   *  (at 20k particles the ring is ~190 MB). */
+  void prepare(std::size_t N);
+
   /** N particles from N(mean, cov) with cov in tangent order [x y z rx ry rz], equal
    *  weights, lineage restarted at step 0. */
   void resetGaussian(const mrpt::poses::CPose3D& mean,

@@ -86,7 +86,8 @@ class LineageWindow
     uint32_t parent;  ///< index in the previous step's slot
   };
   /** Empties the ring; it will hold `lag` >= 1 steps of n particles (lag + 1 slots),
-   *  allocated (and touched) here, so that no step allocates or page-faults. */
+   *  allocated (and touched) here, so that no step allocates or page-faults; a ring of that
+   *  shape already is kept (and not touched again). */
   void reset(std::size_t lag, std::size_t n);
   /** The slot for a new step of n particles, to be filled by the caller (from any thread)
    *  before commit(); the steps already held stay readable meanwhile. */
