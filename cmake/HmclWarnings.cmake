@@ -8,13 +8,19 @@ if(HMCL_WERROR)
   target_compile_options(hmcl_warnings INTERFACE -Werror)
 endif()
 
-# hmcl_add_test(NAME <name> SOURCES <src...> LIBS <libs...>)
+# hmcl_add_test(NAME <name> SOURCES <src...> LIBS <libs...> [SERIAL])
+# SERIAL: its tests never run beside other tests (they bind fixed ports, stream for seconds).
 function(hmcl_add_test)
-  cmake_parse_arguments(T "" "NAME" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "SERIAL" "NAME" "SOURCES;LIBS" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest_main GTest::gmock hmcl_warnings)
   target_compile_definitions(${T_NAME} PRIVATE HMCL_SOURCE_DIR="${HMCL_SOURCE_DIR}"
     HMCL_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" HMCL_LIB_DIR="${CMAKE_LIBRARY_OUTPUT_DIRECTORY}")
   set_target_properties(${T_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  if(T_SERIAL)
+    gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+      PROPERTIES RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${T_NAME} DISCOVERY_TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  endif()
 endfunction()

@@ -7,6 +7,8 @@
 #include <mrpt/io/CFileOutputStream.h>
 #include <mrpt/system/filesystem.h>
 
+#include "e2e_util.h"
+
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -15,35 +17,13 @@
 
 namespace
 {
-const std::string kSrc = HMCL_SOURCE_DIR;
-const std::string kBin = HMCL_BIN_DIR;
+using hmcl::e2e::kBin;
+using hmcl::e2e::kSrc;
+using hmcl::e2e::run;
+using hmcl::e2e::RunResult;
+using hmcl::e2e::tmpDir;
 const std::string kRawlog = kSrc + "/rawlogs/exp1_short/run.rawlog";
 const std::string kIni = kSrc + "/config_ini/exp1_hlg.ini";
-
-struct RunResult
-{
-  int code;
-  std::string out;
-};
-
-RunResult run(const std::string& cmd)
-{
-  RunResult r{0, {}};
-  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return {-1, "popen failed"};
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), int(buf.size()), p)) r.out += buf.data();
-  const int st = ::pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-
-std::string tmpDir(const std::string& name)
-{
-  const std::string d = mrpt::system::getTempFileName() + "_" + name;
-  mrpt::system::createDirectory(d);
-  return d;
-}
 
 double ateOf(const std::string& out, const std::string& name)
 {
@@ -75,22 +55,13 @@ void writeBytes(const std::string& file, const std::string& bytes)
 }
 
 /** A file's bytes ("" if it cannot be read). */
-std::string fileBytes(const std::string& file)
-{
-  std::ifstream f(file, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+std::string fileBytes(const std::string& file) { return hmcl::e2e::readFile(file); }
 
 /** Copies `ini` to DIR/bad.ini with `pattern` replaced, returns the new path. */
 std::string editedIni(const std::string& ini, const std::string& pattern, const std::string& repl,
                       const std::string& dir)
 {
-  std::ifstream in(ini);
-  std::stringstream s;
-  s << in.rdbuf();
-  writeBytes(dir + "/bad.ini", std::regex_replace(s.str(), std::regex(pattern), repl));
+  writeBytes(dir + "/bad.ini", std::regex_replace(fileBytes(ini), std::regex(pattern), repl));
   return dir + "/bad.ini";
 }
 /** Each file `out`/f is written and equal, byte for byte, to the committed `dir`/f. */
