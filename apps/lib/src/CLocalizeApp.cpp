@@ -456,6 +456,8 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
                                   m_p.quiet ? std::clog : std::cerr, m_p.quiet ? 1e9 : 1.0);
   RawlogStep step;
   std::size_t k = 0;
+  if (!m_p.quiet)
+    source->setWaiting([&]() { prog.update(k, source->status()); });
   try
   {
     while (source->next(step))

@@ -123,10 +123,16 @@ LiveStepSource::~LiveStepSource()
 
 bool LiveStepSource::next(RawlogStep& s)
 {
+  auto lastReport = std::chrono::steady_clock::now();
   for (;;)
   {
     while (m_queue.empty())
     {
+      if (m_waiting && std::chrono::steady_clock::now() - lastReport > std::chrono::seconds(1))
+      {
+        m_waiting();
+        lastReport = std::chrono::steady_clock::now();
+      }
       if (stopRequested())
       {
         m_end = "signal";

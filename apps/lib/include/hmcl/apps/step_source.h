@@ -49,9 +49,12 @@ class IStepSource
   using SignalWork = std::function<void(int, mrpt::Clock::time_point,
                                         const std::vector<hmcl::obs::TFTSample>&)>;
   void setSignalWork(SignalWork w) { m_signalWork = std::move(w); }
+  /** Called about once a second while next() waits (a live source: for the progress line). */
+  void setWaiting(std::function<void()> w) { m_waiting = std::move(w); }
 
  protected:
   SignalWork m_signalWork;
+  std::function<void()> m_waiting;
 };
 
 /** Every step of a rawlog, read and validated before the first is handed out (a corrupt
