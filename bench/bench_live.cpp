@@ -61,7 +61,17 @@ void liveLatency(benchmark::State& st)
           hmcl::apps::emulate_stream(gen, {"127.0.0.1", port}, plan);
         });
     std::ostringstream log;
-    const auto res = hmcl::apps::CLocalizeApp(p).run(log);
+    hmcl::apps::TLocalizeResult res;
+    try
+    {
+      res = hmcl::apps::CLocalizeApp(p).run(log);
+    }
+    catch (const std::exception& e)
+    {
+      robot.join();
+      st.SkipWithError(e.what());
+      break;
+    }
     robot.join();
     st.counters["steps"] = double(res.latency_ms.size());
     st.counters["p50_ms"] = percentile(res.latency_ms, 0.5);

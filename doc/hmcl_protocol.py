@@ -73,6 +73,7 @@ KEYS = {
             _COV + [("std_xy", "f32"), ("ess", "f32")],
 }
 _KIND = {t: dict(keys) for t, keys in KEYS.items()}
+MAX_STAMP = 1 << 62  # stamps (and their differences) fit in an i64
 _INT_RANGE = {"u8": (0, 0xFF), "u32": (0, 0xFFFFFFFF), "i64": (-(1 << 63), (1 << 63) - 1),
               "bool": (0, 1)}
 
@@ -202,6 +203,9 @@ def decode(data):
         msg.update(zip((k for k, _ in _POSE7), v[3:10]))
         msg.update(zip((k for k, _ in _COV), v[10:31]))
         msg.update(std_xy=v[31], ess=v[32])
+    for k in ("stamp", "td_stamp"):
+        if k in msg and not 0 <= msg[k] < MAX_STAMP:
+            raise DecodeError("bad_value", "%s %d ns outside [0, 2^62)" % (k, msg[k]))
     for k, kind in KEYS[t]:
         if kind in ("f64", "f32") and not math.isfinite(msg[k]):
             raise DecodeError("bad_value", "%s is %r" % (k, msg[k]))
@@ -330,6 +334,8 @@ def random_message(rng, t=None):
     for k, kind in KEYS[t]:
         if kind == "u8":
             msg[k] = rng.choice(CONTACT_VALUES)
+        elif kind == "i64":  # stamps: valid in [0, 2^62)
+            msg[k] = rng.choice([0, MAX_STAMP - 1, rng.randint(0, MAX_STAMP - 1)])
         elif kind in _INT_RANGE:
             lo, hi = _INT_RANGE[kind]
             msg[k] = rng.choice([lo, hi, rng.randint(lo, hi)])

@@ -205,7 +205,8 @@ void CLocalizeApp::Session::preclassify(int foot, mrpt::Clock::time_point onset,
 void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
 {
   mrpt::poses::CPose3D x0 = opts.init.pose();
-  if (!p.initial_pose.empty())
+  const bool given = !p.initial_pose.empty();
+  if (given)
     x0 = parsePose(p.initial_pose);
   else if (opts.init.from_ground_truth)
   {
@@ -218,7 +219,7 @@ void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
           "; give x, y, z, yaw_deg or --initial-pose instead");
     x0 = gt0->pose.mean;
   }
-  x0 = opts.init.withOffset(x0);
+  if (!given) x0 = opts.init.withOffset(x0);  // --initial-pose is the pose, as given
   odo = x0;
   if (!loc) loc = std::make_unique<hmcl::pf::CHapticLocalizer>(opts, maps, p.seed);
   loc->initialize(x0);
@@ -402,6 +403,9 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   const bool live = !m_p.listen.empty();
   if (live == !m_p.rawlog.empty())
     throw std::runtime_error("give either --rawlog FILE or --listen HOST:PORT");
+  if (!live && (!m_p.reply_to.empty() || m_p.idle_exit != 0))
+    throw std::runtime_error("--reply-to and --idle-exit are for a live run (--listen)");
+  if (!(m_p.idle_exit >= 0)) throw std::runtime_error("--idle-exit must be >= 0 seconds");
   Session s(m_p, log);
   s.setup();
 
@@ -423,7 +427,7 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
       hmcl::common::checkKnownKeys(*s.ini, "LiveInput", allowed);
       lo.segmentation.loadFromConfigFile(*s.ini, "LiveInput");
       lo.queue_size = std::size_t(
-          hmcl::common::readDoubleInRange(*s.ini, "LiveInput", "queue_size", 16384, 16, 1 << 24));
+          hmcl::common::readDoubleInRange(*s.ini, "LiveInput", "queue_size", 16384, 16, 1 << 20));
     }
     // memory and libtorch's first inferences before the robot's first touchdown
   s.loc = std::make_unique<hmcl::pf::CHapticLocalizer>(s.opts, s.maps, m_p.seed);
@@ -479,9 +483,19 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   }
   catch (...)
   {
-    // a live run keeps what it recorded: close every file before reporting the error
-    if (liveSource) liveSource->finish(log);
-    if (k > 0) s.finish();
+    // a live run keeps what it recorded: every file closed and complete before the error is
+    // reported (a failure while doing so must not hide the error)
+    if (liveSource)
+    {
+      try
+      {
+        liveSource->finish(log);
+        if (k > 0) s.finish();
+      }
+      catch (...)
+      {
+      }
+    }
     throw;
   }
   if (!m_p.quiet) prog.finish();
@@ -525,7 +539,8 @@ int localize_main(int argc, char** argv)
             false, 0, "S", cmd);
         TCLAP::ValueArg<std::string> initialPose(
             "", "initial-pose",
-            "initial pose \"x y z yaw pitch roll\" [m, deg] (instead of [Initialization])",
+            "initial pose \"x y z yaw pitch roll\" [m, deg] (instead of [Initialization]'s pose "
+            "and offsets; its std_* still spread the particles)",
             false, "", "\"X Y Z YAW PITCH ROLL\"", cmd);
         TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
         TCLAP::ValueArg<unsigned> seed("s", "seed", "random seed (default 1)", false, 1, "N", cmd);

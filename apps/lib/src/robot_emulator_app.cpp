@@ -14,6 +14,7 @@
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/system/filesystem.h>
 
+#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -30,12 +31,25 @@ namespace
 {
 std::pair<std::size_t, double> parseStall(const std::string& s)
 {
-  std::istringstream in(s);
-  double step = 0, secs = 0;
-  char comma = 0;
-  if (!(in >> step >> comma >> secs) || comma != ',' || step < 0 || secs < 0)
-    throw std::runtime_error("--stall-at: '" + s + "' is not STEP,SECONDS");
-  return {std::size_t(step), secs};
+  const auto c = s.find(',');
+  std::size_t step = 0, used = 0;
+  double secs = -1;
+  try
+  {
+    if (c == std::string::npos || s.empty() || !std::isdigit(static_cast<unsigned char>(s[0])))
+      throw std::invalid_argument(s);
+    step = std::stoul(s.substr(0, c), &used);
+    if (used != c) throw std::invalid_argument(s);
+    secs = std::stod(s.substr(c + 1), &used);
+    if (used != s.size() - c - 1) throw std::invalid_argument(s);
+  }
+  catch (const std::exception&)
+  {
+    secs = -1;
+  }
+  if (!(secs >= 0) || secs > 3600)
+    throw std::runtime_error("--stall-at: '" + s + "' is not STEP,SECONDS (a step number, 0-3600 s)");
+  return {step, secs};
 }
 }  // namespace
 
@@ -150,7 +164,11 @@ int robot_emulator_main(int argc, char** argv)
         for (auto* a : {&loss, &reorder, &duplicate, &garbage, &truncate})
           if (a->getValue() < 0 || a->getValue() > 1)
             throw std::runtime_error("--" + a->getName() + ": a probability in [0, 1]");
-        if (rateFactor.getValue() <= 0) throw std::runtime_error("--rate-factor must be > 0");
+        if (!(rateFactor.getValue() > 0)) throw std::runtime_error("--rate-factor must be > 0");
+        if (!(rateHz.getValue() > 0) || rateHz.getValue() > 1e5)
+          throw std::runtime_error("--rate-hz must be in (0, 100000]");
+        if (!(mocapHz.getValue() >= 0) || mocapHz.getValue() > 1e4)
+          throw std::runtime_error("--mocap-hz must be in [0, 10000] (0: no MOCAP)");
         if (rawlog.getValue().empty() == cfg.getValue().empty())
           throw std::runtime_error("give --config FILE (simulate a run) or --rawlog FILE");
         const auto dest = hmcl::hwdrivers::Endpoint::parse(to.getValue(), "--to");

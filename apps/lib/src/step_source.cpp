@@ -84,16 +84,19 @@ std::atomic<bool>& LiveStepSource::stopRequested()
 
 LiveStepSource::LiveStepSource(const TLiveOptions& o, std::ostream& log) : m_o(o)
 {
-  stopRequested() = false;
-  struct sigaction sa{};
-  sa.sa_handler = onSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-
   m_sensor = std::make_unique<hmcl::hwdrivers::CQuadrupedStateSensor>();
   m_sensor->configure(o.listen, o.segmentation, o.queue_size);
   m_sensor->initialize();
+  // the first Ctrl-C / SIGTERM ends the run after the current step; a second one (the
+  // handler resets itself) kills as usual
+  stopRequested() = false;
+  struct sigaction sa{};
+  sa.sa_handler = onSignal;
+  sa.sa_flags = SA_RESETHAND;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &m_oldInt);
+  sigaction(SIGTERM, &sa, &m_oldTerm);
+  m_handlers = true;
   log << "[LiveInput]\n  listening on " << o.listen.host << ":" << m_sensor->localPort()
       << (o.reply_to ? ", POSE to " + o.reply_to->str() : std::string(", no POSE replies"))
       << (o.idle_exit_s > 0 ? ", ending after " + std::to_string(o.idle_exit_s) + " s idle"
@@ -117,8 +120,11 @@ LiveStepSource::LiveStepSource(const TLiveOptions& o, std::ostream& log) : m_o(o
 LiveStepSource::~LiveStepSource()
 {
   if (m_sensor) m_sensor->stop();
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+  if (m_handlers)
+  {
+    sigaction(SIGINT, &m_oldInt, nullptr);
+    sigaction(SIGTERM, &m_oldTerm, nullptr);
+  }
 }
 
 bool LiveStepSource::next(RawlogStep& s)
@@ -126,6 +132,11 @@ bool LiveStepSource::next(RawlogStep& s)
   auto lastReport = std::chrono::steady_clock::now();
   for (;;)
   {
+    if (stopRequested())
+    {
+      m_end = "signal";
+      return false;
+    }
     while (m_queue.empty())
     {
       if (m_waiting && std::chrono::steady_clock::now() - lastReport > std::chrono::seconds(1))
@@ -151,27 +162,56 @@ bool LiveStepSource::next(RawlogStep& s)
     }
     auto st = std::move(m_queue.front());
     m_queue.pop_front();
-    s.acts = st.acts;
-    s.sf = st.sf;
-    m_completed = st.completed_at;
     try
     {
-      validate_step(s, "live stream", m_answered);
+      RawlogStep raw{st.acts, st.sf};
+      validate_step(raw, "live stream", m_answered);
+      if (m_carry)
+      {
+        // the motion of skipped steps goes into this one
+        auto mv = st.acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>();
+        mv->poseChange = *m_carry + mv->poseChange;
+        m_carry.reset();
+      }
+      // The filter runs on the step as read back from its serialized bytes, the bytes that
+      // received.rawlog gets: a replay of the file is then this run exactly.
+      m_bytes.clear();
+      mrpt::io::CMemoryStream buf;
+      auto out = mrpt::serialization::archiveFrom(buf);
+      out << *st.acts << *st.sf;
+      m_bytes.assign(static_cast<const char*>(buf.getRawBufferData()),
+                     static_cast<const char*>(buf.getRawBufferData()) + buf.getTotalBytesCount());
+      buf.Seek(0);
+      auto in = mrpt::serialization::archiveFrom(buf);
+      s.acts = mrpt::obs::CActionCollection::Create();
+      s.sf = mrpt::obs::CSensoryFrame::Create();
+      in >> *s.acts >> *s.sf;
+      m_completed = st.completed_at;
+      m_stamp = st.stamp_ns;
       return true;
     }
     catch (const std::exception& e)
     {
       ++m_invalid;
       std::cerr << "haptic-localize: skipped a step: " << e.what() << "\n";
+      if (auto mv = st.acts ? st.acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>()
+                            : nullptr)
+      {
+        const auto& pc = mv->poseChange;
+        bool finite = true;
+        for (double v : {pc.mean.x(), pc.mean.y(), pc.mean.z(), pc.mean.yaw(), pc.mean.pitch(),
+                         pc.mean.roll()})
+          finite = finite && std::isfinite(v);
+        if (finite) m_carry = m_carry ? *m_carry + pc : pc;
+      }
     }
   }
 }
 
 void LiveStepSource::stepDone(const RawlogStep& s, std::size_t k, const hmcl::pf::TStepResult& r)
 {
-  int64_t stamp = 0;
-  if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
-    stamp = int64_t(std::llround(mrpt::Clock::toDouble(fc->timestamp) * 1e9));
+  (void)s;
+  const int64_t stamp = m_stamp;
   if (m_o.reply_to)
   {
     namespace P = hmcl::hwdrivers::protocol;
@@ -206,12 +246,7 @@ void LiveStepSource::stepDone(const RawlogStep& s, std::size_t k, const hmcl::pf
                << m_latMs.back() << "\n";
   ++m_answered;
   // the step as it went into the filter, flushed: a replay of the file is this run
-  mrpt::io::CMemoryStream buf;
-  auto arch = mrpt::serialization::archiveFrom(buf);
-  static const mrpt::obs::CActionCollection kNoMotion;
-  arch << (s.acts ? *s.acts : kNoMotion) << *s.sf;
-  m_received.write(reinterpret_cast<const char*>(buf.getRawBufferData()),
-                   std::streamsize(buf.getTotalBytesCount()));
+  m_received.write(m_bytes.data(), std::streamsize(m_bytes.size()));
   m_received.flush();
   if (!m_received) throw std::runtime_error("error writing '" + m_receivedFile + "'");
 }

@@ -50,7 +50,7 @@ void CQuadrupedStateSensor::loadConfig_sensorSpecific(const mrpt::config::CConfi
       "file " + hmcl::common::configFileName(c) + ", section [" + s + "], key 'listen'";
   TSegmenterOptions seg;
   seg.loadFromConfigFile(c, s);
-  const auto q = hmcl::common::readDoubleInRange(c, s, "queue_size", 16384, 16, 1 << 24);
+  const auto q = hmcl::common::readDoubleInRange(c, s, "queue_size", 16384, 16, 1 << 20);
   configure(Endpoint::parse(c.read_string(s, "listen", ""), where), seg, std::size_t(q),
             c.read_string(s, "sensorLabel", "feet"));
 }
@@ -143,7 +143,9 @@ void CQuadrupedStateSensor::handle(const Raw& r, std::vector<TLiveStep>& out)
       m_seg->addState(msg.header.stamp_ns, *s, out, r.arrival);
   }
   else if (const auto* m = std::get_if<protocol::MocapMsg>(&msg.body))
-    m_seg->addMocap(msg.header.stamp_ns, *m);
+  {
+    if (!late) m_seg->addMocap(msg.header.stamp_ns, *m);  // a late one is older than the last
+  }
   else
     ++m_monitor.counters().unexpected;
 }
@@ -180,6 +182,8 @@ void CQuadrupedStateSensor::writeJson(std::ostream& o, const std::string& in) co
     << ", \"signals_pending\": " << m_seg->pendingSignals()
     << ", \"late_samples\": " << s.late_samples << ", \"filled_samples\": " << s.filled_samples << ", \"cov_model\": " << s.cov_model
     << ", \"cov_repaired\": " << s.cov_repaired
-    << ", \"steps_with_ground_truth\": " << s.steps_with_ground_truth << "}";
+    << ", \"steps_with_ground_truth\": " << s.steps_with_ground_truth
+    << ", \"timeline_resets\": " << s.timeline_resets
+    << ", \"signals_dropped\": " << s.signals_dropped << "}";
 }
 }  // namespace hmcl::hwdrivers

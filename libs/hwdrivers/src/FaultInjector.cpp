@@ -49,19 +49,18 @@ void FaultInjector::push(const std::vector<uint8_t>& d)
     out(now);
     return;  // a held datagram waits for a whole one: the receiver does not see this one's number
   }
-  else if (u < (acc += m_o.reorder) && !m_held)
+  const bool reorder = u < (acc += m_o.reorder);
+  const bool duplicate = !reorder && u < acc + m_o.duplicate;
+  if (reorder && !m_held)
   {
     m_held = d;  // goes out after the next datagram
     return;
   }
-  else
+  out(d);  // (a reorder drawn while one is held: sent as it is)
+  if (duplicate)
   {
     out(d);
-    if (u < acc + m_o.duplicate)
-    {
-      out(d);
-      ++m_c.duplicated;
-    }
+    ++m_c.duplicated;
   }
   if (m_held)
   {

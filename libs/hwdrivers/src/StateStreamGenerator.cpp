@@ -63,10 +63,11 @@ StateStreamGenerator::StateStreamGenerator(std::vector<TEmulatedStep> steps,
   m_t0 = std::floor((m_steps.front().t - o.stand_before_s) / dt) * dt;
   for (const auto& s : m_steps)
   {
-    // touchdowns on the STATE grid, strictly increasing
-    double tq = m_t0 + std::ceil((s.t - m_t0) / dt - 1e-9) * dt;
-    if (!m_tq.empty()) tq = std::max(tq, m_tq.back() + dt);
-    m_tq.push_back(tq);
+    // touchdowns on the STATE grid (sample indices), strictly increasing
+    auto n = uint64_t(std::max(0.0, std::ceil((s.t - m_t0) / dt - 1e-6)));
+    if (!m_nq.empty()) n = std::max(n, m_nq.back() + 1);
+    m_nq.push_back(n);
+    m_tq.push_back(timeOf(n));
     m_hasFt = m_hasFt || !s.feet.touchdownSignal.empty();
   }
   for (std::size_t k = 0; k < m_steps.size(); ++k)
@@ -74,7 +75,8 @@ StateStreamGenerator::StateStreamGenerator(std::vector<TEmulatedStep> steps,
     const double interval = k + 1 < m_tq.size() ? m_tq[k + 1] - m_tq[k] : o.stand_after_s;
     m_holdEnd.push_back(m_tq[k] + std::min(o.max_hold_s, o.hold_share * interval));
   }
-  m_tEnd = m_tq.back() + o.stand_after_s;
+  m_nEnd = m_nq.back() + uint64_t(std::llround(o.stand_after_s * o.rate_hz));
+  m_tEnd = timeOf(m_nEnd);
   m_lastTouchdown.resize(m_steps.size());
   for (std::size_t k = 0; k < m_steps.size(); ++k)
   {
@@ -97,23 +99,22 @@ StateStreamGenerator::StateStreamGenerator(std::vector<TEmulatedStep> steps,
 
 mrpt::poses::CPose3D StateStreamGenerator::truthAt(double t, std::size_t k) const
 {
-  if (k == 0 || t >= m_tq[k]) return m_steps[std::min(k, m_steps.size() - 1)].truth;
+  if (k == 0 || t >= m_tq[k]) return m_steps[k].truth;
   const double s = smoothstep((t - m_holdEnd[k - 1]) / (m_tq[k] - m_holdEnd[k - 1]));
   return interpolate(m_steps[k - 1].truth, m_steps[k].truth, s);
 }
 
 bool StateStreamGenerator::next(protocol::Message& m, std::size_t& step)
 {
-  const double dt = 1.0 / m_o.rate_hz;
-  const double t = m_t0 + double(m_n) * dt;
-  if (t > m_tEnd + 1e-9) return false;
+  const double t = timeOf(m_n);
+  if (m_n > m_nEnd) return false;
   // the interval of step k: (t_{k-1}, t_k]; k = 0 up to the first touchdown
-  while (m_k + 1 < m_tq.size() && t > m_tq[m_k] + 1e-9) ++m_k;
+  while (m_k + 1 < m_nq.size() && m_n > m_nq[m_k]) ++m_k;
   const std::size_t k = m_k;
   step = k;
   m.header = {};
   m.header.stamp_ns = int64_t(std::llround(t * 1e9));
-  if (m_o.mocap_hz > 0 && !m_mocapPending && t + 1e-9 >= m_nextMocap)
+  if (m_o.mocap_hz > 0 && !m_mocapPending && t >= m_nextMocap - 1e-6 / m_o.rate_hz)
   {
     m_mocapPending = true;
     m.header.type = protocol::MsgType::Mocap;
@@ -138,7 +139,7 @@ bool StateStreamGenerator::next(protocol::Message& m, std::size_t& step)
 
 void StateStreamGenerator::stateAt(double t, std::size_t k, protocol::StateMsg& s)
 {
-  const bool reached = k == 0 || t >= m_tq[k] - 1e-9;  // step k's touchdown has happened
+  const bool reached = k == 0 || t >= m_tq[k];  // step k's touchdown has happened (same grid)
   const std::size_t kp = k == 0 ? 0 : k - 1;
   const auto& A = m_steps[kp];
   const auto& B = m_steps[k];
@@ -221,7 +222,7 @@ void StateStreamGenerator::stateAt(double t, std::size_t k, protocol::StateMsg& 
         const auto& sig = j >= 0 ? m_steps[std::size_t(j)].feet.touchdownSignal : kNone;
         if (!sig.empty())
         {
-          const auto i = std::size_t(std::llround((t - m_tq[std::size_t(j)]) * m_o.rate_hz));
+          const auto i = std::size_t(m_n - m_nq[std::size_t(j)]);  // samples since touchdown
           if (i < sig.size())
             ft = sig[i];
           else

@@ -5,8 +5,7 @@ namespace hmcl::hwdrivers
 {
 namespace
 {
-/** A stream whose sequence jumps this far ahead is refused (its bitmap would be huge). */
-constexpr uint32_t kMaxSeq = 1u << 28;
+constexpr std::size_t kMaxStreams = 16;
 }  // namespace
 
 std::size_t TStreamCounters::malformedTotal() const
@@ -16,18 +15,12 @@ std::size_t TStreamCounters::malformedTotal() const
   return n;
 }
 
-void StreamMonitor::Stream::set(uint32_t s)
-{
-  if ((s >> 6) >= seen.size()) seen.resize((s >> 6) + 1 + seen.size() / 2, 0);
-  seen[s >> 6] |= uint64_t(1) << (s & 63);
-  ++distinct;
-}
-
 StreamMonitor::Verdict StreamMonitor::process(const uint8_t* data, std::size_t n,
                                               std::size_t stored, protocol::Message& msg,
                                               std::string* why)
 {
   ++m_c.datagrams;
+  m_newStream = false;
   protocol::DecodeError e;
   if (stored < n)
   {
@@ -38,11 +31,6 @@ StreamMonitor::Verdict StreamMonitor::process(const uint8_t* data, std::size_t n
   }
   else
     e = protocol::decode(data, n, msg, why);
-  if (e == protocol::DecodeError::None && msg.header.seq >= kMaxSeq)
-  {
-    e = protocol::DecodeError::BadValue;
-    if (why) *why = "sequence number beyond 2^28";
-  }
   if (e != protocol::DecodeError::None)
   {
     ++m_c.malformed[std::size_t(e)];
@@ -54,34 +42,67 @@ StreamMonitor::Verdict StreamMonitor::process(const uint8_t* data, std::size_t n
   {
     if (m_any) ++m_c.restarts;
     m_any = true;
+    m_newStream = true;
     m_current = id;
-    it = m_streams.emplace(id, Stream{}).first;
+    if (m_streams.size() >= kMaxStreams)
+    {
+      // forget the longest idle stream (a late datagram of it would count as a new one)
+      auto oldest = m_streams.begin();
+      for (auto j = m_streams.begin(); j != m_streams.end(); ++j)
+        if (j->second.order < oldest->second.order) oldest = j;
+      m_streams.erase(oldest);
+    }
+    Stream st;
+    st.base = st.newest = 0;
+    st.last = seq;
+    st.set(0);
+    st.distinct = 1;
+    st.order = ++m_order;
+    m_streams.emplace(id, std::move(st));
+    ++m_c.accepted;
+    return Verdict::InOrder;
   }
   Stream& st = it->second;
-  if (st.test(seq))
+  st.order = ++m_order;
+  // unwrap: the newest number plus the signed distance to it (mod 2^32)
+  const int64_t ext = st.newest + int64_t(int32_t(seq - st.last));
+  const std::size_t lostBefore = st.lost();
+  Verdict v;
+  if (ext > st.newest)
+  {
+    // clear the window's bits for the numbers skipped and the new one
+    const int64_t from = std::max(st.newest + 1, ext - int64_t(kWindow) + 1);
+    for (int64_t k = from; k <= ext; ++k) st.clear(k);
+    st.newest = ext;
+    st.last = seq;
+    st.set(ext);
+    ++st.distinct;
+    v = id == m_current ? Verdict::InOrder : Verdict::Late;
+  }
+  else if (ext <= st.newest - int64_t(kWindow) || ext < st.base - int64_t(kWindow))
+  {
+    // too old to tell: taken as late (its number is outside the window)
+    v = Verdict::Late;
+  }
+  else if (ext >= st.base && st.test(ext))
   {
     ++m_c.duplicated;
     return Verdict::Duplicate;
   }
-  const bool late = st.distinct > 0 && seq < st.maxSeq;
-  // datagrams of an earlier stream arriving after a restart are late too
-  const bool oldStream = id != m_current;
-  st.set(seq);
-  if (st.distinct == 1 || seq > st.maxSeq) st.maxSeq = seq;
-  ++m_c.accepted;
-  updateLost();
-  if (late || oldStream)
+  else
   {
-    ++m_c.reordered;
-    return Verdict::Late;
+    if (ext < st.base)
+    {
+      for (int64_t k = ext; k < st.base; ++k) st.clear(k);
+      st.base = ext;
+    }
+    st.set(ext);
+    ++st.distinct;
+    v = Verdict::Late;
   }
-  return Verdict::InOrder;
-}
-
-void StreamMonitor::updateLost()
-{
-  std::size_t lost = 0;
-  for (const auto& [id, st] : m_streams) lost += std::size_t(st.maxSeq) + 1 - st.distinct;
-  m_c.m_lost = lost;
+  if (v == Verdict::Late) ++m_c.reordered;
+  ++m_c.accepted;
+  m_c.m_lost = m_c.m_lost + st.lost() - lostBefore;
+  return v;
 }
 }  // namespace hmcl::hwdrivers

@@ -20,7 +20,9 @@ int64_t ns(double s) { return int64_t(std::llround(s * 1e9)); }
 
 mrpt::Clock::time_point TouchdownSegmenter::clockOf(int64_t stamp_ns)
 {
-  return mrpt::Clock::fromDouble(1e-9 * double(stamp_ns));
+  // MRPT's clock counts 100 ns from 1601-01-01; Unix time starts 11644473600 s later
+  return mrpt::Clock::time_point(
+      mrpt::Clock::duration(stamp_ns / 100 + INT64_C(116444736) * INT64_C(1000000000)));
 }
 
 // --- options ---------------------------------------------------------------------------
@@ -30,7 +32,7 @@ const std::vector<std::string>& TSegmenterOptions::keys()
       "debounce_s",       "settle_s",        "max_signal_s",    "min_signal_s",
       "force_on",         "force_off",       "mocap_max_age_s", "cov_std_xy",
       "cov_std_xy_per_m", "cov_std_z",       "cov_std_z_per_m", "cov_std_yaw_deg",
-      "cov_std_rollpitch_deg", "cov_floor"};
+      "cov_std_rollpitch_deg", "cov_floor", "max_gap_s"};
   return k;
 }
 
@@ -53,6 +55,12 @@ void TSegmenterOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& 
   cov_std_rollpitch_deg =
       readDoubleInRange(c, s, "cov_std_rollpitch_deg", cov_std_rollpitch_deg, 0, 90);
   cov_floor = readDoubleInRange(c, s, "cov_floor", cov_floor, 0, 1);
+  max_gap_s = readDoubleInRange(c, s, "max_gap_s", max_gap_s, 0.01, 1e6);
+  if (max_signal_s <= settle_s)
+    throw std::runtime_error("file " + hmcl::common::configFileName(c) + ", section [" + s +
+                             "]: key 'max_signal_s' (" + std::to_string(max_signal_s) +
+                             ") must exceed settle_s (" + std::to_string(settle_s) +
+                             "): a signal must outlast its foot's settling");
 }
 
 void TSegmenterOptions::dumpToTextStream(std::ostream& o) const
@@ -81,7 +89,6 @@ std::optional<mrpt::poses::CPose3D> TouchdownSegmenter::lastMocap() const
 void TouchdownSegmenter::addMocap(int64_t stamp_ns, const protocol::MocapMsg& m)
 {
   ++m_count.mocaps;
-  if (m_haveMocap && stamp_ns < m_mocapStamp) return;  // an older pose: keep the newer
   m_haveMocap = true;
   m_mocapStamp = stamp_ns;
   m_mocap = toPose(m.pose);
@@ -103,8 +110,14 @@ void TouchdownSegmenter::addState(int64_t t, const protocol::StateMsg& s,
   if (m_started && t <= m_lastStamp)
   {
     ++m_count.stale_states;
-    return;
+    // the robot's clock went back (a restart, or one datagram stamped far ahead before):
+    // after kStaleToReset in a row, follow the new clock
+    if (++m_staleRun < kStaleToReset) return;
+    resetTimeline();
   }
+  else if (m_started && t - m_lastStamp > ns(m_o.max_gap_s))
+    resetTimeline();  // a jump ahead: the steps before and after share no odometry
+  m_staleRun = 0;
   ++m_count.states;
   const mrpt::poses::CPose3D odo = toPose(s.pose);
   if (!m_started)
@@ -142,6 +155,19 @@ void TouchdownSegmenter::addState(int64_t t, const protocol::StateMsg& s,
     m_firstEmitted = true;
   }
   for (int f : settledNow) out.push_back(makeStep(t, s, odo, f, arrival));
+}
+
+void TouchdownSegmenter::resetTimeline()
+{
+  ++m_count.timeline_resets;
+  m_started = false;
+  m_staleRun = 0;
+  m_dts.clear();
+  m_prevCov.reset();
+  m_zeroNext = true;  // no increment across the break
+  m_count.signals_dropped += m_completed.size();
+  m_completed.clear();
+  for (auto& f : m_feet) f = Foot{};
 }
 
 void TouchdownSegmenter::updateFoot(std::size_t f, int64_t t, const protocol::StateMsg& s,
@@ -228,30 +254,31 @@ void TouchdownSegmenter::updateFoot(std::size_t f, int64_t t, const protocol::St
   }
   if (foot.recording && foot.phase != Phase::Onset && t - foot.onset >= ns(m_o.max_signal_s))
   {
-    ++m_count.signals_capped;
-    finishSignal(foot, f, foot.onset + ns(m_o.max_signal_s));
+    if (finishSignal(foot, f, foot.onset + ns(m_o.max_signal_s))) ++m_count.signals_capped;
   }
 }
 
-void TouchdownSegmenter::finishSignal(Foot& foot, std::size_t f, int64_t end)
+bool TouchdownSegmenter::finishSignal(Foot& foot, std::size_t f, int64_t end)
 {
   foot.recording = false;
   auto& sig = foot.signal;
   sig.erase(std::lower_bound(sig.begin(), sig.end(), end,
                              [](const Sample& a, int64_t v) { return a.t < v; }),
             sig.end());
+  if (sig.empty()) return false;  // a foot without an F/T sensor
   const bool shortSignal = sig.size() < 2 || end - foot.onset < ns(m_o.min_signal_s);
-  if (!foot.settled) return;  // counted as unsettled by the caller
-  if (shortSignal)
+  if (!foot.settled || shortSignal)
   {
-    ++m_count.signals_short;
+    // a touchdown lifted before it settled (counted as unsettled) or a bounce
+    m_count.signals_short += foot.settled;
     sig.clear();
-    return;
+    return false;
   }
   TCompletedSignal c{int(f), foot.onset, {}, foot.footholdOdo};
   resample(sig, end, c.samples);
   m_completed.push_back(std::move(c));
   sig.clear();
+  return true;
 }
 
 void TouchdownSegmenter::resample(const std::vector<Sample>& sig, int64_t end,
@@ -326,7 +353,9 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
 {
   const auto stamp = clockOf(t);
   const bool first = m_count.steps == 0;
-  const mrpt::poses::CPose3D inc = first ? mrpt::poses::CPose3D() : odo - m_prevOdo;
+  const bool zero = first || m_zeroNext;
+  m_zeroNext = false;
+  const mrpt::poses::CPose3D inc = zero ? mrpt::poses::CPose3D() : odo - m_prevOdo;
   std::optional<mrpt::math::CMatrixDouble66> cov;
   if (s.has_cov) cov = unpackCov(s.cov);
 
@@ -336,16 +365,29 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
   mv->poseChange.mean = inc;
   if (first)
   {
-    // a zero increment, with a negligible spread (the filter factors it)
+    // the first step: a zero increment, with a negligible spread (the filter factors it)
     mv->poseChange.cov = modelCov(inc);
     mv->poseChange.cov *= 1e-6;
+  }
+  else if (zero)
+  {
+    // after a break in the timeline: no motion known, the model's spread
+    ++m_count.cov_model;
+    mv->poseChange.cov = modelCov(inc);
   }
   else if (cov && m_prevCov)
   {
     bool repaired = false;
     const auto Q = incrementCovTangent(*m_prevCov, *cov, inc, m_o.cov_floor, &repaired);
-    m_count.cov_repaired += repaired;
-    mv->poseChange.cov = hmcl::obs::tangentToCov(Q, inc);
+    if (repaired)
+    {
+      // the robot's covariance shrank (it re-anchored): the difference says nothing of this
+      // increment, the model does
+      ++m_count.cov_repaired;
+      mv->poseChange.cov = modelCov(inc);
+    }
+    else
+      mv->poseChange.cov = hmcl::obs::tangentToCov(Q, inc);
   }
   else
   {

@@ -229,6 +229,10 @@ DecodeError decode(const uint8_t* data, std::size_t n, Message& out, std::string
   if (crc != crcField) return fail(DecodeError::BadCrc, "CRC mismatch");
 
   std::string valueWhy;
+  constexpr int64_t kMaxStamp = int64_t(1) << 62;  // stamps and their differences fit in i64
+  if (out.header.stamp_ns < 0 || out.header.stamp_ns >= kMaxStamp)
+    return fail(DecodeError::BadValue, "stamp " + std::to_string(out.header.stamp_ns) +
+                                           " ns outside [0, 2^62)");
   switch (out.header.type)
   {
     case MsgType::State:
@@ -284,6 +288,8 @@ DecodeError decode(const uint8_t* data, std::size_t n, Message& out, std::string
       p.ess = r.get<float>();
       if (!finitePose(p.pose, &valueWhy) || !finiteCov(p.cov, &valueWhy))
         return fail(DecodeError::BadValue, valueWhy);
+      if (p.touchdown_stamp_ns < 0 || p.touchdown_stamp_ns >= kMaxStamp)
+        return fail(DecodeError::BadValue, "touchdown stamp outside [0, 2^62)");
       if (!std::isfinite(p.std_xy) || !std::isfinite(p.ess))
         return fail(DecodeError::BadValue, "non-finite spread or ESS");
       out.body = p;

@@ -29,7 +29,7 @@ P::Message randomMessage(mrpt::random::CRandomGenerator& r, int type)
   P::Message m;
   m.header.stream_id = r.drawUniform32bit();
   m.header.seq = r.drawUniform32bit();
-  m.header.stamp_ns = int64_t(r.drawUniform32bit()) * 1000003 - (int64_t(1) << 40);
+  m.header.stamp_ns = int64_t(r.drawUniform32bit()) * 1000003;
   if (type == 0)
   {
     m.header.type = P::MsgType::State;

@@ -372,3 +372,42 @@ TEST(Segmenter, SamplesOfLostDatagramsAreInterpolatedOnTheStreamsGrid)
   for (std::size_t i = 0; i < 99; ++i) EXPECT_FLOAT_EQ(fc->touchdownSignal[i][0], float(i + 1));
   EXPECT_EQ(seg.counters().filled_samples, 3u);
 }
+
+TEST(Segmenter, AClockThatGoesBackOrJumpsAheadRestartsTheTimeline)
+{
+  H::TSegmenterOptions o;
+  H::TouchdownSegmenter seg(o);
+  std::vector<H::TLiveStep> steps;
+  P::StateMsg s;
+  for (auto& f : s.feet) f.contact = P::Contact::Standing, f.ft_valid = true;
+  auto walk = [&](double t0, int n, double x0)
+  {
+    // foot 0 lands at t0 + 0.1 s; the odometry moves 0.1 m/s
+    for (int i = 0; i < n; ++i)
+    {
+      const double t = t0 + i / kRate;
+      s.feet[0].contact = i < 40 ? P::Contact::None : P::Contact::Standing;
+      s.pose = H::toPose7(mrpt::poses::CPose3D(x0 + 0.1 * (t - t0), 0, 0.5, 0, 0, 0));
+      seg.addState(ns(t), s, steps);
+    }
+  };
+  walk(100, 200, 0);
+  ASSERT_EQ(steps.size(), 2u);  // start, touchdown
+  // the sender restarts with its clock from 0 (and the odometry from elsewhere)
+  walk(0, 200, 50);
+  EXPECT_EQ(seg.counters().stale_states, 40u);
+  EXPECT_EQ(seg.counters().timeline_resets, 1u);
+  ASSERT_EQ(steps.size(), 3u);  // the touchdown after the restart
+  const auto mv = steps.back().acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>();
+  EXPECT_EQ(mv->poseChange.mean.norm(), 0.0);  // no increment across the break
+  // a jump ahead of more than max_gap_s: the same
+  walk(1000, 200, 60);
+  EXPECT_EQ(seg.counters().timeline_resets, 2u);
+  ASSERT_EQ(steps.size(), 4u);
+  // stamps as MRPT time points: integer arithmetic, as MRPT's fromDouble to a tick
+  const int64_t t = 1600000000123456700;
+  const auto a = H::TouchdownSegmenter::clockOf(t);
+  const auto b = mrpt::Clock::fromDouble(1e-9 * double(t));
+  EXPECT_LE(std::abs((a - b).count()), 3);
+  EXPECT_NEAR(mrpt::Clock::toDouble(a), 1600000000.1234567, 1e-6);
+}

@@ -123,3 +123,35 @@ TEST(Sensor, ReadsItsIniSectionStrictly)
   auto made = mrpt::hwdrivers::CGenericSensor::createSensorPtr("CQuadrupedStateSensor");
   EXPECT_TRUE(made != nullptr);
 }
+
+TEST(StreamMonitor, SequencesStartAnywhereAndWrapAround)
+{
+  H::StreamMonitor mon;
+  P::Message m;
+  // a stream joined late, near the top of the sequence space, running across 2^32
+  uint32_t seq = 0xFFFFFF00u;
+  for (int n = 0; n < 600; ++n, ++seq)
+  {
+    if (n == 100 || n == 400) continue;  // two lost, one of them after the wrap
+    const auto d = P::encode(state(9, seq, n / 400.0));
+    EXPECT_EQ(mon.process(d.data(), d.size(), d.size(), m), H::StreamMonitor::Verdict::InOrder);
+  }
+  EXPECT_EQ(mon.counters().lost(), 2u);
+  // the one lost before the wrap arrives late: no longer lost; again: a duplicate
+  const auto late = P::encode(state(9, 0xFFFFFF00u + 100, 100 / 400.0));
+  EXPECT_EQ(mon.process(late.data(), late.size(), late.size(), m), H::StreamMonitor::Verdict::Late);
+  EXPECT_EQ(mon.process(late.data(), late.size(), late.size(), m),
+            H::StreamMonitor::Verdict::Duplicate);
+  EXPECT_EQ(mon.counters().lost(), 1u);
+  EXPECT_EQ(mon.counters().reordered, 1u);
+  EXPECT_EQ(mon.counters().duplicated, 1u);
+  EXPECT_EQ(mon.counters().restarts, 0u);
+  // a restart, then a straggler of the old stream: late, not a new restart
+  const auto r = P::encode(state(10, 0, 2.0));
+  EXPECT_EQ(mon.process(r.data(), r.size(), r.size(), m), H::StreamMonitor::Verdict::InOrder);
+  EXPECT_TRUE(mon.newStream());
+  const auto old = P::encode(state(9, 0xFFFFFF00u + 400, 1.0));
+  EXPECT_EQ(mon.process(old.data(), old.size(), old.size(), m), H::StreamMonitor::Verdict::Late);
+  EXPECT_EQ(mon.counters().restarts, 1u);
+  EXPECT_EQ(mon.counters().lost(), 0u);
+}

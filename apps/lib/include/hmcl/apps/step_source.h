@@ -7,8 +7,10 @@
 #include <hmcl/hwdrivers/FaultInjector.h>
 #include <hmcl/hwdrivers/StateStreamGenerator.h>
 #include <hmcl/pf/CHapticLocalizer.h>
+#include <mrpt/poses/CPose3DPDFGaussian.h>
 
 #include <atomic>
+#include <csignal>
 #include <chrono>
 #include <deque>
 #include <fstream>
@@ -113,6 +115,11 @@ class LiveStepSource : public IStepSource
   std::unique_ptr<hmcl::hwdrivers::CQuadrupedStateSensor> m_sensor;
   std::deque<hmcl::hwdrivers::TLiveStep> m_queue;
   std::chrono::steady_clock::time_point m_completed{};
+  int64_t m_stamp = 0;                 ///< robot time of the step being run [ns]
+  std::vector<char> m_bytes;           ///< its serialized actions and frame
+  std::optional<mrpt::poses::CPose3DPDFGaussian> m_carry;  ///< motion of skipped steps
+  struct sigaction m_oldInt{}, m_oldTerm{};
+  bool m_handlers = false;
   hmcl::hwdrivers::UdpSocket m_reply;
   uint32_t m_replyStream = 0, m_replySeq = 0;
   std::ofstream m_received, m_latencyCsv;

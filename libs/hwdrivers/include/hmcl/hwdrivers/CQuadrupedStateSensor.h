@@ -31,6 +31,7 @@ namespace hmcl::hwdrivers
  *  grab_decimation):
  *    listen = HOST:PORT        where the robot sends to (required)
  *    queue_size = 16384        datagrams held between the receiver thread and the consumer
+ *                              (16 .. 2^20, 440 bytes each)
  *    and every key of TSegmenterOptions. */
 class CQuadrupedStateSensor : public mrpt::hwdrivers::CGenericSensor
 {
@@ -76,7 +77,7 @@ class CQuadrupedStateSensor : public mrpt::hwdrivers::CGenericSensor
  private:
   struct Raw
   {
-    std::array<uint8_t, 1024> buf;
+    std::array<uint8_t, protocol::kMaxDatagram + 4> buf;  ///< longer datagrams: oversized
     uint32_t n = 0;
     std::chrono::steady_clock::time_point arrival;
   };

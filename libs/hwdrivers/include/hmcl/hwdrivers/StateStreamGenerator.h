@@ -68,13 +68,15 @@ class StateStreamGenerator
 
   std::vector<TEmulatedStep> m_steps;
   TStreamOptions m_o;
-  std::vector<double> m_tq;  ///< step times on the STATE grid
+  double timeOf(uint64_t n) const { return m_t0 + double(n) / m_o.rate_hz; }
+  std::vector<uint64_t> m_nq;  ///< step touchdowns: sample indices on the STATE grid
+  std::vector<double> m_tq;    ///< ... and their times, timeOf(m_nq[k])
   std::vector<mrpt::math::CMatrixDouble66> m_sigma;  ///< reported odometry covariance at steps
   std::vector<double> m_holdEnd;  ///< end of the standing hold after each step
   std::vector<std::array<int, 4>> m_lastTouchdown;  ///< per step: each foot's last landing step
   bool m_hasFt = false;
   double m_t0 = 0, m_tEnd = 0, m_t = 0;
-  uint64_t m_n = 0, m_nMocap = 0;
+  uint64_t m_n = 0, m_nMocap = 0, m_nEnd = 0;
   double m_nextMocap = 0;
   bool m_mocapPending = false;
   std::size_t m_k = 0;

@@ -29,8 +29,9 @@ struct TStreamCounters
 };
 
 /** Classifies datagrams by sequence number, per stream id: new in order, reordered (late),
- *  duplicate; a new stream id is a sender restart. Lost = sequence numbers below the
- *  newest received that never arrived. */
+ *  duplicate; a new stream id is a sender restart. Sequence numbers are unwrapped (they may
+ *  start anywhere and wrap at 2^32); lost = numbers between the first and the newest received
+ *  of a stream that never arrived (a datagram dropped by a full queue is one of them). */
 class StreamMonitor
 {
  public:
@@ -46,23 +47,31 @@ class StreamMonitor
                   std::string* why = nullptr);
   const TStreamCounters& counters() const { return m_c; }
   TStreamCounters& counters() { return m_c; }
+  /** True after process() saw the first datagram of a new stream (a restart). */
+  bool newStream() const { return m_newStream; }
 
  private:
+  /** Sequence numbers within this many of the newest are told apart exactly (duplicate or
+   *  late); older ones are taken as late. */
+  static constexpr uint32_t kWindow = 1u << 16;
   struct Stream
   {
-    uint32_t maxSeq = 0;
+    int64_t base = 0, newest = 0;  ///< unwrapped sequence numbers
+    uint32_t last = 0;             ///< newest, as sent
     std::size_t distinct = 0;
-    std::vector<uint64_t> seen;  ///< bit per sequence number
-    bool test(uint32_t s) const
-    {
-      return (s >> 6) < seen.size() && (seen[s >> 6] >> (s & 63) & 1u);
-    }
-    void set(uint32_t s);
+    std::vector<uint64_t> seen = std::vector<uint64_t>(kWindow / 64, 0);  ///< bit per number
+    uint64_t order = 0;  ///< when the stream was last active (for eviction)
+    /** The window's bit of number e (e may be negative: numbers before the first seen). */
+    static std::size_t bit(int64_t e) { return std::size_t(uint64_t(e) % kWindow); }
+    bool test(int64_t e) const { return seen[bit(e) >> 6] >> (bit(e) & 63) & 1u; }
+    void set(int64_t e) { seen[bit(e) >> 6] |= uint64_t(1) << (bit(e) & 63); }
+    void clear(int64_t e) { seen[bit(e) >> 6] &= ~(uint64_t(1) << (bit(e) & 63)); }
+    std::size_t lost() const { return std::size_t(newest - base + 1) - distinct; }
   };
-  void updateLost();
   TStreamCounters m_c;
   std::map<uint32_t, Stream> m_streams;
-  bool m_any = false;
+  uint64_t m_order = 0;
+  bool m_any = false, m_newStream = false;
   uint32_t m_current = 0;
 };
 }  // namespace hmcl::hwdrivers

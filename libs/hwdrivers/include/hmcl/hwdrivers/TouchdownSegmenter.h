@@ -36,6 +36,9 @@ struct TSegmenterOptions
   double cov_std_z = 0.003, cov_std_z_per_m = 0.05;
   double cov_std_yaw_deg = 0.15, cov_std_rollpitch_deg = 0.05;
   double cov_floor = 1e-12;  ///< smallest eigenvalue of an increment's covariance [m^2, rad^2]
+  /** A jump of the robot's clock this far ahead breaks the timeline: the step after it has
+   *  no increment (the model's covariance) and pending signals are dropped [s]. */
+  double max_gap_s = 10;
 
   /** Keys this struct reads (for a strict check of a whole sensor section). */
   static const std::vector<std::string>& keys();
@@ -70,6 +73,8 @@ struct TSegmenterCounters
   std::size_t cov_model = 0;         ///< steps whose covariance came from the model
   std::size_t cov_repaired = 0;      ///< increment covariances made positive semi-definite
   std::size_t steps_with_ground_truth = 0;
+  std::size_t timeline_resets = 0;   ///< the robot's clock jumped ahead or went back
+  std::size_t signals_dropped = 0;   ///< completed signals lost to a timeline reset
 };
 
 /** Turns the robot's STATE stream into steps: per foot, contact onset with debouncing
@@ -91,6 +96,7 @@ class TouchdownSegmenter
   /** A STATE that arrived after a newer one: its F/T samples go into the signals still
    *  being recorded, in time order; the rest of it is superseded. */
   void addLateState(int64_t stamp_ns, const protocol::StateMsg& s);
+  /** A ground-truth pose (in stream order: it replaces the one before). */
   void addMocap(int64_t stamp_ns, const protocol::MocapMsg& m);
 
   const TSegmenterCounters& counters() const { return m_count; }
@@ -137,7 +143,9 @@ class TouchdownSegmenter
 
   void updateFoot(std::size_t f, int64_t t, const protocol::StateMsg& s,
                   const mrpt::poses::CPose3D& odo, std::vector<int>& settledNow);
-  void finishSignal(Foot& foot, std::size_t f, int64_t end);
+  /** Ends a foot's signal at `end`; true if it was queued for a step. */
+  bool finishSignal(Foot& foot, std::size_t f, int64_t end);
+  void resetTimeline();
   void resample(const std::vector<Sample>& sig, int64_t end,
                 std::vector<hmcl::obs::TFTSample>& out);
   TLiveStep makeStep(int64_t t, const protocol::StateMsg& s, const mrpt::poses::CPose3D& odo,
@@ -150,7 +158,9 @@ class TouchdownSegmenter
   std::array<Foot, 4> m_feet;
   std::deque<TCompletedSignal> m_completed;
   TSegmenterCounters m_count;
-  bool m_started = false, m_firstEmitted = false;
+  bool m_started = false, m_firstEmitted = false, m_zeroNext = false;
+  static constexpr int kStaleToReset = 40;  ///< STATEs in a row older than the last one
+  int m_staleRun = 0;
   int64_t m_firstStamp = 0, m_lastStamp = 0;
   mrpt::poses::CPose3D m_prevOdo;
   std::optional<mrpt::math::CMatrixDouble66> m_prevCov;

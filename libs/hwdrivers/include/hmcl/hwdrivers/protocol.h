@@ -20,7 +20,7 @@
  *    6  u16    reserved (0; ignored when read)
  *    8  u32    stream id: drawn at random when the sender starts (a new id = a restart)
  *   12  u32    sequence number: per stream, from 0, +1 per datagram of any type
- *   16  i64    stamp [ns] on the sender's clock
+ *   16  i64    stamp [ns] on the sender's clock, in [0, 2^62)
  *   24  u32    payload length in bytes (STATE 404, MOCAP 56, POSE 256)
  *   28  u32    CRC-32 (zlib's: ISO-HDLC, reflected, init and xorout 0xFFFFFFFF) of bytes
  *              0..27 followed by the payload
@@ -48,7 +48,8 @@
  *  POSE payload (256 bytes), the localizer's reply per step:
  *    0   u32    step index (0 = the first step)
  *    4   u32    flags: bit 0 z-only estimate (paper Sec. 5.1), bit 1 resampled this step
- *    8   i64    stamp [ns] of the step's touchdown on the robot's clock (the step it answers)
+ *    8   i64    stamp [ns] of the step it answers, on the robot's clock: the STATE at which
+ *               the step was taken (its touchdown's onset + settle_s), in [0, 2^62)
  *   16   pose   estimated base pose in the map frame
  *   72   cov    the particles' weighted variances on the diagonal: x, y, z [m^2], rx, ry 0
  *               (roll and pitch are marginalized per particle), rz the yaw's circular
@@ -150,7 +151,8 @@ enum class DecodeError : uint8_t
   BadLength,  ///< payload length is not the size of the type's payload
   Oversized,  ///< longer than header + payload length
   BadCrc,
-  BadValue  ///< a NaN/inf, a quaternion not of unit norm (1e-3), a bad enum value
+  BadValue  ///< a NaN/inf, a quaternion not of unit norm (1e-3), a bad enum value, a stamp
+            ///< outside [0, 2^62)
 };
 constexpr std::size_t kNumDecodeErrors = 9;
 
