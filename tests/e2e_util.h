@@ -3,6 +3,7 @@
 #pragma once
 
 #include <mrpt/system/filesystem.h>
+#include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
@@ -10,8 +11,6 @@
 #include <regex>
 #include <sstream>
 #include <string>
-
-#include <sys/wait.h>
 
 namespace hmcl::e2e
 {

@@ -7,13 +7,13 @@
 #include <mrpt/io/CFileOutputStream.h>
 #include <mrpt/system/filesystem.h>
 
-#include "e2e_util.h"
-
 #include <array>
 #include <cstdio>
 #include <fstream>
 #include <regex>
 #include <sstream>
+
+#include "e2e_util.h"
 
 namespace
 {
@@ -55,7 +55,10 @@ void writeBytes(const std::string& file, const std::string& bytes)
 }
 
 /** A file's bytes ("" if it cannot be read). */
-std::string fileBytes(const std::string& file) { return hmcl::e2e::readFile(file); }
+std::string fileBytes(const std::string& file)
+{
+  return hmcl::e2e::readFile(file);
+}
 
 /** Copies `ini` to DIR/bad.ini with `pattern` replaced, returns the new path. */
 std::string editedIni(const std::string& ini, const std::string& pattern, const std::string& repl,

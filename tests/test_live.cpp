@@ -83,10 +83,11 @@ TEST(Live, SigintMidRunClosesEveryFileValidAndComplete)
 {
   const std::string d = tmpDir("live_sigint");
   const std::string port = "47522";
-  const auto r = run("(" + kBin + "/haptic-localize --config " + kHlgc + " -n 1000 --listen 127.0.0.1:" +
-                     port + " --out-dir " + d + "/OUT -q > " + d + "/loc.log 2>&1 & pid=$!; " +
-                     kBin + "/robot-emulator --rawlog " + kShort + " --rate-factor 10 --to 127.0.0.1:" +
-                     port + " -q > /dev/null 2>&1 & emu=$!; sleep 6; kill -INT $pid; wait $pid; "
+  const auto r = run("(" + kBin + "/haptic-localize --config " + kHlgc +
+                     " -n 1000 --listen 127.0.0.1:" + port + " --out-dir " + d + "/OUT -q > " + d +
+                     "/loc.log 2>&1 & pid=$!; " + kBin + "/robot-emulator --rawlog " + kShort +
+                     " --rate-factor 10 --to 127.0.0.1:" + port +
+                     " -q > /dev/null 2>&1 & emu=$!; sleep 6; kill -INT $pid; wait $pid; "
                      "echo rc=$?; kill $emu 2>/dev/null; wait $emu 2>/dev/null; true)");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("rc=0"), std::string::npos) << r.out << readFile(d + "/loc.log");
@@ -96,11 +97,12 @@ TEST(Live, SigintMidRunClosesEveryFileValidAndComplete)
   EXPECT_GT(steps, 20);
   EXPECT_LT(steps, 360);  // stopped mid-run
   // every step whose pose was sent is in received.rawlog, which MRPT's tool reads whole
-  const auto info = run("rawlog-edit -p " + kLib + "/libhmcl_obs.so --info -i " + d +
-                        "/OUT/received.rawlog");
+  const auto info =
+      run("rawlog-edit -p " + kLib + "/libhmcl_obs.so --info -i " + d + "/OUT/received.rawlog");
   EXPECT_EQ(info.code, 0) << info.out;
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(info.out, m, std::regex("Overall number of objects\\s*:\\s*([0-9]+)")))
+  ASSERT_TRUE(
+      std::regex_search(info.out, m, std::regex("Overall number of objects\\s*:\\s*([0-9]+)")))
       << info.out;
   EXPECT_EQ(std::stod(m[1]), 2 * steps) << info.out;  // an action collection and a frame a step
   EXPECT_EQ(info.out.find("rror"), std::string::npos) << info.out;
@@ -121,8 +123,10 @@ TEST(Live, RawlogGrabberRecordsWithOurDriverAndHapticLocalizeLocalizesIt)
   std::ofstream(d + "/grabber.ini") << ini;
   // rawlog-grabber stops when its stdin closes (a key press): `sleep` holds it open
   const auto r = run("cd " + d + " && ((sleep 10) | rawlog-grabber grabber.ini -p " + kLib +
-                     "/libhmcl_obs.so," + kLib + "/libhmcl_hwdrivers.so > grab.log 2>&1 & gp=$!; "
-                     "sleep 2; " + kBin + "/robot-emulator --rawlog " + kShort +
+                     "/libhmcl_obs.so," + kLib +
+                     "/libhmcl_hwdrivers.so > grab.log 2>&1 & gp=$!; "
+                     "sleep 2; " +
+                     kBin + "/robot-emulator --rawlog " + kShort +
                      " --rate-factor 20 --to 127.0.0.1:47523 -q > emu.log 2>&1; wait $gp); "
                      "ls robot_*.rawlog");
   ASSERT_EQ(r.code, 0) << r.out << readFile(d + "/grab.log");

@@ -20,14 +20,14 @@
 
 #include <chrono>
 #include <cmath>
-#include <set>
-#include <tuple>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <optional>
+#include <set>
 #include <sstream>
+#include <tuple>
 
 namespace hmcl::apps
 {
@@ -68,7 +68,9 @@ mrpt::poses::CPose3D parsePose(const std::string& s)
   std::istringstream in(s);
   double v[6];
   for (double& x : v)
-    if (!(in >> x)) throw std::runtime_error("--initial-pose: '" + s + "' is not 'x y z yaw pitch roll' [m, deg]");
+    if (!(in >> x))
+      throw std::runtime_error("--initial-pose: '" + s +
+                               "' is not 'x y z yaw pitch roll' [m, deg]");
   std::string rest;
   if (in >> rest) throw std::runtime_error("--initial-pose: '" + s + "' has more than six numbers");
   for (double x : v)
@@ -196,10 +198,9 @@ void CLocalizeApp::Session::preclassify(int foot, mrpt::Clock::time_point onset,
   const auto key = std::make_tuple(foot, int64_t(onset.time_since_epoch().count()), signal.size());
   if (preclassified.count(key)) return;
   const auto t0c = std::chrono::steady_clock::now();
-  preclassified[key] = classifier->classify(hmcl::terrain::TerrainClassifier::flatten(signal),
-                                            signal.size());
-  classifySeconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0c).count();
+  preclassified[key] =
+      classifier->classify(hmcl::terrain::TerrainClassifier::flatten(signal), signal.size());
+  classifySeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0c).count();
 }
 
 void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
@@ -212,11 +213,11 @@ void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
   {
     auto gt0 = find_pose(*first.sf, "ground_truth");
     if (!gt0)
-      throw std::runtime_error(
-          "file " + p.config + ", section [Initialization]: from_ground_truth=true but " +
-          (live ? std::string("no MOCAP pose had arrived by the first step")
-                : "step 0 of '" + p.rawlog + "' has no ground_truth pose") +
-          "; give x, y, z, yaw_deg or --initial-pose instead");
+      throw std::runtime_error("file " + p.config +
+                               ", section [Initialization]: from_ground_truth=true but " +
+                               (live ? std::string("no MOCAP pose had arrived by the first step")
+                                     : "step 0 of '" + p.rawlog + "' has no ground_truth pose") +
+                               "; give x, y, z, yaw_deg or --initial-pose instead");
     x0 = gt0->pose.mean;
   }
   if (!given) x0 = opts.init.withOffset(x0);  // --initial-pose is the pose, as given
@@ -240,9 +241,9 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
     {
       const auto tc0 = std::chrono::steady_clock::now();
       hmcl::obs::CObservationTerrainClass::Ptr tc;
-      const auto key = std::make_tuple(int(fc->signalFoot),
-                                       int64_t(fc->signalOnset.time_since_epoch().count()),
-                                       fc->touchdownSignal.size());
+      const auto key =
+          std::make_tuple(int(fc->signalFoot), int64_t(fc->signalOnset.time_since_epoch().count()),
+                          fc->touchdownSignal.size());
       if (auto it = preclassified.find(key); fc->signalFoot >= 0 && it != preclassified.end())
       {
         // the same network on the same samples: a replay of the step classifies it alike
@@ -341,15 +342,14 @@ void CLocalizeApp::Session::finish()
   }
   hmcl::eval::save_tum(p.out_dir + "/best_trajectory.tum", res.best);
   hmcl::eval::save_tum(p.out_dir + "/odometry.tum", res.odometry);
-  if (res.has_ground_truth)
-    hmcl::eval::save_tum(p.out_dir + "/ground_truth.tum", res.ground_truth);
+  if (res.has_ground_truth) hmcl::eval::save_tum(p.out_dir + "/ground_truth.tum", res.ground_truth);
 
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log << "Done: " << res.steps << " steps, " << resamplings << " resamplings, " << zonly
       << " z-only steps, " << std::fixed << std::setprecision(1) << res.seconds << " s\n";
   if (classifier)
-    log << "Terrain classifier: " << classified << " touchdowns classified ("
-        << preclassifiedUsed << " while waiting for their step), " << std::setprecision(2)
+    log << "Terrain classifier: " << classified << " touchdowns classified (" << preclassifiedUsed
+        << " while waiting for their step), " << std::setprecision(2)
         << 1e3 * classifySeconds / double(std::max<std::size_t>(1, classified)) << " ms each\n";
   if (classChecked > 0)
   {
@@ -430,27 +430,27 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
           hmcl::common::readDoubleInRange(*s.ini, "LiveInput", "queue_size", 16384, 16, 1 << 20));
     }
     // memory and libtorch's first inferences before the robot's first touchdown
-  s.loc = std::make_unique<hmcl::pf::CHapticLocalizer>(s.opts, s.maps, m_p.seed);
-  s.loc->prepare();
-  if (s.classifier)
-  {
-    // libtorch's first inferences of a shape allocate and pick kernels (tens of ms): run
-    // them now, not on the robot's first touchdowns
-    for (std::size_t len : {100, 300, 600})
-      s.classifier->classify(std::vector<float>(len * s.classifier->numChannels(), 0.0f), len);
-    // and the maps' tables for class observations (built on their first use)
-    hmcl::obs::CObservationTerrainClass tc;
-    tc.classNames = s.classifier->classes();
-    tc.probabilities[0].assign(tc.classNames.size(), 1.0f / float(tc.classNames.size()));
-    for (const auto& m : s.maps->maps)
-      if (const auto* b = dynamic_cast<const hmcl::maps::IBatchLikelihood*>(m.get()))
-        b->prepareBatch(tc);
-  }
-  auto ls = std::make_unique<LiveStepSource>(lo, log);
+    s.loc = std::make_unique<hmcl::pf::CHapticLocalizer>(s.opts, s.maps, m_p.seed);
+    s.loc->prepare();
+    if (s.classifier)
+    {
+      // libtorch's first inferences of a shape allocate and pick kernels (tens of ms): run
+      // them now, not on the robot's first touchdowns
+      for (std::size_t len : {100, 300, 600})
+        s.classifier->classify(std::vector<float>(len * s.classifier->numChannels(), 0.0f), len);
+      // and the maps' tables for class observations (built on their first use)
+      hmcl::obs::CObservationTerrainClass tc;
+      tc.classNames = s.classifier->classes();
+      tc.probabilities[0].assign(tc.classNames.size(), 1.0f / float(tc.classNames.size()));
+      for (const auto& m : s.maps->maps)
+        if (const auto* b = dynamic_cast<const hmcl::maps::IBatchLikelihood*>(m.get()))
+          b->prepareBatch(tc);
+    }
+    auto ls = std::make_unique<LiveStepSource>(lo, log);
     liveSource = ls.get();
-    ls->setSignalWork([&s](int foot, mrpt::Clock::time_point onset,
-                           const std::vector<hmcl::obs::TFTSample>& sig)
-                      { s.preclassify(foot, onset, sig); });
+    ls->setSignalWork(
+        [&s](int foot, mrpt::Clock::time_point onset, const std::vector<hmcl::obs::TFTSample>& sig)
+        { s.preclassify(foot, onset, sig); });
     source = std::move(ls);
   }
   else
@@ -460,8 +460,7 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
                                   m_p.quiet ? std::clog : std::cerr, m_p.quiet ? 1e9 : 1.0);
   RawlogStep step;
   std::size_t k = 0;
-  if (!m_p.quiet)
-    source->setWaiting([&]() { prog.update(k, source->status()); });
+  if (!m_p.quiet) source->setWaiting([&]() { prog.update(k, source->status()); });
   try
   {
     while (source->next(step))
@@ -520,12 +519,13 @@ int localize_main(int argc, char** argv)
       "haptic-localize",
       [&]() -> int
       {
-        TCLAP::CmdLine cmd("haptic-localize: haptic Monte Carlo localization of a rawlog or of the live robot", ' ',
-                           "0.1");
+        TCLAP::CmdLine cmd(
+            "haptic-localize: haptic Monte Carlo localization of a rawlog or of the live robot",
+            ' ', "0.1");
         TCLAP::ValueArg<std::string> cfg("c", "config", "ini file (filter, maps, evaluation)", true,
                                          "", "FILE", cmd);
-        TCLAP::ValueArg<std::string> rawlog("r", "rawlog", "input rawlog (or --listen)", false,
-                                            "", "FILE", cmd);
+        TCLAP::ValueArg<std::string> rawlog("r", "rawlog", "input rawlog (or --listen)", false, "",
+                                            "FILE", cmd);
         TCLAP::ValueArg<std::string> listen(
             "", "listen",
             "localize live: receive the robot's stream (doc/protocol.md) on HOST:PORT; writes "
@@ -535,8 +535,9 @@ int localize_main(int argc, char** argv)
                                              "live: send a POSE datagram per step to HOST:PORT",
                                              false, "", "HOST:PORT", cmd);
         TCLAP::ValueArg<double> idleExit(
-            "", "idle-exit", "live: end S seconds after the last datagram (default: run until Ctrl-C)",
-            false, 0, "S", cmd);
+            "", "idle-exit",
+            "live: end S seconds after the last datagram (default: run until Ctrl-C)", false, 0,
+            "S", cmd);
         TCLAP::ValueArg<std::string> initialPose(
             "", "initial-pose",
             "initial pose \"x y z yaw pitch roll\" [m, deg] (instead of [Initialization]'s pose "

@@ -13,6 +13,7 @@
 #include <mrpt/3rdparty/tclap/CmdLine.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/system/filesystem.h>
+#include <unistd.h>
 
 #include <cctype>
 #include <chrono>
@@ -22,8 +23,6 @@
 #include <iostream>
 #include <sstream>
 #include <thread>
-
-#include <unistd.h>
 
 namespace hmcl::apps
 {
@@ -48,7 +47,8 @@ std::pair<std::size_t, double> parseStall(const std::string& s)
     secs = -1;
   }
   if (!(secs >= 0) || secs > 3600)
-    throw std::runtime_error("--stall-at: '" + s + "' is not STEP,SECONDS (a step number, 0-3600 s)");
+    throw std::runtime_error("--stall-at: '" + s +
+                             "' is not STEP,SECONDS (a step number, 0-3600 s)");
   return {step, secs};
 }
 }  // namespace
@@ -59,9 +59,9 @@ TEmulatorReport emulate_stream(hmcl::hwdrivers::StateStreamGenerator& gen,
 {
   TEmulatorReport rep;
   auto sock = hmcl::hwdrivers::UdpSocket::sender();
-  hmcl::hwdrivers::FaultInjector faults(plan.faults,
-                                        [&](const std::vector<uint8_t>& d)
-                                        { rep.send_errors += !sock.sendTo(to, d.data(), d.size()); });
+  hmcl::hwdrivers::FaultInjector faults(
+      plan.faults, [&](const std::vector<uint8_t>& d)
+      { rep.send_errors += !sock.sendTo(to, d.data(), d.size()); });
   uint32_t stream = 0x5eed0000u ^ plan.stream_seed;
   uint32_t seq = 0;
   bool stalled = false;
@@ -117,12 +117,13 @@ int robot_emulator_main(int argc, char** argv)
             "(doc/protocol.md: STATE at the control rate, MOCAP from the ground truth) over "
             "UDP in real time or faster, with optional network faults",
             ' ', "0.1");
-        TCLAP::ValueArg<std::string> cfg("c", "config", "simulation ini (e.g. config_ini/exp3_sim.ini)",
-                                         false, "", "FILE", cmd);
+        TCLAP::ValueArg<std::string> cfg(
+            "c", "config", "simulation ini (e.g. config_ini/exp3_sim.ini)", false, "", "FILE", cmd);
         TCLAP::ValueArg<std::string> rawlog("", "rawlog",
                                             "stream this simulated rawlog instead of simulating",
                                             false, "", "FILE", cmd);
-        TCLAP::ValueArg<int> trial("t", "trial", "trial number: section [Trial<N>]", false, 1, "N", cmd);
+        TCLAP::ValueArg<int> trial("t", "trial", "trial number: section [Trial<N>]", false, 1, "N",
+                                   cmd);
         TCLAP::ValueArg<unsigned> seed("s", "seed", "random seed (default 1)", false, 1, "S", cmd);
         TCLAP::ValueArg<double> dist("d", "distance", "override the trial's distance [m]", false, 0,
                                      "M", cmd);
@@ -130,24 +131,29 @@ int robot_emulator_main(int argc, char** argv)
                                          false, "Section.key=value", cmd);
         TCLAP::ValueArg<std::string> to("", "to", "where to send: the localizer's --listen", true,
                                         "", "HOST:PORT", cmd);
-        TCLAP::ValueArg<double> rateFactor("k", "rate-factor", "stream K times faster than real time",
-                                           false, 1.0, "K", cmd);
+        TCLAP::ValueArg<double> rateFactor(
+            "k", "rate-factor", "stream K times faster than real time", false, 1.0, "K", cmd);
         TCLAP::ValueArg<double> rateHz("", "rate-hz", "STATE rate [Hz] (default 400)", false, 400,
                                        "HZ", cmd);
         TCLAP::ValueArg<double> mocapHz("", "mocap-hz", "MOCAP rate [Hz] (default 100, 0: none)",
                                         false, 100, "HZ", cmd);
         TCLAP::SwitchArg noContact("", "no-contact-state",
                                    "send contact 'unknown' (the localizer detects contact from "
-                                   "the normal force)", cmd);
+                                   "the normal force)",
+                                   cmd);
         TCLAP::SwitchArg noCov("", "no-covariance",
-                               "do not send the odometry's covariance (the localizer's model)", cmd);
-        TCLAP::ValueArg<double> loss("", "loss", "drop a datagram with probability P", false, 0, "P", cmd);
+                               "do not send the odometry's covariance (the localizer's model)",
+                               cmd);
+        TCLAP::ValueArg<double> loss("", "loss", "drop a datagram with probability P", false, 0,
+                                     "P", cmd);
         TCLAP::ValueArg<double> reorder("", "reorder", "send a datagram after the next one", false,
                                         0, "P", cmd);
-        TCLAP::ValueArg<double> duplicate("", "duplicate", "send a datagram twice", false, 0, "P", cmd);
+        TCLAP::ValueArg<double> duplicate("", "duplicate", "send a datagram twice", false, 0, "P",
+                                          cmd);
         TCLAP::ValueArg<double> garbage("", "garbage", "send a datagram of random bytes", false, 0,
                                         "P", cmd);
-        TCLAP::ValueArg<double> truncate("", "truncate", "cut a datagram short", false, 0, "P", cmd);
+        TCLAP::ValueArg<double> truncate("", "truncate", "cut a datagram short", false, 0, "P",
+                                         cmd);
         TCLAP::ValueArg<int> restartAt("", "restart-at",
                                        "restart the sender at step S (new stream id, sequence 0)",
                                        false, -1, "S", cmd);
@@ -218,11 +224,10 @@ int robot_emulator_main(int argc, char** argv)
         plan.stall_step = stall.first;
         plan.stall_s = stall.second;
         plan.stream_seed = seed.getValue();
-        std::cout << "robot-emulator: " << gen.numSteps() << " steps over "
-                  << std::setprecision(1) << std::fixed << gen.endTime() - gen.startTime()
-                  << " s of robot time, STATE at " << so.rate_hz << " Hz, MOCAP at "
-                  << so.mocap_hz << " Hz, to " << dest.str() << " at " << plan.rate_factor
-                  << "x real time\n"
+        std::cout << "robot-emulator: " << gen.numSteps() << " steps over " << std::setprecision(1)
+                  << std::fixed << gen.endTime() - gen.startTime() << " s of robot time, STATE at "
+                  << so.rate_hz << " Hz, MOCAP at " << so.mocap_hz << " Hz, to " << dest.str()
+                  << " at " << plan.rate_factor << "x real time\n"
                   << std::flush;
         hmcl::common::ProgressLine prog("emulate", gen.numSteps(),
                                         quiet.getValue() ? std::clog : std::cerr,

@@ -61,11 +61,13 @@ std::vector<hmcl::hwdrivers::TEmulatedStep> emulated_steps(const std::string& ra
   return out;
 }
 
-
 // --- live ------------------------------------------------------------------------------
 namespace
 {
-void onSignal(int) { LiveStepSource::stopRequested() = true; }
+void onSignal(int)
+{
+  LiveStepSource::stopRequested() = true;
+}
 
 double percentile(std::vector<double> v, double p)
 {
@@ -90,7 +92,9 @@ LiveStepSource::LiveStepSource(const TLiveOptions& o, std::ostream& log) : m_o(o
   // the first Ctrl-C / SIGTERM ends the run after the current step; a second one (the
   // handler resets itself) kills as usual
   stopRequested() = false;
-  struct sigaction sa{};
+  struct sigaction sa
+  {
+  };
   sa.sa_handler = onSignal;
   sa.sa_flags = SA_RESETHAND;
   sigemptyset(&sa.sa_mask);
@@ -194,8 +198,8 @@ bool LiveStepSource::next(RawlogStep& s)
     {
       ++m_invalid;
       std::cerr << "haptic-localize: skipped a step: " << e.what() << "\n";
-      if (auto mv = st.acts ? st.acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>()
-                            : nullptr)
+      if (auto mv =
+              st.acts ? st.acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>() : nullptr)
       {
         const auto& pc = mv->poseChange;
         bool finite = true;
@@ -228,11 +232,11 @@ void LiveStepSource::stepDone(const RawlogStep& s, std::size_t k, const hmcl::pf
     p.touchdown_stamp_ns = stamp;
     p.pose = hmcl::hwdrivers::toPose7(r.estimate);
     p.cov = {};
-    p.cov[0] = r.std_x * r.std_x;    // (0,0)
-    p.cov[6] = r.std_y * r.std_y;    // (1,1)
-    p.cov[11] = r.std_z * r.std_z;   // (2,2)
+    p.cov[0] = r.std_x * r.std_x;   // (0,0)
+    p.cov[6] = r.std_y * r.std_y;   // (1,1)
+    p.cov[11] = r.std_z * r.std_z;  // (2,2)
     const double yaw = r.std_yaw_deg * M_PI / 180;
-    p.cov[20] = yaw * yaw;           // (5,5)
+    p.cov[20] = yaw * yaw;  // (5,5)
     p.std_xy = float(r.std_xy);
     p.ess = float(r.ess);
     m.body = p;
@@ -242,8 +246,8 @@ void LiveStepSource::stepDone(const RawlogStep& s, std::size_t k, const hmcl::pf
   m_latMs.push_back(
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - m_completed)
           .count());
-  m_latencyCsv << k << "," << stamp << "," << std::fixed << std::setprecision(3)
-               << m_latMs.back() << "\n";
+  m_latencyCsv << k << "," << stamp << "," << std::fixed << std::setprecision(3) << m_latMs.back()
+               << "\n";
   ++m_answered;
   // the step as it went into the filter, flushed: a replay of the file is this run
   m_received.write(m_bytes.data(), std::streamsize(m_bytes.size()));
@@ -291,8 +295,8 @@ void LiveStepSource::finish(std::ostream& log)
   log << "Live input (" << (m_end.empty() ? "error" : m_end) << "): " << m_answered
       << " steps answered, " << c.datagrams << " datagrams, " << c.accepted << " accepted, "
       << c.malformedTotal() << " malformed, " << c.duplicated << " duplicated, " << c.reordered
-      << " reordered, " << c.lost() << " lost, " << c.restarts << " restarts, "
-      << c.queue_overflows << " queue overflows\n"
+      << " reordered, " << c.lost() << " lost, " << c.restarts << " restarts, " << c.queue_overflows
+      << " queue overflows\n"
       << std::fixed << std::setprecision(2) << "  latency touchdown datagram -> POSE [ms]: p50 "
       << percentile(m_latMs, 0.5) << ", p99 " << percentile(m_latMs, 0.99) << ", max "
       << percentile(m_latMs, 1.0) << "\n";

@@ -12,7 +12,8 @@
 
 namespace hmcl::eval
 {
-TumWriter::TumWriter(const std::string& file, bool flushEachPose) : m_file(file), m_flush(flushEachPose)
+TumWriter::TumWriter(const std::string& file, bool flushEachPose)
+    : m_file(file), m_flush(flushEachPose)
 {
   m_out.open(file);
   if (!m_out) throw std::runtime_error("cannot write trajectory file '" + file + "'");
@@ -25,8 +26,8 @@ void TumWriter::write(const StampedPose& p)
   mrpt::math::CQuaternionDouble q;
   p.pose.getAsQuaternion(q);
   m_out << std::setprecision(6) << p.t << " " << p.pose.x() << " " << p.pose.y() << " "
-        << p.pose.z() << " " << std::setprecision(9) << q.x() << " " << q.y() << " " << q.z()
-        << " " << q.r() << "\n";
+        << p.pose.z() << " " << std::setprecision(9) << q.x() << " " << q.y() << " " << q.z() << " "
+        << q.r() << "\n";
   if (m_flush) m_out.flush();
   if (!m_out) throw std::runtime_error("error writing trajectory file '" + m_file + "'");
 }

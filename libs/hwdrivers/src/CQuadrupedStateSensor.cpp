@@ -24,7 +24,10 @@ CQuadrupedStateSensor::CQuadrupedStateSensor()
   m_sensorLabel = m_label;
 }
 
-CQuadrupedStateSensor::~CQuadrupedStateSensor() { stop(); }
+CQuadrupedStateSensor::~CQuadrupedStateSensor()
+{
+  stop();
+}
 
 void CQuadrupedStateSensor::configure(const Endpoint& listen, const TSegmenterOptions& seg,
                                       std::size_t queueSize, const std::string& label)
@@ -40,9 +43,9 @@ void CQuadrupedStateSensor::configure(const Endpoint& listen, const TSegmenterOp
 void CQuadrupedStateSensor::loadConfig_sensorSpecific(const mrpt::config::CConfigFileBase& c,
                                                       const std::string& s)
 {
-  std::set<std::string> allowed = {"driver",        "process_rate", "sensorLabel",
-                                   "max_queue_len", "grab_decimation", "listen",
-                                   "queue_size", "rawlog-grabber-ignore"};
+  std::set<std::string> allowed = {"driver",        "process_rate",         "sensorLabel",
+                                   "max_queue_len", "grab_decimation",      "listen",
+                                   "queue_size",    "rawlog-grabber-ignore"};
   for (const auto& k : TSegmenterOptions::keys()) allowed.insert(k);
   hmcl::common::checkKnownKeys(c, s, allowed);
   hmcl::common::requireKey(c, s, "listen");
@@ -174,14 +177,15 @@ void CQuadrupedStateSensor::writeJson(std::ostream& o, const std::string& in) co
     << ", \"lost\": " << c.lost() << ", \"restarts\": " << c.restarts
     << ", \"unexpected_type\": " << c.unexpected << ", \"queue_overflows\": " << c.queue_overflows
     << ", \"longest_gap_s\": " << m_longestGap << "},\n";
-  o << in << "\"segmentation\": {\"states\": " << s.states << ", \"stale_states\": "
-    << s.stale_states << ", \"mocaps\": " << s.mocaps << ", \"steps\": " << s.steps
-    << ", \"touchdowns\": " << s.touchdowns << ", \"flickers\": " << s.flickers
-    << ", \"unsettled\": " << s.unsettled << ", \"signals\": " << s.signals
-    << ", \"signals_capped\": " << s.signals_capped << ", \"signals_short\": " << s.signals_short
+  o << in << "\"segmentation\": {\"states\": " << s.states
+    << ", \"stale_states\": " << s.stale_states << ", \"mocaps\": " << s.mocaps
+    << ", \"steps\": " << s.steps << ", \"touchdowns\": " << s.touchdowns
+    << ", \"flickers\": " << s.flickers << ", \"unsettled\": " << s.unsettled
+    << ", \"signals\": " << s.signals << ", \"signals_capped\": " << s.signals_capped
+    << ", \"signals_short\": " << s.signals_short
     << ", \"signals_pending\": " << m_seg->pendingSignals()
-    << ", \"late_samples\": " << s.late_samples << ", \"filled_samples\": " << s.filled_samples << ", \"cov_model\": " << s.cov_model
-    << ", \"cov_repaired\": " << s.cov_repaired
+    << ", \"late_samples\": " << s.late_samples << ", \"filled_samples\": " << s.filled_samples
+    << ", \"cov_model\": " << s.cov_model << ", \"cov_repaired\": " << s.cov_repaired
     << ", \"steps_with_ground_truth\": " << s.steps_with_ground_truth
     << ", \"timeline_resets\": " << s.timeline_resets
     << ", \"signals_dropped\": " << s.signals_dropped << "}";

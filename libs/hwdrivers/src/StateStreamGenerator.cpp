@@ -5,7 +5,6 @@
 #include <mrpt/poses/Lie/SE.h>
 
 #include <Eigen/Dense>
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -46,9 +45,9 @@ protocol::Contact contactOf(const hmcl::obs::TFootState& f)
 
 float forceOf(const hmcl::obs::TFootState& f)
 {
-  return f.contact ? std::sqrt(f.force.x * f.force.x + f.force.y * f.force.y +
-                               f.force.z * f.force.z)
-                   : 0.0f;
+  return f.contact
+             ? std::sqrt(f.force.x * f.force.x + f.force.y * f.force.y + f.force.z * f.force.z)
+             : 0.0f;
 }
 }  // namespace
 
@@ -143,8 +142,7 @@ void StateStreamGenerator::stateAt(double t, std::size_t k, protocol::StateMsg& 
   const std::size_t kp = k == 0 ? 0 : k - 1;
   const auto& A = m_steps[kp];
   const auto& B = m_steps[k];
-  const double s01 =
-      reached ? 1.0 : smoothstep((t - m_holdEnd[kp]) / (m_tq[k] - m_holdEnd[kp]));
+  const double s01 = reached ? 1.0 : smoothstep((t - m_holdEnd[kp]) / (m_tq[k] - m_holdEnd[kp]));
   const mrpt::poses::CPose3D T = reached ? B.truth : interpolate(A.truth, B.truth, s01);
   const mrpt::poses::CPose3D O = reached ? B.odometry : interpolate(A.odometry, B.odometry, s01);
   s.pose = toPose7(O);

@@ -3,6 +3,7 @@
 #include <hmcl/hwdrivers/TouchdownSegmenter.h>
 #include <hmcl/hwdrivers/odometry_cov.h>
 #include <hmcl/obs/increment_cov.h>
+#include <hmcl/obs/robot_pose.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/obs/CObservationRobotPose.h>
 
@@ -15,7 +16,10 @@ namespace hmcl::hwdrivers
 namespace
 {
 constexpr double kD2R = M_PI / 180.0;
-int64_t ns(double s) { return int64_t(std::llround(s * 1e9)); }
+int64_t ns(double s)
+{
+  return int64_t(std::llround(s * 1e9));
+}
 }  // namespace
 
 mrpt::Clock::time_point TouchdownSegmenter::clockOf(int64_t stamp_ns)
@@ -28,11 +32,21 @@ mrpt::Clock::time_point TouchdownSegmenter::clockOf(int64_t stamp_ns)
 // --- options ---------------------------------------------------------------------------
 const std::vector<std::string>& TSegmenterOptions::keys()
 {
-  static const std::vector<std::string> k = {
-      "debounce_s",       "settle_s",        "max_signal_s",    "min_signal_s",
-      "force_on",         "force_off",       "mocap_max_age_s", "cov_std_xy",
-      "cov_std_xy_per_m", "cov_std_z",       "cov_std_z_per_m", "cov_std_yaw_deg",
-      "cov_std_rollpitch_deg", "cov_floor", "max_gap_s"};
+  static const std::vector<std::string> k = {"debounce_s",
+                                             "settle_s",
+                                             "max_signal_s",
+                                             "min_signal_s",
+                                             "force_on",
+                                             "force_off",
+                                             "mocap_max_age_s",
+                                             "cov_std_xy",
+                                             "cov_std_xy_per_m",
+                                             "cov_std_z",
+                                             "cov_std_z_per_m",
+                                             "cov_std_yaw_deg",
+                                             "cov_std_rollpitch_deg",
+                                             "cov_floor",
+                                             "max_gap_s"};
   return k;
 }
 
@@ -129,9 +143,8 @@ void TouchdownSegmenter::addState(int64_t t, const protocol::StateMsg& s,
     {
       auto& foot = m_feet[f];
       const auto& fs = s.feet[f];
-      foot.raw = fs.contact == protocol::Contact::Unknown
-                     ? fs.normal_force > m_o.force_on
-                     : fs.contact != protocol::Contact::None;
+      foot.raw = fs.contact == protocol::Contact::Unknown ? fs.normal_force > m_o.force_on
+                                                          : fs.contact != protocol::Contact::None;
       foot.probe = fs.contact == protocol::Contact::Probe;
       foot.phase = foot.raw ? Phase::Stance : Phase::Air;
       foot.settled = true;
@@ -177,9 +190,9 @@ void TouchdownSegmenter::updateFoot(std::size_t f, int64_t t, const protocol::St
   const auto& fs = s.feet[f];
   bool raw;
   if (fs.contact == protocol::Contact::Unknown)
-    raw = fs.normal_force > m_o.force_on ? true
+    raw = fs.normal_force > m_o.force_on    ? true
           : fs.normal_force < m_o.force_off ? false
-                                           : foot.raw;
+                                            : foot.raw;
   else
     raw = fs.contact != protocol::Contact::None;
   foot.raw = raw;
@@ -428,22 +441,12 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
   }
   auto sf = mrpt::obs::CSensoryFrame::Create();
   sf->insert(fc);
-  auto addPose = [&](const char* label, const mrpt::poses::CPose3D& p)
-  {
-    auto rp = mrpt::obs::CObservationRobotPose::Create();
-    rp->timestamp = stamp;
-    rp->sensorLabel = label;
-    rp->pose.mean = p;
-    rp->pose.cov.setIdentity();
-    rp->pose.cov *= 1e-8;
-    sf->insert(rp);
-  };
   if (m_haveMocap && std::abs(t - m_mocapStamp) <= ns(m_o.mocap_max_age_s))
   {
-    addPose("ground_truth", m_mocap);
+    sf->insert(hmcl::obs::robotPose("ground_truth", m_mocap, stamp));
     ++m_count.steps_with_ground_truth;
   }
-  addPose("odometry", odo);
+  sf->insert(hmcl::obs::robotPose("odometry", odo, stamp));
   ++m_count.steps;
 
   TLiveStep st;

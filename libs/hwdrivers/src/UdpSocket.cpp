@@ -62,7 +62,10 @@ UdpSocket::~UdpSocket()
   if (m_fd >= 0) ::close(m_fd);
 }
 
-UdpSocket::UdpSocket(UdpSocket&& o) noexcept { *this = std::move(o); }
+UdpSocket::UdpSocket(UdpSocket&& o) noexcept
+{
+  *this = std::move(o);
+}
 
 UdpSocket& UdpSocket::operator=(UdpSocket&& o) noexcept
 {

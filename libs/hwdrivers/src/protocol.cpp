@@ -4,9 +4,9 @@
 
 #include <cctype>
 #include <cmath>
-#include <limits>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -123,9 +123,9 @@ bool finiteCov(const Cov21& c, std::string* why)
 
 const char* errorName(DecodeError e)
 {
-  static const char* names[kNumDecodeErrors] = {"none",      "bad_magic",  "truncated",
-                                                "bad_version", "bad_type", "bad_length",
-                                                "oversized", "bad_crc",    "bad_value"};
+  static const char* names[kNumDecodeErrors] = {"none",        "bad_magic", "truncated",
+                                                "bad_version", "bad_type",  "bad_length",
+                                                "oversized",   "bad_crc",   "bad_value"};
   const auto i = std::size_t(e);
   return i < kNumDecodeErrors ? names[i] : "unknown";
 }
@@ -216,8 +216,8 @@ DecodeError decode(const uint8_t* data, std::size_t n, Message& out, std::string
   const auto crcField = r.get<uint32_t>();
   const std::size_t expected = payloadSize(out.header.type);
   if (len != expected)
-    return fail(DecodeError::BadLength, "payload length " + std::to_string(len) + ", expected " +
-                                            std::to_string(expected));
+    return fail(DecodeError::BadLength,
+                "payload length " + std::to_string(len) + ", expected " + std::to_string(expected));
   if (n < kHeaderSize + len)
     return fail(DecodeError::Truncated,
                 std::to_string(n) + " bytes, expected " + std::to_string(kHeaderSize + len));
@@ -231,8 +231,8 @@ DecodeError decode(const uint8_t* data, std::size_t n, Message& out, std::string
   std::string valueWhy;
   constexpr int64_t kMaxStamp = int64_t(1) << 62;  // stamps and their differences fit in i64
   if (out.header.stamp_ns < 0 || out.header.stamp_ns >= kMaxStamp)
-    return fail(DecodeError::BadValue, "stamp " + std::to_string(out.header.stamp_ns) +
-                                           " ns outside [0, 2^62)");
+    return fail(DecodeError::BadValue,
+                "stamp " + std::to_string(out.header.stamp_ns) + " ns outside [0, 2^62)");
   switch (out.header.type)
   {
     case MsgType::State:

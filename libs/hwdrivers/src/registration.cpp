@@ -4,4 +4,7 @@
 
 // Loading libhmcl_hwdrivers.so (rawlog-grabber -p) registers the driver under its class
 // name, for `driver = CQuadrupedStateSensor` in a grabber ini.
-MRPT_INITIALIZER(hmcl_hwdrivers_register) { hmcl::hwdrivers::CQuadrupedStateSensor::doRegister(); }
+MRPT_INITIALIZER(hmcl_hwdrivers_register)
+{
+  hmcl::hwdrivers::CQuadrupedStateSensor::doRegister();
+}

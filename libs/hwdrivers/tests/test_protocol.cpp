@@ -16,9 +16,10 @@ namespace
 {
 P::Pose7 randomPose(mrpt::random::CRandomGenerator& r)
 {
-  P::Pose7 p{r.drawUniform(-50.0, 50.0), r.drawUniform(-50.0, 50.0), r.drawUniform(-2.0, 2.0),
+  P::Pose7 p{r.drawUniform(-50.0, 50.0),    r.drawUniform(-50.0, 50.0),
+             r.drawUniform(-2.0, 2.0),      r.drawGaussian1D_normalized(),
              r.drawGaussian1D_normalized(), r.drawGaussian1D_normalized(),
-             r.drawGaussian1D_normalized(), r.drawGaussian1D_normalized()};
+             r.drawGaussian1D_normalized()};
   const double n = std::sqrt(p.qw * p.qw + p.qx * p.qx + p.qy * p.qy + p.qz * p.qz);
   p.qw /= n, p.qx /= n, p.qy /= n, p.qz /= n;
   return p;
@@ -238,8 +239,9 @@ TEST(Protocol, DescriptionsRejectBadLines)
   EXPECT_THROW(P::parseDescription(line.substr(0, line.rfind(' '))), std::runtime_error);
   EXPECT_THROW(P::parseDescription("type=STATE stream=1"), std::runtime_error);
   EXPECT_THROW(P::parseDescription("type=FOO stream=1 seq=2 stamp=3"), std::runtime_error);
-  EXPECT_THROW(P::parseDescription("type=MOCAP stream=-1 seq=2 stamp=3 x=0 y=0 z=0 qw=1 qx=0 qy=0 qz=0"),
-               std::runtime_error);
+  EXPECT_THROW(
+      P::parseDescription("type=MOCAP stream=-1 seq=2 stamp=3 x=0 y=0 z=0 qw=1 qx=0 qy=0 qz=0"),
+      std::runtime_error);
 }
 
 /** The Python reference (doc/hmcl_protocol.py) and the C++ code agree byte for byte: each

@@ -10,9 +10,9 @@
 #include <mrpt/poses/Lie/SE.h>
 
 #include <Eigen/Dense>
-
 #include <cmath>
 #include <functional>
+#include <set>
 
 namespace H = hmcl::hwdrivers;
 namespace P = hmcl::hwdrivers::protocol;
@@ -20,7 +20,10 @@ namespace P = hmcl::hwdrivers::protocol;
 namespace
 {
 constexpr double kRate = 400;
-int64_t ns(double s) { return int64_t(std::llround(s * 1e9)); }
+int64_t ns(double s)
+{
+  return int64_t(std::llround(s * 1e9));
+}
 
 /** A stream at 400 Hz where `contact(f, t)` says each foot's state, foot 0's F/T sample
  *  counts the samples and the odometry moves `vx` m/s along x. */
@@ -64,7 +67,8 @@ TEST(Segmenter, DebouncedOnsetSettledFootholdOneStepPerTouchdown)
 {
   Stream st;
   // foot 0 in the air until 0.1 s, then down for good
-  st.contact = [](int f, double t) { return f == 0 && t < 0.1 ? P::Contact::None : P::Contact::Standing; };
+  st.contact = [](int f, double t)
+  { return f == 0 && t < 0.1 ? P::Contact::None : P::Contact::Standing; };
   auto seg = st.run(0.5);
   ASSERT_EQ(st.steps.size(), 2u);
   // the first step: the stream's start, after debounce + settle
@@ -182,39 +186,58 @@ TEST(Segmenter, ContactFromForceWithHysteresis)
   EXPECT_EQ(Stream::feet(st.steps[2])->touchdownSignal.size(), 160u);
 }
 
-TEST(Segmenter, LateSamplesGoBackIntoTheSignal)
+namespace
 {
-  H::TSegmenterOptions o;
-  H::TouchdownSegmenter seg(o);
+/** Foot 0 down from sample 1 to 99 with F/T x = the sample's number, then foot 1 stepping
+ *  (up at 140, down at 150): foot 0's signal rides on foot 1's step, whose feet this
+ *  returns. `lost` samples never arrive; `late` ones arrive after sample 99, before a stale
+ *  repeat of sample 10. */
+hmcl::obs::CObservationFootContacts::Ptr rampSignal(H::TouchdownSegmenter& seg,
+                                                    const std::set<int>& lost,
+                                                    const std::set<int>& late)
+{
   std::vector<H::TLiveStep> steps;
   P::StateMsg s;
   for (auto& f : s.feet) f.contact = P::Contact::Standing, f.ft_valid = true;
   s.feet[0].contact = P::Contact::None;
   seg.addState(0, s, steps);
-  s.feet[0].contact = P::Contact::Standing;
-  for (int n = 1; n < 100; ++n)
+  for (int n = 1; n < 200; ++n)
   {
-    if (n == 50) continue;  // arrives late
+    s.feet[0].contact = n < 100 ? P::Contact::Standing : P::Contact::None;
+    s.feet[1].contact = n >= 140 && n < 150 ? P::Contact::None : P::Contact::Standing;
     s.feet[0].ft[0] = float(n);
-    seg.addState(ns(n / kRate), s, steps);
+    if (n == 100)
+    {
+      P::StateMsg old = s;
+      old.feet[0].contact = P::Contact::Standing;
+      for (int m : late) old.feet[0].ft[0] = float(m), seg.addLateState(ns(m / kRate), old);
+      seg.addState(ns(10 / kRate), old, steps);  // not late (by sequence), but old: stale
+    }
+    if (!lost.count(n) && !late.count(n)) seg.addState(ns(n / kRate), s, steps);
   }
-  s.feet[0].ft[0] = 50;
-  seg.addLateState(ns(50 / kRate), s);
+  EXPECT_GE(steps.size(), 3u);
+  return steps.back().sf->getObservationByClass<hmcl::obs::CObservationFootContacts>();
+}
+}  // namespace
+
+TEST(Segmenter, LateSamplesGoBackIntoTheSignal)
+{
+  H::TouchdownSegmenter seg(H::TSegmenterOptions{});
+  const auto fc = rampSignal(seg, {}, {50});
   EXPECT_EQ(seg.counters().late_samples, 1u);
-  // a late STATE in the normal path is stale
-  seg.addState(ns(10 / kRate), s, steps);
   EXPECT_EQ(seg.counters().stale_states, 1u);
-  // lift-off, then another foot lands: the signal has every sample, in order
-  s.feet[0].contact = P::Contact::None;
-  for (int n = 100; n < 140; ++n) seg.addState(ns(n / kRate), s, steps);
-  s.feet[1].contact = P::Contact::None;
-  for (int n = 140; n < 150; ++n) seg.addState(ns(n / kRate), s, steps);
-  s.feet[1].contact = P::Contact::Standing;
-  for (int n = 150; n < 200; ++n) seg.addState(ns(n / kRate), s, steps);
-  ASSERT_GE(steps.size(), 3u);
-  const auto fc = steps.back().sf->getObservationByClass<hmcl::obs::CObservationFootContacts>();
   ASSERT_EQ(fc->touchdownSignal.size(), 99u);
   for (std::size_t i = 0; i < 99; ++i) EXPECT_EQ(fc->touchdownSignal[i][0], float(i + 1));
+  EXPECT_EQ(seg.counters().filled_samples, 0u);
+}
+
+TEST(Segmenter, SamplesOfLostDatagramsAreInterpolatedOnTheStreamsGrid)
+{
+  H::TouchdownSegmenter seg(H::TSegmenterOptions{});
+  const auto fc = rampSignal(seg, {30, 31, 77}, {});
+  ASSERT_EQ(fc->touchdownSignal.size(), 99u);
+  for (std::size_t i = 0; i < 99; ++i) EXPECT_FLOAT_EQ(fc->touchdownSignal[i][0], float(i + 1));
+  EXPECT_EQ(seg.counters().filled_samples, 3u);
 }
 
 TEST(OdometryCov, TangentAndMrptCovariancesAreInverseMapsAndTheFiltersReading)
@@ -284,7 +307,8 @@ TEST(Generator, StreamCutBackIntoTheSameStepsIncrementsAndCovariances)
       fs.force = {0, 0, 80};
     }
     if (order[k] >= 0)
-      for (int i = 0; i < 120; ++i) e.feet.touchdownSignal.push_back({float(k), float(i), 0, 0, 0, 0});
+      for (int i = 0; i < 120; ++i)
+        e.feet.touchdownSignal.push_back({float(k), float(i), 0, 0, 0, 0});
     steps.push_back(e);
   }
   H::TStreamOptions so;
@@ -308,11 +332,13 @@ TEST(Generator, StreamCutBackIntoTheSameStepsIncrementsAndCovariances)
     EXPECT_EQ(fc->touchdownFoot, steps[i].feet.touchdownFoot) << i;
     for (int f = 0; f < 4; ++f)
     {
-      EXPECT_NEAR(fc->feet[std::size_t(f)].position.z, steps[i].feet.feet[std::size_t(f)].position.z, 1e-6);
+      EXPECT_NEAR(fc->feet[std::size_t(f)].position.z,
+                  steps[i].feet.feet[std::size_t(f)].position.z, 1e-6);
       EXPECT_TRUE(fc->feet[std::size_t(f)].contact);
     }
     const auto mv = got[i].acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>();
-    const auto expected = i == 0 ? mrpt::poses::CPose3D() : steps[i].odometry - steps[i - 1].odometry;
+    const auto expected =
+        i == 0 ? mrpt::poses::CPose3D() : steps[i].odometry - steps[i - 1].odometry;
     EXPECT_NEAR((mv->poseChange.mean - expected).norm(), 0, 1e-9) << i;
     EXPECT_NEAR(std::abs(mv->poseChange.mean.yaw() - expected.yaw()), 0, 1e-9) << i;
     if (i > 0)
@@ -345,32 +371,6 @@ TEST(Generator, StreamCutBackIntoTheSameStepsIncrementsAndCovariances)
     for (std::size_t i = 0; i < std::min<std::size_t>(120, fc->touchdownSignal.size()); ++i)
       EXPECT_EQ(fc->touchdownSignal[i][1], float(i));
   }
-}
-
-TEST(Segmenter, SamplesOfLostDatagramsAreInterpolatedOnTheStreamsGrid)
-{
-  H::TSegmenterOptions o;
-  H::TouchdownSegmenter seg(o);
-  std::vector<H::TLiveStep> steps;
-  P::StateMsg s;
-  for (auto& f : s.feet) f.contact = P::Contact::Standing, f.ft_valid = true;
-  s.feet[0].contact = P::Contact::None;
-  seg.addState(0, s, steps);
-  s.feet[0].contact = P::Contact::Standing;
-  for (int n = 1; n < 200; ++n)
-  {
-    if (n == 30 || n == 31 || n == 77) continue;  // lost
-    if (n == 100) s.feet[0].contact = P::Contact::None;
-    if (n == 140) s.feet[1].contact = P::Contact::None;
-    if (n == 150) s.feet[1].contact = P::Contact::Standing;
-    s.feet[0].ft[0] = float(n);
-    seg.addState(ns(n / kRate), s, steps);
-  }
-  ASSERT_GE(steps.size(), 3u);
-  const auto fc = steps.back().sf->getObservationByClass<hmcl::obs::CObservationFootContacts>();
-  ASSERT_EQ(fc->touchdownSignal.size(), 99u);
-  for (std::size_t i = 0; i < 99; ++i) EXPECT_FLOAT_EQ(fc->touchdownSignal[i][0], float(i + 1));
-  EXPECT_EQ(seg.counters().filled_samples, 3u);
 }
 
 TEST(Segmenter, AClockThatGoesBackOrJumpsAheadRestartsTheTimeline)

@@ -118,8 +118,7 @@ void CObservationFootContacts::serializeFrom(mrpt::serialization::CArchive& in, 
       signalPosition = {0, 0, 0};
       signalOnset = {};
       if (version >= 1)
-        in >> signalFoot >> signalPosition.x >> signalPosition.y >> signalPosition.z >>
-            signalOnset;
+        in >> signalFoot >> signalPosition.x >> signalPosition.y >> signalPosition.z >> signalOnset;
     }
     break;
     default:

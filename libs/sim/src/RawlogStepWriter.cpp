@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/obs/robot_pose.h>
 #include <hmcl/sim/RawlogStepWriter.h>
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
@@ -35,16 +36,8 @@ void RawlogStepWriter::write(double t, const hmcl::obs::CObservationFootContacts
   mrpt::obs::CSensoryFrame sf;
   feet->timestamp = stamp;
   sf.insert(feet);
-  for (const auto& [label, pose] : {std::pair{"ground_truth", truth}, std::pair{"odometry", odom}})
-  {
-    auto rp = mrpt::obs::CObservationRobotPose::Create();
-    rp->timestamp = stamp;
-    rp->sensorLabel = label;
-    rp->pose.mean = pose;
-    rp->pose.cov.setIdentity();
-    rp->pose.cov *= 1e-8;
-    sf.insert(rp);
-  }
+  sf.insert(hmcl::obs::robotPose("ground_truth", truth, stamp));
+  sf.insert(hmcl::obs::robotPose("odometry", odom, stamp));
   auto arch = mrpt::serialization::archiveFrom(m_out);
   arch << acts << sf;
   m_gt.push_back({t, truth});

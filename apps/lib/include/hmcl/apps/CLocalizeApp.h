@@ -20,8 +20,8 @@ struct TLocalizeResult
   std::map<std::string, hmcl::eval::AteResult>
       ate;  ///< "estimate", "odometry", "best", "estimate@course", ...
   double seconds = 0;
-  double target_error = -1;     ///< [m], when [Evaluation] target is set
-  double class_agreement = -1;  ///< share of class estimates matching the map at the true foot
+  double target_error = -1;        ///< [m], when [Evaluation] target is set
+  double class_agreement = -1;     ///< share of class estimates matching the map at the true foot
   std::vector<double> latency_ms;  ///< live: per step, touchdown datagram to POSE
 };
 

@@ -10,8 +10,8 @@
 #include <mrpt/poses/CPose3DPDFGaussian.h>
 
 #include <atomic>
-#include <csignal>
 #include <chrono>
+#include <csignal>
 #include <deque>
 #include <fstream>
 #include <functional>
@@ -48,8 +48,8 @@ class IStepSource
   /** Work to do while waiting for a step: called with each touchdown signal that has ended
    *  and waits for its step (foot, onset stamp of its observations, samples); a live source
    *  calls it between datagrams, a rawlog source never. */
-  using SignalWork = std::function<void(int, mrpt::Clock::time_point,
-                                        const std::vector<hmcl::obs::TFTSample>&)>;
+  using SignalWork =
+      std::function<void(int, mrpt::Clock::time_point, const std::vector<hmcl::obs::TFTSample>&)>;
   void setSignalWork(SignalWork w) { m_signalWork = std::move(w); }
   /** Called about once a second while next() waits (a live source: for the progress line). */
   void setWaiting(std::function<void()> w) { m_waiting = std::move(w); }
@@ -115,10 +115,12 @@ class LiveStepSource : public IStepSource
   std::unique_ptr<hmcl::hwdrivers::CQuadrupedStateSensor> m_sensor;
   std::deque<hmcl::hwdrivers::TLiveStep> m_queue;
   std::chrono::steady_clock::time_point m_completed{};
-  int64_t m_stamp = 0;                 ///< robot time of the step being run [ns]
-  std::vector<char> m_bytes;           ///< its serialized actions and frame
+  int64_t m_stamp = 0;        ///< robot time of the step being run [ns]
+  std::vector<char> m_bytes;  ///< its serialized actions and frame
   std::optional<mrpt::poses::CPose3DPDFGaussian> m_carry;  ///< motion of skipped steps
-  struct sigaction m_oldInt{}, m_oldTerm{};
+  struct sigaction m_oldInt
+  {
+  }, m_oldTerm{};
   bool m_handlers = false;
   hmcl::hwdrivers::UdpSocket m_reply;
   uint32_t m_replyStream = 0, m_replySeq = 0;

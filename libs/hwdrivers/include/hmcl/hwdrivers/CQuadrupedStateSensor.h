@@ -59,7 +59,10 @@ class CQuadrupedStateSensor : public mrpt::hwdrivers::CGenericSensor
   const TSegmenterCounters& segmenterCounters() const { return m_seg->counters(); }
   std::size_t pendingSignals() const { return m_seg->pendingSignals(); }
   /** Touchdown signals that have ended and wait for their step (see TouchdownSegmenter). */
-  const std::deque<TouchdownSegmenter::TCompletedSignal>& pending() const { return m_seg->pending(); }
+  const std::deque<TouchdownSegmenter::TCompletedSignal>& pending() const
+  {
+    return m_seg->pending();
+  }
   /** Seconds since the last datagram arrived (since initialize() before the first). */
   double secondsSinceLastDatagram() const;
   bool receivedAny() const { return m_receivedAny.load(); }

@@ -16,23 +16,24 @@ namespace hmcl::hwdrivers
 /** One four-point-support instant of a simulated run, as the simulator's rawlog holds it. */
 struct TEmulatedStep
 {
-  double t = 0;                    ///< [s]
-  mrpt::poses::CPose3D truth;      ///< ground-truth base pose
-  mrpt::poses::CPose3D odometry;   ///< the odometry's absolute pose
-  mrpt::math::CMatrixDouble66 cov; ///< covariance of the increment from the step before (MRPT)
+  double t = 0;                     ///< [s]
+  mrpt::poses::CPose3D truth;       ///< ground-truth base pose
+  mrpt::poses::CPose3D odometry;    ///< the odometry's absolute pose
+  mrpt::math::CMatrixDouble66 cov;  ///< covariance of the increment from the step before (MRPT)
   hmcl::obs::CObservationFootContacts feet;
 };
 
 struct TStreamOptions
 {
-  double rate_hz = 400;        ///< STATE rate
-  double mocap_hz = 100;       ///< MOCAP rate (0: none)
-  double stand_before_s = 0.3; ///< standing still before the first step
-  double stand_after_s = 0.5;  ///< ... and after the last
+  double rate_hz = 400;         ///< STATE rate
+  double mocap_hz = 100;        ///< MOCAP rate (0: none)
+  double stand_before_s = 0.3;  ///< standing still before the first step
+  double stand_after_s = 0.5;   ///< ... and after the last
   /** Each touchdown is followed by this share of the step's interval standing still, at
    *  most `max_hold_s` (the robot shifts its weight; the localizer reads the foothold). */
   double hold_share = 0.45, max_hold_s = 0.15;
-  double swing_height = 0.08;  ///< apex of the swinging foot above the line lift-off to touchdown [m]
+  double swing_height =
+      0.08;  ///< apex of the swinging foot above the line lift-off to touchdown [m]
   double force_ramp_s = 0.02;  ///< normal force ramp at touchdown and lift-off [s]
   bool contact_state = true;   ///< send contact states; false: 'unknown' (force only)
   bool covariance = true;      ///< send the odometry's covariance
@@ -72,8 +73,8 @@ class StateStreamGenerator
   std::vector<uint64_t> m_nq;  ///< step touchdowns: sample indices on the STATE grid
   std::vector<double> m_tq;    ///< ... and their times, timeOf(m_nq[k])
   std::vector<mrpt::math::CMatrixDouble66> m_sigma;  ///< reported odometry covariance at steps
-  std::vector<double> m_holdEnd;  ///< end of the standing hold after each step
-  std::vector<std::array<int, 4>> m_lastTouchdown;  ///< per step: each foot's last landing step
+  std::vector<double> m_holdEnd;                     ///< end of the standing hold after each step
+  std::vector<std::array<int, 4>> m_lastTouchdown;   ///< per step: each foot's last landing step
   bool m_hasFt = false;
   double m_t0 = 0, m_tEnd = 0, m_t = 0;
   uint64_t m_n = 0, m_nMocap = 0, m_nEnd = 0;

@@ -17,10 +17,10 @@ struct TStreamCounters
   std::size_t datagrams = 0;  ///< everything that arrived
   std::size_t accepted = 0;   ///< decoded, new, passed on (in order or reordered)
   std::array<std::size_t, protocol::kNumDecodeErrors> malformed{};  ///< by DecodeError
-  std::size_t duplicated = 0;  ///< a sequence number already received
-  std::size_t reordered = 0;   ///< older than the newest received, not received before
-  std::size_t restarts = 0;    ///< a new stream id after the first
-  std::size_t unexpected = 0;  ///< a valid message of a type the localizer does not take
+  std::size_t duplicated = 0;       ///< a sequence number already received
+  std::size_t reordered = 0;        ///< older than the newest received, not received before
+  std::size_t restarts = 0;         ///< a new stream id after the first
+  std::size_t unexpected = 0;       ///< a valid message of a type the localizer does not take
   std::size_t queue_overflows = 0;  ///< datagrams dropped because the queue was full
   std::size_t lost() const { return m_lost; }
   std::size_t malformedTotal() const;

@@ -23,12 +23,12 @@ namespace hmcl::hwdrivers
  *  robot's clock (the STATE stamps), so the result does not depend on network timing. */
 struct TSegmenterOptions
 {
-  double debounce_s = 0.010;    ///< a contact change counts once it has held this long [s]
-  double settle_s = 0.030;      ///< the foothold is read this long after contact onset [s]
-  double max_signal_s = 1.5;    ///< touchdown F/T signal: onset to lift-off, at most this [s]
-  double min_signal_s = 0.025;  ///< shorter signals (a foot that bounced) are dropped [s]
-  double force_on = 30;         ///< [N] contact from force (contact state unknown): on above
-  double force_off = 15;        ///< [N] ... and off below (hysteresis)
+  double debounce_s = 0.010;      ///< a contact change counts once it has held this long [s]
+  double settle_s = 0.030;        ///< the foothold is read this long after contact onset [s]
+  double max_signal_s = 1.5;      ///< touchdown F/T signal: onset to lift-off, at most this [s]
+  double min_signal_s = 0.025;    ///< shorter signals (a foot that bounced) are dropped [s]
+  double force_on = 30;           ///< [N] contact from force (contact state unknown): on above
+  double force_off = 15;          ///< [N] ... and off below (hysteresis)
   double mocap_max_age_s = 0.05;  ///< a MOCAP pose this close to a step is its ground truth
   /** Covariance of an increment when the robot reports none (per step, MRPT order):
    *  std of x and y = cov_std_xy + cov_std_xy_per_m * |step|, likewise z; yaw; roll, pitch. */
@@ -61,20 +61,20 @@ struct TLiveStep
 struct TSegmenterCounters
 {
   std::size_t states = 0, mocaps = 0, steps = 0;
-  std::size_t touchdowns = 0;        ///< confirmed contact onsets
-  std::size_t flickers = 0;          ///< contact changes shorter than debounce_s, ignored
-  std::size_t unsettled = 0;         ///< touchdowns lifted before settle_s: no step
-  std::size_t signals = 0;           ///< touchdown signals attached to steps
-  std::size_t signals_capped = 0;    ///< ... of which ended at max_signal_s, not at lift-off
-  std::size_t signals_short = 0;     ///< dropped: shorter than min_signal_s
-  std::size_t late_samples = 0;      ///< F/T samples of reordered STATEs put back in place
-  std::size_t filled_samples = 0;    ///< F/T samples of lost STATEs interpolated
-  std::size_t stale_states = 0;      ///< STATEs not newer than the last one, not reordered
-  std::size_t cov_model = 0;         ///< steps whose covariance came from the model
-  std::size_t cov_repaired = 0;      ///< increment covariances made positive semi-definite
+  std::size_t touchdowns = 0;      ///< confirmed contact onsets
+  std::size_t flickers = 0;        ///< contact changes shorter than debounce_s, ignored
+  std::size_t unsettled = 0;       ///< touchdowns lifted before settle_s: no step
+  std::size_t signals = 0;         ///< touchdown signals attached to steps
+  std::size_t signals_capped = 0;  ///< ... of which ended at max_signal_s, not at lift-off
+  std::size_t signals_short = 0;   ///< dropped: shorter than min_signal_s
+  std::size_t late_samples = 0;    ///< F/T samples of reordered STATEs put back in place
+  std::size_t filled_samples = 0;  ///< F/T samples of lost STATEs interpolated
+  std::size_t stale_states = 0;    ///< STATEs not newer than the last one, not reordered
+  std::size_t cov_model = 0;       ///< steps whose covariance came from the model
+  std::size_t cov_repaired = 0;    ///< increment covariances made positive semi-definite
   std::size_t steps_with_ground_truth = 0;
-  std::size_t timeline_resets = 0;   ///< the robot's clock jumped ahead or went back
-  std::size_t signals_dropped = 0;   ///< completed signals lost to a timeline reset
+  std::size_t timeline_resets = 0;  ///< the robot's clock jumped ahead or went back
+  std::size_t signals_dropped = 0;  ///< completed signals lost to a timeline reset
 };
 
 /** Turns the robot's STATE stream into steps: per foot, contact onset with debouncing
@@ -120,9 +120,9 @@ class TouchdownSegmenter
   enum class Phase
   {
     Air,
-    Onset,      ///< raw contact, not yet held for debounce_s
-    Stance,     ///< confirmed contact
-    LiftPending ///< raw no-contact during stance, not yet held for debounce_s
+    Onset,       ///< raw contact, not yet held for debounce_s
+    Stance,      ///< confirmed contact
+    LiftPending  ///< raw no-contact during stance, not yet held for debounce_s
   };
   struct Sample
   {

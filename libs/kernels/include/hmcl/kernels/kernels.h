@@ -102,8 +102,8 @@ inline uint64_t mix64(uint64_t z)
  *  seeded from `seed` and its lane), so that both loops vectorize; OpenCV's own normals are
  *  scalar (about a quarter of a filter step: doc/benchmarks.md). u = (k + 1/2) 2^-23 for
  *  the top 23 bits k of a draw, so r = sqrt(-2 ln u1) <= 5.77: the draws are truncated
- *  beyond 5.77 sigma, a mass of 8e-9. Pair i is (r cos 2 pi u2, r sin 2 pi u2) at out[i], out[h + i],
- *  h = n/2 rounded up. The same seed and n give the same draws. */
+ *  beyond 5.77 sigma, a mass of 8e-9. Pair i is (r cos 2 pi u2, r sin 2 pi u2) at out[i],
+ *  out[h + i], h = n/2 rounded up. The same seed and n give the same draws. */
 HMCL_KERNEL_API void drawNormals(uint64_t seed, std::size_t n, float* out);
 
 /** `normals[d * n + i]` is draw d of particle i (N(0, 1), d < ndims). */

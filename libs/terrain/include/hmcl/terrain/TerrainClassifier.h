@@ -33,8 +33,8 @@ class TerrainClassifier
   hmcl::obs::CObservationTerrainClass::Ptr classify(const hmcl::obs::CObservationFootContacts& fc);
   /** The observation classify(fc) returns, from probabilities computed beforehand (the live
    *  localizer classifies a signal as soon as it completes, before its step is due). */
-  hmcl::obs::CObservationTerrainClass::Ptr observation(const hmcl::obs::CObservationFootContacts& fc,
-                                                       std::vector<float> probabilities) const;
+  hmcl::obs::CObservationTerrainClass::Ptr observation(
+      const hmcl::obs::CObservationFootContacts& fc, std::vector<float> probabilities) const;
   /** A touchdown signal as the L x 6 row-major input of classify(signal, L). */
   static std::vector<float> flatten(const std::vector<hmcl::obs::TFTSample>& signal);
 
