@@ -5,6 +5,7 @@
 #include <mrpt/system/filesystem.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -58,5 +59,20 @@ inline double jsonNumber(const std::string& json, const std::string& key)
   std::smatch m;
   const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
   return std::regex_search(json, m, re) ? std::stod(m[1]) : -1;
+}
+/** "" if every row of a CSV file has as many fields as its header, else what is wrong. */
+inline std::string csvShapeError(const std::string& file)
+{
+  std::istringstream in(readFile(file));
+  std::string line;
+  if (!std::getline(in, line)) return file + ": empty";
+  auto fields = [](const std::string& l)
+  { return std::size_t(std::count(l.begin(), l.end(), ',')) + 1; };
+  const std::size_t n = fields(line);
+  for (std::size_t row = 2; std::getline(in, line); ++row)
+    if (!line.empty() && fields(line) != n)
+      return file + ":" + std::to_string(row) + ": " + std::to_string(fields(line)) +
+             " fields, the header has " + std::to_string(n);
+  return {};
 }
 }  // namespace hmcl::e2e

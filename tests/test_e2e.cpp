@@ -4,7 +4,9 @@
 #include <hmcl/apps/rawlog_source.h>
 #include <hmcl/obs/registration.h>
 #include <mrpt/io/CFileGZInputStream.h>
+#include <mrpt/io/CFileGZOutputStream.h>
 #include <mrpt/io/CFileOutputStream.h>
+#include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 
 #include <array>
@@ -206,6 +208,107 @@ TEST(HapticSimulate, BadCourseFileIsAnErrorWithLine)
   const auto r = run(kBin + "/haptic-simulate --config " + ini + " --out-dir " + dir + "/o");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("c.txt:2"), std::string::npos) << r.out;
+}
+
+TEST(HapticEval, AteOfAHandComputedPair)
+{
+  // ground truth along x; the estimate 0.3 m above at t = 0, 0.4 m aside at t = 1, turned
+  // 90 deg at t = 2, and one pose at t = 3.5 with no ground truth within 0.05 s
+  const auto d = tmpDir("eval_hand");
+  writeBytes(d + "/gt.tum",
+             "# t x y z qx qy qz qw\n0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n2 2 0 0 0 0 0 1\n"
+             "3 3 0 0 0 0 0 1\n");
+  writeBytes(d + "/est.tum",
+             "0 0 0 0.3 0 0 0 1\n1 1 0.4 0 0 0 0 1\n2 2 0 0 0 0 0.7071067811865476 "
+             "0.7071067811865476\n3.5 3 0 0 0 0 0 1\n");
+  const auto r = run(kBin + "/haptic-eval --gt " + d + "/gt.tum --est " + d + "/est.tum --label hand");
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::smatch m;
+  const std::regex row("hand\\s+([0-9.]+)\\s+([0-9.]+)\\s+([0-9.]+)\\s+([0-9.]+)\\s+([0-9.]+)"
+                       "\\s+([0-9.]+)\\s+([0-9]+)");
+  ASSERT_TRUE(std::regex_search(r.out, m, row)) << r.out;
+  // mean of |(0, 0, 0.3)|, |(0, 0.4, 0)|, 0: 0.7 / 3; per axis 0, 0.4 / 3, 0.3 / 3; yaw 90 / 3
+  EXPECT_NEAR(std::stod(m[1]), 0.7 / 3, 1e-3);
+  EXPECT_NEAR(std::stod(m[2]), 0.0, 1e-3);
+  EXPECT_NEAR(std::stod(m[3]), 0.4 / 3, 1e-3);
+  EXPECT_NEAR(std::stod(m[4]), 0.1, 1e-3);
+  EXPECT_NEAR(std::stod(m[5]), 30.0, 1e-3);
+  EXPECT_NEAR(std::stod(m[6]), 0.4, 1e-3);
+  EXPECT_EQ(m[7], "3");
+}
+
+TEST(Outputs, EveryCsvHasAsManyFieldsPerRowAsItsHeader)
+{
+  const auto d = tmpDir("csv");
+  // stats.csv and probes.csv (Experiment 2 probes), the dataset's index and samples
+  const auto loc = run(kBin + "/haptic-localize --config " + kSrc +
+                       "/config_ini/exp2_probing3d.ini --rawlog " + kSrc +
+                       "/rawlogs/exp2/run.rawlog --out-dir " + d + "/loc -q");
+  ASSERT_EQ(loc.code, 0) << loc.out;
+  const auto ds = run(kBin + "/haptic-simulate --dataset 12 --seed 2 --out-dir " + d + "/ds");
+  ASSERT_EQ(ds.code, 0) << ds.out;
+  std::vector<std::string> files = {d + "/loc/stats.csv", d + "/loc/probes.csv", d + "/ds/index.csv",
+                                    d + "/ds/samples/000000.csv", d + "/ds/samples/000011.csv"};
+  for (const auto& f : files)
+  {
+    ASSERT_TRUE(mrpt::system::fileExists(f)) << f;
+    EXPECT_EQ(hmcl::e2e::csvShapeError(f), "");
+  }
+  // and the check can fail
+  writeBytes(d + "/bad.csv", "a,b,c\n1,2,3\n1,2\n");
+  EXPECT_NE(hmcl::e2e::csvShapeError(d + "/bad.csv"), "");
+}
+
+TEST(HapticLocalize, GroundTruthBeyondStepZeroChangesNothing)
+{
+  // the filter never sees the ground truth: a rawlog with it only at step 0 (for the
+  // initial pose) gives the same estimate byte for byte
+  const auto d = tmpDir("gt0");
+  auto steps = hmcl::apps::read_rawlog(kRawlog);
+  {
+    mrpt::io::CFileGZOutputStream out(d + "/gt0.rawlog");
+    auto arch = mrpt::serialization::archiveFrom(out);
+    for (std::size_t k = 0; k < steps.size(); ++k)
+    {
+      if (k > 0) steps[k].sf->eraseByLabel("ground_truth");
+      arch << *steps[k].acts << *steps[k].sf;
+    }
+  }
+  const auto a = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + kRawlog +
+                     " --out-dir " + d + "/full -q");
+  const auto b = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + d +
+                     "/gt0.rawlog --out-dir " + d + "/gt0 -q");
+  ASSERT_EQ(a.code, 0) << a.out;
+  ASSERT_EQ(b.code, 0) << b.out;
+  const std::string est = fileBytes(d + "/full/estimate.tum");
+  EXPECT_GT(est.size(), 1000u);
+  EXPECT_EQ(est, fileBytes(d + "/gt0/estimate.tum"));
+  EXPECT_EQ(fileBytes(d + "/full/stats.csv"), fileBytes(d + "/gt0/stats.csv"));
+}
+
+TEST(HapticLocalize, InitialPoseGivenAsTheFirstGroundTruthGivesTheSameEstimate)
+{
+  const auto d = tmpDir("initpose");
+  const auto steps = hmcl::apps::read_rawlog(kRawlog);
+  const auto gt = hmcl::apps::find_pose(*steps.front().sf, "ground_truth");
+  ASSERT_TRUE(gt);
+  const auto& p = gt->pose.mean;
+  char pose[256];
+  std::snprintf(pose, sizeof pose, "%.17g %.17g %.17g %.17g %.17g %.17g", p.x(), p.y(), p.z(),
+                p.yaw() * 180 / M_PI, p.pitch() * 180 / M_PI, p.roll() * 180 / M_PI);
+  const auto a = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + kRawlog +
+                     " --out-dir " + d + "/gt -q");
+  const auto b = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + kRawlog +
+                     " --set Initialization.from_ground_truth=false --initial-pose \"" + pose +
+                     "\" --out-dir " + d + "/given -q");
+  ASSERT_EQ(a.code, 0) << a.out;
+  ASSERT_EQ(b.code, 0) << b.out;
+  EXPECT_EQ(fileBytes(d + "/gt/estimate.tum"), fileBytes(d + "/given/estimate.tum"));
+  // a malformed pose is refused
+  const auto c = run(kBin + "/haptic-localize --config " + kIni + " --rawlog " + kRawlog +
+                     " --initial-pose \"1 2 3\" --out-dir " + d + "/bad -q");
+  EXPECT_NE(c.code, 0);
+  EXPECT_NE(c.out.find("x y z yaw pitch roll"), std::string::npos) << c.out;
 }
 
 TEST(HapticEval, PrintsTableAndWritesPlots)

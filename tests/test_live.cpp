@@ -58,6 +58,8 @@ TEST(Live, EmulatorWithFaultsIntoLocalizerCountsEveryFaultAndReplaysIdentically)
   const double steps = jsonNumber(emu, "steps");
   EXPECT_NEAR(jsonNumber(live, "steps"), steps, 0.01 * steps);
   EXPECT_EQ(double(poses(d + "/OUT/estimate.tum")), jsonNumber(live, "steps"));
+  EXPECT_EQ(csvShapeError(d + "/OUT/latency.csv"), "");
+  EXPECT_EQ(csvShapeError(d + "/OUT/stats.csv"), "");
   // replaying what was received is the same run
   const auto rep = run(kBin + "/haptic-localize --config " + kHlgc + " -n 1000 --rawlog " + d +
                        "/OUT/received.rawlog --out-dir " + d + "/REPLAY -q");

@@ -263,10 +263,14 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
       classifySeconds +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - tc0).count();
     }
+  // The ground truth serves initialization and evaluation only: out of the frame before the
+  // filter's update, which weighs every observation the frame holds.
+  const auto truthObs = find_pose(*s.sf, "ground_truth");
+  if (truthObs) s.sf->eraseByLabel("ground_truth");
   // classifier diagnostics: argmax against the class map under the true foot
   if (classMap)
     if (auto tc = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
-      if (auto gt = find_pose(*s.sf, "ground_truth"))
+      if (const auto& gt = truthObs)
         for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
         {
           const int c = tc->argmax(f);
@@ -290,10 +294,10 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
     contacts = fc->numContacts();
     probes = contacts - fc->numContacts(true);
   }
-  if (auto gt = find_pose(*s.sf, "ground_truth"))
+  if (truthObs)
   {
     res.has_ground_truth = true;
-    res.ground_truth.push_back({t, gt->pose.mean});
+    res.ground_truth.push_back({t, truthObs->pose.mean});
   }
   stamps.push_back(t);
   res.estimate.push_back({t, r.estimate});
@@ -318,7 +322,7 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
   for (int sk : p.snapshots)
     if (sk == int(k) || (sk < 0 && total > 0 && k + 1 == total))
     {
-      const auto gt = find_pose(*s.sf, "ground_truth");
+      const auto& gt = truthObs;
       const mrpt::poses::CPose3D truth = gt ? gt->pose.mean : mrpt::poses::CPose3D();
       const std::string f = p.out_dir + "/snapshot_" + std::to_string(k) + ".png";
       std::ostringstream title;
