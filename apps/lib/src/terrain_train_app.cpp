@@ -161,8 +161,9 @@ int terrain_train_main(int argc, char** argv)
           r = hmcl::terrain::train_and_evaluate(ds, o, out.getValue(), std::cout);
         std::cout << std::fixed << std::setprecision(4) << "Network (" << o.preset << ", "
                   << r.parameters << " parameters): accuracy " << r.accuracy_mean << " +- "
-                  << r.accuracy_std << " over " << r.folds.size() << " fold(s) (at the best epoch; "
-                  << r.last_accuracy_mean << " +- " << r.last_accuracy_std << " at the last)\n"
+                  << r.accuracy_std << " over " << r.folds.size()
+                  << " test fold(s) (the checkpoint chosen on an inner validation split; "
+                  << r.last_accuracy_mean << " +- " << r.last_accuracy_std << " at the last epoch)\n"
                   << "OpenCV random trees on summary features: " << r.baseline_accuracy_mean
                   << " +- " << r.baseline_accuracy_std << "\n";
         std::ifstream conf(out.getValue() + "/confusion.txt");

@@ -52,22 +52,34 @@ void TTrainOptions::dumpToTextStream(std::ostream& o) const
 namespace
 {
 /** Folds by group: groups shuffled (seeded) and dealt round-robin; without groups, samples. */
+/** One 80:20 split of the samples `idx`, by group when they span at least 5 groups (else
+ *  by sample): true for the 20 %. */
+std::vector<bool> split20(const Dataset& ds, const std::vector<std::size_t>& idx, uint32_t seed)
+{
+  std::set<std::string> gs;
+  for (auto i : idx) gs.insert(ds.samples[i].group);
+  std::vector<std::string> g(gs.begin(), gs.end());
+  std::mt19937 rng(seed);
+  std::shuffle(g.begin(), g.end(), rng);
+  std::map<std::string, bool> gf;
+  const bool byGroup = g.size() >= 5;
+  for (std::size_t i = 0; i < g.size(); ++i) gf[g[i]] = i % 5 == 0;
+  std::vector<bool> out(idx.size());
+  for (std::size_t j = 0; j < idx.size(); ++j)
+    out[j] = byGroup ? gf[ds.samples[idx[j]].group] : j % 5 == 0;
+  return out;
+}
+
 std::vector<int> assignFolds(const Dataset& ds, int k, uint32_t seed)
 {
   std::vector<int> fold(ds.samples.size());
   if (k == 1)
   {
-    // one 80:20 split, by group when there are at least 5 groups
-    std::set<std::string> gs;
-    for (const auto& s : ds.samples) gs.insert(s.group);
-    std::vector<std::string> g(gs.begin(), gs.end());
-    std::mt19937 rng(seed);
-    std::shuffle(g.begin(), g.end(), rng);
-    std::map<std::string, int> gf;
-    const bool byGroup = g.size() >= 5;
-    for (std::size_t i = 0; i < g.size(); ++i) gf[g[i]] = (i % 5 == 0) ? 0 : 1;
-    for (std::size_t i = 0; i < ds.samples.size(); ++i)
-      fold[i] = byGroup ? gf[ds.samples[i].group] : int(i % 5 == 0 ? 0 : 1);
+    // one 80:20 split
+    std::vector<std::size_t> all(ds.samples.size());
+    std::iota(all.begin(), all.end(), 0);
+    const auto test = split20(ds, all, seed);
+    for (std::size_t i = 0; i < fold.size(); ++i) fold[i] = test[i] ? 0 : 1;
     return fold;
   }
   std::set<std::string> gs;
@@ -215,10 +227,15 @@ TFoldResult train_fold(const Dataset& ds, const TTrainOptions& o, int k, const s
   const auto cfg = TNetConfig::preset(o.preset, int(C), int(K));
   std::vector<std::vector<int>> confusion(K, std::vector<int>(K, 0));
   {
-    std::vector<std::size_t> tr, va;
-    for (std::size_t i = 0; i < ds.samples.size(); ++i) (fold[i] == k ? va : tr).push_back(i);
-    if (tr.empty() || va.empty())
-      throw std::runtime_error("fold " + std::to_string(k) + " is empty");
+    // the test fold (never looked at before the end), and an inner 80:20 split of the rest
+    // into training and validation: early stopping and the checkpoint use the validation
+    std::vector<std::size_t> rest, te, tr, va;
+    for (std::size_t i = 0; i < ds.samples.size(); ++i) (fold[i] == k ? te : rest).push_back(i);
+    const auto inner = split20(ds, rest, o.seed * 2654435761u + uint32_t(k) + 1u);
+    for (std::size_t j = 0; j < rest.size(); ++j) (inner[j] ? va : tr).push_back(rest[j]);
+    if (tr.empty() || va.empty() || te.empty())
+      throw std::runtime_error("fold " + std::to_string(k) +
+                               ": its test, validation or training part is empty");
     // per-channel normalization from the training samples
     std::vector<double> m(C, 0), m2(C, 0);
     double n = 0;
@@ -240,7 +257,8 @@ TFoldResult train_fold(const Dataset& ds, const TTrainOptions& o, int k, const s
     auto& impl = net.impl();
     torch::optim::AdamW opt(impl.net->parameters(),
                             torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
-    const auto trB = makeBatches(ds, tr, o.batch_size), vaB = makeBatches(ds, va, 512);
+    const auto trB = makeBatches(ds, tr, o.batch_size), vaB = makeBatches(ds, va, 512),
+               teB = makeBatches(ds, te, 512);
     std::mt19937 rng(o.seed * 7919u + uint32_t(k));
     TFoldResult fr;
     const std::string foldFile = outDir + "/fold" + std::to_string(k) + ".pt";
@@ -248,6 +266,27 @@ TFoldResult train_fold(const Dataset& ds, const TTrainOptions& o, int k, const s
     int sinceBest = 0;
     hmcl::common::ProgressLine prog("fold " + std::to_string(k + 1) + "/" + std::to_string(nFolds),
                                     std::size_t(o.max_epochs), log, 0.0);
+    // accuracy of the network on some batches (and their confusion counts)
+    auto evaluate = [&](const std::vector<std::vector<std::size_t>>& batches,
+                        std::vector<std::vector<int>>* conf)
+    {
+      impl.net->eval();
+      torch::NoGradGuard ng;
+      std::size_t ok = 0, n = 0;
+      for (const auto& b : batches)
+      {
+        auto [x, len] = toTensors(ds, b, mean, stdv);
+        auto p = impl.net->forward(x, len).argmax(1);
+        for (std::size_t j = 0; j < b.size(); ++j)
+        {
+          const auto pred = p[int64_t(j)].item<int64_t>();
+          ok += std::size_t(pred == ds.samples[b[j]].label);
+          if (conf) ++(*conf)[std::size_t(ds.samples[b[j]].label)][std::size_t(pred)];
+        }
+        n += b.size();
+      }
+      return double(ok) / double(std::max<std::size_t>(1, n));
+    };
     const auto t0 = std::chrono::steady_clock::now();
     for (int e = 0; e < o.max_epochs; ++e)
     {
@@ -274,21 +313,8 @@ TFoldResult train_fold(const Dataset& ds, const TTrainOptions& o, int k, const s
         seen += b.size();
         correct += std::size_t(logits.argmax(1).eq(y).sum().item<int64_t>());
       }
-      impl.net->eval();
-      std::size_t vOk = 0;
-      {
-        torch::NoGradGuard ng;
-        for (const auto& b : vaB.idx)
-        {
-          auto [x, len] = toTensors(ds, b, mean, stdv);
-          auto p = impl.net->forward(x, len).argmax(1);
-          for (std::size_t j = 0; j < b.size(); ++j)
-            vOk += std::size_t(p[int64_t(j)].item<int64_t>() == ds.samples[b[j]].label);
-        }
-      }
-      const double vAcc = double(vOk) / double(va.size());
+      const double vAcc = evaluate(vaB.idx, nullptr);
       fr.epochs = e + 1;
-      fr.last_accuracy = vAcc;
       if (vAcc > best)
       {
         best = vAcc;
@@ -309,29 +335,20 @@ TFoldResult train_fold(const Dataset& ds, const TTrainOptions& o, int k, const s
     prog.finish("best val acc " + std::to_string(best) + " at epoch " +
                 std::to_string(fr.best_epoch));
     fr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    fr.accuracy = best;
-    // confusion matrix of the best checkpoint on this fold's validation samples
+    fr.val_accuracy = best;
+    // the test fold, seen once: the last epoch's network, then the checkpoint (and its
+    // confusion matrix)
+    fr.last_accuracy = evaluate(teB.idx, nullptr);
     net.load(foldFile);
-    impl.net->eval();
-    {
-      torch::NoGradGuard ng;
-      for (const auto& b : vaB.idx)
-      {
-        auto [x, len] = toTensors(ds, b, mean, stdv);
-        auto p = impl.net->forward(x, len).argmax(1);
-        for (std::size_t j = 0; j < b.size(); ++j)
-          ++confusion[std::size_t(ds.samples[b[j]].label)]
-                     [std::size_t(p[int64_t(j)].item<int64_t>())];
-      }
-    }
+    fr.accuracy = evaluate(teB.idx, &confusion);
     fr.baseline_accuracy = baselineAccuracy(ds, fold, k);
     log << "fold " << k + 1 << ": network " << std::fixed << std::setprecision(4) << fr.accuracy
-        << ", OpenCV random trees " << fr.baseline_accuracy << ", " << std::setprecision(1)
-        << fr.seconds << " s\n";
+        << " on its test fold (validation " << fr.val_accuracy << "), OpenCV random trees "
+        << fr.baseline_accuracy << ", " << std::setprecision(1) << fr.seconds << " s\n";
     // the fold's result, read back by finish_training (also across processes)
     std::ofstream r(foldResultFile(outDir, k));
     r << std::setprecision(9) << "# terrain-train fold result\n[Fold]\naccuracy = " << fr.accuracy
-      << "\nlast_accuracy = " << fr.last_accuracy
+      << "\nlast_accuracy = " << fr.last_accuracy << "\nval_accuracy = " << fr.val_accuracy
       << "\nbaseline_accuracy = " << fr.baseline_accuracy << "\nbest_epoch = " << fr.best_epoch
       << "\nepochs = " << fr.epochs << "\nseconds = " << fr.seconds
       << "\nparameters = " << net.parameterCount() << "\nmean =";
@@ -377,6 +394,7 @@ TTrainResult finish_training(const Dataset& ds, const TTrainOptions& o, const st
     fr.accuracy = nums("accuracy", 1)[0];
     fr.baseline_accuracy = nums("baseline_accuracy", 1)[0];
     fr.last_accuracy = nums("last_accuracy", 1)[0];
+    fr.val_accuracy = nums("val_accuracy", 1)[0];
     fr.best_epoch = int(nums("best_epoch", 1)[0]);
     fr.epochs = int(nums("epochs", 1)[0]);
     fr.seconds = nums("seconds", 1)[0];
@@ -384,9 +402,11 @@ TTrainResult finish_training(const Dataset& ds, const TTrainOptions& o, const st
     const auto conf = nums("confusion", K * K);
     for (std::size_t r = 0; r < K; ++r)
       for (std::size_t c = 0; c < K; ++c) res.confusion[r][c] += int(conf[r * K + c]);
-    if (fr.accuracy > bestAcc)
+    // the model to ship: the fold whose checkpoint did best on its validation part (its
+    // test fold plays no part in the choice)
+    if (fr.val_accuracy > bestAcc)
     {
-      bestAcc = fr.accuracy;
+      bestAcc = fr.val_accuracy;
       bestFile = outDir + "/fold" + std::to_string(k) + ".pt";
       const auto m = nums("mean", C), sd = nums("std", C);
       bestMean.assign(m.begin(), m.end());
@@ -440,6 +460,7 @@ TTrainResult finish_training(const Dataset& ds, const TTrainOptions& o, const st
       j << (k ? ", " : "") << "{\"accuracy\": " << res.folds[k].accuracy
         << ", \"last_epoch_accuracy\": " << res.folds[k].last_accuracy
         << ", \"baseline_accuracy\": " << res.folds[k].baseline_accuracy
+        << ", \"val_accuracy\": " << res.folds[k].val_accuracy
         << ", \"best_epoch\": " << res.folds[k].best_epoch
         << ", \"epochs\": " << res.folds[k].epochs << ", \"seconds\": " << res.folds[k].seconds
         << "}";

@@ -36,11 +36,13 @@ struct TTrainOptions
 
 struct TFoldResult
 {
-  /** Validation accuracy at the best epoch (the checkpoint kept; early stopping selects
-   *  it on this same fold, as the paper does, so it is slightly optimistic) ... */
+  /** Accuracy on the fold's test samples of the checkpoint kept: the epoch best on an
+   *  inner validation split of the other folds (early stopping looks at that split only)... */
   double accuracy = 0;
-  /** ... and at the last epoch trained (no selection). */
+  /** ... and of the last epoch trained. */
   double last_accuracy = 0;
+  /** The checkpoint's accuracy on the inner validation split. */
+  double val_accuracy = 0;
   double baseline_accuracy = 0;
   int best_epoch = 0, epochs = 0;
   double seconds = 0;
