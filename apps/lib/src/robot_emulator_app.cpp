@@ -129,6 +129,10 @@ int robot_emulator_main(int argc, char** argv)
                                      "M", cmd);
         TCLAP::MultiArg<std::string> set("", "set", "override an ini value (Section.key=value)",
                                          false, "Section.key=value", cmd);
+        TCLAP::ValueArg<std::string> preset("", "preset",
+                                            "simulation preset: realistic or ideal (as "
+                                            "haptic-simulate --preset)",
+                                            false, "", "NAME", cmd);
         TCLAP::ValueArg<std::string> to("", "to", "where to send: the localizer's --listen", true,
                                         "", "HOST:PORT", cmd);
         TCLAP::ValueArg<double> rateFactor(
@@ -197,7 +201,9 @@ int robot_emulator_main(int argc, char** argv)
                                      ("robot-emulator-" + std::to_string(::getpid())))
                                         .string()
                                   : outDir + "/sim";
-          const hmcl::common::IniFile ini(cfg.getValue(), set.getValue());
+          auto overrides = preset_overrides(cfg.getValue(), preset.getValue());
+          overrides.insert(overrides.end(), set.getValue().begin(), set.getValue().end());
+          const hmcl::common::IniFile ini(cfg.getValue(), overrides);
           std::ostringstream simLog;
           simulate_run(ini, trial.getValue(), seed.getValue(), dist.getValue(), simDir,
                        quiet.getValue() ? simLog : std::cout);

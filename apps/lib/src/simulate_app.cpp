@@ -15,6 +15,25 @@
 
 namespace hmcl::apps
 {
+std::vector<std::string> preset_overrides(const std::string& config, const std::string& name)
+{
+  if (name.empty()) return {};
+  const std::string dir = mrpt::system::extractFileDirectory(config);
+  const std::string file = (dir.empty() ? std::string(".") : dir) + "/presets/" + name + ".ini";
+  if (!mrpt::system::fileExists(file))
+    throw std::runtime_error("--preset " + name + ": no preset file '" + file + "'");
+  const hmcl::common::IniFile preset(file);
+  std::vector<std::string> out, sections, keys;
+  preset.getAllSections(sections);
+  for (const auto& sec : sections)
+  {
+    keys.clear();
+    preset.getAllKeys(sec, keys);
+    for (const auto& k : keys) out.push_back(sec + "." + k + "=" + preset.read_string(sec, k, ""));
+  }
+  return out;
+}
+
 void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, double distance,
                   const std::string& outDir, std::ostream& out)
 {
@@ -90,6 +109,11 @@ int simulate_main(int argc, char** argv)
                                          "override an ini value, e.g. --set Robot.kin_noise=0.01 "
                                          "(repeatable; the file is not modified)",
                                          false, "Section.key=value", cmd);
+        TCLAP::ValueArg<std::string> preset(
+            "", "preset",
+            "realistic (the error sources of a real robot, survey and lab: "
+            "config_ini/presets/realistic.ini) or ideal (the ini as it is); --set applies after",
+            false, "", "NAME", cmd);
         if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
 
         if (dataset.getValue() > 0)
@@ -106,7 +130,9 @@ int simulate_main(int argc, char** argv)
         }
         if (cfg.getValue().empty())
           throw std::runtime_error("give --config FILE (a run) or --dataset N (a terrain dataset)");
-        const hmcl::common::IniFile ini(cfg.getValue(), set.getValue());
+        auto overrides = preset_overrides(cfg.getValue(), preset.getValue());
+        overrides.insert(overrides.end(), set.getValue().begin(), set.getValue().end());
+        const hmcl::common::IniFile ini(cfg.getValue(), overrides);
         simulate_run(ini, trial.getValue(), seed.getValue(), dist.getValue(), out.getValue(),
                      std::cout);
         return 0;

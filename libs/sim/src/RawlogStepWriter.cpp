@@ -11,15 +11,28 @@
 
 namespace hmcl::sim
 {
-RawlogStepWriter::RawlogStepWriter(const std::string& rawlogFile, const TReportedCovOptions& c)
-    : m_cov(c)
+RawlogStepWriter::RawlogStepWriter(const std::string& rawlogFile, const TReportedCovOptions& c,
+                                   double gtNoiseXyz, double gtNoiseDeg, uint32_t seed)
+    : m_cov(c), m_gtXyz(gtNoiseXyz), m_gtRad(gtNoiseDeg * M_PI / 180), m_gtRng(seed)
 {
   if (!m_out.open(rawlogFile)) throw std::runtime_error("cannot write '" + rawlogFile + "'");
 }
 
 void RawlogStepWriter::write(double t, const hmcl::obs::CObservationFootContacts::Ptr& feet,
-                             const mrpt::poses::CPose3D& truth, const mrpt::poses::CPose3D& odom)
+                             const mrpt::poses::CPose3D& exactTruth,
+                             const mrpt::poses::CPose3D& odom)
 {
+  // what a motion-capture system records of the true pose
+  mrpt::poses::CPose3D truth = exactTruth;
+  if (m_gtXyz > 0 || m_gtRad > 0)
+  {
+    auto g = [&](double s) { return s * m_gtRng.drawGaussian1D_normalized(); };
+    const double dx = g(m_gtXyz), dy = g(m_gtXyz), dz = g(m_gtXyz);
+    const double dyaw = g(m_gtRad), dpitch = g(m_gtRad), droll = g(m_gtRad);
+    truth = mrpt::poses::CPose3D(exactTruth.x() + dx, exactTruth.y() + dy, exactTruth.z() + dz,
+                                 exactTruth.yaw() + dyaw, exactTruth.pitch() + dpitch,
+                                 exactTruth.roll() + droll);
+  }
   const bool first = m_gt.empty();
   const auto stamp = mrpt::Clock::fromDouble(t);
   mrpt::obs::CActionCollection acts;

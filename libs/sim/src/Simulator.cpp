@@ -97,8 +97,8 @@ void TRobotOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, c
   hmcl::common::checkKnownKeys(
       c, s,
       {"foot_x", "foot_y", "base_height", "step_length", "turn_per_step_deg", "foothold_search",
-       "kin_noise", "kin_jitter", "contact_outlier_prob", "contact_outlier_std", "slip_prob",
-       "slip_min", "slip_max", "force_std", "mass"});
+       "kin_noise", "kin_jitter", "kin_leg_bias", "sinkage", "contact_outlier_prob",
+       "contact_outlier_std", "slip_prob", "slip_min", "slip_max", "force_std", "mass"});
   foot_x = readDoubleInRange(c, s, "foot_x", foot_x, 0.05, 2);
   foot_y = readDoubleInRange(c, s, "foot_y", foot_y, 0.05, 2);
   base_height = readDoubleInRange(c, s, "base_height", base_height, 0.1, 3);
@@ -107,6 +107,8 @@ void TRobotOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, c
   foothold_search = readDoubleInRange(c, s, "foothold_search", foothold_search, 0, 0.5);
   kin_noise = readDoubleInRange(c, s, "kin_noise", kin_noise, 0, 0.5);
   kin_jitter = readDoubleInRange(c, s, "kin_jitter", kin_jitter, 0, 0.5);
+  kin_leg_bias = readDoubleInRange(c, s, "kin_leg_bias", kin_leg_bias, 0, 0.5);
+  sinkage = readDoubleInRange(c, s, "sinkage", sinkage ? 1 : 0, 0, 1) > 0.5;
   contact_outlier_prob =
       readDoubleInRange(c, s, "contact_outlier_prob", contact_outlier_prob, 0, 1);
   contact_outlier_std = readDoubleInRange(c, s, "contact_outlier_std", contact_outlier_std, 0, 1);
@@ -121,7 +123,9 @@ void TRobotOptions::dumpToTextStream(std::ostream& o) const
 {
   o << "  feet at (+-" << foot_x << ", +-" << foot_y << ") m, base_height " << base_height
     << " m, step " << step_length << " m, turn " << turn_per_step_deg << " deg/step\n"
-    << "  kin_noise " << kin_noise << " m per stance + " << kin_jitter << " m per step, outliers "
+    << "  kin_leg_bias " << kin_leg_bias << " m per leg, kin_noise " << kin_noise
+    << " m per stance + " << kin_jitter << " m per step, sinkage " << (sinkage ? "on" : "off")
+    << ", outliers "
     << contact_outlier_prob << " x " << contact_outlier_std << " m, slips " << slip_prob << " x ["
     << slip_min << ", " << slip_max << "] m\n";
 }
@@ -145,10 +149,28 @@ void TSimulationOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase&
   }
   robot.loadFromConfigFile(c, "Robot");
   reported_cov.loadFromConfigFile(c, "ReportedCovariance");
-  hmcl::common::checkKnownKeys(c, "Survey", {"noise_std", "seed"});
-  survey_noise = hmcl::common::readDoubleInRange(c, "Survey", "noise_std", survey_noise, 0, 1);
-  survey_seed = static_cast<uint32_t>(
-      hmcl::common::readDoubleInRange(c, "Survey", "seed", survey_seed, 0, 4294967295.0));
+  hmcl::common::checkKnownKeys(
+      c, "Survey",
+      {"noise_std", "seed", "registration_xy", "registration_yaw_deg", "edge_smoothing",
+       "outlier_share", "outlier_std", "class_shift", "class_mislabel_share"});
+  using hmcl::common::readDoubleInRange;
+  survey_noise = readDoubleInRange(c, "Survey", "noise_std", survey_noise, 0, 1);
+  survey_seed =
+      static_cast<uint32_t>(readDoubleInRange(c, "Survey", "seed", survey_seed, 0, 4294967295.0));
+  auto& se = survey_errors;
+  se.registration_xy = readDoubleInRange(c, "Survey", "registration_xy", se.registration_xy, 0, 1);
+  se.registration_yaw_deg =
+      readDoubleInRange(c, "Survey", "registration_yaw_deg", se.registration_yaw_deg, 0, 10);
+  se.edge_smoothing =
+      int(readDoubleInRange(c, "Survey", "edge_smoothing", se.edge_smoothing, 0, 1));
+  se.outlier_share = readDoubleInRange(c, "Survey", "outlier_share", se.outlier_share, 0, 1);
+  se.outlier_std = readDoubleInRange(c, "Survey", "outlier_std", se.outlier_std, 0, 1);
+  se.class_shift = readDoubleInRange(c, "Survey", "class_shift", se.class_shift, 0, 1);
+  se.class_mislabel_share =
+      readDoubleInRange(c, "Survey", "class_mislabel_share", se.class_mislabel_share, 0, 1);
+  hmcl::common::checkKnownKeys(c, "GroundTruth", {"noise_xyz", "noise_deg"});
+  gt_noise_xyz = readDoubleInRange(c, "GroundTruth", "noise_xyz", gt_noise_xyz, 0, 1);
+  gt_noise_deg = readDoubleInRange(c, "GroundTruth", "noise_deg", gt_noise_deg, 0, 10);
 
   materials_file.clear();
   if (c.sectionExists("Touchdown"))
@@ -209,7 +231,13 @@ void TSimulationOptions::dumpToTextStream(std::ostream& o) const
   robot.dumpToTextStream(o);
   o << "[ReportedCovariance]\n";
   reported_cov.dumpToTextStream(o);
-  o << "[Survey]\n  noise_std = " << survey_noise << " m, seed = " << survey_seed << "\n";
+  const auto& se = survey_errors;
+  o << "[Survey]\n  noise_std = " << survey_noise << " m, seed = " << survey_seed
+    << "; registration " << se.registration_xy << " m / " << se.registration_yaw_deg
+    << " deg, edge_smoothing " << se.edge_smoothing << ", outliers " << se.outlier_share
+    << " x " << se.outlier_std << " m, class_shift " << se.class_shift << " m, mislabels "
+    << se.class_mislabel_share << "\n[GroundTruth]\n  noise " << gt_noise_xyz << " m, "
+    << gt_noise_deg << " deg\n";
   if (!materials_file.empty())
     o << "[Touchdown]\n  materials_file = " << materials_file << ", rate " << signal_rate_hz
       << " Hz\n";
@@ -231,7 +259,7 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
     throw std::runtime_error("cannot create output directory '" + outDir + "'");
 
   // The prior map: one survey of the course, independent of the run's seed.
-  const auto surveyed = course.survey(m_o.survey_noise, m_o.survey_seed);
+  const auto surveyed = course.survey(m_o.survey_noise, m_o.survey_seed, m_o.survey_errors);
   surveyed.saveWithIni(outDir, "map_elevation");
   if (!course.classes().empty())
   {
@@ -248,7 +276,7 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
       }
       cm.setColors(cols);
     }
-    cm.setClassLayer(course.classSurvey());
+    cm.setClassLayer(course.classSurvey(m_o.survey_errors, m_o.survey_seed));
     cm.saveWithIni(outDir, "map_class");
   }
 
@@ -283,13 +311,30 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
 
   mrpt::random::CRandomGenerator rng(base + 1u);
   OdometryDrift odo(m_o.trial.odometry, base + 2u);
+  // per-leg calibration error, fixed for the run (its own stream)
+  std::array<std::array<double, 3>, 4> legBias{};
+  if (R.kin_leg_bias > 0)
+  {
+    mrpt::random::CRandomGenerator legRng(base + 5u);
+    for (auto& leg : legBias)
+      for (double& v : leg) v = R.kin_leg_bias * legRng.drawGaussian1D_normalized();
+  }
+  // the sole's static sinkage into the material under it, at a stance load of m g / 4
+  auto sinkageAt = [&](double x, double y)
+  {
+    if (!R.sinkage || !synth) return 0.0;
+    const int cls = course.materialAt(x, y);
+    return cls < 0 ? 0.0
+                   : synth->materials()[synthIndex[std::size_t(cls)]].staticSinkage(
+                         R.mass * kG / 4);
+  };
 
   std::array<mrpt::math::TPoint3D, 4> feet;
   std::array<std::array<double, 3>, 4> kinBias{};
   for (int f = 0; f < 4; ++f)
   {
     feet[f] = worldFoothold(walk[0], f, R);
-    feet[f].z = course.height(feet[f].x, feet[f].y);
+    feet[f].z = course.height(feet[f].x, feet[f].y) - sinkageAt(feet[f].x, feet[f].y);
   }
 
   auto basePose = [&](const PlanarPose& p)
@@ -311,7 +356,8 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
                                 std::atan(k(2)));
   };
 
-  RawlogStepWriter writer(outDir + "/run.rawlog", m_o.reported_cov);
+  RawlogStepWriter writer(outDir + "/run.rawlog", m_o.reported_cov, m_o.gt_noise_xyz,
+                          m_o.gt_noise_deg, base + 6u);
   hmcl::common::ProgressLine prog("simulate", K, progress ? *progress : std::cerr);
   double walked = 0;
   for (std::size_t k = 0; k < K; ++k)
@@ -371,7 +417,7 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
           slipY += d * std::sin(dir);
         }
       }
-      chosen.z = course.height(chosen.x, chosen.y);
+      chosen.z = course.height(chosen.x, chosen.y) - sinkageAt(chosen.x, chosen.y);
       feet[landing] = chosen;
       walked += std::hypot(walk[k].x - walk[k - 1].x, walk[k].y - walk[k - 1].y);
     }
@@ -419,9 +465,11 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
         ez += R.contact_outlier_std * rng.drawGaussian1D_normalized();
       auto& fs = fc->feet[f];
       fs.position = mrpt::math::TPoint3Df(
-          float(local.x + kinBias[f][0] + R.kin_jitter * rng.drawGaussian1D_normalized()),
-          float(local.y + kinBias[f][1] + R.kin_jitter * rng.drawGaussian1D_normalized()),
-          float(local.z + ez));
+          float(local.x + kinBias[f][0] + R.kin_jitter * rng.drawGaussian1D_normalized() +
+                legBias[f][0]),
+          float(local.y + kinBias[f][1] + R.kin_jitter * rng.drawGaussian1D_normalized() +
+                legBias[f][1]),
+          float(local.z + ez + legBias[f][2]));
       fs.contact = true;
       fs.probe = false;
       const double share = (f == landing ? 0.15 : (landing >= 0 ? 0.85 / 3 : 0.25));

@@ -212,31 +212,106 @@ int TerrainCourse::materialAt(double x, double y) const
   return cls;
 }
 
-std::vector<uint8_t> TerrainCourse::classSurvey() const
+namespace
+{
+/** Where the map's cell (x, y) is in the world: the survey's registration error (a rigid
+ *  offset and rotation drawn from `rng`), applied about the map's centre. */
+struct Registration
+{
+  double ox = 0, oy = 0, c = 1, s = 0, cx = 0, cy = 0;
+  bool identity = true;
+  Registration(const TSurveyErrors& e, mrpt::random::CRandomGenerator& rng, double cx_,
+               double cy_)
+      : cx(cx_), cy(cy_)
+  {
+    if (e.registration_xy <= 0 && e.registration_yaw_deg <= 0) return;
+    identity = false;
+    ox = e.registration_xy * rng.drawGaussian1D_normalized();
+    oy = e.registration_xy * rng.drawGaussian1D_normalized();
+    const double yaw = e.registration_yaw_deg * M_PI / 180 * rng.drawGaussian1D_normalized();
+    c = std::cos(yaw), s = std::sin(yaw);
+  }
+  void apply(double& x, double& y) const
+  {
+    if (identity) return;
+    const double dx = x - cx, dy = y - cy;
+    x = cx + c * dx - s * dy + ox;
+    y = cy + s * dx + c * dy + oy;
+  }
+};
+
+/** The survey errors' own random stream (the per-cell noise keeps the survey seed's). */
+uint32_t errorSeed(uint32_t seed) { return seed * 2654435761u + 0xE7707u; }
+}  // namespace
+
+std::vector<uint8_t> TerrainCourse::classSurvey(const TSurveyErrors& e, uint32_t seed) const
 {
   const auto nx = std::size_t(std::floor((x_max - x_min) / resolution)) + 1;
   const auto ny = std::size_t(std::floor((y_max - y_min) / resolution)) + 1;
+  mrpt::random::CRandomGenerator rng(errorSeed(seed));
+  const Registration reg(e, rng, 0.5 * (x_min + x_max), 0.5 * (y_min + y_max));
+  // the labels' own offset (boundaries drawn a little off), after the survey's
+  double sx = 0, sy = 0;
+  if (e.class_shift > 0)
+  {
+    sx = e.class_shift * rng.drawGaussian1D_normalized();
+    sy = e.class_shift * rng.drawGaussian1D_normalized();
+  }
   std::vector<uint8_t> out(nx * ny, 255);
   for (std::size_t iy = 0; iy < ny; ++iy)
     for (std::size_t ix = 0; ix < nx; ++ix)
     {
-      const int c = materialAt(x_min + double(ix) * resolution, y_min + double(iy) * resolution);
+      double x = x_min + double(ix) * resolution, y = y_min + double(iy) * resolution;
+      reg.apply(x, y);
+      const int c = materialAt(x + sx, y + sy);
       if (c >= 0) out[iy * nx + ix] = uint8_t(c);
     }
+  if (e.class_mislabel_share > 0 && m_classes.size() > 1)
+    for (auto& c : out)
+      if (c != 255 && rng.drawUniform(0.0, 1.0) < e.class_mislabel_share)
+        c = uint8_t((c + 1 + rng.drawUniform32bit() % (m_classes.size() - 1)) % m_classes.size());
   return out;
 }
 
-hmcl::maps::CElevationGridMap TerrainCourse::survey(double noise_std, uint32_t seed) const
+hmcl::maps::CElevationGridMap TerrainCourse::survey(double noise_std, uint32_t seed,
+                                                    const TSurveyErrors& e) const
 {
   const auto nx = std::size_t(std::floor((x_max - x_min) / resolution)) + 1;
   const auto ny = std::size_t(std::floor((y_max - y_min) / resolution)) + 1;
   hmcl::maps::CElevationGridMap m(x_min, y_min, resolution, nx, ny);
   mrpt::random::CRandomGenerator rng(seed);
+  mrpt::random::CRandomGenerator erng(errorSeed(seed));
+  const Registration reg(e, erng, 0.5 * (x_min + x_max), 0.5 * (y_min + y_max));
   for (std::size_t iy = 0; iy < ny; ++iy)
     for (std::size_t ix = 0; ix < nx; ++ix)
-      m.cell(ix, iy) = static_cast<float>(
-          height(x_min + double(ix) * resolution, y_min + double(iy) * resolution) +
-          noise_std * rng.drawGaussian1D_normalized());
+    {
+      double x = x_min + double(ix) * resolution, y = y_min + double(iy) * resolution;
+      reg.apply(x, y);
+      m.cell(ix, iy) = static_cast<float>(height(x, y) + noise_std * rng.drawGaussian1D_normalized());
+    }
+  if (e.edge_smoothing > 0)
+  {
+    // a scanner's footprint straddles a step edge: cells next to one are the 3x3 mean
+    const auto raw = m;
+    for (std::size_t iy = 1; iy + 1 < ny; ++iy)
+      for (std::size_t ix = 1; ix + 1 < nx; ++ix)
+      {
+        double sum = 0, jump = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+          {
+            const double v = raw.cell(ix + std::size_t(dx), iy + std::size_t(dy));
+            sum += v;
+            jump = std::max(jump, std::abs(v - raw.cell(ix, iy)));
+          }
+        if (jump > e.edge_step) m.cell(ix, iy) = float(sum / 9);
+      }
+  }
+  if (e.outlier_share > 0)
+    for (std::size_t iy = 0; iy < ny; ++iy)
+      for (std::size_t ix = 0; ix < nx; ++ix)
+        if (erng.drawUniform(0.0, 1.0) < e.outlier_share)
+          m.cell(ix, iy) += float(e.outlier_std * erng.drawGaussian1D_normalized());
   return m;
 }
 

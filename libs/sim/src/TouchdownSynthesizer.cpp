@@ -13,6 +13,13 @@
 
 namespace hmcl::sim
 {
+double TMaterial::staticSinkage(double load) const
+{
+  if (stiffness <= 0 || load <= 0) return 0;
+  if (hardening <= 0) return load / stiffness;
+  return (std::sqrt(1 + 4 * hardening * load / stiffness) - 1) / (2 * hardening);
+}
+
 TouchdownSynthesizer::TouchdownSynthesizer(const mrpt::config::CConfigFileBase& c, double rateHz)
     : m_rate(rateHz)
 {

@@ -3,6 +3,7 @@
 #include <hmcl/sim/OdometryDrift.h>
 #include <hmcl/sim/Simulator.h>
 #include <hmcl/sim/TerrainCourse.h>
+#include <hmcl/sim/TouchdownSynthesizer.h>
 #include <mrpt/config/CConfigFile.h>
 #include <mrpt/system/filesystem.h>
 
@@ -173,4 +174,82 @@ TEST(Simulator, ClassCourseRecordsTouchdownSignals)
   const std::string d2 = d + "_nosig";
   hmcl::sim::Simulator(o, 4).run(d2, nullptr);
   EXPECT_GT(withSignals, 5 * mrpt::system::getFileSize(d2 + "/run.rawlog"));
+}
+
+TEST(SurveyErrors, NoneGiveTheExactSurveyEachItsOwnError)
+{
+  // a 20 cm box on flat ground, two materials split at x = 1
+  const auto c = TerrainCourse::parse(
+      "bounds 0 2 0 1\nresolution 0.02\nbox 0.5 1.5 0.3 0.7 0.2\nclasses gum sand\n"
+      "material gum\nmaterial sand 1 2 0 1\n",
+      "test");
+  const auto exact = c.survey(0.0, 3);
+  const auto exactClasses = c.classSurvey();
+  auto differing = [&](const hmcl::maps::CElevationGridMap& m, double tol)
+  {
+    std::size_t n = 0;
+    for (std::size_t iy = 0; iy < m.sizeY(); ++iy)
+      for (std::size_t ix = 0; ix < m.sizeX(); ++ix)
+        n += std::abs(m.cell(ix, iy) - exact.cell(ix, iy)) > tol;
+    return n;
+  };
+  // all zero: the same cells exactly
+  EXPECT_EQ(differing(c.survey(0.0, 3, hmcl::sim::TSurveyErrors{}), 0.0), 0u);
+  EXPECT_EQ(c.classSurvey(hmcl::sim::TSurveyErrors{}, 3), exactClasses);
+  const std::size_t cells = exact.sizeX() * exact.sizeY();
+  {
+    // a registration error moves the box's edges: a band of cells along its 2.4 m outline
+    hmcl::sim::TSurveyErrors e;
+    e.registration_xy = 0.03;
+    const auto m = c.survey(0.0, 3, e);
+    const auto n = differing(m, 0.1);
+    EXPECT_GT(n, 10u);
+    EXPECT_LT(n, 2.4 * 0.12 / (0.02 * 0.02));  // within 12 cm of the outline
+    const auto again = c.survey(0.0, 3, e);  // same seed, same map
+    for (std::size_t iy = 0; iy < m.sizeY(); ++iy)
+      for (std::size_t ix = 0; ix < m.sizeX(); ++ix) ASSERT_EQ(again.cell(ix, iy), m.cell(ix, iy));
+    // the class layer moves with it
+    EXPECT_NE(c.classSurvey(e, 3), exactClasses);
+  }
+  {
+    // edge smoothing: the cells beside an edge lie between the levels, the rest are exact
+    hmcl::sim::TSurveyErrors e;
+    e.edge_smoothing = 1;
+    const auto m = c.survey(0.0, 3, e);
+    std::size_t between = 0;
+    for (std::size_t iy = 0; iy < m.sizeY(); ++iy)
+      for (std::size_t ix = 0; ix < m.sizeX(); ++ix)
+        between += m.cell(ix, iy) > 0.01f && m.cell(ix, iy) < 0.19f;
+    EXPECT_GT(between, 200u);                  // two cells wide along 2.4 m of edge: ~240
+    EXPECT_EQ(differing(m, 1e-6), between);   // and only those changed
+  }
+  {
+    hmcl::sim::TSurveyErrors e;
+    e.outlier_share = 0.05;
+    const double share = double(differing(c.survey(0.0, 3, e), 1e-6)) / double(cells);
+    EXPECT_NEAR(share, 0.05, 0.01);
+  }
+  {
+    hmcl::sim::TSurveyErrors e;
+    e.class_mislabel_share = 0.1;
+    const auto g = c.classSurvey(e, 3);
+    std::size_t wrong = 0;
+    for (std::size_t i = 0; i < g.size(); ++i) wrong += g[i] != exactClasses[i];
+    EXPECT_NEAR(double(wrong) / double(g.size()), 0.1, 0.015);
+  }
+}
+
+TEST(TMaterial, StaticSinkageSolvesTheContactModel)
+{
+  hmcl::sim::TMaterial hard;
+  hard.stiffness = 30000;
+  EXPECT_NEAR(hard.staticSinkage(75), 0.0025, 1e-12);  // linear: F / k
+  hmcl::sim::TMaterial foam;
+  foam.stiffness = 4000;
+  foam.hardening = 90;
+  const double d = foam.staticSinkage(75);
+  EXPECT_NEAR(foam.stiffness * d * (1 + foam.hardening * d), 75, 1e-9);
+  EXPECT_GT(d, 0.009);
+  EXPECT_LT(d, 0.011);
+  EXPECT_EQ(foam.staticSinkage(0), 0);
 }

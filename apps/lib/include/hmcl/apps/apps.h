@@ -3,6 +3,7 @@
 
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 namespace hmcl::common
 {
@@ -19,6 +20,11 @@ int eval_main(int argc, char** argv);
 int terrain_train_main(int argc, char** argv);
 int terrain_classify_main(int argc, char** argv);
 int robot_emulator_main(int argc, char** argv);
+
+/** The `Section.key=value` overrides of preset `name` for a simulation ini: the entries of
+ *  <the ini's folder>/presets/<name>.ini (e.g. config_ini/presets/realistic.ini). Throws
+ *  naming the file when there is no such preset. */
+std::vector<std::string> preset_overrides(const std::string& config, const std::string& name);
 
 /** haptic-simulate's run (Experiments 1-3, chosen by the ini): writes DIR/run.rawlog, the
  *  trajectories and the maps, and reports on `out`. `distance` > 0 overrides the trial's. */

@@ -6,6 +6,7 @@
 #include <hmcl/sim/OdometryDrift.h>
 #include <mrpt/io/CFileGZOutputStream.h>
 #include <mrpt/poses/CPose3D.h>
+#include <mrpt/random/RandomGenerators.h>
 
 #include <string>
 
@@ -17,7 +18,10 @@ namespace hmcl::sim
 class RawlogStepWriter
 {
  public:
-  RawlogStepWriter(const std::string& rawlogFile, const TReportedCovOptions& reportedCov);
+  /** `gtNoiseXyz` [m] and `gtNoiseDeg` [deg] > 0: the recorded ground truth carries
+   *  motion-capture noise (drawn from `seed`), in the rawlog and in ground_truth.tum. */
+  RawlogStepWriter(const std::string& rawlogFile, const TReportedCovOptions& reportedCov,
+                   double gtNoiseXyz = 0, double gtNoiseDeg = 0, uint32_t seed = 0);
   /** One step at time t [s]; the first step carries a zero increment. */
   void write(double t, const hmcl::obs::CObservationFootContacts::Ptr& feet,
              const mrpt::poses::CPose3D& truth, const mrpt::poses::CPose3D& odometry);
@@ -30,6 +34,8 @@ class RawlogStepWriter
  private:
   mrpt::io::CFileGZOutputStream m_out;
   TReportedCovOptions m_cov;
+  double m_gtXyz = 0, m_gtRad = 0;
+  mrpt::random::CRandomGenerator m_gtRng;
   mrpt::poses::CPose3D m_prevOdo;
   hmcl::eval::Trajectory m_gt, m_odo;
 };

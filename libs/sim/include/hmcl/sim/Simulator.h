@@ -23,6 +23,10 @@ struct TRobotOptions : public mrpt::config::CLoadableOptions
   double foothold_search = 0.05;       ///< half-width of the foothold search around nominal [m]
   double kin_noise = 0.01;             ///< leg-model error per axis, drawn per stance [m]
   double kin_jitter = 0.002;           ///< encoder jitter per axis and step [m]
+  double kin_leg_bias = 0;             ///< per-leg calibration error per axis, fixed for a run [m]
+  /** The sole sinks into the ground under its stance load by the material's static
+   *  sinkage (TMaterial::staticSinkage): measured feet below the surveyed surface. */
+  bool sinkage = false;
   double contact_outlier_prob = 0.01;  ///< chance a contact is off (edge, soft contact)
   double contact_outlier_std = 0.04;   ///< its z error [m]
   double slip_prob = 0.05;             ///< chance the landing foot slips on slopes > 5 deg
@@ -52,6 +56,10 @@ struct TSimulationOptions
   TReportedCovOptions reported_cov;
   double survey_noise = 0.003;  ///< survey (prior map) noise per cell [m]
   uint32_t survey_seed = 7;     ///< the survey is one fixed scan of the course
+  TSurveyErrors survey_errors;  ///< [Survey]: how the survey differs from the terrain
+  /** [GroundTruth]: motion-capture noise on the recorded true pose (std per axis [m], of
+   *  each angle [deg]); the simulation itself uses the exact pose. */
+  double gt_noise_xyz = 0, gt_noise_deg = 0;
   /** [Touchdown] materials_file: contact models of the course's classes; when set (and the
    *  course has a material layer) every landing foot records a touchdown F/T signal. */
   std::string materials_file;

@@ -9,6 +9,27 @@
 
 namespace hmcl::sim
 {
+/** How a real survey differs from the terrain (doc/simulator.md, "Imperfect prior maps"):
+ *  the scan registered to the world with a small rigid error, heights smoothed across
+ *  edges, a few wrong cells; a class map drawn with its tile boundaries a little off and a
+ *  share of cells mislabelled. All zero: an exact survey (up to its noise). */
+struct TSurveyErrors
+{
+  double registration_xy = 0;       ///< std of the map's offset, per axis [m]
+  double registration_yaw_deg = 0;  ///< std of its rotation about z [deg]
+  int edge_smoothing = 0;           ///< cells across a step edge averaged over 3x3 (0/1)
+  double edge_step = 0.02;          ///< [m] a height difference to a neighbour that is an edge
+  double outlier_share = 0;         ///< share of cells with a wrong height ...
+  double outlier_std = 0.03;        ///< ... off by N(0, this) [m]
+  double class_shift = 0;           ///< std of the class layer's own offset, per axis [m]
+  double class_mislabel_share = 0;  ///< share of cells labelled with a random other class
+  bool any() const
+  {
+    return registration_xy > 0 || registration_yaw_deg > 0 || edge_smoothing > 0 ||
+           outlier_share > 0 || class_shift > 0 || class_mislabel_share > 0;
+  }
+};
+
 /** A terrain course as data: a list of height primitives read from a course file,
  *  applied in order over flat ground (height 0). The true terrain is the exact
  *  piecewise function; the prior map is a rasterized survey of it.
@@ -47,8 +68,10 @@ class TerrainCourse
   /** Max minus min height within `radius` of (x, y) (sampled), for foothold choice. */
   double roughness(double x, double y, double radius) const;
 
-  /** The survey: heights at cell centres plus N(0, noise_std) per cell (seeded). */
-  hmcl::maps::CElevationGridMap survey(double noise_std, uint32_t seed) const;
+  /** The survey: heights at cell centres plus N(0, noise_std) per cell (seeded), with the
+   *  errors of a real survey when `e` sets them. */
+  hmcl::maps::CElevationGridMap survey(double noise_std, uint32_t seed,
+                                       const TSurveyErrors& e = {}) const;
 
   /** Terrain classes of the course (empty: no material layer). */
   const std::vector<std::string>& classes() const { return m_classes; }
@@ -56,8 +79,9 @@ class TerrainCourse
   const std::vector<std::string>& classColors() const { return m_colors; }
   /** Index into classes() of the material at (x, y), or -1 (no material layer). */
   int materialAt(double x, double y) const;
-  /** The class layer on the survey's grid (cell centres), row-major from the bottom row. */
-  std::vector<uint8_t> classSurvey() const;
+  /** The class layer on the survey's grid (cell centres), row-major from the bottom row,
+   *  with the errors of a hand-labelled class map when `e` sets them. */
+  std::vector<uint8_t> classSurvey(const TSurveyErrors& e = {}, uint32_t seed = 0) const;
 
   double x_min = -1, x_max = 1, y_min = -1, y_max = 1, resolution = 0.02;
   std::vector<Region> regions;

@@ -19,6 +19,10 @@ struct TMaterial
   /** Loose or soft ground: the chance that a stance foot slides back as the robot pushes
    *  off, and the largest slide [m] (the leg odometry reads part of it as motion). */
   double slip_prob = 0, slip_max = 0;
+
+  /** Depth [m] to which the sole sinks under a static `load` [N] in this contact model:
+   *  load = stiffness d (1 + hardening d). */
+  double staticSinkage(double load) const;
 };
 
 /** Per-touchdown conditions, drawn for every step. */
