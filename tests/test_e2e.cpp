@@ -221,11 +221,13 @@ TEST(HapticEval, AteOfAHandComputedPair)
   writeBytes(d + "/est.tum",
              "0 0 0 0.3 0 0 0 1\n1 1 0.4 0 0 0 0 1\n2 2 0 0 0 0 0.7071067811865476 "
              "0.7071067811865476\n3.5 3 0 0 0 0 0 1\n");
-  const auto r = run(kBin + "/haptic-eval --gt " + d + "/gt.tum --est " + d + "/est.tum --label hand");
+  const auto r =
+      run(kBin + "/haptic-eval --gt " + d + "/gt.tum --est " + d + "/est.tum --label hand");
   ASSERT_EQ(r.code, 0) << r.out;
   std::smatch m;
-  const std::regex row("hand\\s+([0-9.]+)\\s+([0-9.]+)\\s+([0-9.]+)\\s+([0-9.]+)\\s+([0-9.]+)"
-                       "\\s+([0-9.]+)\\s+([0-9]+)");
+  const std::regex row(
+      "hand\\s+([0-9.]+)\\s+([0-9.]+)\\s+([0-9.]+)\\s+([0-9.]+)\\s+([0-9.]+)"
+      "\\s+([0-9.]+)\\s+([0-9]+)");
   ASSERT_TRUE(std::regex_search(r.out, m, row)) << r.out;
   // mean of |(0, 0, 0.3)|, |(0, 0.4, 0)|, 0: 0.7 / 3; per axis 0, 0.4 / 3, 0.3 / 3; yaw 90 / 3
   EXPECT_NEAR(std::stod(m[1]), 0.7 / 3, 1e-3);
@@ -241,14 +243,15 @@ TEST(Outputs, EveryCsvHasAsManyFieldsPerRowAsItsHeader)
 {
   const auto d = tmpDir("csv");
   // stats.csv and probes.csv (Experiment 2 probes), the dataset's index and samples
-  const auto loc = run(kBin + "/haptic-localize --config " + kSrc +
-                       "/config_ini/exp2_probing3d.ini --rawlog " + kSrc +
-                       "/rawlogs/exp2/run.rawlog --out-dir " + d + "/loc -q");
+  const auto loc =
+      run(kBin + "/haptic-localize --config " + kSrc + "/config_ini/exp2_probing3d.ini --rawlog " +
+          kSrc + "/rawlogs/exp2/run.rawlog --out-dir " + d + "/loc -q");
   ASSERT_EQ(loc.code, 0) << loc.out;
   const auto ds = run(kBin + "/haptic-simulate --dataset 12 --seed 2 --out-dir " + d + "/ds");
   ASSERT_EQ(ds.code, 0) << ds.out;
-  std::vector<std::string> files = {d + "/loc/stats.csv", d + "/loc/probes.csv", d + "/ds/index.csv",
-                                    d + "/ds/samples/000000.csv", d + "/ds/samples/000011.csv"};
+  std::vector<std::string> files = {d + "/loc/stats.csv", d + "/loc/probes.csv",
+                                    d + "/ds/index.csv", d + "/ds/samples/000000.csv",
+                                    d + "/ds/samples/000011.csv"};
   for (const auto& f : files)
   {
     ASSERT_TRUE(mrpt::system::fileExists(f)) << f;

@@ -163,7 +163,8 @@ int terrain_train_main(int argc, char** argv)
                   << r.parameters << " parameters): accuracy " << r.accuracy_mean << " +- "
                   << r.accuracy_std << " over " << r.folds.size()
                   << " test fold(s) (the checkpoint chosen on an inner validation split; "
-                  << r.last_accuracy_mean << " +- " << r.last_accuracy_std << " at the last epoch)\n"
+                  << r.last_accuracy_mean << " +- " << r.last_accuracy_std
+                  << " at the last epoch)\n"
                   << "OpenCV random trees on summary features: " << r.baseline_accuracy_mean
                   << " +- " << r.baseline_accuracy_std << "\n";
         std::ifstream conf(out.getValue() + "/confusion.txt");

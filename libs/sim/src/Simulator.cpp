@@ -125,9 +125,8 @@ void TRobotOptions::dumpToTextStream(std::ostream& o) const
     << " m, step " << step_length << " m, turn " << turn_per_step_deg << " deg/step\n"
     << "  kin_leg_bias " << kin_leg_bias << " m per leg, kin_noise " << kin_noise
     << " m per stance + " << kin_jitter << " m per step, sinkage " << (sinkage ? "on" : "off")
-    << ", outliers "
-    << contact_outlier_prob << " x " << contact_outlier_std << " m, slips " << slip_prob << " x ["
-    << slip_min << ", " << slip_max << "] m\n";
+    << ", outliers " << contact_outlier_prob << " x " << contact_outlier_std << " m, slips "
+    << slip_prob << " x [" << slip_min << ", " << slip_max << "] m\n";
 }
 
 void TSimulationOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, int trialId)
@@ -234,8 +233,8 @@ void TSimulationOptions::dumpToTextStream(std::ostream& o) const
   const auto& se = survey_errors;
   o << "[Survey]\n  noise_std = " << survey_noise << " m, seed = " << survey_seed
     << "; registration " << se.registration_xy << " m / " << se.registration_yaw_deg
-    << " deg, edge_smoothing " << se.edge_smoothing << ", outliers " << se.outlier_share
-    << " x " << se.outlier_std << " m, class_shift " << se.class_shift << " m, mislabels "
+    << " deg, edge_smoothing " << se.edge_smoothing << ", outliers " << se.outlier_share << " x "
+    << se.outlier_std << " m, class_shift " << se.class_shift << " m, mislabels "
     << se.class_mislabel_share << "\n[GroundTruth]\n  noise " << gt_noise_xyz << " m, "
     << gt_noise_deg << " deg\n";
   if (!materials_file.empty())
@@ -324,9 +323,9 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
   {
     if (!R.sinkage || !synth) return 0.0;
     const int cls = course.materialAt(x, y);
-    return cls < 0 ? 0.0
-                   : synth->materials()[synthIndex[std::size_t(cls)]].staticSinkage(
-                         R.mass * kG / 4);
+    return cls < 0
+               ? 0.0
+               : synth->materials()[synthIndex[std::size_t(cls)]].staticSinkage(R.mass * kG / 4);
   };
 
   std::array<mrpt::math::TPoint3D, 4> feet;

@@ -220,8 +220,7 @@ struct Registration
 {
   double ox = 0, oy = 0, c = 1, s = 0, cx = 0, cy = 0;
   bool identity = true;
-  Registration(const TSurveyErrors& e, mrpt::random::CRandomGenerator& rng, double cx_,
-               double cy_)
+  Registration(const TSurveyErrors& e, mrpt::random::CRandomGenerator& rng, double cx_, double cy_)
       : cx(cx_), cy(cy_)
   {
     if (e.registration_xy <= 0 && e.registration_yaw_deg <= 0) return;
@@ -241,7 +240,10 @@ struct Registration
 };
 
 /** The survey errors' own random stream (the per-cell noise keeps the survey seed's). */
-uint32_t errorSeed(uint32_t seed) { return seed * 2654435761u + 0xE7707u; }
+uint32_t errorSeed(uint32_t seed)
+{
+  return seed * 2654435761u + 0xE7707u;
+}
 }  // namespace
 
 std::vector<uint8_t> TerrainCourse::classSurvey(const TSurveyErrors& e, uint32_t seed) const
@@ -287,7 +289,8 @@ hmcl::maps::CElevationGridMap TerrainCourse::survey(double noise_std, uint32_t s
     {
       double x = x_min + double(ix) * resolution, y = y_min + double(iy) * resolution;
       reg.apply(x, y);
-      m.cell(ix, iy) = static_cast<float>(height(x, y) + noise_std * rng.drawGaussian1D_normalized());
+      m.cell(ix, iy) =
+          static_cast<float>(height(x, y) + noise_std * rng.drawGaussian1D_normalized());
     }
   if (e.edge_smoothing > 0)
   {

@@ -205,7 +205,7 @@ TEST(SurveyErrors, NoneGiveTheExactSurveyEachItsOwnError)
     const auto n = differing(m, 0.1);
     EXPECT_GT(n, 10u);
     EXPECT_LT(n, 2.4 * 0.12 / (0.02 * 0.02));  // within 12 cm of the outline
-    const auto again = c.survey(0.0, 3, e);  // same seed, same map
+    const auto again = c.survey(0.0, 3, e);    // same seed, same map
     for (std::size_t iy = 0; iy < m.sizeY(); ++iy)
       for (std::size_t ix = 0; ix < m.sizeX(); ++ix) ASSERT_EQ(again.cell(ix, iy), m.cell(ix, iy));
     // the class layer moves with it
@@ -220,8 +220,8 @@ TEST(SurveyErrors, NoneGiveTheExactSurveyEachItsOwnError)
     for (std::size_t iy = 0; iy < m.sizeY(); ++iy)
       for (std::size_t ix = 0; ix < m.sizeX(); ++ix)
         between += m.cell(ix, iy) > 0.01f && m.cell(ix, iy) < 0.19f;
-    EXPECT_GT(between, 200u);                  // two cells wide along 2.4 m of edge: ~240
-    EXPECT_EQ(differing(m, 1e-6), between);   // and only those changed
+    EXPECT_GT(between, 200u);                // two cells wide along 2.4 m of edge: ~240
+    EXPECT_EQ(differing(m, 1e-6), between);  // and only those changed
   }
   {
     hmcl::sim::TSurveyErrors e;

@@ -15,21 +15,21 @@ namespace hmcl::sim
 /** Robot geometry and statically stable crawl gait (ANYmal-B-like; doc/simulator.md). */
 struct TRobotOptions : public mrpt::config::CLoadableOptions
 {
-  double foot_x = 0.34;                ///< nominal |x| of the feet in the base frame [m]
-  double foot_y = 0.25;                ///< nominal |y| [m]
-  double base_height = 0.45;           ///< base above the mean foot height [m]
-  double step_length = 0.065;          ///< base advance per touchdown [m] (stride = 4x)
-  double turn_per_step_deg = 6.0;      ///< in-place turning per touchdown at corners [deg]
-  double foothold_search = 0.05;       ///< half-width of the foothold search around nominal [m]
-  double kin_noise = 0.01;             ///< leg-model error per axis, drawn per stance [m]
-  double kin_jitter = 0.002;           ///< encoder jitter per axis and step [m]
-  double kin_leg_bias = 0;             ///< per-leg calibration error per axis, fixed for a run [m]
+  double foot_x = 0.34;            ///< nominal |x| of the feet in the base frame [m]
+  double foot_y = 0.25;            ///< nominal |y| [m]
+  double base_height = 0.45;       ///< base above the mean foot height [m]
+  double step_length = 0.065;      ///< base advance per touchdown [m] (stride = 4x)
+  double turn_per_step_deg = 6.0;  ///< in-place turning per touchdown at corners [deg]
+  double foothold_search = 0.05;   ///< half-width of the foothold search around nominal [m]
+  double kin_noise = 0.01;         ///< leg-model error per axis, drawn per stance [m]
+  double kin_jitter = 0.002;       ///< encoder jitter per axis and step [m]
+  double kin_leg_bias = 0;         ///< per-leg calibration error per axis, fixed for a run [m]
   /** The sole sinks into the ground under its stance load by the material's static
    *  sinkage (TMaterial::staticSinkage): measured feet below the surveyed surface. */
   bool sinkage = false;
-  double contact_outlier_prob = 0.01;  ///< chance a contact is off (edge, soft contact)
-  double contact_outlier_std = 0.04;   ///< its z error [m]
-  double slip_prob = 0.05;             ///< chance the landing foot slips on slopes > 5 deg
+  double contact_outlier_prob = 0.01;       ///< chance a contact is off (edge, soft contact)
+  double contact_outlier_std = 0.04;        ///< its z error [m]
+  double slip_prob = 0.05;                  ///< chance the landing foot slips on slopes > 5 deg
   double slip_min = 0.02, slip_max = 0.06;  ///< slip distance downhill [m]
   double force_std = 8.0;                   ///< foot force noise [N]
   double mass = 30.4;                       ///< [kg]
