@@ -247,7 +247,8 @@ TEST(Outputs, EveryCsvHasAsManyFieldsPerRowAsItsHeader)
       run(kBin + "/haptic-localize --config " + kSrc + "/config_ini/exp2_probing3d.ini --rawlog " +
           kSrc + "/rawlogs/exp2/run.rawlog --out-dir " + d + "/loc -q");
   ASSERT_EQ(loc.code, 0) << loc.out;
-  const auto ds = run(kBin + "/haptic-simulate --dataset 12 --seed 2 --out-dir " + d + "/ds");
+  const auto ds = run(kBin + "/haptic-simulate --dataset 12 --seed 2 --materials " + kSrc +
+                      "/config_ini/materials.ini --out-dir " + d + "/ds");
   ASSERT_EQ(ds.code, 0) << ds.out;
   std::vector<std::string> files = {d + "/loc/stats.csv", d + "/loc/probes.csv",
                                     d + "/ds/index.csv", d + "/ds/samples/000000.csv",
