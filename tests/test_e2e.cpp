@@ -315,6 +315,30 @@ TEST(HapticLocalize, InitialPoseGivenAsTheFirstGroundTruthGivesTheSameEstimate)
   EXPECT_NE(c.out.find("x y z yaw pitch roll"), std::string::npos) << c.out;
 }
 
+TEST(HapticSimulate, PresetIdealIsTheIniAsItIsRealisticAddsTheErrors)
+{
+  const auto d = tmpDir("presets");
+  for (const char* exp : {"exp1_sim.ini --trial 1 --distance 3", "exp2_sim.ini"})
+  {
+    const std::string base = kBin + "/haptic-simulate --config " + kSrc + "/config_ini/" + exp +
+                             " --seed 4 --out-dir " + d;
+    const auto a = run(base + "/plain");
+    const auto b = run(base + "/ideal --preset ideal");
+    const auto c = run(base + "/real --preset realistic");
+    ASSERT_EQ(a.code, 0) << a.out;
+    ASSERT_EQ(b.code, 0) << b.out;
+    ASSERT_EQ(c.code, 0) << c.out;
+    EXPECT_EQ(rawBytes(d + "/plain/run.rawlog"), rawBytes(d + "/ideal/run.rawlog")) << exp;
+    EXPECT_NE(rawBytes(d + "/plain/run.rawlog"), rawBytes(d + "/real/run.rawlog")) << exp;
+    // the recorded ground truth carries motion-capture noise
+    EXPECT_NE(fileBytes(d + "/plain/ground_truth.tum"), fileBytes(d + "/real/ground_truth.tum"));
+  }
+  const auto bad = run(kBin + "/haptic-simulate --config " + kSrc +
+                       "/config_ini/exp1_sim.ini --preset nope --out-dir " + d + "/bad");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("presets/nope.ini"), std::string::npos) << bad.out;
+}
+
 TEST(HapticEval, PrintsTableAndWritesPlots)
 {
   const auto out = tmpDir("eval");

@@ -60,8 +60,26 @@ void TProbingOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c)
   robot.loadFromConfigFile(c, "Robot");
   odometry.loadFromConfigFile(c, "Odometry");
   reported_cov.loadFromConfigFile(c, "ReportedCovariance");
-  hmcl::common::checkKnownKeys(c, "Survey", {"seed"});
+  hmcl::common::checkKnownKeys(
+      c, "Survey",
+      {"seed", "registration_xy", "registration_yaw_deg", "edge_smoothing", "outlier_share",
+       "outlier_std", "class_shift", "class_mislabel_share"});
   survey_seed = uint32_t(readDoubleInRange(c, "Survey", "seed", survey_seed, 0, 4294967295.0));
+  auto& se = survey_errors;
+  se.registration_xy = readDoubleInRange(c, "Survey", "registration_xy", 0, 0, 1);
+  se.registration_yaw_deg = readDoubleInRange(c, "Survey", "registration_yaw_deg", 0, 0, 10);
+  se.outlier_share = readDoubleInRange(c, "Survey", "outlier_share", 0, 0, 1);
+  se.outlier_std = readDoubleInRange(c, "Survey", "outlier_std", se.outlier_std, 0, 1);
+  hmcl::common::checkKnownKeys(c, "GroundTruth", {"noise_xyz", "noise_deg"});
+  gt_noise_xyz = readDoubleInRange(c, "GroundTruth", "noise_xyz", 0, 0, 1);
+  gt_noise_deg = readDoubleInRange(c, "GroundTruth", "noise_deg", 0, 0, 10);
+  hmcl::common::checkKnownKeys(
+      c, "Probe", {"wall_roughness", "wall_tilt_deg", "overshoot", "compliance", "kin_scale"});
+  wall_roughness = readDoubleInRange(c, "Probe", "wall_roughness", 0, 0, 0.1);
+  wall_tilt_deg = readDoubleInRange(c, "Probe", "wall_tilt_deg", 0, 0, 10);
+  probe_overshoot = readDoubleInRange(c, "Probe", "overshoot", 0, -0.1, 0.1);
+  probe_compliance = readDoubleInRange(c, "Probe", "compliance", 0, 0, 0.1);
+  probe_kin_scale = readDoubleInRange(c, "Probe", "kin_scale", 1, 1, 10);
 }
 
 void TProbingOptions::dumpToTextStream(std::ostream& o) const
@@ -73,6 +91,9 @@ void TProbingOptions::dumpToTextStream(std::ostream& o) const
     << lateral_steps << " x " << lateral_step << " m to the right, probe reach " << probe_reach
     << " m\n[Robot]\n";
   robot.dumpToTextStream(o);
+  o << "[Probe]\n  walls: roughness " << wall_roughness << " m, tilt " << wall_tilt_deg
+    << " deg; contact read " << probe_overshoot << " +- " << probe_compliance
+    << " m past the surface; outstretched-leg error x" << probe_kin_scale << "\n";
   o << "[Odometry]\n";
   odometry.dumpToTextStream(o);
   o << "[ReportedCovariance]\n";
@@ -97,12 +118,40 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
   mrpt::maps::CSimplePointsMap cloud;
   const double sp = m_o.cloud_spacing, nz = m_o.cloud_noise;
   auto noisy = [&](double v) { return float(v + nz * srng.drawGaussian1D_normalized()); };
+  // The real walls lean (tilt) and are rough; the scan sees both. Its errors (registration,
+  // outliers) and the roughness draw from a stream of their own.
+  mrpt::random::CRandomGenerator erng(m_o.survey_seed * 2654435761u + 0xE7707u);
+  const bool real = m_o.wall_roughness > 0 || m_o.wall_tilt_deg > 0 || m_o.survey_errors.any();
+  const double lean = std::tan(m_o.wall_tilt_deg * M_PI / 180);
+  auto rough = [&]() { return m_o.wall_roughness * erng.drawGaussian1D_normalized(); };
+  double ox = 0, oy = 0, yaw = 0;
+  if (m_o.survey_errors.registration_xy > 0 || m_o.survey_errors.registration_yaw_deg > 0)
+  {
+    ox = m_o.survey_errors.registration_xy * erng.drawGaussian1D_normalized();
+    oy = m_o.survey_errors.registration_xy * erng.drawGaussian1D_normalized();
+    yaw = m_o.survey_errors.registration_yaw_deg * M_PI / 180 * erng.drawGaussian1D_normalized();
+  }
+  // a world point as the survey (registered with its error) has it
+  auto scanned = [&](double x, double y, double z)
+  {
+    if (!real)
+    {
+      cloud.insertPoint(noisy(x), noisy(y), noisy(z));
+      return;
+    }
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    double mx = c * (x - ox) + s * (y - oy);
+    const double my = -s * (x - ox) + c * (y - oy);
+    if (erng.drawUniform(0.0, 1.0) < m_o.survey_errors.outlier_share)
+      mx += m_o.survey_errors.outlier_std * erng.drawGaussian1D_normalized();
+    cloud.insertPoint(noisy(mx), noisy(my), noisy(z));
+  };
   for (double y = m_o.room_y_min; y <= m_o.room_y_max + 1e-9; y += sp)
     for (double z = 0; z <= m_o.wall_height + 1e-9; z += sp)
-      cloud.insertPoint(noisy(m_o.front_wall_x), noisy(y), noisy(z));
+      scanned(m_o.front_wall_x + lean * z + (real ? rough() : 0.0), y, z);
   for (double x = m_o.right_wall_x_min; x <= m_o.right_wall_x_max + 1e-9; x += sp)
     for (double z = 0; z <= m_o.wall_height + 1e-9; z += sp)
-      cloud.insertPoint(noisy(x), noisy(m_o.right_wall_y), noisy(z));
+      scanned(x, m_o.right_wall_y - lean * z + (real ? rough() : 0.0), z);
   if (!cloud.save3D_to_text_file(outDir + "/map_room.txt"))
     throw std::runtime_error("cannot write " + outDir + "/map_room.txt");
   {
@@ -121,7 +170,14 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
   // --- the scripted motion: lateral steps, each followed by a front and a side probe -----
   mrpt::random::CRandomGenerator rng(m_seed * 2654435761u + 11u);
   OdometryDrift odo(m_o.odometry, m_seed * 2654435761u + 12u);
-  RawlogStepWriter writer(outDir + "/run.rawlog", m_o.reported_cov);
+  RawlogStepWriter writer(outDir + "/run.rawlog", m_o.reported_cov, m_o.gt_noise_xyz,
+                          m_o.gt_noise_deg, m_seed * 2654435761u + 14u);
+  // the errors of a real robot, from their own stream
+  mrpt::random::CRandomGenerator krng(m_seed * 2654435761u + 13u);
+  std::array<std::array<double, 3>, 4> legBias{};
+  if (R.kin_leg_bias > 0)
+    for (auto& leg : legBias)
+      for (double& v : leg) v = R.kin_leg_bias * krng.drawGaussian1D_normalized();
 
   mrpt::poses::CPose3D base(m_o.start_x, m_o.start_y, R.base_height, 0, 0, 0);
   std::array<mrpt::math::TPoint3D, 4> feet;
@@ -158,10 +214,14 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
         fs.contact = true;
       mrpt::math::TPoint3D l;
       inv.composePoint(w, l);
-      fs.position =
-          mrpt::math::TPoint3Df(float(l.x + R.kin_jitter * rng.drawGaussian1D_normalized()),
-                                float(l.y + R.kin_jitter * rng.drawGaussian1D_normalized()),
-                                float(l.z + R.kin_jitter * rng.drawGaussian1D_normalized()));
+      // the outstretched leg's larger kinematic error: the excess over a standing leg's
+      const double k2 = m_o.probe_kin_scale * m_o.probe_kin_scale;
+      const double excess = f == probeFoot && k2 > 1 ? R.kin_jitter * std::sqrt(k2 - 1) : 0.0;
+      auto extra = [&]() { return excess > 0 ? excess * krng.drawGaussian1D_normalized() : 0.0; };
+      fs.position = mrpt::math::TPoint3Df(
+          float(l.x + R.kin_jitter * rng.drawGaussian1D_normalized() + legBias[f][0] + extra()),
+          float(l.y + R.kin_jitter * rng.drawGaussian1D_normalized() + legBias[f][1] + extra()),
+          float(l.z + R.kin_jitter * rng.drawGaussian1D_normalized() + legBias[f][2] + extra()));
       fs.force = {0, 0, float(f == probeFoot ? 20.0 : R.mass * 9.81 / (probeFoot >= 0 ? 3 : 4))};
     }
     writer.write(t, fc, base, om);
@@ -169,20 +229,30 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
   };
 
   // Probe from the RF foothold along +x (front) or -y (right): the first wall within reach.
+  // On a real wall (tilted, rough) the contact is where the foot meets it, read a little
+  // past or short of it (compliance).
+  auto contactError = [&]()
+  {
+    double e = m_o.probe_overshoot;
+    if (m_o.wall_roughness > 0) e -= m_o.wall_roughness * krng.drawGaussian1D_normalized();
+    if (m_o.probe_compliance > 0) e += m_o.probe_compliance * krng.drawGaussian1D_normalized();
+    return e;
+  };
   auto probe = [&](bool front) -> std::optional<mrpt::math::TPoint3D>
   {
     const auto from = nominal(kRF);
+    const double h = m_o.probe_height;
     if (front)
     {
       const double d = m_o.front_wall_x - from.x;
       if (d < 0 || d > m_o.probe_reach) return std::nullopt;
-      return mrpt::math::TPoint3D(m_o.front_wall_x, from.y, m_o.probe_height);
+      return mrpt::math::TPoint3D(m_o.front_wall_x + lean * h + contactError(), from.y, h);
     }
     const double d = from.y - m_o.right_wall_y;
     if (d < 0 || d > m_o.probe_reach || from.x < m_o.right_wall_x_min ||
         from.x > m_o.right_wall_x_max)
       return std::nullopt;
-    return mrpt::math::TPoint3D(from.x, m_o.right_wall_y, m_o.probe_height);
+    return mrpt::math::TPoint3D(from.x, m_o.right_wall_y - lean * h - contactError(), h);
   };
 
   emit(-1, -1, std::nullopt);

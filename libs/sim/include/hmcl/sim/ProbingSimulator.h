@@ -37,6 +37,14 @@ struct TProbingOptions
   TOdometryDriftOptions odometry;
   TReportedCovOptions reported_cov;
   uint32_t survey_seed = 7;
+  TSurveyErrors survey_errors;  ///< [Survey]: registration and outliers apply to the room cloud
+  double gt_noise_xyz = 0, gt_noise_deg = 0;  ///< [GroundTruth], as in TSimulationOptions
+  // [Probe]: how a real room and a real probing leg differ from the ideal ones
+  double wall_roughness = 0;    ///< std of the walls' deviation from their planes [m]
+  double wall_tilt_deg = 0;     ///< the walls lean by this much from vertical [deg]
+  double probe_overshoot = 0;   ///< mean of how far past the surface the contact is read [m] ...
+  double probe_compliance = 0;  ///< ... and its std (the foot stops early or late) [m]
+  double probe_kin_scale = 1;   ///< kinematic error of the outstretched leg / a standing one's
 
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c);
   void dumpToTextStream(std::ostream& o) const;
