@@ -21,12 +21,7 @@
 
 namespace
 {
-double percentile(std::vector<double> v, double p)
-{
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, std::size_t(std::ceil(p * double(v.size())) - 1))];
-}
+using hmcl::apps::percentile;
 
 void liveLatency(benchmark::State& st)
 {

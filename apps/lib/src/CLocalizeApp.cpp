@@ -58,10 +58,7 @@ void writeAteJson(std::ostream& o, const std::map<std::string, hmcl::eval::AteRe
   if (res.class_agreement >= 0) o << ",\n  \"class_agreement\": " << res.class_agreement;
   o << "\n}\n";
 }
-}  // namespace
 
-namespace
-{
 /** "x y z yaw pitch roll" [m, deg]. */
 mrpt::poses::CPose3D parsePose(const std::string& s)
 {
@@ -104,7 +101,6 @@ struct CLocalizeApp::Session
   /** Class probabilities of signals classified ahead of their step, by (foot, onset, length). */
   std::map<std::tuple<int, int64_t, std::size_t>, std::vector<float>> preclassified;
   std::size_t preclassifiedUsed = 0;
-  std::vector<double> stamps;
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
 
   Session(const TParams& params, std::ostream& l) : p(params), log(l) {}
@@ -299,7 +295,6 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
     res.has_ground_truth = true;
     res.ground_truth.push_back({t, truthObs->pose.mean});
   }
-  stamps.push_back(t);
   res.estimate.push_back({t, r.estimate});
   estimateTum->write(res.estimate.back());
   res.odometry.push_back({t, odo});
@@ -341,8 +336,9 @@ void CLocalizeApp::Session::finish()
   if (loc)
   {
     const auto bestPoses = loc->bestTrajectory();
-    for (std::size_t k = 0; k < bestPoses.size() && k < stamps.size(); ++k)
-      res.best.push_back({stamps[k], bestPoses[bestPoses.size() - stamps.size() + k]});
+    const auto& est = res.estimate;  // one pose a step, at the step's time
+    for (std::size_t k = 0; k < bestPoses.size() && k < est.size(); ++k)
+      res.best.push_back({est[k].t, bestPoses[bestPoses.size() - est.size() + k]});
   }
   hmcl::eval::save_tum(p.out_dir + "/best_trajectory.tum", res.best);
   hmcl::eval::save_tum(p.out_dir + "/odometry.tum", res.odometry);
@@ -424,15 +420,8 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
     lo.idle_exit_s = m_p.idle_exit;
     lo.out_dir = m_p.out_dir;
     if (s.ini->sectionExists("LiveInput"))
-    {
-      auto keys = hmcl::hwdrivers::TSegmenterOptions::keys();
-      std::set<std::string> allowed(keys.begin(), keys.end());
-      allowed.insert("queue_size");
-      hmcl::common::checkKnownKeys(*s.ini, "LiveInput", allowed);
-      lo.segmentation.loadFromConfigFile(*s.ini, "LiveInput");
-      lo.queue_size = std::size_t(
-          hmcl::common::readDoubleInRange(*s.ini, "LiveInput", "queue_size", 16384, 16, 1 << 20));
-    }
+      hmcl::hwdrivers::CQuadrupedStateSensor::loadInputOptions(*s.ini, "LiveInput", {},
+                                                               lo.segmentation, lo.queue_size);
     // memory and libtorch's first inferences before the robot's first touchdown
     s.loc = std::make_unique<hmcl::pf::CHapticLocalizer>(s.opts, s.maps, m_p.seed);
     s.loc->prepare();

@@ -15,7 +15,6 @@
 #include <mrpt/system/filesystem.h>
 #include <unistd.h>
 
-#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -31,25 +30,13 @@ namespace
 std::pair<std::size_t, double> parseStall(const std::string& s)
 {
   const auto c = s.find(',');
-  std::size_t step = 0, used = 0;
-  double secs = -1;
-  try
-  {
-    if (c == std::string::npos || s.empty() || !std::isdigit(static_cast<unsigned char>(s[0])))
-      throw std::invalid_argument(s);
-    step = std::stoul(s.substr(0, c), &used);
-    if (used != c) throw std::invalid_argument(s);
-    secs = std::stod(s.substr(c + 1), &used);
-    if (used != s.size() - c - 1) throw std::invalid_argument(s);
-  }
-  catch (const std::exception&)
-  {
-    secs = -1;
-  }
-  if (!(secs >= 0) || secs > 3600)
+  const auto step = hmcl::common::parseInteger(s.substr(0, c), 0, 1ll << 40);
+  const auto secs =
+      c == std::string::npos ? std::nullopt : hmcl::common::parseNumber(s.substr(c + 1));
+  if (!step || !secs || !(*secs >= 0 && *secs <= 3600))
     throw std::runtime_error("--stall-at: '" + s +
                              "' is not STEP,SECONDS (a step number, 0-3600 s)");
-  return {step, secs};
+  return {std::size_t(*step), *secs};
 }
 }  // namespace
 
@@ -201,11 +188,9 @@ int robot_emulator_main(int argc, char** argv)
                                      ("robot-emulator-" + std::to_string(::getpid())))
                                         .string()
                                   : outDir + "/sim";
-          auto overrides = preset_overrides(cfg.getValue(), preset.getValue());
-          overrides.insert(overrides.end(), set.getValue().begin(), set.getValue().end());
-          const hmcl::common::IniFile ini(cfg.getValue(), overrides);
+          const auto ini = simulation_ini(cfg.getValue(), preset.getValue(), set.getValue());
           std::ostringstream simLog;
-          simulate_run(ini, trial.getValue(), seed.getValue(), dist.getValue(), simDir,
+          simulate_run(*ini, trial.getValue(), seed.getValue(), dist.getValue(), simDir,
                        quiet.getValue() ? simLog : std::cout);
           rawlogFile = simDir + "/run.rawlog";
         }

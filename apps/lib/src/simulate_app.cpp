@@ -15,6 +15,8 @@
 
 namespace hmcl::apps
 {
+namespace
+{
 std::vector<std::string> preset_overrides(const std::string& config, const std::string& name)
 {
   if (name.empty()) return {};
@@ -32,6 +34,16 @@ std::vector<std::string> preset_overrides(const std::string& config, const std::
     for (const auto& k : keys) out.push_back(sec + "." + k + "=" + preset.read_string(sec, k, ""));
   }
   return out;
+}
+}  // namespace
+
+std::unique_ptr<hmcl::common::IniFile> simulation_ini(const std::string& config,
+                                                      const std::string& preset,
+                                                      const std::vector<std::string>& sets)
+{
+  auto overrides = preset_overrides(config, preset);
+  overrides.insert(overrides.end(), sets.begin(), sets.end());
+  return std::make_unique<hmcl::common::IniFile>(config, overrides);
 }
 
 void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, double distance,
@@ -130,10 +142,8 @@ int simulate_main(int argc, char** argv)
         }
         if (cfg.getValue().empty())
           throw std::runtime_error("give --config FILE (a run) or --dataset N (a terrain dataset)");
-        auto overrides = preset_overrides(cfg.getValue(), preset.getValue());
-        overrides.insert(overrides.end(), set.getValue().begin(), set.getValue().end());
-        const hmcl::common::IniFile ini(cfg.getValue(), overrides);
-        simulate_run(ini, trial.getValue(), seed.getValue(), dist.getValue(), out.getValue(),
+        const auto ini = simulation_ini(cfg.getValue(), preset.getValue(), set.getValue());
+        simulate_run(*ini, trial.getValue(), seed.getValue(), dist.getValue(), out.getValue(),
                      std::cout);
         return 0;
       });

@@ -68,6 +68,7 @@ void onSignal(int)
 {
   LiveStepSource::stopRequested() = true;
 }
+}  // namespace
 
 double percentile(std::vector<double> v, double p)
 {
@@ -76,7 +77,6 @@ double percentile(std::vector<double> v, double p)
   const std::size_t i = std::min(v.size() - 1, std::size_t(std::ceil(p * double(v.size())) - 1));
   return v[i];
 }
-}  // namespace
 
 std::atomic<bool>& LiveStepSource::stopRequested()
 {
@@ -141,28 +141,24 @@ bool LiveStepSource::next(RawlogStep& s)
       m_end = "signal";
       return false;
     }
-    while (m_queue.empty())
+    if (m_queue.empty())
     {
-      if (m_waiting && std::chrono::steady_clock::now() - lastReport > std::chrono::seconds(1))
-      {
-        m_waiting();
-        lastReport = std::chrono::steady_clock::now();
-      }
-      if (stopRequested())
-      {
-        m_end = "signal";
-        return false;
-      }
       if (m_o.idle_exit_s > 0 && m_sensor->receivedAny() &&
           m_sensor->secondsSinceLastDatagram() > m_o.idle_exit_s)
       {
         m_end = "idle";
         return false;
       }
+      if (m_waiting && std::chrono::steady_clock::now() - lastReport > std::chrono::seconds(1))
+      {
+        m_waiting();
+        lastReport = std::chrono::steady_clock::now();
+      }
       for (auto& st : m_sensor->poll(100)) m_queue.push_back(std::move(st));
       if (m_queue.empty() && m_signalWork)
         for (const auto& c : m_sensor->pending())
           m_signalWork(c.foot, hmcl::hwdrivers::TouchdownSegmenter::clockOf(c.onset), c.samples);
+      continue;
     }
     auto st = std::move(m_queue.front());
     m_queue.pop_front();
@@ -212,9 +208,9 @@ bool LiveStepSource::next(RawlogStep& s)
   }
 }
 
-void LiveStepSource::stepDone(const RawlogStep& s, std::size_t k, const hmcl::pf::TStepResult& r)
+void LiveStepSource::stepDone(const RawlogStep& /*s*/, std::size_t k,
+                              const hmcl::pf::TStepResult& r)
 {
-  (void)s;
   const int64_t stamp = m_stamp;
   if (m_o.reply_to)
   {
@@ -231,12 +227,14 @@ void LiveStepSource::stepDone(const RawlogStep& s, std::size_t k, const hmcl::pf
     p.flags = (r.zonly ? 1u : 0u) | (r.resampled ? 2u : 0u);
     p.touchdown_stamp_ns = stamp;
     p.pose = hmcl::hwdrivers::toPose7(r.estimate);
-    p.cov = {};
-    p.cov[0] = r.std_x * r.std_x;   // (0,0)
-    p.cov[6] = r.std_y * r.std_y;   // (1,1)
-    p.cov[11] = r.std_z * r.std_z;  // (2,2)
+    mrpt::math::CMatrixDouble66 cov;
+    cov.setZero();
     const double yaw = r.std_yaw_deg * M_PI / 180;
-    p.cov[20] = yaw * yaw;  // (5,5)
+    cov(0, 0) = r.std_x * r.std_x;
+    cov(1, 1) = r.std_y * r.std_y;
+    cov(2, 2) = r.std_z * r.std_z;
+    cov(5, 5) = yaw * yaw;
+    p.cov = hmcl::hwdrivers::packCov(cov);
     p.std_xy = float(r.std_xy);
     p.ess = float(r.ess);
     m.body = p;

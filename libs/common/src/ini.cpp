@@ -5,6 +5,9 @@
 #include <mrpt/system/string_utils.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -170,6 +173,25 @@ void requireKey(const mrpt::config::CConfigFileBase& cfg, const std::string& sec
 {
   if (!cfg.keyExists(section, key))
     throw std::runtime_error(where(cfg, section) + ": missing required key '" + key + "'");
+}
+
+std::optional<long long> parseInteger(const std::string& s, long long lo, long long hi)
+{
+  if (s.empty() || !(std::isdigit(static_cast<unsigned char>(s[0])) || s[0] == '-'))
+    return std::nullopt;
+  errno = 0;
+  char* end = nullptr;
+  const long long v = std::strtoll(s.c_str(), &end, 10);
+  if (errno == ERANGE || end != s.c_str() + s.size() || v < lo || v > hi) return std::nullopt;
+  return v;
+}
+
+std::optional<double> parseNumber(const std::string& s)
+{
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || end != s.c_str() + s.size()) return std::nullopt;
+  return v;
 }
 
 double readDoubleInRange(const mrpt::config::CConfigFileBase& cfg, const std::string& section,

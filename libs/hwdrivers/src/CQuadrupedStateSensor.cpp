@@ -4,7 +4,6 @@
 #include <mrpt/obs/CActionRobotMovement3D.h>
 
 #include <ostream>
-#include <set>
 
 IMPLEMENTS_GENERIC_SENSOR(CQuadrupedStateSensor, hmcl::hwdrivers)
 
@@ -43,19 +42,31 @@ void CQuadrupedStateSensor::configure(const Endpoint& listen, const TSegmenterOp
 void CQuadrupedStateSensor::loadConfig_sensorSpecific(const mrpt::config::CConfigFileBase& c,
                                                       const std::string& s)
 {
-  std::set<std::string> allowed = {"driver",        "process_rate",         "sensorLabel",
-                                   "max_queue_len", "grab_decimation",      "listen",
-                                   "queue_size",    "rawlog-grabber-ignore"};
-  for (const auto& k : TSegmenterOptions::keys()) allowed.insert(k);
-  hmcl::common::checkKnownKeys(c, s, allowed);
+  TSegmenterOptions seg;
+  std::size_t q = 16384;
+  loadInputOptions(c, s,
+                   {"driver", "process_rate", "sensorLabel", "max_queue_len", "grab_decimation",
+                    "listen", "rawlog-grabber-ignore"},
+                   seg, q);
   hmcl::common::requireKey(c, s, "listen");
   const std::string where =
       "file " + hmcl::common::configFileName(c) + ", section [" + s + "], key 'listen'";
-  TSegmenterOptions seg;
-  seg.loadFromConfigFile(c, s);
-  const auto q = hmcl::common::readDoubleInRange(c, s, "queue_size", 16384, 16, 1 << 20);
-  configure(Endpoint::parse(c.read_string(s, "listen", ""), where), seg, std::size_t(q),
+  configure(Endpoint::parse(c.read_string(s, "listen", ""), where), seg, q,
             c.read_string(s, "sensorLabel", "feet"));
+}
+
+void CQuadrupedStateSensor::loadInputOptions(const mrpt::config::CConfigFileBase& c,
+                                             const std::string& s,
+                                             const std::set<std::string>& otherKeys,
+                                             TSegmenterOptions& seg, std::size_t& queueSize)
+{
+  std::set<std::string> allowed = otherKeys;
+  allowed.insert("queue_size");
+  for (const auto& k : TSegmenterOptions::keys()) allowed.insert(k);
+  hmcl::common::checkKnownKeys(c, s, allowed);
+  seg.loadFromConfigFile(c, s);
+  queueSize = std::size_t(
+      hmcl::common::readDoubleInRange(c, s, "queue_size", double(queueSize), 16, 1 << 20));
 }
 
 void CQuadrupedStateSensor::initialize()
@@ -65,7 +76,7 @@ void CQuadrupedStateSensor::initialize()
   m_port = m_sock.localPort();
   m_ring.assign(m_queueSize, Raw{});
   m_head = m_count = 0;
-  m_lastArrivalNs = steadyNs(std::chrono::steady_clock::now());
+  m_lastArrivalNs = 0;
   m_stop = false;
   m_thread = std::thread([this] { receiverLoop(); });
   m_state = ssWorking;
@@ -87,7 +98,6 @@ void CQuadrupedStateSensor::receiverLoop()
     r.n = uint32_t(n);
     r.arrival = std::chrono::steady_clock::now();
     m_lastArrivalNs = steadyNs(r.arrival);
-    m_receivedAny = true;
     {
       std::lock_guard<std::mutex> lk(m_mtx);
       if (m_count == m_ring.size())

@@ -85,22 +85,39 @@ StateStreamGenerator::StateStreamGenerator(std::vector<TEmulatedStep> steps,
   }
   // the covariance the robot reports: zero at the start (initialized from motion capture)
   m_sigma.resize(m_steps.size());
+  m_Q.resize(m_steps.size());
   m_sigma[0].setZero();
+  m_Q[0].setZero();
   for (std::size_t k = 1; k < m_steps.size(); ++k)
   {
     const auto D = m_steps[k].odometry - m_steps[k - 1].odometry;
     const Eigen::Matrix<double, 6, 6> A = adjoint(-D).asEigen();
-    m_sigma[k].asEigen() = A * m_sigma[k - 1].asEigen() * A.transpose() +
-                           hmcl::obs::covToTangent(m_steps[k].cov, D).asEigen();
+    m_Q[k] = hmcl::obs::covToTangent(m_steps[k].cov, D);
+    m_sigma[k].asEigen() = A * m_sigma[k - 1].asEigen() * A.transpose() + m_Q[k].asEigen();
+  }
+  m_settled.resize(m_steps.size());
+  for (std::size_t k = 0; k < m_steps.size(); ++k)
+  {
+    const auto& sig = m_steps[k].feet.touchdownSignal;
+    auto& ft = m_settled[k];
+    ft = {0, 0, 0, 0, 0, 0};
+    const std::size_t n = std::min<std::size_t>(10, sig.size());
+    for (std::size_t r = sig.size() - n; r < sig.size(); ++r)
+      for (std::size_t a = 0; a < 6; ++a) ft[a] += sig[r][a] / float(n);
   }
   m_nextMocap = m_t0;
 }
 
+double StateStreamGenerator::progress(double t, std::size_t k) const
+{
+  if (k == 0 || t >= m_tq[k]) return 1.0;  // same grid: exact once the touchdown is reached
+  return smoothstep((t - m_holdEnd[k - 1]) / (m_tq[k] - m_holdEnd[k - 1]));
+}
+
 mrpt::poses::CPose3D StateStreamGenerator::truthAt(double t, std::size_t k) const
 {
-  if (k == 0 || t >= m_tq[k]) return m_steps[k].truth;
-  const double s = smoothstep((t - m_holdEnd[k - 1]) / (m_tq[k] - m_holdEnd[k - 1]));
-  return interpolate(m_steps[k - 1].truth, m_steps[k].truth, s);
+  if (k == 0) return m_steps[0].truth;
+  return interpolate(m_steps[k - 1].truth, m_steps[k].truth, progress(t, k));
 }
 
 bool StateStreamGenerator::next(protocol::Message& m, std::size_t& step)
@@ -142,7 +159,7 @@ void StateStreamGenerator::stateAt(double t, std::size_t k, protocol::StateMsg& 
   const std::size_t kp = k == 0 ? 0 : k - 1;
   const auto& A = m_steps[kp];
   const auto& B = m_steps[k];
-  const double s01 = reached ? 1.0 : smoothstep((t - m_holdEnd[kp]) / (m_tq[k] - m_holdEnd[kp]));
+  const double s01 = progress(t, k);
   const mrpt::poses::CPose3D T = reached ? B.truth : interpolate(A.truth, B.truth, s01);
   const mrpt::poses::CPose3D O = reached ? B.odometry : interpolate(A.odometry, B.odometry, s01);
   s.pose = toPose7(O);
@@ -156,9 +173,7 @@ void StateStreamGenerator::stateAt(double t, std::size_t k, protocol::StateMsg& 
     {
       const auto D = O - A.odometry;
       const Eigen::Matrix<double, 6, 6> Ad = adjoint(-D).asEigen();
-      const auto Dk = B.odometry - A.odometry;
-      S.asEigen() = Ad * m_sigma[kp].asEigen() * Ad.transpose() +
-                    s01 * hmcl::obs::covToTangent(B.cov, Dk).asEigen();
+      S.asEigen() = Ad * m_sigma[kp].asEigen() * Ad.transpose() + s01 * m_Q[k].asEigen();
     }
     s.cov = packCov(S);
   }
@@ -226,9 +241,7 @@ void StateStreamGenerator::stateAt(double t, std::size_t k, protocol::StateMsg& 
           else
           {
             // after the recorded touchdown: the settled load of its last samples
-            const std::size_t n = std::min<std::size_t>(10, sig.size());
-            for (std::size_t r = sig.size() - n; r < sig.size(); ++r)
-              for (std::size_t a = 0; a < 6; ++a) ft[a] += sig[r][a] / float(n);
+            ft = m_settled[std::size_t(j)];
             for (auto& v : ft) v += float(m_o.ft_noise * m_rng.drawGaussian1D_normalized());
           }
         }

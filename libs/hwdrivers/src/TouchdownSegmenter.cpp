@@ -94,12 +94,6 @@ TouchdownSegmenter::TouchdownSegmenter(const TSegmenterOptions& o, std::string l
 {
 }
 
-std::optional<mrpt::poses::CPose3D> TouchdownSegmenter::lastMocap() const
-{
-  if (!m_haveMocap) return std::nullopt;
-  return m_mocap;
-}
-
 void TouchdownSegmenter::addMocap(int64_t stamp_ns, const protocol::MocapMsg& m)
 {
   ++m_count.mocaps;

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <arpa/inet.h>
+#include <hmcl/common/ini.h>
 #include <hmcl/hwdrivers/UdpSocket.h>
 #include <netdb.h>
 #include <netinet/in.h>
@@ -40,19 +41,9 @@ Endpoint Endpoint::parse(const std::string& s, const std::string& what)
   Endpoint e;
   e.host = s.substr(0, c);
   const std::string p = s.substr(c + 1);
-  std::size_t pos = 0;
-  unsigned long v = 0;
-  try
-  {
-    v = std::stoul(p, &pos);
-  }
-  catch (const std::exception&)
-  {
-    pos = 0;
-  }
-  if (pos != p.size() || v > 65535)
-    throw std::runtime_error(what + ": '" + p + "' is not a port number (0-65535)");
-  e.port = uint16_t(v);
+  const auto v = hmcl::common::parseInteger(p, 0, 65535);
+  if (!v) throw std::runtime_error(what + ": '" + p + "' is not a port number (0-65535)");
+  e.port = uint16_t(*v);
   resolve(e.host);  // fail early on a bad name
   return e;
 }

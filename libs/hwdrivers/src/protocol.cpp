@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/common/ini.h>
 #include <hmcl/hwdrivers/protocol.h>
 #include <zlib.h>
 
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -345,11 +345,9 @@ class KeyValues
   double real(const std::string& k)
   {
     const std::string& v = raw(k);
-    char* end = nullptr;
-    const double d = std::strtod(v.c_str(), &end);
-    if (v.empty() || *end != '\0')
-      throw std::runtime_error("description: key '" + k + "': '" + v + "' is not a number");
-    return d;
+    const auto d = hmcl::common::parseNumber(v);
+    if (!d) throw std::runtime_error("description: key '" + k + "': '" + v + "' is not a number");
+    return *d;
   }
   float real32(const std::string& k)
   {
@@ -363,22 +361,13 @@ class KeyValues
   T integer(const std::string& k)
   {
     const std::string& v = raw(k);
-    std::size_t pos = 0;
-    long long x = 0;
-    try
-    {
-      x = std::stoll(v, &pos);
-    }
-    catch (const std::exception&)
-    {
-      pos = 0;
-    }
-    if (v.empty() || pos != v.size() || !(std::isdigit((unsigned char)v[0]) || v[0] == '-'))
+    using L = std::numeric_limits<long long>;
+    if (!hmcl::common::parseInteger(v, L::min(), L::max()))
       throw std::runtime_error("description: key '" + k + "': '" + v + "' is not an integer");
-    if (x < (long long)std::numeric_limits<T>::min() ||
-        (unsigned long long)std::max(x, 0ll) > (unsigned long long)std::numeric_limits<T>::max())
-      throw std::runtime_error("description: key '" + k + "': " + v + " is out of range");
-    return T(x);
+    const auto x = hmcl::common::parseInteger(v, (long long)std::numeric_limits<T>::min(),
+                                              (long long)std::numeric_limits<T>::max());
+    if (!x) throw std::runtime_error("description: key '" + k + "': " + v + " is out of range");
+    return T(*x);
   }
   Pose7 pose()
   {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <iosfwd>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -21,10 +22,13 @@ int terrain_train_main(int argc, char** argv);
 int terrain_classify_main(int argc, char** argv);
 int robot_emulator_main(int argc, char** argv);
 
-/** The `Section.key=value` overrides of preset `name` for a simulation ini: the entries of
- *  <the ini's folder>/presets/<name>.ini (e.g. config_ini/presets/realistic.ini). Throws
- *  naming the file when there is no such preset. */
-std::vector<std::string> preset_overrides(const std::string& config, const std::string& name);
+/** A simulation ini with preset `preset` ("" for none: the entries of <the ini's
+ *  folder>/presets/<preset>.ini, e.g. config_ini/presets/realistic.ini) and then the
+ *  `Section.key=value` overrides `sets` applied over it. Throws naming the file when there is
+ *  no such preset. */
+std::unique_ptr<hmcl::common::IniFile> simulation_ini(const std::string& config,
+                                                      const std::string& preset,
+                                                      const std::vector<std::string>& sets);
 
 /** haptic-simulate's run (Experiments 1-3, chosen by the ini): writes DIR/run.rawlog, the
  *  trajectories and the maps, and reports on `out`. `distance` > 0 overrides the trial's. */

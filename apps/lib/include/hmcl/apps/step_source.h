@@ -100,12 +100,9 @@ class LiveStepSource : public IStepSource
   /** Stops reception, closes received.rawlog, writes OUT/live_stats.json and prints the
    *  counters. */
   void finish(std::ostream& log);
-  const hmcl::hwdrivers::CQuadrupedStateSensor& sensor() const { return *m_sensor; }
   /** Steps answered, and the latency [ms] from the datagram that completed each step to
    *  its POSE datagram. */
   const std::vector<double>& latenciesMs() const { return m_latMs; }
-  /** Why the run ended: "signal", "idle" or "" while running. */
-  const std::string& endReason() const { return m_end; }
 
   /** Set by SIGINT / SIGTERM while a live source exists. */
   static std::atomic<bool>& stopRequested();
@@ -132,6 +129,10 @@ class LiveStepSource : public IStepSource
   bool m_finished = false;
   std::chrono::steady_clock::time_point m_start;
 };
+
+/** The p-quantile (0 < p <= 1) of `v`: the smallest value with at least p of them at or
+ *  below it (0 for none). */
+double percentile(std::vector<double> v, double p);
 
 /** A simulated run's steps (foot contacts, ground-truth and odometry poses, increment
  *  covariances) as robot-emulator streams them; throws naming the rawlog and step when one

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <exception>
 #include <memory>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -49,6 +50,13 @@ void requireKey(const mrpt::config::CConfigFileBase& cfg, const std::string& sec
 /** Reads a double and checks lo <= v <= hi; throws naming file, section and key. */
 double readDoubleInRange(const mrpt::config::CConfigFileBase& cfg, const std::string& section,
                          const std::string& key, double defaultValue, double lo, double hi);
+
+/** `s` as a decimal integer in [lo, hi] when the whole of it is one (an optional '-', then
+ *  digits), else nullopt. */
+std::optional<long long> parseInteger(const std::string& s, long long lo, long long hi);
+/** `s` as a number (strtod's syntax: decimal, hex float, inf, nan) when the whole of it is
+ *  one, else nullopt. */
+std::optional<double> parseNumber(const std::string& s);
 
 /** An exception's message for a person: MRPT's exceptions (ours, once an MRPT call wraps
  *  them with MRPT_START / MRPT_END) carry call stacks and nest; this keeps any text before

@@ -12,6 +12,7 @@
 #include <iosfwd>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <thread>
 #include <vector>
 
@@ -41,6 +42,11 @@ class CQuadrupedStateSensor : public mrpt::hwdrivers::CGenericSensor
   CQuadrupedStateSensor();
   ~CQuadrupedStateSensor() override;
 
+  /** Reads the segmentation keys (TSegmenterOptions) and `queue_size` of a section, checking
+   *  that it holds no other key than those and `otherKeys`; throws naming file, section, key. */
+  static void loadInputOptions(const mrpt::config::CConfigFileBase& c, const std::string& section,
+                               const std::set<std::string>& otherKeys, TSegmenterOptions& seg,
+                               std::size_t& queueSize);
   /** Sets up without an ini file (our programs). */
   void configure(const Endpoint& listen, const TSegmenterOptions& seg,
                  std::size_t queueSize = 16384, const std::string& label = "feet");
@@ -57,21 +63,17 @@ class CQuadrupedStateSensor : public mrpt::hwdrivers::CGenericSensor
   uint16_t localPort() const { return m_port; }
   const TStreamCounters& streamCounters() const { return m_monitor.counters(); }
   const TSegmenterCounters& segmenterCounters() const { return m_seg->counters(); }
-  std::size_t pendingSignals() const { return m_seg->pendingSignals(); }
   /** Touchdown signals that have ended and wait for their step (see TouchdownSegmenter). */
   const std::deque<TouchdownSegmenter::TCompletedSignal>& pending() const
   {
     return m_seg->pending();
   }
-  /** Seconds since the last datagram arrived (since initialize() before the first). */
+  /** Whether a datagram has arrived, and the seconds since the last one did. */
+  bool receivedAny() const { return m_lastArrivalNs.load() != 0; }
   double secondsSinceLastDatagram() const;
-  bool receivedAny() const { return m_receivedAny.load(); }
-  /** Longest gap between two datagrams so far [s]. */
-  double longestGap() const { return m_longestGap; }
   /** Counters as a JSON object (live_stats.json's "stream" and "segmentation"). */
   void writeJson(std::ostream& o, const std::string& indent) const;
   const TSegmenterOptions& segmenterOptions() const { return m_segOpts; }
-  const Endpoint& listenEndpoint() const { return m_listen; }
 
  protected:
   void loadConfig_sensorSpecific(const mrpt::config::CConfigFileBase& c,
@@ -101,8 +103,7 @@ class CQuadrupedStateSensor : public mrpt::hwdrivers::CGenericSensor
   std::vector<Raw> m_ring;
   std::size_t m_head = 0, m_count = 0;
   std::atomic<std::size_t> m_overflows{0};
-  std::atomic<bool> m_receivedAny{false};
-  std::atomic<int64_t> m_lastArrivalNs{0};
+  std::atomic<int64_t> m_lastArrivalNs{0};  ///< steady clock [ns]; 0: none yet
   double m_longestGap = 0;
   std::chrono::steady_clock::time_point m_prevArrival{};
 

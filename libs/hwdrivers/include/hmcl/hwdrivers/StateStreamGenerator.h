@@ -66,6 +66,8 @@ class StateStreamGenerator
  private:
   void stateAt(double t, std::size_t k, protocol::StateMsg& s);
   mrpt::poses::CPose3D truthAt(double t, std::size_t k) const;
+  /** How far the base has gone from step k-1 to step k at time t (0 holding still, 1 there). */
+  double progress(double t, std::size_t k) const;
 
   std::vector<TEmulatedStep> m_steps;
   TStreamOptions m_o;
@@ -73,8 +75,11 @@ class StateStreamGenerator
   std::vector<uint64_t> m_nq;  ///< step touchdowns: sample indices on the STATE grid
   std::vector<double> m_tq;    ///< ... and their times, timeOf(m_nq[k])
   std::vector<mrpt::math::CMatrixDouble66> m_sigma;  ///< reported odometry covariance at steps
-  std::vector<double> m_holdEnd;                     ///< end of the standing hold after each step
-  std::vector<std::array<int, 4>> m_lastTouchdown;   ///< per step: each foot's last landing step
+  std::vector<mrpt::math::CMatrixDouble66> m_Q;      ///< tangent covariance of step k's increment
+  /** Per step with a touchdown signal: the settled load after it (mean of its last samples). */
+  std::vector<hmcl::obs::TFTSample> m_settled;
+  std::vector<double> m_holdEnd;                    ///< end of the standing hold after each step
+  std::vector<std::array<int, 4>> m_lastTouchdown;  ///< per step: each foot's last landing step
   bool m_hasFt = false;
   double m_t0 = 0, m_tEnd = 0, m_t = 0;
   uint64_t m_n = 0, m_nMocap = 0, m_nEnd = 0;

@@ -113,8 +113,6 @@ class TouchdownSegmenter
   std::size_t pendingSignals() const { return m_completed.size(); }
   /** The time stamp a step's observations carry for a robot time [ns]. */
   static mrpt::Clock::time_point clockOf(int64_t stamp_ns);
-  /** The latest ground-truth pose received, if any. */
-  std::optional<mrpt::poses::CPose3D> lastMocap() const;
 
  private:
   enum class Phase
