@@ -107,6 +107,12 @@ check("lost", fs["lost"] <= f["dropped"] + f["truncated"] and fs["lost"] >= f["d
 check("restarts", fs["restarts"] == em["restarts"], f"received {fs['restarts']}, injected {em['restarts']}")
 check("ATE with faults", abs(faulty - clean) <= max(0.3 * clean, 0.02),
       f"{faulty:.4f} m against {clean:.4f} m fault-free ({100 * (faulty - clean) / clean:+.1f} %)")
+import re
+for run, log in (("offline", "offline.log"), ("live", "clean.localize.log"),
+                 ("live with faults", "faults.localize.log")):
+    m = re.search(r"agreeing with the map under the true foot: (\d+) of (\d+) \(([0-9.]+) %\)",
+                  open(f"{out}/{log}").read())
+    print(f"  class estimates agreeing with the map, {run}: " + (f"{m[3]} % ({m[1]} of {m[2]})" if m else "n/a"))
 print("all checks passed" if ok else "SOME CHECKS FAILED")
 sys.exit(0 if ok else 1)
 PY

@@ -242,16 +242,12 @@ TEST(HapticEval, AteOfAHandComputedPair)
 TEST(Outputs, EveryCsvHasAsManyFieldsPerRowAsItsHeader)
 {
   const auto d = tmpDir("csv");
-  // stats.csv and probes.csv (Experiment 2 probes), the dataset's index and samples
-  const auto loc =
-      run(kBin + "/haptic-localize --config " + kSrc + "/config_ini/exp2_probing3d.ini --rawlog " +
-          kSrc + "/rawlogs/exp2/run.rawlog --out-dir " + d + "/loc -q");
-  ASSERT_EQ(loc.code, 0) << loc.out;
+  // the dataset's index and samples (stats.csv and probes.csv: Exp2ProbingFindsTheButton,
+  // latency.csv: the live tests)
   const auto ds = run(kBin + "/haptic-simulate --dataset 12 --seed 2 --materials " + kSrc +
                       "/config_ini/materials.ini --out-dir " + d + "/ds");
   ASSERT_EQ(ds.code, 0) << ds.out;
-  std::vector<std::string> files = {d + "/loc/stats.csv", d + "/loc/probes.csv",
-                                    d + "/ds/index.csv", d + "/ds/samples/000000.csv",
+  std::vector<std::string> files = {d + "/ds/index.csv", d + "/ds/samples/000000.csv",
                                     d + "/ds/samples/000011.csv"};
   for (const auto& f : files)
   {
@@ -362,6 +358,8 @@ TEST(HapticLocalize, Exp2ProbingFindsTheButton)
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex("\\(norm ([0-9.]+)\\)"))) << r.out;
   EXPECT_LE(std::stod(m[1]), 0.05) << r.out;  // issue 5: final error <= 5 cm
+  for (const char* csv : {"/stats.csv", "/probes.csv"})
+    EXPECT_EQ(hmcl::e2e::csvShapeError(out + csv), "");
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex("reached at ([0-9.]+) m"))) << r.out;
   EXPECT_LE(std::stod(m[1]), 0.05) << r.out;  // the press lands within 5 cm of the button
   EXPECT_TRUE(mrpt::system::fileExists(out + "/snapshot_0.png"));

@@ -15,7 +15,6 @@ namespace hmcl::hwdrivers
 {
 namespace
 {
-constexpr double kD2R = M_PI / 180.0;
 int64_t ns(double s)
 {
   return int64_t(std::llround(s * 1e9));
@@ -61,13 +60,14 @@ void TSegmenterOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& 
   force_on = readDoubleInRange(c, s, "force_on", force_on, 0, 1e5);
   force_off = readDoubleInRange(c, s, "force_off", force_off, 0, force_on);
   mocap_max_age_s = readDoubleInRange(c, s, "mocap_max_age_s", mocap_max_age_s, 0, 10);
-  cov_std_xy = readDoubleInRange(c, s, "cov_std_xy", cov_std_xy, 0, 10);
-  cov_std_xy_per_m = readDoubleInRange(c, s, "cov_std_xy_per_m", cov_std_xy_per_m, 0, 10);
-  cov_std_z = readDoubleInRange(c, s, "cov_std_z", cov_std_z, 0, 10);
-  cov_std_z_per_m = readDoubleInRange(c, s, "cov_std_z_per_m", cov_std_z_per_m, 0, 10);
-  cov_std_yaw_deg = readDoubleInRange(c, s, "cov_std_yaw_deg", cov_std_yaw_deg, 0, 90);
-  cov_std_rollpitch_deg =
-      readDoubleInRange(c, s, "cov_std_rollpitch_deg", cov_std_rollpitch_deg, 0, 90);
+  auto& m = cov_model;
+  m.std_xy = readDoubleInRange(c, s, "cov_std_xy", m.std_xy, 0, 10);
+  m.std_xy_per_m = readDoubleInRange(c, s, "cov_std_xy_per_m", m.std_xy_per_m, 0, 10);
+  m.std_z = readDoubleInRange(c, s, "cov_std_z", m.std_z, 0, 10);
+  m.std_z_per_m = readDoubleInRange(c, s, "cov_std_z_per_m", m.std_z_per_m, 0, 10);
+  m.std_yaw_deg = readDoubleInRange(c, s, "cov_std_yaw_deg", m.std_yaw_deg, 0, 90);
+  m.std_rollpitch_deg =
+      readDoubleInRange(c, s, "cov_std_rollpitch_deg", m.std_rollpitch_deg, 0, 90);
   cov_floor = readDoubleInRange(c, s, "cov_floor", cov_floor, 0, 1);
   max_gap_s = readDoubleInRange(c, s, "max_gap_s", max_gap_s, 0.01, 1e6);
   if (max_signal_s <= settle_s)
@@ -83,9 +83,10 @@ void TSegmenterOptions::dumpToTextStream(std::ostream& o) const
     << ", max_signal_s = " << max_signal_s << ", min_signal_s = " << min_signal_s << "\n"
     << "  force_on / force_off = " << force_on << " / " << force_off
     << " N (contact state unknown), mocap_max_age_s = " << mocap_max_age_s << "\n"
-    << "  covariance model (robot reports none): xy " << cov_std_xy << " + " << cov_std_xy_per_m
-    << "/m, z " << cov_std_z << " + " << cov_std_z_per_m << "/m, yaw " << cov_std_yaw_deg
-    << " deg, roll/pitch " << cov_std_rollpitch_deg << " deg per step\n";
+    << "  covariance model (robot reports none): xy " << cov_model.std_xy << " + "
+    << cov_model.std_xy_per_m << "/m, z " << cov_model.std_z << " + " << cov_model.std_z_per_m
+    << "/m, yaw " << cov_model.std_yaw_deg << " deg, roll/pitch " << cov_model.std_rollpitch_deg
+    << " deg per step\n";
 }
 
 // --- segmenter -------------------------------------------------------------------------
@@ -340,20 +341,6 @@ void TouchdownSegmenter::addLateState(int64_t t, const protocol::StateMsg& s)
   }
 }
 
-mrpt::math::CMatrixDouble66 TouchdownSegmenter::modelCov(const mrpt::poses::CPose3D& inc) const
-{
-  mrpt::math::CMatrixDouble66 c;
-  c.setZero();
-  const double d = inc.norm();
-  const double sxy = m_o.cov_std_xy + m_o.cov_std_xy_per_m * d;
-  const double sz = m_o.cov_std_z + m_o.cov_std_z_per_m * d;
-  c(0, 0) = c(1, 1) = sxy * sxy;
-  c(2, 2) = sz * sz;
-  c(3, 3) = std::pow(m_o.cov_std_yaw_deg * kD2R, 2);
-  c(4, 4) = c(5, 5) = std::pow(m_o.cov_std_rollpitch_deg * kD2R, 2);
-  return c;
-}
-
 TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
                                        const mrpt::poses::CPose3D& odo, int landing,
                                        std::chrono::steady_clock::time_point arrival)
@@ -373,14 +360,14 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
   if (first)
   {
     // the first step: a zero increment, with a negligible spread (the filter factors it)
-    mv->poseChange.cov = modelCov(inc);
+    mv->poseChange.cov = m_o.cov_model.covariance(inc.norm());
     mv->poseChange.cov *= 1e-6;
   }
   else if (zero)
   {
     // after a break in the timeline: no motion known, the model's spread
     ++m_count.cov_model;
-    mv->poseChange.cov = modelCov(inc);
+    mv->poseChange.cov = m_o.cov_model.covariance(inc.norm());
   }
   else if (cov && m_prevCov)
   {
@@ -391,7 +378,7 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
       // the robot's covariance shrank (it re-anchored): the difference says nothing of this
       // increment, the model does
       ++m_count.cov_repaired;
-      mv->poseChange.cov = modelCov(inc);
+      mv->poseChange.cov = m_o.cov_model.covariance(inc.norm());
     }
     else
       mv->poseChange.cov = hmcl::obs::tangentToCov(Q, inc);
@@ -399,7 +386,7 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
   else
   {
     ++m_count.cov_model;
-    mv->poseChange.cov = modelCov(inc);
+    mv->poseChange.cov = m_o.cov_model.covariance(inc.norm());
   }
   m_prevOdo = odo;
   m_prevCov = cov;

@@ -3,6 +3,7 @@
 #include <hmcl/hwdrivers/protocol.h>
 #include <mrpt/random/RandomGenerators.h>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -90,6 +91,22 @@ TEST(Protocol, Crc32IsZlibsWithItsCheckValue)
 {
   const char* s = "123456789";
   EXPECT_EQ(P::crc32(reinterpret_cast<const uint8_t*>(s), 9), 0xCBF43926u);
+}
+
+TEST(Protocol, TheDocumentedTestVector)
+{
+  // doc/protocol.md, "CRC": the MOCAP test vector, byte for byte, and its description line
+  const auto m = P::parseDescription(
+      "type=MOCAP stream=305419896 seq=0 stamp=1000000000 x=0x1.8p+0 y=-0x1p-1 z=0x1.2p-1 "
+      "qw=0x1p+0 qx=0x0p+0 qy=0x0p+0 qz=0x0p+0");
+  const std::vector<uint8_t> expected = {
+      0x48, 0x4d, 0x43, 0x4c, 0x01, 0x02, 0x00, 0x00, 0x78, 0x56, 0x34, 0x12, 0x00, 0x00, 0x00,
+      0x00, 0x00, 0xca, 0x9a, 0x3b, 0x00, 0x00, 0x00, 0x00, 0x38, 0x00, 0x00, 0x00, 0xf9, 0x4d,
+      0xaa, 0x29, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xf8, 0x3f, 0x00, 0x00, 0x00, 0x00, 0x00,
+      0x00, 0xe0, 0xbf, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xe2, 0x3f, 0x00, 0x00, 0x00, 0x00,
+      0x00, 0x00, 0xf0, 0x3f, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+      0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00};
+  EXPECT_EQ(P::encode(m), expected);
 }
 
 TEST(Protocol, RoundTripsEveryMessageTypeExactly)
@@ -219,16 +236,35 @@ TEST(Protocol, RandomBytesNeverCrashTheDecoder)
 {
   mrpt::random::CRandomGenerator r(11);
   const auto good = P::encode(randomMessage(r, 0));
+  std::array<std::size_t, P::kNumDecodeErrors> seen{};
   for (int i = 0; i < 20000; ++i)
   {
     auto d = good;
-    d.resize(r.drawUniform32bit() % 600);
-    for (std::size_t j = 0; j < d.size(); ++j)
-      if (j >= good.size() || r.drawUniform32bit() % 8 == 0) d[j] = uint8_t(r.drawUniform32bit());
+    // mostly a few bytes changed at any length; a quarter: payload bytes changed and the CRC
+    // sealed again (the value checks decide)
+    const bool sealed = i % 4 == 0;
+    if (!sealed) d.resize(r.drawUniform32bit() % 600);
+    for (std::size_t j = sealed ? P::kHeaderSize : 0; j < d.size(); ++j)
+      if (j >= good.size() || r.drawUniform32bit() % (sealed ? 64 : 8) == 0)
+        d[j] = uint8_t(r.drawUniform32bit());
+    if (sealed) reseal(d);
     P::Message m;
     const auto e = P::decode(d.data(), d.size(), m);
     EXPECT_LE(int(e), int(P::DecodeError::BadValue));
+    ++seen[std::size_t(e)];
+    if (e == P::DecodeError::None)
+    {
+      // what was accepted is a message: it encodes to a datagram that decodes to itself
+      const auto again = P::encode(m);
+      P::Message back;
+      ASSERT_EQ(P::decode(again.data(), again.size(), back), P::DecodeError::None);
+      EXPECT_EQ(P::describe(back), P::describe(m));
+    }
   }
+  // the mutations reach the decoder's checks, and some datagrams pass them
+  for (auto e : {P::DecodeError::None, P::DecodeError::BadMagic, P::DecodeError::Truncated,
+                 P::DecodeError::Oversized, P::DecodeError::BadCrc, P::DecodeError::BadValue})
+    EXPECT_GT(seen[std::size_t(e)], 0u) << P::errorName(e);
 }
 
 TEST(Protocol, DescriptionsRejectBadLines)

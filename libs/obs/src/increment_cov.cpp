@@ -2,6 +2,7 @@
 #include <hmcl/obs/increment_cov.h>
 
 #include <Eigen/Dense>
+#include <cmath>
 
 namespace hmcl::obs
 {
@@ -20,6 +21,19 @@ Eigen::Matrix<double, 6, 6> mrptToTangent(const mrpt::poses::CPose3D& delta)
   return M;
 }
 }  // namespace
+
+mrpt::math::CMatrixDouble66 TIncrementCovModel::covariance(double d) const
+{
+  constexpr double kD2R = M_PI / 180.0;
+  mrpt::math::CMatrixDouble66 c;
+  c.setZero();
+  const double sxy = std_xy + std_xy_per_m * d, sz = std_z + std_z_per_m * d;
+  c(0, 0) = c(1, 1) = sxy * sxy;
+  c(2, 2) = sz * sz;
+  c(3, 3) = std::pow(std_yaw_deg * kD2R, 2);
+  c(4, 4) = c(5, 5) = std::pow(std_rollpitch_deg * kD2R, 2);
+  return c;
+}
 
 mrpt::math::CMatrixDouble66 covToTangent(const mrpt::math::CMatrixDouble66& cov,
                                          const mrpt::poses::CPose3D& delta)

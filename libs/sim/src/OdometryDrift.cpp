@@ -43,18 +43,6 @@ void TOdometryDriftOptions::dumpToTextStream(std::ostream& o) const
     << " s), slip_error_gain = " << slip_error_gain << "\n";
 }
 
-mrpt::math::CMatrixDouble66 TReportedCovOptions::covariance(double d) const
-{
-  mrpt::math::CMatrixDouble66 c;
-  c.setZero();
-  const double sxy = std_xy + std_xy_per_m * d, sz = std_z + std_z_per_m * d;
-  c(0, 0) = c(1, 1) = sxy * sxy;
-  c(2, 2) = sz * sz;
-  c(3, 3) = std::pow(std_yaw_deg * kD2R, 2);
-  c(4, 4) = c(5, 5) = std::pow(std_rollpitch_deg * kD2R, 2);
-  return c;
-}
-
 void TReportedCovOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
                                              const std::string& s)
 {

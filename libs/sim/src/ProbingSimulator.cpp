@@ -124,27 +124,17 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
   const bool real = m_o.wall_roughness > 0 || m_o.wall_tilt_deg > 0 || m_o.survey_errors.any();
   const double lean = std::tan(m_o.wall_tilt_deg * M_PI / 180);
   auto rough = [&]() { return m_o.wall_roughness * erng.drawGaussian1D_normalized(); };
-  double ox = 0, oy = 0, yaw = 0;
-  if (m_o.survey_errors.registration_xy > 0 || m_o.survey_errors.registration_yaw_deg > 0)
-  {
-    ox = m_o.survey_errors.registration_xy * erng.drawGaussian1D_normalized();
-    oy = m_o.survey_errors.registration_xy * erng.drawGaussian1D_normalized();
-    yaw = m_o.survey_errors.registration_yaw_deg * M_PI / 180 * erng.drawGaussian1D_normalized();
-  }
+  const SurveyRegistration reg(m_o.survey_errors, erng);
   // a world point as the survey (registered with its error) has it
   auto scanned = [&](double x, double y, double z)
   {
-    if (!real)
+    if (real)
     {
-      cloud.insertPoint(noisy(x), noisy(y), noisy(z));
-      return;
+      reg.toMap(x, y);
+      if (erng.drawUniform(0.0, 1.0) < m_o.survey_errors.outlier_share)
+        x += m_o.survey_errors.outlier_std * erng.drawGaussian1D_normalized();
     }
-    const double c = std::cos(yaw), s = std::sin(yaw);
-    double mx = c * (x - ox) + s * (y - oy);
-    const double my = -s * (x - ox) + c * (y - oy);
-    if (erng.drawUniform(0.0, 1.0) < m_o.survey_errors.outlier_share)
-      mx += m_o.survey_errors.outlier_std * erng.drawGaussian1D_normalized();
-    cloud.insertPoint(noisy(mx), noisy(my), noisy(z));
+    cloud.insertPoint(noisy(x), noisy(y), noisy(z));
   };
   for (double y = m_o.room_y_min; y <= m_o.room_y_max + 1e-9; y += sp)
     for (double z = 0; z <= m_o.wall_height + 1e-9; z += sp)

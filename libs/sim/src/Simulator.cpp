@@ -16,6 +16,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <set>
@@ -319,13 +320,22 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
       for (double& v : leg) v = R.kin_leg_bias * legRng.drawGaussian1D_normalized();
   }
   // the sole's static sinkage into the material under it, at a stance load of m g / 4
+  std::vector<double> sinkage(course.classes().size(), 0.0);  // per course class [m]
+  if (R.sinkage && synth)
+  {
+    std::ostringstream line;
+    line << "sinkage under m g / 4 [mm]:" << std::fixed << std::setprecision(1);
+    for (std::size_t c = 0; c < sinkage.size(); ++c)
+    {
+      sinkage[c] = synth->materials()[synthIndex[c]].staticSinkage(R.mass * kG / 4);
+      line << " " << course.classes()[c] << " " << 1e3 * sinkage[c];
+    }
+    if (progress) *progress << line.str() << "\n";
+  }
   auto sinkageAt = [&](double x, double y)
   {
-    if (!R.sinkage || !synth) return 0.0;
     const int cls = course.materialAt(x, y);
-    return cls < 0
-               ? 0.0
-               : synth->materials()[synthIndex[std::size_t(cls)]].staticSinkage(R.mass * kG / 4);
+    return cls < 0 ? 0.0 : sinkage[std::size_t(cls)];
   };
 
   std::array<mrpt::math::TPoint3D, 4> feet;

@@ -212,33 +212,36 @@ int TerrainCourse::materialAt(double x, double y) const
   return cls;
 }
 
+SurveyRegistration::SurveyRegistration(const TSurveyErrors& e, mrpt::random::CRandomGenerator& rng,
+                                       double cx, double cy)
+    : m_cx(cx), m_cy(cy)
+{
+  if (e.registration_xy <= 0 && e.registration_yaw_deg <= 0) return;
+  m_identity = false;
+  m_ox = e.registration_xy * rng.drawGaussian1D_normalized();
+  m_oy = e.registration_xy * rng.drawGaussian1D_normalized();
+  const double yaw = e.registration_yaw_deg * M_PI / 180 * rng.drawGaussian1D_normalized();
+  m_c = std::cos(yaw), m_s = std::sin(yaw);
+}
+
+void SurveyRegistration::toWorld(double& x, double& y) const
+{
+  if (m_identity) return;
+  const double dx = x - m_cx, dy = y - m_cy;
+  x = m_cx + m_c * dx - m_s * dy + m_ox;
+  y = m_cy + m_s * dx + m_c * dy + m_oy;
+}
+
+void SurveyRegistration::toMap(double& x, double& y) const
+{
+  if (m_identity) return;
+  const double dx = x - m_cx - m_ox, dy = y - m_cy - m_oy;
+  x = m_cx + (m_c * dx + m_s * dy);
+  y = m_cy + (-m_s * dx + m_c * dy);
+}
+
 namespace
 {
-/** Where the map's cell (x, y) is in the world: the survey's registration error (a rigid
- *  offset and rotation drawn from `rng`), applied about the map's centre. */
-struct Registration
-{
-  double ox = 0, oy = 0, c = 1, s = 0, cx = 0, cy = 0;
-  bool identity = true;
-  Registration(const TSurveyErrors& e, mrpt::random::CRandomGenerator& rng, double cx_, double cy_)
-      : cx(cx_), cy(cy_)
-  {
-    if (e.registration_xy <= 0 && e.registration_yaw_deg <= 0) return;
-    identity = false;
-    ox = e.registration_xy * rng.drawGaussian1D_normalized();
-    oy = e.registration_xy * rng.drawGaussian1D_normalized();
-    const double yaw = e.registration_yaw_deg * M_PI / 180 * rng.drawGaussian1D_normalized();
-    c = std::cos(yaw), s = std::sin(yaw);
-  }
-  void apply(double& x, double& y) const
-  {
-    if (identity) return;
-    const double dx = x - cx, dy = y - cy;
-    x = cx + c * dx - s * dy + ox;
-    y = cy + s * dx + c * dy + oy;
-  }
-};
-
 /** The survey errors' own random stream (the per-cell noise keeps the survey seed's). */
 uint32_t errorSeed(uint32_t seed)
 {
@@ -251,7 +254,7 @@ std::vector<uint8_t> TerrainCourse::classSurvey(const TSurveyErrors& e, uint32_t
   const auto nx = std::size_t(std::floor((x_max - x_min) / resolution)) + 1;
   const auto ny = std::size_t(std::floor((y_max - y_min) / resolution)) + 1;
   mrpt::random::CRandomGenerator rng(errorSeed(seed));
-  const Registration reg(e, rng, 0.5 * (x_min + x_max), 0.5 * (y_min + y_max));
+  const SurveyRegistration reg(e, rng, 0.5 * (x_min + x_max), 0.5 * (y_min + y_max));
   // the labels' own offset (boundaries drawn a little off), after the survey's
   double sx = 0, sy = 0;
   if (e.class_shift > 0)
@@ -264,7 +267,7 @@ std::vector<uint8_t> TerrainCourse::classSurvey(const TSurveyErrors& e, uint32_t
     for (std::size_t ix = 0; ix < nx; ++ix)
     {
       double x = x_min + double(ix) * resolution, y = y_min + double(iy) * resolution;
-      reg.apply(x, y);
+      reg.toWorld(x, y);
       const int c = materialAt(x + sx, y + sy);
       if (c >= 0) out[iy * nx + ix] = uint8_t(c);
     }
@@ -283,12 +286,12 @@ hmcl::maps::CElevationGridMap TerrainCourse::survey(double noise_std, uint32_t s
   hmcl::maps::CElevationGridMap m(x_min, y_min, resolution, nx, ny);
   mrpt::random::CRandomGenerator rng(seed);
   mrpt::random::CRandomGenerator erng(errorSeed(seed));
-  const Registration reg(e, erng, 0.5 * (x_min + x_max), 0.5 * (y_min + y_max));
+  const SurveyRegistration reg(e, erng, 0.5 * (x_min + x_max), 0.5 * (y_min + y_max));
   for (std::size_t iy = 0; iy < ny; ++iy)
     for (std::size_t ix = 0; ix < nx; ++ix)
     {
       double x = x_min + double(ix) * resolution, y = y_min + double(iy) * resolution;
-      reg.apply(x, y);
+      reg.toWorld(x, y);
       m.cell(ix, iy) =
           static_cast<float>(height(x, y) + noise_std * rng.drawGaussian1D_normalized());
     }

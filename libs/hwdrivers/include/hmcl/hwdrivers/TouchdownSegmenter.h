@@ -3,6 +3,7 @@
 
 #include <hmcl/hwdrivers/protocol.h>
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/obs/increment_cov.h>
 #include <mrpt/config/CConfigFileBase.h>
 #include <mrpt/math/CMatrixFixed.h>
 #include <mrpt/obs/CActionCollection.h>
@@ -30,11 +31,9 @@ struct TSegmenterOptions
   double force_on = 30;           ///< [N] contact from force (contact state unknown): on above
   double force_off = 15;          ///< [N] ... and off below (hysteresis)
   double mocap_max_age_s = 0.05;  ///< a MOCAP pose this close to a step is its ground truth
-  /** Covariance of an increment when the robot reports none (per step, MRPT order):
-   *  std of x and y = cov_std_xy + cov_std_xy_per_m * |step|, likewise z; yaw; roll, pitch. */
-  double cov_std_xy = 0.003, cov_std_xy_per_m = 0.05;
-  double cov_std_z = 0.003, cov_std_z_per_m = 0.05;
-  double cov_std_yaw_deg = 0.15, cov_std_rollpitch_deg = 0.05;
+  /** Covariance of an increment when the robot reports none: keys cov_std_xy,
+   *  cov_std_xy_per_m, cov_std_z, cov_std_z_per_m, cov_std_yaw_deg, cov_std_rollpitch_deg. */
+  hmcl::obs::TIncrementCovModel cov_model;
   double cov_floor = 1e-12;  ///< smallest eigenvalue of an increment's covariance [m^2, rad^2]
   /** A jump of the robot's clock this far ahead breaks the timeline: the step after it has
    *  no increment (the model's covariance) and pending signals are dropped [s]. */
@@ -148,7 +147,6 @@ class TouchdownSegmenter
                 std::vector<hmcl::obs::TFTSample>& out);
   TLiveStep makeStep(int64_t t, const protocol::StateMsg& s, const mrpt::poses::CPose3D& odo,
                      int landing, std::chrono::steady_clock::time_point arrival);
-  mrpt::math::CMatrixDouble66 modelCov(const mrpt::poses::CPose3D& inc) const;
   float rateHz() const;
 
   TSegmenterOptions m_o;

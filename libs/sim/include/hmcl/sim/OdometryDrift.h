@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <hmcl/obs/increment_cov.h>
 #include <mrpt/config/CLoadableOptions.h>
 #include <mrpt/math/CMatrixFixed.h>
 #include <mrpt/poses/CPose3D.h>
@@ -34,16 +35,9 @@ struct TOdometryDriftOptions : public mrpt::config::CLoadableOptions
 
 /** The covariance the odometry *reports* per step (what an estimator would claim,
  *  blind to its own biases), in MRPT order x y z yaw pitch roll, increment frame. */
-struct TReportedCovOptions : public mrpt::config::CLoadableOptions
+struct TReportedCovOptions : public mrpt::config::CLoadableOptions,
+                             public hmcl::obs::TIncrementCovModel
 {
-  double std_xy = 0.003;            ///< [m] per step
-  double std_xy_per_m = 0.05;       ///< [m per m of step]
-  double std_z = 0.003;             ///< [m] per step
-  double std_z_per_m = 0.05;        ///< [m per m of step]
-  double std_yaw_deg = 0.15;        ///< [deg] per step
-  double std_rollpitch_deg = 0.05;  ///< [deg] per step
-
-  mrpt::math::CMatrixDouble66 covariance(double stepLength) const;
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
   void dumpToTextStream(std::ostream& out) const override;
 };

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <hmcl/maps/CElevationGridMap.h>
+#include <mrpt/random/RandomGenerators.h>
 
 #include <cstdint>
 #include <string>
@@ -28,6 +29,21 @@ struct TSurveyErrors
     return registration_xy > 0 || registration_yaw_deg > 0 || edge_smoothing > 0 ||
            outlier_share > 0 || class_shift > 0 || class_mislabel_share > 0;
   }
+};
+
+/** The survey's registration error (TSurveyErrors::registration_*): a rigid offset and a
+ *  rotation about z, drawn from `rng` (offset x, y, then yaw), about the point (cx, cy). A
+ *  map point m is the world point toWorld(m); with no error both maps are the identity. */
+struct SurveyRegistration
+{
+  SurveyRegistration(const TSurveyErrors& e, mrpt::random::CRandomGenerator& rng, double cx = 0,
+                     double cy = 0);
+  void toWorld(double& x, double& y) const;
+  void toMap(double& x, double& y) const;
+
+ private:
+  double m_ox = 0, m_oy = 0, m_c = 1, m_s = 0, m_cx = 0, m_cy = 0;
+  bool m_identity = true;
 };
 
 /** A terrain course as data: a list of height primitives read from a course file,
