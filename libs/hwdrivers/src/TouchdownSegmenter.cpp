@@ -21,6 +21,13 @@ int64_t ns(double s)
 }
 }  // namespace
 
+bool TouchdownSegmenter::rawContact(const protocol::FootSample& fs, bool before) const
+{
+  if (fs.contact != protocol::Contact::Unknown) return fs.contact != protocol::Contact::None;
+  // from the normal force, with hysteresis
+  return fs.normal_force > m_o.force_on ? true : fs.normal_force < m_o.force_off ? false : before;
+}
+
 mrpt::Clock::time_point TouchdownSegmenter::clockOf(int64_t stamp_ns)
 {
   // MRPT's clock counts 100 ns from 1601-01-01; Unix time starts 11644473600 s later
@@ -138,8 +145,7 @@ void TouchdownSegmenter::addState(int64_t t, const protocol::StateMsg& s,
     {
       auto& foot = m_feet[f];
       const auto& fs = s.feet[f];
-      foot.raw = fs.contact == protocol::Contact::Unknown ? fs.normal_force > m_o.force_on
-                                                          : fs.contact != protocol::Contact::None;
+      foot.raw = rawContact(fs, false);
       foot.probe = fs.contact == protocol::Contact::Probe;
       foot.phase = foot.raw ? Phase::Stance : Phase::Air;
       foot.settled = true;
@@ -183,13 +189,7 @@ void TouchdownSegmenter::updateFoot(std::size_t f, int64_t t, const protocol::St
 {
   auto& foot = m_feet[f];
   const auto& fs = s.feet[f];
-  bool raw;
-  if (fs.contact == protocol::Contact::Unknown)
-    raw = fs.normal_force > m_o.force_on    ? true
-          : fs.normal_force < m_o.force_off ? false
-                                            : foot.raw;
-  else
-    raw = fs.contact != protocol::Contact::None;
+  const bool raw = rawContact(fs, foot.raw);
   foot.raw = raw;
   const int64_t debounce = ns(m_o.debounce_s);
   auto record = [&]()

@@ -138,6 +138,8 @@ class TouchdownSegmenter
     mrpt::math::TPoint3D footholdOdo;  ///< foothold in the odometry frame, at settle time
   };
 
+  /** Contact from a sample: its contact state, or its force with hysteresis from `before`. */
+  bool rawContact(const protocol::FootSample& fs, bool before) const;
   void updateFoot(std::size_t f, int64_t t, const protocol::StateMsg& s,
                   const mrpt::poses::CPose3D& odo, std::vector<int>& settledNow);
   /** Ends a foot's signal at `end`; true if it was queued for a step. */
