@@ -1,194 +1,260 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
-# The main job: installs missing packages, builds, simulates the paper's Experiment 1
-# (five trials of Table 1), localizes each with HL-G, prints the Table 1 layout with the
-# paper's numbers beside ours, and writes the plots; then Experiment 2 (3D probing) over
-# 10 seeds with particle snapshots; then Experiment 3 (terrain classes, Table 2) with
-# HL-G, HL-GC (argmax and soft) and HL-C, classifying every touchdown with the network.
-#   scripts/demo.sh [--seed S] [--out DIR] [--particles N] [--set Section.key=value ...]
+# The main job: installs missing packages, builds, and runs the paper's three experiments
+# over several seeds for each simulation preset (realistic, the default robot, and ideal),
+# then prints one table per experiment and preset: mean ± std over the seeds and the worst
+# seed, with the paper's numbers and its claims checked.
+#   Experiment 1 (Table 1): five trials, HL-G.
+#   Experiment 2 (Fig. 7): 3D probing, 10 seeds.
+#   Experiment 3 (Table 2): three trials; HL-G, HL-GC (soft and argmax), HL-C; every touchdown
+#   classified once by the network (terrain-classify), the same classes for every variant.
+#   scripts/demo.sh [--seeds "1 2 3 4 5"] [--quick] [--presets "realistic ideal"] [--jobs N]
+#                   [--out DIR] [--particles N] [--set Section.key=value ...]
 #                   [--sim-set Section.key=value ...] [--retrain] [--only 1|2|3]
-#   (--set goes to haptic-localize, e.g. --set MotionModel.vertical=sampled;
-#    --sim-set to haptic-simulate, e.g. --sim-set Robot.kin_noise=0.01;
-#    --retrain trains the terrain classifier again (~25 min) instead of models/;
-#    --only N runs one experiment)
+#   --quick: seed 1 only (Experiment 2 too); --jobs: runs at a time (default: cores);
+#   --set goes to haptic-localize, e.g. --set MotionModel.vertical=sampled;
+#   --sim-set to haptic-simulate, e.g. --sim-set Robot.kin_jitter=0.01;
+#   --retrain trains the terrain classifier again (~25 min) instead of using models/.
+#   The tables are also written as Markdown to OUT/results_<preset>.md.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-seed=1; out="$root/out"; particles=0; sets=(); simsets=(); retrain=0; only=0
+seeds="1 2 3 4 5"; presets="realistic ideal"; jobs="$(nproc)"; out="$root/out"; particles=0
+sets=(); simsets=(); retrain=0; only=0; quick=0; job=()
 while [ $# -gt 0 ]; do
   case "$1" in
-    --seed) seed="$2"; shift 2 ;;
+    --seeds) seeds="$2"; shift 2 ;;
+    --quick) quick=1; seeds="1"; shift ;;
+    --presets) presets="$2"; shift 2 ;;
+    --jobs) jobs="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --particles) particles="$2"; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --sim-set) simsets+=(--set "$2"); shift 2 ;;
     --retrain) retrain=1; shift ;;
     --only) only="$2"; shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    --model) model="$2"; shift 2 ;;                          # internal (the jobs)
+    --job) job=("$2" "$3" "$4" "$5"); shift 5 ;;           # internal: EXP PRESET TRIAL SEED
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
-"$root/scripts/deps.sh"
-"$root/scripts/build.sh"
 bin="$root/build/bin"
-t0=$(date +%s)
-
-# Paper, Table 1: distance [m], time [s], TSIF ATE [m], HL-G ATE [m]
-paper=( "" "66.42 525 0.63 0.13" "145.31 1097 2.57 0.40" "55.67 557 0.52 0.19" "68.71 604 0.65 0.32" "172.65 1606 2.00 0.61" )
+first_seed="${seeds%% *}"
 
 json_get() {  # json_get FILE KEY FIELD  (flat files written by haptic-mcl)
-  local line
-  line=$(grep "\"$2\"" "$1" | head -n1)
-  if [ -n "$3" ]; then echo "$line" | sed -E "s/.*\"$3\": ([-0-9.e]+).*/\1/"; else echo "$line"; fi
+  grep "\"$2\"" "$1" | head -n1 | sed -E "s/.*\"$3\": ([-0-9.e]+).*/\1/"
 }
 
-pargs=()
-[ "$particles" -gt 0 ] && pargs=(--particles "$particles")
-if [ "$only" = 0 ] || [ "$only" = 1 ]; then
-for t in 1 2 3 4 5; do
-  d="$out/exp1/trial$t"
-  echo "=== Experiment 1, trial $t (seed $seed) ==="
-  mkdir -p "$d"
-  "$bin/haptic-simulate" --config "$root/config_ini/exp1_sim.ini" --trial "$t" --seed "$seed" \
-      --out-dir "$d/sim" "${simsets[@]}" > "$d.sim.log" 2>&1 || { cat "$d.sim.log"; exit 1; }
-  grep "^Simulated" "$d.sim.log"
-  "$bin/haptic-localize" --config "$root/config_ini/exp1_hlg.ini" --rawlog "$d/sim/run.rawlog" \
-      --maps-ini "$d/sim/map_elevation.ini" --seed "$seed" --out-dir "$d/hlg" "${pargs[@]}" "${sets[@]}" \
-      > "$d.loc.log" || { cat "$d.loc.log"; exit 1; }
-  grep -E "^Done|  (estimate|odometry) " "$d.loc.log"
-  "$bin/haptic-eval" --gt "$d/sim/ground_truth.tum" --est "$d/hlg/odometry.tum" \
-      --est "$d/hlg/estimate.tum" --label TSIF-like --label HL-G --region -0.2,4.4,-0.9,0.9 \
-      --plot-prefix "$d/plot" --title "Experiment 1, trial $t" > "$d.eval.log"
-done
+# --set arguments that point a localizer ini's map creation options at the maps a
+# simulation wrote (the survey of its preset): every key of its [MAPS_*_creationOpts].
+map_sets() {  # map_sets MAPS_INI
+  local dir; dir="$(cd "$(dirname "$1")" && pwd)"
+  awk -v dir="$dir" '
+    /^\[/ { sec = ($0 ~ /^\[MAPS_.*_creationOpts\]/) ? substr($0, 2, length($0) - 2) : ""; next }
+    sec != "" && /=/ {
+      k = $0; sub(/=.*/, "", k); gsub(/[ \t]/, "", k)
+      v = $0; sub(/^[^=]*=/, "", v); sub(/\/\/.*/, "", v); gsub(/^[ \t]+|[ \t]+$/, "", v)
+      if (k == "file" || k == "class_file") v = dir "/" v
+      print "--set"; print sec "." k "=" v
+    }' "$1"
+}
 
-echo
-echo "Experiment 1 (paper Table 1): mean ATE [m], ours (paper). Seed $seed. ${sets[*]} ${simsets[*]}"
-printf "%-5s %-17s %-15s %-15s %-15s %-12s\n" "Trial" "Dist. [m]" "Time [s]" "Odometry" "HL-G" "HL-G course"
-for t in 1 2 3 4 5; do
-  d="$out/exp1/trial$t"
-  read -r pd pt po ph <<< "${paper[$t]}"
-  dist=$(json_get "$d/sim/sim_summary.json" distance distance)
-  dur=$(json_get "$d/sim/sim_summary.json" duration duration)
-  odo=$(json_get "$d/hlg/ate.json" odometry ate)
-  est=$(json_get "$d/hlg/ate.json" estimate ate)
-  crs=$(json_get "$d/hlg/ate.json" "estimate@course" ate)
-  printf "%-5s %-17s %-15s %-15s %-15s %-12s\n" "$t" \
-    "$(printf '%.2f (%s)' "$dist" "$pd")" "$(printf '%.0f (%s)' "$dur" "$pt")" \
-    "$(printf '%.2f (%s)' "$odo" "$po")" "$(printf '%.2f (%s)' "$est" "$ph")" \
-    "$(printf '%.3f' "$crs")"
-done
-echo "Improvement of HL-G over odometry, per trial: paper 50-85 %."
-for t in 1 2 3 4 5; do
-  d="$out/exp1/trial$t"
-  odo=$(json_get "$d/hlg/ate.json" odometry ate); est=$(json_get "$d/hlg/ate.json" estimate ate)
-  awk -v t="$t" -v o="$odo" -v e="$est" 'BEGIN{printf "  trial %d: %.0f %%\n", t, 100*(1-e/o)}'
-done
+# One run: simulate, localize, write DIR/result (key value lines). Plots for the first seed.
+run_job() {
+  local exp="$1" preset="$2" t="$3" s="$4"
+  local d="$out/$preset/exp$exp/trial$t/seed$s" t0; t0=$(date +%s)
+  rm -rf "$d"; mkdir -p "$d"
+  local loc=("$bin/haptic-localize" -q --seed "$s" --threads 1 "${sets[@]}")
+  [ "$particles" -gt 0 ] && loc+=(--particles "$particles")
+  local trialarg=(--trial "$t"); [ "$exp" = 2 ] && trialarg=()
+  "$bin/haptic-simulate" --config "$root/config_ini/exp${exp}_sim.ini" --preset "$preset" \
+      "${trialarg[@]}" --seed "$s" --out-dir "$d/sim" "${simsets[@]}" > "$d/sim.log" 2>&1 \
+    || { cat "$d/sim.log" >&2; return 1; }
+  local r="$d/result" ms=()
+  case "$exp" in
+  1)
+    mapfile -t ms < <(map_sets "$d/sim/map_elevation.ini")
+    "${loc[@]}" --config "$root/config_ini/exp1_hlg.ini" --rawlog "$d/sim/run.rawlog" \
+        "${ms[@]}" --out-dir "$d/hlg" > "$d/hlg.log" 2>&1 || { cat "$d/hlg.log" >&2; return 1; }
+    { echo "dist $(json_get "$d/sim/sim_summary.json" distance distance)"
+      echo "odo $(json_get "$d/hlg/ate.json" odometry ate)"
+      echo "hlg $(json_get "$d/hlg/ate.json" estimate ate)"
+      echo "course $(json_get "$d/hlg/ate.json" estimate@course ate)"; } > "$r"
+    if [ "$s" = "$first_seed" ]; then
+      "$bin/haptic-eval" --gt "$d/sim/ground_truth.tum" --est "$d/hlg/odometry.tum" \
+          --est "$d/hlg/estimate.tum" --label TSIF-like --label HL-G --region -0.2,4.4,-0.9,0.9 \
+          --plot-prefix "$d/plot" --title "Experiment 1, trial $t, seed $s ($preset)" > "$d/eval.log"
+    fi ;;
+  2)
+    mapfile -t ms < <(map_sets "$d/sim/maps.ini")
+    local snaps=(); [ "$s" = "$first_seed" ] && snaps=(--snapshots 0,5,29,-1)
+    "${loc[@]}" --config "$root/config_ini/exp2_probing3d.ini" --rawlog "$d/sim/run.rawlog" \
+        "${ms[@]}" "${snaps[@]}" --out-dir "$d/loc" > "$d/loc.log" 2>&1 \
+      || { cat "$d/loc.log" >&2; return 1; }
+    { for a in x y z norm; do echo "final_$a $(json_get "$d/loc/ate.json" final_error "$a")"; done
+      echo "press $(grep '"target_error"' "$d/loc/ate.json" | sed -E 's/.*: ([-0-9.e]+).*/\1/')"
+      echo "stdy_first $(awk -F, 'NR==2{print $5}' "$d/loc/probes.csv")"
+      echo "stdy_last $(awk -F, 'END{print $5}' "$d/loc/probes.csv")"; } > "$r" ;;
+  3)
+    "$bin/terrain-classify" --threads 1 -m "$model" -i "$d/sim/run.rawlog" \
+        -o "$d/classified.rawlog" > "$d/classify.log" 2>&1 || { cat "$d/classify.log" >&2; return 1; }
+    mapfile -t ms < <(map_sets "$d/sim/map_class.ini")
+    local v name ini extra
+    for v in "hlg:exp3_hlg.ini:" "hlgc:exp3_hlgc.ini:" \
+             "hlgc_argmax:exp3_hlgc.ini:MAPS_terrainClassGridMap_00_classLikelihoodOpts.variant=argmax" \
+             "hlc:exp3_hlc.ini:"; do
+      IFS=: read -r name ini extra <<< "$v"
+      local xs=(); [ -n "$extra" ] && xs=(--set "$extra")
+      [ "$name" != hlg ] && xs+=(--set TerrainClassifier.model=none)
+      "${loc[@]}" --config "$root/config_ini/$ini" --rawlog "$d/classified.rawlog" "${ms[@]}" \
+          "${xs[@]}" --out-dir "$d/$name" > "$d/$name.log" 2>&1 || { cat "$d/$name.log" >&2; return 1; }
+    done
+    { echo "dist $(json_get "$d/sim/sim_summary.json" distance distance)"
+      echo "odo $(json_get "$d/hlg/ate.json" odometry ate)"
+      echo "hlg $(json_get "$d/hlg/ate.json" estimate ate)"
+      echo "hlgc $(json_get "$d/hlgc/ate.json" estimate ate)"
+      echo "argmax $(json_get "$d/hlgc_argmax/ate.json" estimate ate)"
+      echo "hlc $(json_get "$d/hlc/ate.json" estimate ate)"
+      echo "hlc_xy $(json_get "$d/hlc/ate.json" estimate ate_xy)"
+      echo "agree $(grep '"class_agreement"' "$d/hlgc/ate.json" | sed -E 's/.*: ([-0-9.e]+).*/\1/')"
+    } > "$r"
+    if [ "$s" = "$first_seed" ]; then
+      "$bin/haptic-eval" --gt "$d/sim/ground_truth.tum" --est "$d/hlgc/odometry.tum" \
+          --est "$d/hlgc/estimate.tum" --label TSIF-like --label HL-GC \
+          --class-map "$d/sim/map_class.ini" --plot-prefix "$d/fig12_13" \
+          --title "Experiment 3, trial $t, seed $s ($preset)" > "$d/eval.log"
+      "$bin/haptic-eval" --gt "$d/sim/ground_truth.tum" --est "$d/hlc/estimate.tum" \
+          --est "$d/hlg/estimate.tum" --est "$d/hlgc/estimate.tum" --label HL-C --label HL-G \
+          --label HL-GC --plot-prefix "$d/fig14" \
+          --title "Experiment 3, trial $t, seed $s ($preset): HL-C / HL-G / HL-GC" >> "$d/eval.log"
+    fi ;;
+  esac
+  # progress: runs done of the total, elapsed, time left at the rate so far
+  mkdir -p "$out/.done"; touch "$out/.done/$exp.$preset.$t.$s"
+  local n total el; n=$(find "$out/.done" -type f | wc -l); total=$(cat "$out/.total")
+  el=$(( $(date +%s) - $(cat "$out/.t0") ))
+  printf "[%d/%d] Experiment %s, %s, trial %s, seed %s: %d s; elapsed %d s, about %d s left\n" \
+    "$n" "$total" "$exp" "$preset" "$t" "$s" $(( $(date +%s) - t0 )) "$el" \
+    $(( el * (total - n) / n ))
+}
 
-echo "Plots (x, y, z, yaw vs time; top view; error vs time): $out/exp1/trial*/plot_*.png"
-echo "Per-step filter statistics: $out/exp1/trial*/hlg/stats.csv"
-fi
+if [ ${#job[@]} -gt 0 ]; then run_job "${job[@]}"; exit; fi
 
-# ---------------------------------------------------------------------------------------
-# Experiment 2 (paper Sec. 6.3, Fig. 7): 3D probing, 10 seeds.
-if [ "$only" = 0 ] || [ "$only" = 2 ]; then
-echo
-echo "=== Experiment 2: 3D haptic probing, seeds $seed..$((seed + 9)) ==="
-printf "%-5s %-30s %-10s %-10s %-18s\n" "Seed" "Final error x, y, z [cm]" "norm [cm]" "press [cm]" "std y first/last probe [cm]"
-n_ok=0; sum_norm=0
-for s in $(seq "$seed" $((seed + 9))); do
-  d="$out/exp2/seed$s"
-  mkdir -p "$d"
-  "$bin/haptic-simulate" --config "$root/config_ini/exp2_sim.ini" --seed "$s" --out-dir "$d/sim" \
-      "${simsets[@]}" > "$d.sim.log" 2>&1 || { cat "$d.sim.log"; exit 1; }
-  snaps=""; [ "$s" = "$seed" ] && snaps="--snapshots 0,5,29,-1"
-  "$bin/haptic-localize" --config "$root/config_ini/exp2_probing3d.ini" --rawlog "$d/sim/run.rawlog" \
-      --maps-ini "$d/sim/maps.ini" --seed "$s" --out-dir "$d/loc" -q $snaps "${sets[@]}" \
-      > "$d.loc.log" 2>&1 || { cat "$d.loc.log"; exit 1; }
-  fx=$(json_get "$d/loc/ate.json" final_error x); fy=$(json_get "$d/loc/ate.json" final_error y)
-  fz=$(json_get "$d/loc/ate.json" final_error z); fn=$(json_get "$d/loc/ate.json" final_error norm)
-  pe=$(grep '"target_error"' "$d/loc/ate.json" | sed -E 's/.*: ([-0-9.e]+).*/\1/')
-  sy0=$(awk -F, 'NR==2{print $5}' "$d/loc/probes.csv"); sy1=$(awk -F, 'END{print $5}' "$d/loc/probes.csv")
-  awk -v s="$s" -v x="$fx" -v y="$fy" -v z="$fz" -v n="$fn" -v p="$pe" -v a="$sy0" -v b="$sy1" \
-    'BEGIN{printf "%-5s %-30s %-10.1f %-10.1f %.1f / %.1f\n", s, sprintf("%.1f, %.1f, %.1f", 100*x, 100*y, 100*z), 100*n, 100*p, 100*a, 100*b}'
-  n_ok=$(awk -v p="$pe" -v k="$n_ok" 'BEGIN{print k + (p <= 0.05)}')
-  sum_norm=$(awk -v a="$sum_norm" -v n="$fn" 'BEGIN{print a + n}')
-done
-awk -v s="$sum_norm" -v k="$n_ok" 'BEGIN{printf "Mean final error %.1f cm (paper: 8.5 cm, [7.7, -3.7, -0.2]); press within 5 cm on %d of 10 seeds.\n", 10*s, k}'
-echo "Particle snapshots (paper Fig. 7, bottom row): $out/exp2/seed$seed/loc/snapshot_*.png"
-echo "Spread after each probe: $out/exp2/seed*/loc/probes.csv"
-fi
-
-# ---------------------------------------------------------------------------------------
-# Experiment 3 (paper Sec. 6.4, Table 2, Figs. 12-14): terrain classes, three trials.
-if [ "$only" = 0 ] || [ "$only" = 3 ]; then
-model="$root/models/terrain_small/model.pt"
-if [ "$retrain" = 1 ]; then
-  echo; echo "=== Terrain classifier: dataset (seed 1, no step from the runs) and 5-fold training ==="
+"$root/scripts/deps.sh"
+"$root/scripts/build.sh"
+t_start=$(date +%s)
+model="${model:-$root/models/terrain_small/model.pt}"
+if [ "$retrain" = 1 ] && { [ "$only" = 0 ] || [ "$only" = 3 ]; }; then
+  echo "=== Terrain classifier: dataset (seed 1, no step from the runs) and 5-fold training ==="
   "$bin/haptic-simulate" --dataset 8773 --seed 1 --out-dir "$out/terrain/dataset" \
       --materials "$root/config_ini/materials.ini"
   "$bin/terrain-train" --config "$root/config_ini/terrain_small.ini" --dataset "$out/terrain/dataset" \
-      --out-dir "$out/terrain/train" --seed 1 | grep -v "^fold .* started"
+      --out-dir "$out/terrain/train" --seed 1 --jobs "$jobs" | grep -v "^fold .* started"
   model="$out/terrain/train/model.pt"
 fi
-cargs=(--set "TerrainClassifier.model=$model")
-# Paper, Table 2: distance [m], time [s], HL-G ATE [m], HL-GC ATE [m]
-paper3=( "" "191 1114 0.23 0.14" "331 1850 0.25 0.11" "193 1090 0.21 0.18" )
-variants=( "hlg:exp3_hlg.ini:" "hlgc:exp3_hlgc.ini:" \
-           "hlgc_argmax:exp3_hlgc.ini:MAPS_terrainClassGridMap_00_classLikelihoodOpts.variant=argmax" \
-           "hlc:exp3_hlc.ini:" )
-for t in 1 2 3; do
-  d="$out/exp3/trial$t"
-  echo; echo "=== Experiment 3, trial $t (seed $seed) ==="
-  mkdir -p "$d"
-  "$bin/haptic-simulate" --config "$root/config_ini/exp3_sim.ini" --trial "$t" --seed "$seed" \
-      --out-dir "$d/sim" "${simsets[@]}" > "$d.sim.log" 2>&1 || { cat "$d.sim.log"; exit 1; }
-  grep "^Simulated" "$d.sim.log"
-  for v in "${variants[@]}"; do
-    IFS=: read -r name ini extra <<< "$v"
-    xs=(); [ -n "$extra" ] && xs=(--set "$extra")
-    [ "$name" != hlg ] && xs+=("${cargs[@]}")  # HL-G runs no classifier
-    "$bin/haptic-localize" --config "$root/config_ini/$ini" --rawlog "$d/sim/run.rawlog" \
-        --seed "$seed" --out-dir "$d/$name" -q "${pargs[@]}" "${xs[@]}" "${sets[@]}" \
-        > "$d.$name.log" 2>&1 || { cat "$d.$name.log"; exit 1; }
-    echo "  $name: $(grep -E '^  estimate ' "$d.$name.log" | head -n1 | sed -E 's/ +/ /g')"
+
+exp2_seeds="$seeds"
+[ "$quick" = 0 ] && exp2_seeds="$(seq -s ' ' "$first_seed" $((first_seed + 9)))"
+mkdir -p "$out"; rm -rf "$out/.done"
+joblist="$out/.jobs"; : > "$joblist"
+add() { printf '%q ' "$0" --job "$@" --out "$out" --particles "$particles" --model "$model" \
+          "${sets[@]}" "${simsets[@]/#--set/--sim-set}" >> "$joblist"; echo >> "$joblist"; }
+# longest runs first, so the last ones to finish are short
+for p in $presets; do
+  if [ "$only" = 0 ] || [ "$only" = 3 ]; then for t in 2 1 3; do for s in $seeds; do add 3 "$p" "$t" "$s"; done; done; fi
+  if [ "$only" = 0 ] || [ "$only" = 1 ]; then for t in 5 2 4 1 3; do for s in $seeds; do add 1 "$p" "$t" "$s"; done; done; fi
+  if [ "$only" = 0 ] || [ "$only" = 2 ]; then for s in $exp2_seeds; do add 2 "$p" 1 "$s"; done; fi
+done
+wc -l < "$joblist" > "$out/.total"; date +%s > "$out/.t0"
+echo "=== $(cat "$out/.total") runs, $jobs at a time: presets $presets; seeds $seeds (Experiment 2: $exp2_seeds) ==="
+xargs -P "$jobs" -d '\n' -n 1 bash -c < "$joblist"
+
+# ---------------------------------------------------------------------------------------
+# Tables. stat DIRS... KEY: "mean ± std (worst W, seed S)" over the seeds' result files;
+# worst = largest (errors) or, with KEY prefixed by '-', smallest (improvements).
+stat() {  # stat PRESET EXP TRIAL KEY [SCALE] [FORMAT]
+  local dirs=("$out/$1/exp$2/trial$3"/seed*) key="$4" scale="${5:-1}" fmt="${6:-%.3f}"
+  local lo=0; [ "${key#-}" != "$key" ] && { lo=1; key="${key#-}"; }
+  for dd in "${dirs[@]}"; do echo "${dd##*seed} $(awk -v k="$key" '$1==k{print $2}' "$dd/result")"; done |
+    awk -v lo="$lo" -v sc="$scale" -v f="$fmt" '
+      { n++; v = $2 * sc; s += v; q += v * v; if (n == 1 || (lo ? v < w : v > w)) { w = v; ws = $1 } }
+      END { m = s / n; sd = n > 1 ? sqrt((q - n * m * m) / (n - 1)) : 0; if (sd != sd) sd = 0
+            printf f " ± " f " (" f ", s%s)", m, sd, w, ws }'
+}
+# improvement 100 (1 - a/b) per seed, written into each result file as key "imp_<a>_<b>"
+improvements() {  # improvements PRESET EXP TRIAL A B
+  local dd
+  for dd in "$out/$1/exp$2/trial$3"/seed*; do
+    awk -v a="$4" -v b="$5" -v key="imp_$4_$5" '$1==a{x=$2} $1==b{y=$2} $1!=key{print}
+      END{printf "%s %.4f\n", key, 100*(1-x/y)}' "$dd/result" > "$dd/result.tmp"
+    mv "$dd/result.tmp" "$dd/result"
   done
-  grep -E "^Terrain class estimates" "$d.hlgc.log" | sed 's/^/  /'
-  # Fig. 12: top view over the class map; Fig. 13: per axis; Fig. 14: HL-C / HL-G / HL-GC
-  "$bin/haptic-eval" --gt "$d/sim/ground_truth.tum" --est "$d/hlgc/odometry.tum" \
-      --est "$d/hlgc/estimate.tum" --label TSIF-like --label HL-GC --class-map "$d/sim/map_class.ini" \
-      --plot-prefix "$d/fig12_13" --title "Experiment 3, trial $t" > "$d.eval.log"
-  "$bin/haptic-eval" --gt "$d/sim/ground_truth.tum" --est "$d/hlc/estimate.tum" \
-      --est "$d/hlg/estimate.tum" --est "$d/hlgc/estimate.tum" --label HL-C --label HL-G \
-      --label HL-GC --plot-prefix "$d/fig14" --title "Experiment 3, trial $t: HL-C / HL-G / HL-GC" \
-      >> "$d.eval.log"
-done
+}
+# claim LABEL PRESET EXP "TRIALS" KEY OP LIMIT: does KEY OP LIMIT (OP: le or ge) hold on
+# each trial's mean over the seeds, and on how many single runs?
+claim() {
+  local label="$1" p="$2" e="$3" trials="$4" key="$5" op="$6" lim="$7" t dd
+  for t in $trials; do for dd in "$out/$p/exp$e/trial$t"/seed*; do
+    awk -v t="$t" -v k="$key" '$1==k{print t, $2}' "$dd/result"; done; done |
+  awk -v label="$label" -v op="$op" -v lim="$lim" '
+    function ok(v) { return op == "le" ? v <= lim : v >= lim }
+    { n++; good += ok($2); s[$1] += $2; c[$1]++ }
+    END {
+      nt = 0; gt = 0; bad = ""
+      for (t in s) { nt++; m = s[t] / c[t]; if (ok(m)) gt++; else bad = bad sprintf(" trial %s: %.3g;", t, m) }
+      verdict = (gt == nt && good == n) ? "holds" : "**FAILS**"
+      printf "- %s: %s (trial means: %d of %d hold;%s single runs: %d of %d)\n", label, verdict, gt, nt, bad, good, n
+    }'
+}
 
-echo
-echo "Experiment 3 (paper Table 2): mean ATE [m], ours (paper). Seed $seed. ${sets[*]} ${simsets[*]}"
-printf "%-5s %-12s %-13s %-10s %-13s %-13s %-12s %-10s %-10s\n" "Trial" "Dist. [m]" "Time [s]" \
-  "Odometry" "HL-G" "HL-GC" "HL-GC argmax" "HL-C" "HL-C xy"
-for t in 1 2 3; do
-  d="$out/exp3/trial$t"
-  read -r pd pt pg pgc <<< "${paper3[$t]}"
-  dist=$(json_get "$d/sim/sim_summary.json" distance distance)
-  dur=$(json_get "$d/sim/sim_summary.json" duration duration)
-  odo=$(json_get "$d/hlg/ate.json" odometry ate)
-  g=$(json_get "$d/hlg/ate.json" estimate ate); gc=$(json_get "$d/hlgc/ate.json" estimate ate)
-  gs=$(json_get "$d/hlgc_argmax/ate.json" estimate ate); c=$(json_get "$d/hlc/ate.json" estimate ate)
-  cxy=$(json_get "$d/hlc/ate.json" estimate ate_xy)
-  printf "%-5s %-12s %-13s %-10s %-13s %-13s %-12s %-10s %-10s\n" "$t" \
-    "$(printf '%.0f (%s)' "$dist" "$pd")" "$(printf '%.0f (%s)' "$dur" "$pt")" \
-    "$(printf '%.2f' "$odo")" "$(printf '%.2f (%s)' "$g" "$pg")" "$(printf '%.2f (%s)' "$gc" "$pgc")" \
-    "$(printf '%.2f' "$gs")" "$(printf '%.2f' "$c")" "$(printf '%.2f' "$cxy")"
+paper1=( "" "66.42 0.63 0.13" "145.31 2.57 0.40" "55.67 0.52 0.19" "68.71 0.65 0.32" "172.65 2.00 0.61" )
+paper3=( "" "191 0.23 0.14" "331 0.25 0.11" "193 0.21 0.18" )
+for p in $presets; do
+  md="$out/results_$p.md"
+  {
+  if [ "$only" = 0 ] || [ "$only" = 1 ]; then
+    echo; echo "### Experiment 1 (Table 1), preset $p: ATE [m], mean ± std (worst, seed) over seeds $seeds"
+    echo
+    echo "| Trial | Dist. [m] | Odometry (paper) | HL-G (paper) | HL-G on the course | HL-G better than odometry [%] |"
+    echo "|---|---|---|---|---|---|"
+    for t in 1 2 3 4 5; do
+      read -r pd po ph <<< "${paper1[$t]}"
+      improvements "$p" 1 "$t" hlg odo
+      echo "| $t | $(stat "$p" 1 "$t" dist 1 %.1f | sed 's/ ±.*//') ($pd) | $(stat "$p" 1 "$t" odo) ($po) | $(stat "$p" 1 "$t" hlg) ($ph) | $(stat "$p" 1 "$t" course) | $(stat "$p" 1 "$t" -imp_hlg_odo 1 %.0f) |"
+    done
+    echo
+    claim "paper: HL-G at least 50 % better than odometry" "$p" 1 "1 2 3 4 5" imp_hlg_odo ge 50
+    claim "paper: HL-G within 8 cm over the course" "$p" 1 "1 2 3 4 5" course le 0.08
+  fi
+  if [ "$only" = 0 ] || [ "$only" = 2 ]; then
+    echo; echo "### Experiment 2 (Fig. 7), preset $p: mean ± std (worst, seed) over seeds $exp2_seeds"
+    echo
+    echo "| final error x [cm] | y [cm] | z [cm] | norm [cm] (paper 8.5) | press error [cm] | std y after the first / last probe [cm] |"
+    echo "|---|---|---|---|---|---|"
+    echo "| $(stat "$p" 2 1 final_x 100 %.1f | sed 's/ (.*//') | $(stat "$p" 2 1 final_y 100 %.1f | sed 's/ (.*//') | $(stat "$p" 2 1 final_z 100 %.1f | sed 's/ (.*//') | $(stat "$p" 2 1 final_norm 100 %.1f) | $(stat "$p" 2 1 press 100 %.1f) | $(stat "$p" 2 1 stdy_first 100 %.1f | sed 's/ (.*//') / $(stat "$p" 2 1 stdy_last 100 %.1f | sed 's/ (.*//') |"
+    echo
+    claim "paper: final error within 5 cm" "$p" 2 1 final_norm le 0.05
+    claim "the press lands within 5 cm of the button" "$p" 2 1 press le 0.05
+  fi
+  if [ "$only" = 0 ] || [ "$only" = 3 ]; then
+    echo; echo "### Experiment 3 (Table 2), preset $p: ATE [m], mean ± std (worst, seed) over seeds $seeds"
+    echo
+    echo "| Trial | Odometry | HL-G (paper) | HL-GC soft (paper) | HL-GC argmax | HL-C | HL-C x-y | HL-GC soft / argmax better than HL-G [%] | classes agreeing with the map [%] |"
+    echo "|---|---|---|---|---|---|---|---|---|"
+    for t in 1 2 3; do
+      read -r pd pg pgc <<< "${paper3[$t]}"
+      improvements "$p" 3 "$t" hlgc hlg; improvements "$p" 3 "$t" argmax hlg
+      echo "| $t | $(stat "$p" 3 "$t" odo) | $(stat "$p" 3 "$t" hlg) ($pg) | $(stat "$p" 3 "$t" hlgc) ($pgc) | $(stat "$p" 3 "$t" argmax) | $(stat "$p" 3 "$t" hlc) | $(stat "$p" 3 "$t" hlc_xy) | $(stat "$p" 3 "$t" -imp_hlgc_hlg 1 %.0f) / $(stat "$p" 3 "$t" -imp_argmax_hlg 1 %.0f) | $(stat "$p" 3 "$t" -agree 100 %.1f | sed 's/ (.*//') |"
+    done
+    echo
+    claim "paper: HL-GC within 0.10 m" "$p" 3 "1 2 3" hlgc le 0.10
+    claim "paper: HL-GC at least 14 % better than HL-G" "$p" 3 "1 2 3" imp_hlgc_hlg ge 14
+  fi
+  } > "$md"
+  cat "$md"
 done
-echo "HL-GC below HL-G, per trial (paper 14-56 %, argmax); HL-C: paper 0.63 m on trial 1 (x-y bounded, z drifts)."
-for t in 1 2 3; do
-  d="$out/exp3/trial$t"
-  g=$(json_get "$d/hlg/ate.json" estimate ate); gc=$(json_get "$d/hlgc/ate.json" estimate ate)
-  gs=$(json_get "$d/hlgc_argmax/ate.json" estimate ate)
-  awk -v t="$t" -v g="$g" -v c="$gc" -v s="$gs" 'BEGIN{printf "  trial %d: soft (default) %.0f %%, argmax %.0f %%\n", t, 100*(1-c/g), 100*(1-s/g)}'
-done
-echo "Plots: $out/exp3/trial*/fig12_13_top.png (Fig. 12), fig12_13_xyz_yaw.png (Fig. 13), fig14_xyz_yaw.png + fig14_error.png (Fig. 14)"
-fi
-
 echo
-echo "Demo finished in $(( $(date +%s) - t0 )) s (after the build)."
+echo "Per-run outputs: $out/<preset>/exp<N>/trial<T>/seed<S>/ (result, logs, ate.json, stats.csv);"
+echo "plots of the first seed: exp1/trial*/seed$first_seed/plot_*.png, exp2/trial1/seed$first_seed/loc/snapshot_*.png,"
+echo "exp3/trial*/seed$first_seed/fig12_13_*.png and fig14_*.png; the tables: $out/results_<preset>.md"
+echo "Demo finished in $(( $(date +%s) - t_start )) s (after the build)."

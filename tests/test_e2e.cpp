@@ -311,7 +311,7 @@ TEST(HapticLocalize, InitialPoseGivenAsTheFirstGroundTruthGivesTheSameEstimate)
   EXPECT_NE(c.out.find("x y z yaw pitch roll"), std::string::npos) << c.out;
 }
 
-TEST(HapticSimulate, PresetIdealIsTheIniAsItIsRealisticAddsTheErrors)
+TEST(HapticSimulate, PresetRealisticIsTheIniAsItIsIdealRemovesTheErrors)
 {
   const auto d = tmpDir("presets");
   for (const char* exp : {"exp1_sim.ini --trial 1 --distance 3", "exp2_sim.ini"})
@@ -324,10 +324,10 @@ TEST(HapticSimulate, PresetIdealIsTheIniAsItIsRealisticAddsTheErrors)
     ASSERT_EQ(a.code, 0) << a.out;
     ASSERT_EQ(b.code, 0) << b.out;
     ASSERT_EQ(c.code, 0) << c.out;
-    EXPECT_EQ(rawBytes(d + "/plain/run.rawlog"), rawBytes(d + "/ideal/run.rawlog")) << exp;
-    EXPECT_NE(rawBytes(d + "/plain/run.rawlog"), rawBytes(d + "/real/run.rawlog")) << exp;
-    // the recorded ground truth carries motion-capture noise
-    EXPECT_NE(fileBytes(d + "/plain/ground_truth.tum"), fileBytes(d + "/real/ground_truth.tum"));
+    EXPECT_EQ(rawBytes(d + "/plain/run.rawlog"), rawBytes(d + "/real/run.rawlog")) << exp;
+    EXPECT_NE(rawBytes(d + "/plain/run.rawlog"), rawBytes(d + "/ideal/run.rawlog")) << exp;
+    // the recorded ground truth carries motion-capture noise, the ideal one none
+    EXPECT_NE(fileBytes(d + "/plain/ground_truth.tum"), fileBytes(d + "/ideal/ground_truth.tum"));
   }
   const auto bad = run(kBin + "/haptic-simulate --config " + kSrc +
                        "/config_ini/exp1_sim.ini --preset nope --out-dir " + d + "/bad");
@@ -390,10 +390,17 @@ TEST(HapticSimulate, Exp2WritesTheCommittedRoomSurvey)
   expectCommittedFiles(out, "maps/exp2", {"map_room.txt", "map_elevation.png"});
 }
 
-TEST(HapticLocalize, Exp3ClassesBeatGeometryOnCommittedRawlog)
+TEST(HapticLocalize, Exp3ClassesBeatGeometry)
 {
-  // the committed short class-course run, the committed network classifying every touchdown
-  const std::string rawlog = kSrc + "/rawlogs/exp3_short/run.rawlog";
+  // 40 m of the class course by the default (realistic) robot, the committed network
+  // classifying every touchdown. Over 20 m both filters are still in their first lap's
+  // transient and the order of HL-G and HL-GC varies with the seed; from two laps on, the
+  // classes pay off on every seed tried (doc/results.md has the full trials).
+  const auto sim = tmpDir("e3sim");
+  const auto s = run(kBin + "/haptic-simulate --config " + kSrc +
+                     "/config_ini/exp3_sim.ini --trial 9 --distance 40 --seed 42 --out-dir " + sim);
+  ASSERT_EQ(s.code, 0) << s.out;
+  const std::string rawlog = sim + "/run.rawlog";
   const auto outG = tmpDir("e3g"), outGC = tmpDir("e3gc");
   const auto g = run(kBin + "/haptic-localize -q --config " + kSrc +
                      "/config_ini/exp3_hlg.ini --rawlog " + rawlog + " --out-dir " + outG);

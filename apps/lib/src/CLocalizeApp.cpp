@@ -153,10 +153,15 @@ void CLocalizeApp::Session::setup()
 
   // [TerrainClassifier] model = FILE: run the network on every touchdown signal and add
   // its CObservationTerrainClass to the step (replacing one already in the rawlog).
+  // model = none: use the class observations the rawlog carries (terrain-classify's output).
   if (ini->sectionExists("TerrainClassifier"))
   {
     hmcl::common::checkKnownKeys(*ini, "TerrainClassifier", {"model", "threads"});
     hmcl::common::requireKey(*ini, "TerrainClassifier", "model");
+  }
+  if (ini->sectionExists("TerrainClassifier") &&
+      ini->read_string("TerrainClassifier", "model", "") != "none")
+  {
     const int threads =
         int(hmcl::common::readDoubleInRange(*ini, "TerrainClassifier", "threads", 0, 0, 256));
     const std::string model = hmcl::common::resolvePath(

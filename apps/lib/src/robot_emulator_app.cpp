@@ -117,8 +117,8 @@ int robot_emulator_main(int argc, char** argv)
         TCLAP::MultiArg<std::string> set("", "set", "override an ini value (Section.key=value)",
                                          false, "Section.key=value", cmd);
         TCLAP::ValueArg<std::string> preset("", "preset",
-                                            "simulation preset: realistic or ideal (as "
-                                            "haptic-simulate --preset)",
+                                            "simulation preset: ideal or realistic (the "
+                                            "ini as it is; as haptic-simulate --preset)",
                                             false, "", "NAME", cmd);
         TCLAP::ValueArg<std::string> to("", "to", "where to send: the localizer's --listen", true,
                                         "", "HOST:PORT", cmd);

@@ -123,8 +123,9 @@ int simulate_main(int argc, char** argv)
                                          false, "Section.key=value", cmd);
         TCLAP::ValueArg<std::string> preset(
             "", "preset",
-            "realistic (the error sources of a real robot, survey and lab: "
-            "config_ini/presets/realistic.ini) or ideal (the ini as it is); --set applies after",
+            "ideal (config_ini/presets/ideal.ini: no correlated kinematics, sinkage, map or "
+            "ground-truth error) or realistic (the ini as it is, the default); --set applies "
+            "after",
             false, "", "NAME", cmd);
         if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
 

@@ -23,7 +23,7 @@ int terrain_classify_main(int argc, char** argv);
 int robot_emulator_main(int argc, char** argv);
 
 /** A simulation ini with preset `preset` ("" for none: the entries of <the ini's
- *  folder>/presets/<preset>.ini, e.g. config_ini/presets/realistic.ini) and then the
+ *  folder>/presets/<preset>.ini, e.g. config_ini/presets/ideal.ini) and then the
  *  `Section.key=value` overrides `sets` applied over it. Throws naming the file when there is
  *  no such preset. */
 std::unique_ptr<hmcl::common::IniFile> simulation_ini(const std::string& config,
