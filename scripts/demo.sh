@@ -14,12 +14,14 @@
 #   --quick: seed 1 only (Experiment 2 too); --jobs: runs at a time (default: cores);
 #   --set goes to haptic-localize, e.g. --set MotionModel.vertical=sampled;
 #   --sim-set to haptic-simulate, e.g. --sim-set Robot.kin_jitter=0.01;
-#   --retrain trains the terrain classifier again (~25 min) instead of using models/.
+#   --retrain trains the terrain classifier again (~25 min) instead of using models/;
+#   --reuse localizes again the runs already simulated (and classified) in OUT, e.g. to
+#   compare a filter setting (--set) on the same runs, without simulating them again.
 #   The tables are also written as Markdown to OUT/results_<preset>.md.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seeds="1 2 3 4 5"; presets="realistic ideal"; jobs="$(nproc)"; out="$root/out"; particles=0
-sets=(); simsets=(); retrain=0; only=0; quick=0; job=()
+sets=(); simsets=(); retrain=0; only=0; quick=0; reuse=0; job=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --seeds) seeds="$2"; shift 2 ;;
@@ -31,10 +33,11 @@ while [ $# -gt 0 ]; do
     --set) sets+=(--set "$2"); shift 2 ;;
     --sim-set) simsets+=(--set "$2"); shift 2 ;;
     --retrain) retrain=1; shift ;;
+    --reuse) reuse=1; shift ;;
     --only) only="$2"; shift 2 ;;
     --model) model="$2"; shift 2 ;;                          # internal (the jobs)
     --job) job=("$2" "$3" "$4" "$5"); shift 5 ;;           # internal: EXP PRESET TRIAL SEED
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -59,17 +62,34 @@ map_sets() {  # map_sets MAPS_INI
     }' "$1"
 }
 
+# The relative cost of a run, for the time left: the trial's distance (from the sim ini), the
+# classifier making an Experiment 3 metre about 7 times an Experiment 1 one.
+job_weight() {  # job_weight EXP TRIAL
+  [ "$1" = 2 ] && { echo 5; return; }
+  awk -v sec="[Trial$2]" -v f="$([ "$1" = 3 ] && echo 7 || echo 1)" '
+    /^\[/ { in_s = ($1 == sec); next }
+    in_s && $1 == "distance" { print $3 * f; exit }' "$root/config_ini/exp$1_sim.ini"
+}
+
 # One run: simulate, localize, write DIR/result (key value lines). Plots for the first seed.
 run_job() {
-  local exp="$1" preset="$2" t="$3" s="$4"
+  local exp="$1" preset="$2" t="$3" s="$4" w; w=$(job_weight "$1" "$3")
   local d="$out/$preset/exp$exp/trial$t/seed$s" t0; t0=$(date +%s)
-  rm -rf "$d"; mkdir -p "$d"
+  local fresh=1
+  [ "$reuse" = 1 ] && [ -f "$d/sim/run.rawlog" ] && { [ "$exp" != 3 ] || [ -f "$d/classified.rawlog" ]; } && fresh=0
+  if [ "$fresh" = 1 ]; then rm -rf "$d"; mkdir -p "$d"
+  else  # keep the simulation and the classes; new files for the rest (a hard-linked copy stays)
+    find "$d" -mindepth 1 -maxdepth 1 ! -name sim ! -name sim.log ! -name classified.rawlog \
+      ! -name classify.log -exec rm -rf {} +
+  fi
   local loc=("$bin/haptic-localize" -q --seed "$s" --threads 1 "${sets[@]}")
   [ "$particles" -gt 0 ] && loc+=(--particles "$particles")
   local trialarg=(--trial "$t"); [ "$exp" = 2 ] && trialarg=()
-  "$bin/haptic-simulate" --config "$root/config_ini/exp${exp}_sim.ini" --preset "$preset" \
-      "${trialarg[@]}" --seed "$s" --out-dir "$d/sim" "${simsets[@]}" > "$d/sim.log" 2>&1 \
-    || { cat "$d/sim.log" >&2; return 1; }
+  if [ "$fresh" = 1 ]; then
+    "$bin/haptic-simulate" --config "$root/config_ini/exp${exp}_sim.ini" --preset "$preset" \
+        "${trialarg[@]}" --seed "$s" --out-dir "$d/sim" "${simsets[@]}" > "$d/sim.log" 2>&1 \
+      || { cat "$d/sim.log" >&2; return 1; }
+  fi
   local r="$d/result" ms=()
   case "$exp" in
   1)
@@ -96,8 +116,10 @@ run_job() {
       echo "stdy_first $(awk -F, 'NR==2{print $5}' "$d/loc/probes.csv")"
       echo "stdy_last $(awk -F, 'END{print $5}' "$d/loc/probes.csv")"; } > "$r" ;;
   3)
-    "$bin/terrain-classify" --threads 1 -m "$model" -i "$d/sim/run.rawlog" \
-        -o "$d/classified.rawlog" > "$d/classify.log" 2>&1 || { cat "$d/classify.log" >&2; return 1; }
+    if [ "$fresh" = 1 ]; then
+      "$bin/terrain-classify" --threads 1 -m "$model" -i "$d/sim/run.rawlog" \
+          -o "$d/classified.rawlog" > "$d/classify.log" 2>&1 || { cat "$d/classify.log" >&2; return 1; }
+    fi
     mapfile -t ms < <(map_sets "$d/sim/map_class.ini")
     local v name ini extra
     for v in "hlg:exp3_hlg.ini:" "hlgc:exp3_hlgc.ini:" \
@@ -129,13 +151,13 @@ run_job() {
           --title "Experiment 3, trial $t, seed $s ($preset): HL-C / HL-G / HL-GC" >> "$d/eval.log"
     fi ;;
   esac
-  # progress: runs done of the total, elapsed, time left at the rate so far
-  mkdir -p "$out/.done"; touch "$out/.done/$exp.$preset.$t.$s"
-  local n total el; n=$(find "$out/.done" -type f | wc -l); total=$(cat "$out/.total")
-  el=$(( $(date +%s) - $(cat "$out/.t0") ))
-  printf "[%d/%d] Experiment %s, %s, trial %s, seed %s: %d s; elapsed %d s, about %d s left\n" \
+  # progress: runs done of the total, elapsed, time left at the rate so far (by cost weight)
+  mkdir -p "$out/.done"; echo "$w" > "$out/.done/$exp.$preset.$t.$s"
+  local n total el wd; n=$(find "$out/.done" -type f | wc -l); total=$(wc -l < "$out/.jobs")
+  wd=$(cat "$out/.done"/* | awk '{s += $1} END{print s}'); el=$(( $(date +%s) - $(cat "$out/.t0") ))
+  printf "[%d/%d] Experiment %s, %s, trial %s, seed %s: %d s; elapsed %d s, about %.0f s left\n" \
     "$n" "$total" "$exp" "$preset" "$t" "$s" $(( $(date +%s) - t0 )) "$el" \
-    $(( el * (total - n) / n ))
+    "$(awk -v e="$el" -v d="$wd" -v t="$(cat "$out/.weight")" 'BEGIN{print e * (t - d) / d}')"
 }
 
 if [ ${#job[@]} -gt 0 ]; then run_job "${job[@]}"; exit; fi
@@ -156,17 +178,19 @@ fi
 exp2_seeds="$seeds"
 [ "$quick" = 0 ] && exp2_seeds="$(seq -s ' ' "$first_seed" $((first_seed + 9)))"
 mkdir -p "$out"; rm -rf "$out/.done"
-joblist="$out/.jobs"; : > "$joblist"
+joblist="$out/.jobs"; : > "$joblist"; : > "$out/.weights"
+reuse_arg=(); [ "$reuse" = 1 ] && reuse_arg=(--reuse)
 add() { printf '%q ' "$0" --job "$@" --out "$out" --particles "$particles" --model "$model" \
-          "${sets[@]}" "${simsets[@]/#--set/--sim-set}" >> "$joblist"; echo >> "$joblist"; }
+          "${reuse_arg[@]}" "${sets[@]}" "${simsets[@]/#--set/--sim-set}" >> "$joblist"; echo >> "$joblist"
+        job_weight "$1" "$3" >> "$out/.weights"; }
 # longest runs first, so the last ones to finish are short
 for p in $presets; do
   if [ "$only" = 0 ] || [ "$only" = 3 ]; then for t in 2 1 3; do for s in $seeds; do add 3 "$p" "$t" "$s"; done; done; fi
   if [ "$only" = 0 ] || [ "$only" = 1 ]; then for t in 5 2 4 1 3; do for s in $seeds; do add 1 "$p" "$t" "$s"; done; done; fi
   if [ "$only" = 0 ] || [ "$only" = 2 ]; then for s in $exp2_seeds; do add 2 "$p" 1 "$s"; done; fi
 done
-wc -l < "$joblist" > "$out/.total"; date +%s > "$out/.t0"
-echo "=== $(cat "$out/.total") runs, $jobs at a time: presets $presets; seeds $seeds (Experiment 2: $exp2_seeds) ==="
+awk '{s += $1} END{print s}' "$out/.weights" > "$out/.weight"; date +%s > "$out/.t0"
+echo "=== $(wc -l < "$joblist") runs, $jobs at a time: presets $presets; seeds $seeds (Experiment 2: $exp2_seeds) ==="
 xargs -P "$jobs" -d '\n' -n 1 bash -c < "$joblist"
 
 # ---------------------------------------------------------------------------------------
