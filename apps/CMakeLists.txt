@@ -9,7 +9,8 @@ add_library(hmcl_apps STATIC
   lib/src/terrain_train_app.cpp
   lib/src/terrain_classify_app.cpp
   lib/src/step_source.cpp
-  lib/src/robot_emulator_app.cpp)
+  lib/src/robot_emulator_app.cpp
+  lib/src/mapgen_app.cpp)
 add_library(hmcl::apps ALIAS hmcl_apps)
 target_include_directories(hmcl_apps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/lib/include)
 target_link_libraries(hmcl_apps
@@ -19,7 +20,7 @@ target_link_libraries(hmcl_apps
 find_path(HMCL_TCLAP_INCLUDE mrpt/3rdparty/tclap/CmdLine.h PATHS /usr/include/mrpt/tclap/include REQUIRED)
 target_include_directories(hmcl_apps SYSTEM PRIVATE ${HMCL_TCLAP_INCLUDE})
 
-foreach(prog localize simulate eval)
+foreach(prog localize simulate eval mapgen)
   add_executable(haptic-${prog} haptic-${prog}/main.cpp)
   target_link_libraries(haptic-${prog} PRIVATE hmcl_apps hmcl_warnings)
 endforeach()

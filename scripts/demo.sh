@@ -44,23 +44,7 @@ done
 bin="$root/build/bin"
 first_seed="${seeds%% *}"
 
-json_get() {  # json_get FILE KEY FIELD  (flat files written by haptic-mcl)
-  grep "\"$2\"" "$1" | head -n1 | sed -E "s/.*\"$3\": ([-0-9.e]+).*/\1/"
-}
-
-# --set arguments that point a localizer ini's map creation options at the maps a
-# simulation wrote (the survey of its preset): every key of its [MAPS_*_creationOpts].
-map_sets() {  # map_sets MAPS_INI
-  local dir; dir="$(cd "$(dirname "$1")" && pwd)"
-  awk -v dir="$dir" '
-    /^\[/ { sec = ($0 ~ /^\[MAPS_.*_creationOpts\]/) ? substr($0, 2, length($0) - 2) : ""; next }
-    sec != "" && /=/ {
-      k = $0; sub(/=.*/, "", k); gsub(/[ \t]/, "", k)
-      v = $0; sub(/^[^=]*=/, "", v); sub(/\/\/.*/, "", v); gsub(/^[ \t]+|[ \t]+$/, "", v)
-      if (k == "file" || k == "class_file") v = dir "/" v
-      print "--set"; print sec "." k "=" v
-    }' "$1"
-}
+source "$root/scripts/lib.sh"  # json_get, map_sets
 
 # The relative cost of a run, for the time left: the trial's distance (from the sim ini), the
 # classifier making an Experiment 3 metre about 7 times an Experiment 1 one.

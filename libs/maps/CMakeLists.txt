@@ -4,7 +4,9 @@ add_library(hmcl_maps SHARED
   src/CContactPointCloudMap.cpp
   src/CTerrainClassGridMap.cpp
   src/load_maps.cpp
-  src/registration.cpp)
+  src/registration.cpp
+  src/mapgen.cpp
+  src/ply_check.cpp)
 add_library(hmcl::maps ALIAS hmcl_maps)
 target_include_directories(hmcl_maps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmcl_maps
@@ -13,5 +15,5 @@ target_link_libraries(hmcl_maps
 
 if(HMCL_BUILD_TESTS)
   hmcl_add_test(NAME test_maps SOURCES tests/test_elevation_map.cpp tests/test_point_cloud_map.cpp
-    tests/test_class_map.cpp LIBS hmcl_maps hmcl_common opencv_imgcodecs mrpt::random)
+    tests/test_class_map.cpp tests/test_mapgen.cpp LIBS hmcl_maps hmcl_common opencv_imgcodecs mrpt::random)
 endif()

@@ -47,10 +47,14 @@ std::unique_ptr<hmcl::common::IniFile> simulation_ini(const std::string& config,
 }
 
 void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, double distance,
-                  const std::string& outDir, std::ostream& out)
+                  const std::string& outDir, std::ostream& out, bool surveyPly)
 {
   if (ini.sectionExists("Room"))
   {
+    if (surveyPly)
+      throw std::runtime_error(
+          "--survey-ply: Experiments 1 and 3 only (Experiment 2 writes its room scan, "
+          "map_room.txt)");
     // Experiment 2: 3D haptic probing in a room.
     hmcl::sim::TProbingOptions po;
     po.loadFromConfigFile(ini);
@@ -65,6 +69,7 @@ void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, do
   }
   hmcl::sim::TSimulationOptions o;
   o.loadFromConfigFile(ini, trial);
+  o.write_scan = surveyPly;
   if (distance > 0)
   {
     o.trial.duration *= distance / o.trial.distance;
@@ -83,7 +88,7 @@ void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, do
       << (mrpt::system::fileExists(outDir + "/map_class.ini")
               ? ", map_class.png, map_class_classes.png, map_class.ini"
               : "")
-      << "}\n";
+      << (surveyPly ? ", survey.ply" : "") << "}\n";
   std::ofstream j(outDir + "/sim_summary.json");
   j << "{\"trial\": " << trial << ", \"seed\": " << seed << ", \"steps\": " << s.steps
     << ", \"distance\": " << s.distance << ", \"duration\": " << s.duration
@@ -127,6 +132,11 @@ int simulate_main(int argc, char** argv)
             "ground-truth error) or realistic (the ini as it is, the default); --set applies "
             "after",
             false, "", "NAME", cmd);
+        TCLAP::SwitchArg surveyPly(
+            "", "survey-ply",
+            "also write survey.ply: the course as a laser scanner sees it from a few stations "
+            "([SurveyScan]: shadows behind blocks, range noise, outliers), for haptic-mapgen",
+            cmd);
         if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
 
         if (dataset.getValue() > 0)
@@ -145,7 +155,7 @@ int simulate_main(int argc, char** argv)
           throw std::runtime_error("give --config FILE (a run) or --dataset N (a terrain dataset)");
         const auto ini = simulation_ini(cfg.getValue(), preset.getValue(), set.getValue());
         simulate_run(*ini, trial.getValue(), seed.getValue(), dist.getValue(), out.getValue(),
-                     std::cout);
+                     std::cout, surveyPly.getValue());
         return 0;
       });
 }

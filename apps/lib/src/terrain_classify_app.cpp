@@ -2,8 +2,8 @@
 #include <hmcl/apps/apps.h>
 #include <hmcl/apps/rawlog_source.h>
 #include <hmcl/apps/run_program.h>
-#include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/common/progress.h>
+#include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/terrain/TerrainClassifier.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
 #include <mrpt/io/CFileGZOutputStream.h>

@@ -107,7 +107,11 @@ inline T bilinearCells(const TGrid& g, T u, T v, T& in)
   std::memcpy(&r1, g.z + k + nx, 8);
   const T z00 = floatBits(r0, 0), z01 = floatBits(r0, 32), z10 = floatBits(r1, 0),
           z11 = floatBits(r1, 32);
-  return (1 - ay) * ((1 - ax) * z00 + ax * z01) + ay * ((1 - ax) * z10 + ax * z11);
+  const T h = (1 - ay) * ((1 - ax) * z00 + ax * z01) + ay * ((1 - ax) * z10 + ax * z11);
+  // an unknown cell (NaN) among the four weighs as outside the map
+  const bool known = h == h;
+  in = known ? in : T(0);
+  return known ? h : T(0);
 }
 /** Bilinear height at world (gx, gy). */
 inline double bilinear(const TGrid& g, double gx, double gy, double& in)

@@ -2,6 +2,7 @@
 #include <dynamicEDT3D/dynamicEDTOctomap.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/maps/CContactPointCloudMap.h>
+#include <hmcl/maps/ply_check.h>
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/opengl/CPointCloud.h>
 #include <mrpt/opengl/CSetOfObjects.h>
@@ -161,6 +162,7 @@ void CContactPointCloudMap::loadFromFile(const std::string& file, NearestPointSt
   mrpt::maps::CSimplePointsMap pts;
   if (ext == "ply")
   {
+    checkPLY(file);  // MRPT's importer crashes on some malformed files
     if (!pts.loadFromPlyFile(file))
       throw std::runtime_error("CContactPointCloudMap: malformed PLY file '" + file +
                                "': " + pts.getLoadPLYErrorString());

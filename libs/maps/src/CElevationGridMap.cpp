@@ -85,7 +85,7 @@ void CElevationGridMap::TMapDefinition::loadFromConfigFile_map_specific(
   const std::string sc = prefix + "_creationOpts";
   hmcl::common::checkKnownKeys(
       src, sc,
-      {"file", "resolution", "x_min", "y_min", "height_scale", "height_offset",
+      {"file", "resolution", "x_min", "y_min", "height_scale", "height_offset", "unknown_value",
        "enableSaveAs3DObject", "enableObservationLikelihood", "enableObservationInsertion"});
   hmcl::common::requireKey(src, sc, "file");
   file =
@@ -105,6 +105,8 @@ void CElevationGridMap::readGridKeys(const mrpt::config::CConfigFileBase& src,
       hmcl::common::readDoubleInRange(src, sc, "height_scale", image.height_scale, 1e-9, 1e3);
   image.height_offset =
       hmcl::common::readDoubleInRange(src, sc, "height_offset", image.height_offset, -1e6, 1e6);
+  image.unknown_value = int(
+      hmcl::common::readDoubleInRange(src, sc, "unknown_value", image.unknown_value, -1, 65535));
 }
 
 void CElevationGridMap::loadHeights(const std::string& file, double resolution, double x_min,
@@ -123,6 +125,7 @@ void CElevationGridMap::TMapDefinition::dumpToTextStream_map_specific(std::ostre
   o << "  x_min, y_min       = " << x_min << ", " << y_min << " m\n";
   o << "  height_scale       = " << image.height_scale << " m/unit\n";
   o << "  height_offset      = " << image.height_offset << " m\n";
+  if (image.unknown_value >= 0) o << "  unknown_value      = " << image.unknown_value << "\n";
   likelihoodOpts.dumpToTextStream(o);
 }
 
@@ -169,8 +172,29 @@ void CElevationGridMap::smoothDisc(double radius)
       if (i * i + j * j <= r * r) k.at<float>(i + r, j + r) = 1.0f;
   k /= cv::sum(k)[0];
   cv::Mat src(int(m_ny), int(m_nx), CV_32F, m_z.data()), dst;
-  cv::filter2D(src, dst, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
-  std::copy(dst.begin<float>(), dst.end<float>(), m_z.begin());
+  if (unknownCells() == 0)
+  {
+    cv::filter2D(src, dst, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+    std::copy(dst.begin<float>(), dst.end<float>(), m_z.begin());
+    return;
+  }
+  // normalized convolution over the known cells: sum(k z m) / sum(k m), m = known
+  cv::Mat known(src.size(), CV_32F), zk(src.size(), CV_32F), wsum;
+  for (std::size_t i = 0; i < m_z.size(); ++i)
+  {
+    const bool kn = !isUnknown(m_z[i]);
+    known.at<float>(int(i)) = kn ? 1.0f : 0.0f;
+    zk.at<float>(int(i)) = kn ? m_z[i] : 0.0f;
+  }
+  cv::filter2D(zk, dst, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  cv::filter2D(known, wsum, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  for (std::size_t i = 0; i < m_z.size(); ++i)
+    if (!isUnknown(m_z[i])) m_z[i] = dst.at<float>(int(i)) / wsum.at<float>(int(i));
+}
+
+std::size_t CElevationGridMap::unknownCells() const
+{
+  return std::size_t(std::count_if(m_z.begin(), m_z.end(), isUnknown));
 }
 
 bool CElevationGridMap::height(double x, double y, double& z) const
@@ -184,7 +208,7 @@ bool CElevationGridMap::height(double x, double y, double& z) const
   const float* r0 = &m_z[iy * m_nx + ix];
   const float* r1 = r0 + m_nx;
   z = (1 - ay) * ((1 - ax) * r0[0] + ax * r0[1]) + ay * ((1 - ax) * r1[0] + ax * r1[1]);
-  return true;
+  return z == z;  // false next to an unknown cell
 }
 
 void CElevationGridMap::loadFromPNG(const std::string& file, double resolution, double xMin,
@@ -206,8 +230,10 @@ void CElevationGridMap::loadFromPNG(const std::string& file, double resolution, 
     const std::size_t iy = std::size_t(img.rows - 1 - r);
     for (int c = 0; c < img.cols; ++c)
     {
-      const double v = img.depth() == CV_16U ? img.at<uint16_t>(r, c) : img.at<uint8_t>(r, c);
-      cell(std::size_t(c), iy) = static_cast<float>(p.height_offset + v * p.height_scale);
+      const int v = img.depth() == CV_16U ? img.at<uint16_t>(r, c) : img.at<uint8_t>(r, c);
+      cell(std::size_t(c), iy) = v == p.unknown_value
+                                     ? unknownHeight()
+                                     : static_cast<float>(p.height_offset + v * p.height_scale);
     }
   }
 }
@@ -215,19 +241,26 @@ void CElevationGridMap::loadFromPNG(const std::string& file, double resolution, 
 CElevationGridMap::TImageParams CElevationGridMap::saveToPNG(const std::string& file) const
 {
   if (m_z.empty()) throw std::runtime_error("CElevationGridMap: cannot save an empty map");
-  const auto [lo, hi] = std::minmax_element(m_z.begin(), m_z.end());
+  float lo = std::numeric_limits<float>::max(), hi = -lo;
+  for (const float z : m_z)
+    if (!isUnknown(z)) lo = std::min(lo, z), hi = std::max(hi, z);
+  if (lo > hi) lo = hi = 0;  // all unknown
   TImageParams p;
   p.height_scale = 1e-4;  // 0.1 mm per unit
-  p.height_offset = std::floor(double(*lo) * 100.0) / 100.0 - 0.01;
-  if ((*hi - p.height_offset) / p.height_scale > 65535.0)
-    p.height_scale = (double(*hi) - p.height_offset) / 65535.0;
+  p.height_offset = std::floor(double(lo) * 100.0) / 100.0 - 0.01;
+  // with unknown cells, PNG value 0 marks them: the lowest height is 1 cm above the offset,
+  // at value 100 or more
+  if (unknownCells() > 0) p.unknown_value = 0;
+  if ((hi - p.height_offset) / p.height_scale > 65535.0)
+    p.height_scale = (double(hi) - p.height_offset) / 65535.0;
   cv::Mat img(int(m_ny), int(m_nx), CV_16UC1);
   for (std::size_t iy = 0; iy < m_ny; ++iy)
     for (std::size_t ix = 0; ix < m_nx; ++ix)
     {
-      const double v = std::round((double(cell(ix, iy)) - p.height_offset) / p.height_scale);
+      const float z = cell(ix, iy);
+      const double v = std::round((double(z) - p.height_offset) / p.height_scale);
       img.at<uint16_t>(int(m_ny - 1 - iy), int(ix)) =
-          static_cast<uint16_t>(std::clamp(v, 0.0, 65535.0));
+          isUnknown(z) ? uint16_t(0) : static_cast<uint16_t>(std::clamp(v, 1.0, 65535.0));
     }
   if (!cv::imwrite(file, img)) throw std::runtime_error("CElevationGridMap: cannot write " + file);
   return p;
@@ -255,7 +288,11 @@ void CElevationGridMap::writeGridKeys(std::ostream& f, const std::string& png,
     << "x_min         = " << m_xMin << "   // [m] x of column 0 (cell centre)\n"
     << "y_min         = " << m_yMin << "   // [m] y of the bottom row (cell centre)\n"
     << "height_scale  = " << p.height_scale << "   // [m per PNG unit]\n"
-    << "height_offset = " << p.height_offset << "   // [m]\n\n"
+    << "height_offset = " << p.height_offset << "   // [m]\n"
+    << (p.unknown_value >= 0 ? "unknown_value = " + std::to_string(p.unknown_value) +
+                                   "   // PNG value of the cells never surveyed\n"
+                             : std::string())
+    << "\n"
     << likelihoodHeader << "\n"
     << "sigma_z = " << likelihoodOptions.sigma_z << "   // [m]\n"
     << "rho     = " << likelihoodOptions.rho << "   // [1/m] per-foot likelihood floor\n"
@@ -434,15 +471,18 @@ void CElevationGridMap::getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj
 {
   if (!genericMapParams.enableSaveAs3DObject || m_z.empty()) return;
   auto pts = mrpt::opengl::CPointCloudColoured::Create();
-  const auto [lo, hi] = std::minmax_element(m_z.begin(), m_z.end());
-  const float span = std::max(1e-3f, *hi - *lo);
+  float lo = std::numeric_limits<float>::max(), hi = -lo;
+  for (const float z : m_z)
+    if (!isUnknown(z)) lo = std::min(lo, z), hi = std::max(hi, z);
+  const float span = std::max(1e-3f, hi - lo);
   const std::size_t step = std::max<std::size_t>(1, std::size_t(0.04 / m_res));
   for (std::size_t iy = 0; iy < m_ny; iy += step)
     for (std::size_t ix = 0; ix < m_nx; ix += step)
     {
       const float z = cell(ix, iy);
+      if (isUnknown(z)) continue;
       float r, g, b;
-      mrpt::img::colormap(mrpt::img::cmJET, (z - *lo) / span, r, g, b);
+      mrpt::img::colormap(mrpt::img::cmJET, (z - lo) / span, r, g, b);
       pts->push_back(float(m_xMin + double(ix) * m_res), float(m_yMin + double(iy) * m_res), z, r,
                      g, b);
     }

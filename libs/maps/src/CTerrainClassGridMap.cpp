@@ -118,8 +118,8 @@ void CTerrainClassGridMap::TMapDefinition::loadFromConfigFile_map_specific(
   hmcl::common::checkKnownKeys(
       src, sc,
       {"file", "class_file", "classes", "class_colors", "resolution", "x_min", "y_min",
-       "height_scale", "height_offset", "enableSaveAs3DObject", "enableObservationLikelihood",
-       "enableObservationInsertion"});
+       "height_scale", "height_offset", "unknown_value", "enableSaveAs3DObject",
+       "enableObservationLikelihood", "enableObservationInsertion"});
   for (const char* k : {"file", "class_file", "classes"}) hmcl::common::requireKey(src, sc, k);
   const std::string base = hmcl::common::configBaseDir(src);
   file = hmcl::common::resolvePath(base, src.read_string(sc, "file", ""));

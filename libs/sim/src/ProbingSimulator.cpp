@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/common/ini.h>
+#include <hmcl/maps/mapgen.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/sim/ProbingSimulator.h>
 #include <hmcl/sim/RawlogStepWriter.h>
@@ -148,13 +149,9 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
     std::ifstream e(outDir + "/map_elevation.ini");
     std::stringstream ss;
     ss << e.rdbuf();
-    std::string ini = ss.str();
-    const std::string from = "elevationGridMap_count = 1";
-    ini.replace(ini.find(from), from.size(), from + "\ncontactPointCloudMap_count = 1");
     std::ofstream m(outDir + "/maps.ini");
-    m << ini << "contacts = standing\n\n[MAPS_contactPointCloudMap_00_creationOpts]\n"
-      << "file = map_room.txt   // the surveyed walls (x y z per line)\nstructure = kdtree\n\n"
-      << "[MAPS_contactPointCloudMap_00_likelihoodOpts]\nsigma_z = 0.01\ncontacts = probe\n";
+    m << hmcl::maps::mapsIniWithCloud(ss.str(), "map_room.txt",
+                                      "the surveyed walls (x y z per line)");
   }
 
   // --- the scripted motion: lateral steps, each followed by a front and a side probe -----

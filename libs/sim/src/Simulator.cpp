@@ -168,6 +168,21 @@ void TSimulationOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase&
   se.class_shift = readDoubleInRange(c, "Survey", "class_shift", se.class_shift, 0, 1);
   se.class_mislabel_share =
       readDoubleInRange(c, "Survey", "class_mislabel_share", se.class_mislabel_share, 0, 1);
+  hmcl::common::checkKnownKeys(c, "SurveyScan",
+                               {"stations", "inset", "head_height", "angular_step_deg", "max_range",
+                                "range_noise", "outlier_share", "outlier_range"});
+  {
+    const std::string ss = "SurveyScan";
+    scan.stations = int(readDoubleInRange(c, ss, "stations", scan.stations, 1, 8));
+    scan.inset = readDoubleInRange(c, ss, "inset", scan.inset, 0, 100);
+    scan.head_height = readDoubleInRange(c, ss, "head_height", scan.head_height, 0.1, 10);
+    scan.angular_step_deg =
+        readDoubleInRange(c, ss, "angular_step_deg", scan.angular_step_deg, 0.01, 10);
+    scan.max_range = readDoubleInRange(c, ss, "max_range", scan.max_range, 0.5, 1000);
+    scan.range_noise = readDoubleInRange(c, ss, "range_noise", scan.range_noise, 0, 1);
+    scan.outlier_share = readDoubleInRange(c, ss, "outlier_share", scan.outlier_share, 0, 1);
+    scan.outlier_range = readDoubleInRange(c, ss, "outlier_range", scan.outlier_range, 0, 10);
+  }
   hmcl::common::checkKnownKeys(c, "GroundTruth", {"noise_xyz", "noise_deg"});
   gt_noise_xyz = readDoubleInRange(c, "GroundTruth", "noise_xyz", gt_noise_xyz, 0, 1);
   gt_noise_deg = readDoubleInRange(c, "GroundTruth", "noise_deg", gt_noise_deg, 0, 10);
@@ -263,21 +278,15 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
   surveyed.saveWithIni(outDir, "map_elevation");
   if (!course.classes().empty())
   {
-    hmcl::maps::CTerrainClassGridMap cm(surveyed.xMin(), surveyed.yMin(), surveyed.resolution(),
-                                        surveyed.sizeX(), surveyed.sizeY(), course.classes());
-    cm.setElevation(surveyed);
-    if (!course.classColors().empty())
-    {
-      std::vector<std::array<uint8_t, 3>> cols;
-      for (const auto& h : course.classColors())
-      {
-        const unsigned long v = std::stoul(h, nullptr, 16);
-        cols.push_back({uint8_t(v >> 16), uint8_t((v >> 8) & 0xff), uint8_t(v & 0xff)});
-      }
-      cm.setColors(cols);
-    }
-    cm.setClassLayer(course.classSurvey(m_o.survey_errors, m_o.survey_seed));
+    const auto cm =
+        course.classMap(surveyed, course.classSurvey(m_o.survey_errors, m_o.survey_seed));
     cm.saveWithIni(outDir, "map_class");
+  }
+  if (m_o.write_scan)
+  {
+    const auto cloud = course.scan(m_o.scan, m_o.survey_seed, m_o.survey_errors);
+    if (!cloud.saveToPlyFile(outDir + "/survey.ply", true))
+      throw std::runtime_error("cannot write " + outDir + "/survey.ply");
   }
 
   // Touchdown F/T signals: the material under the landing foot, from its contact model.

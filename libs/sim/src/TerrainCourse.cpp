@@ -10,11 +10,12 @@
 
 namespace hmcl::sim
 {
-bool TerrainCourse::Primitive::inside(double x, double y) const
+namespace
 {
-  if (x < x0 || x > x1 || y < y0 || y > y1) return false;
-  if (kind != Kind::Polygon) return true;
-  bool in = false;  // even-odd rule
+/** Even-odd rule. */
+bool insidePolygon(const std::vector<double>& px, const std::vector<double>& py, double x, double y)
+{
+  bool in = false;
   for (std::size_t i = 0, j = px.size() - 1; i < px.size(); j = i++)
   {
     if (((py[i] > y) != (py[j] > y)) &&
@@ -22,6 +23,13 @@ bool TerrainCourse::Primitive::inside(double x, double y) const
       in = !in;
   }
   return in;
+}
+}  // namespace
+
+bool TerrainCourse::Primitive::inside(double x, double y) const
+{
+  if (x < x0 || x > x1 || y < y0 || y > y1) return false;
+  return kind != Kind::Polygon || insidePolygon(px, py, x, y);
 }
 
 double TerrainCourse::Primitive::value(double x) const
@@ -184,15 +192,38 @@ TerrainCourse TerrainCourse::parse(const std::string& text, const std::string& o
       if (it == c.m_classes.end())
         throw std::runtime_error(where + "material '" + name +
                                  "' is not in the 'classes' line (which must come first)");
-      const auto v = nums(0);
-      MaterialBox b{int(it - c.m_classes.begin()), -1e18, 1e18, -1e18, 1e18};
-      if (v.size() == 4)
+      MaterialBox b{int(it - c.m_classes.begin()), -1e18, 1e18, -1e18, 1e18, {}, {}};
+      std::string rest;
+      std::getline(s, rest);
+      std::istringstream r(rest);
+      std::string first;
+      const bool polygon = (r >> first) && first == "polygon";
+      if (!polygon) r = std::istringstream(rest);
+      std::vector<double> v;
+      for (double x; r >> x;) v.push_back(x);
+      if (!r.eof())
+        throw std::runtime_error(where + "'material': expected numbers or 'polygon' and numbers");
+      if (polygon)
+      {
+        if (v.size() < 6 || v.size() % 2)
+          throw std::runtime_error(where + "'material NAME polygon' takes at least 3 x y pairs");
+        b.x0 = b.y0 = 1e18, b.x1 = b.y1 = -1e18;
+        for (std::size_t i = 0; i < v.size(); i += 2)
+        {
+          b.px.push_back(v[i]), b.py.push_back(v[i + 1]);
+          b.x0 = std::min(b.x0, v[i]), b.x1 = std::max(b.x1, v[i]);
+          b.y0 = std::min(b.y0, v[i + 1]), b.y1 = std::max(b.y1, v[i + 1]);
+        }
+      }
+      else if (v.size() == 4)
       {
         checkBox(v[0], v[1], v[2], v[3]);
         b.x0 = v[0], b.x1 = v[1], b.y0 = v[2], b.y1 = v[3];
       }
       else if (!v.empty())
-        throw std::runtime_error(where + "'material NAME' takes no numbers or xmin xmax ymin ymax");
+        throw std::runtime_error(where +
+                                 "'material NAME' takes no numbers, xmin xmax ymin ymax, or "
+                                 "polygon x1 y1 x2 y2 x3 y3 ...");
       c.m_materials.push_back(b);
     }
     else
@@ -208,7 +239,9 @@ int TerrainCourse::materialAt(double x, double y) const
 {
   int cls = -1;
   for (const auto& b : m_materials)
-    if (x >= b.x0 && x < b.x1 && y >= b.y0 && y < b.y1) cls = b.cls;
+    if (b.px.empty() ? (x >= b.x0 && x < b.x1 && y >= b.y0 && y < b.y1)
+                     : insidePolygon(b.px, b.py, x, y))
+      cls = b.cls;
   return cls;
 }
 
@@ -319,6 +352,109 @@ hmcl::maps::CElevationGridMap TerrainCourse::survey(double noise_std, uint32_t s
         if (erng.drawUniform(0.0, 1.0) < e.outlier_share)
           m.cell(ix, iy) += float(e.outlier_std * erng.drawGaussian1D_normalized());
   return m;
+}
+
+hmcl::maps::CTerrainClassGridMap TerrainCourse::classMap(
+    const hmcl::maps::CElevationGridMap& heights, const std::vector<uint8_t>& cls) const
+{
+  hmcl::maps::CTerrainClassGridMap cm(heights.xMin(), heights.yMin(), heights.resolution(),
+                                      heights.sizeX(), heights.sizeY(), m_classes);
+  cm.setElevation(heights);
+  if (!m_colors.empty())
+  {
+    std::vector<std::array<uint8_t, 3>> cols;
+    for (const auto& h : m_colors)
+    {
+      const unsigned long v = std::stoul(h, nullptr, 16);
+      cols.push_back({uint8_t(v >> 16), uint8_t((v >> 8) & 0xff), uint8_t(v & 0xff)});
+    }
+    cm.setColors(cols);
+  }
+  cm.setClassLayer(cls);
+  return cm;
+}
+
+mrpt::maps::CSimplePointsMap TerrainCourse::scan(const TScanOptions& o, uint32_t seed,
+                                                 const TSurveyErrors& e) const
+{
+  if (o.stations < 1 || o.stations > 8)
+    throw std::invalid_argument("scan: 1 to 8 stations (the corners, then the sides' middles)");
+  if (!(o.angular_step_deg > 0) || !(o.max_range > 0))
+    throw std::invalid_argument("scan: angular step and range must be > 0");
+  // the terrain on a 5 mm raster, marched by the beams (exact heights per sample would
+  // cost the primitives' loop per step)
+  const double rr = 0.005;
+  const auto rx = std::size_t(std::ceil((x_max - x_min) / rr)) + 1;
+  const auto ry = std::size_t(std::ceil((y_max - y_min) / rr)) + 1;
+  std::vector<float> H(rx * ry);
+  float hmax = -1e9f;
+  for (std::size_t j = 0; j < ry; ++j)
+    for (std::size_t i = 0; i < rx; ++i)
+    {
+      H[j * rx + i] = float(height(x_min + double(i) * rr, y_min + double(j) * rr));
+      hmax = std::max(hmax, H[j * rx + i]);
+    }
+  const auto terrain = [&](double x, double y, double& h)
+  {
+    const double u = (x - x_min) / rr, v = (y - y_min) / rr;
+    if (!(u >= 0 && v >= 0 && u < double(rx - 1) && v < double(ry - 1))) return false;
+    const auto i = std::size_t(u), j = std::size_t(v);
+    const double a = u - double(i), b = v - double(j);
+    const float* r0 = &H[j * rx + i];
+    h = (1 - b) * ((1 - a) * r0[0] + a * r0[1]) + b * ((1 - a) * r0[rx] + a * r0[rx + 1]);
+    return true;
+  };
+  mrpt::random::CRandomGenerator rng(seed * 2654435761u + 17u);
+  mrpt::random::CRandomGenerator erng(errorSeed(seed));
+  const SurveyRegistration reg(e, erng, 0.5 * (x_min + x_max), 0.5 * (y_min + y_max));
+  const double xl = x_min + o.inset, xh = x_max - o.inset, yl = y_min + o.inset,
+               yh = y_max - o.inset, xm = 0.5 * (xl + xh), ym = 0.5 * (yl + yh);
+  // the corners, then the middles of the sides along x, then of those along y
+  const double cx[8] = {xl, xh, xh, xl, xm, xm, xl, xh};
+  const double cy[8] = {yl, yl, yh, yh, yl, yh, ym, ym};
+  const double step = o.angular_step_deg * M_PI / 180;
+  mrpt::maps::CSimplePointsMap cloud;
+  for (int st = 0; st < o.stations; ++st)
+  {
+    const double sx = cx[st], sy = cy[st], sz = height(sx, sy) + o.head_height;
+    for (double az = 0; az < 2 * M_PI - 1e-12; az += step)
+    {
+      const double ca = std::cos(az), sa = std::sin(az);
+      // elevations from steeply down to nearly level, where the beams reach max_range
+      for (double el = -80 * M_PI / 180; el < -0.5 * M_PI / 180; el += step)
+      {
+        const double ce = std::cos(el), se = std::sin(el);
+        // march from where the beam descends below the highest terrain, in 5 mm steps
+        double t = std::max(0.0, (sz - double(hmax)) / -se), hit = -1, h;
+        for (; t < o.max_range; t += rr)
+        {
+          if (!terrain(sx + t * ce * ca, sy + t * ce * sa, h)) break;
+          if (sz + t * se <= h)
+          {
+            double lo = t - rr, hi = t;  // refine the crossing
+            for (int k = 0; k < 8; ++k)
+            {
+              const double m = 0.5 * (lo + hi);
+              double hm = h;
+              terrain(sx + m * ce * ca, sy + m * ce * sa, hm);
+              (sz + m * se <= hm ? hi : lo) = m;
+            }
+            hit = hi;
+            break;
+          }
+        }
+        if (hit < 0) continue;
+        double range = hit + o.range_noise * rng.drawGaussian1D_normalized();
+        if (rng.drawUniform(0.0, 1.0) < o.outlier_share)
+          range += rng.drawUniform(-o.outlier_range, o.outlier_range);
+        double px = sx + range * ce * ca, py = sy + range * ce * sa;
+        const double pz = sz + range * se;
+        reg.toMap(px, py);
+        cloud.insertPointFast(float(px), float(py), float(pz));
+      }
+    }
+  }
+  return cloud;
 }
 
 }  // namespace hmcl::sim

@@ -21,6 +21,7 @@ int eval_main(int argc, char** argv);
 int terrain_train_main(int argc, char** argv);
 int terrain_classify_main(int argc, char** argv);
 int robot_emulator_main(int argc, char** argv);
+int mapgen_main(int argc, char** argv);
 
 /** A simulation ini with preset `preset` ("" for none: the entries of <the ini's
  *  folder>/presets/<preset>.ini, e.g. config_ini/presets/ideal.ini) and then the
@@ -31,7 +32,8 @@ std::unique_ptr<hmcl::common::IniFile> simulation_ini(const std::string& config,
                                                       const std::vector<std::string>& sets);
 
 /** haptic-simulate's run (Experiments 1-3, chosen by the ini): writes DIR/run.rawlog, the
- *  trajectories and the maps, and reports on `out`. `distance` > 0 overrides the trial's. */
+ *  trajectories and the maps, and reports on `out`. `distance` > 0 overrides the trial's;
+ *  `surveyPly`: also the laser scan of the course, DIR/survey.ply (Experiments 1 and 3). */
 void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, double distance,
-                  const std::string& outDir, std::ostream& out);
+                  const std::string& outDir, std::ostream& out, bool surveyPly = false);
 }  // namespace hmcl::apps

@@ -7,6 +7,7 @@
 #include <mrpt/maps/CMetricMap.h>
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -96,6 +97,9 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   {
     double height_scale = 1e-4;
     double height_offset = 0.0;
+    /** PNG value of an unknown cell (never surveyed: a foot there weighs as outside the
+     *  map), or -1: every value is a height. */
+    int unknown_value = -1;
   };
 
   // --- grid -------------------------------------------------------------------------
@@ -117,10 +121,17 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
     return {m_z.data(), long(m_nx), long(m_ny), m_xMin, m_yMin, m_res};
   }
 
-  /** Replaces each height by its mean over a disc of `radius` metres (edges replicate). */
+  /** Replaces each height by its mean over the known cells of a disc of `radius` metres
+   *  (edges replicate); unknown cells stay unknown. */
   void smoothDisc(double radius);
 
-  /** Bilinear height at (x, y); false when outside the grid. */
+  /** An unknown cell's height: NaN (isUnknown). */
+  static float unknownHeight() { return std::numeric_limits<float>::quiet_NaN(); }
+  static bool isUnknown(float z) { return z != z; }
+  /** Number of unknown cells. */
+  std::size_t unknownCells() const;
+
+  /** Bilinear height at (x, y); false when outside the grid or next to an unknown cell. */
   bool height(double x, double y, double& z) const;
 
   // --- IO ---------------------------------------------------------------------------

@@ -57,6 +57,9 @@ struct TSimulationOptions
   double survey_noise = 0.003;  ///< survey (prior map) noise per cell [m]
   uint32_t survey_seed = 7;     ///< the survey is one fixed scan of the course
   TSurveyErrors survey_errors;  ///< [Survey]: how the survey differs from the terrain
+  /** Also write survey.ply, the course as a laser scanner sees it ([SurveyScan]). */
+  bool write_scan = false;
+  TScanOptions scan;
   /** [GroundTruth]: motion-capture noise on the recorded true pose (std per axis [m], of
    *  each angle [deg]); the simulation itself uses the exact pose. */
   double gt_noise_xyz = 0, gt_noise_deg = 0;

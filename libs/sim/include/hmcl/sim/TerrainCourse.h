@@ -2,6 +2,8 @@
 #pragma once
 
 #include <hmcl/maps/CElevationGridMap.h>
+#include <hmcl/maps/CTerrainClassGridMap.h>
+#include <mrpt/maps/CSimplePointsMap.h>
 #include <mrpt/random/RandomGenerators.h>
 
 #include <cstdint>
@@ -46,6 +48,22 @@ struct SurveyRegistration
   bool m_identity = true;
 };
 
+/** A terrestrial laser scan of the course (TerrainCourse::scan): the survey as the
+ *  scanner sees it, before any gridding. */
+struct TScanOptions
+{
+  /** Scan positions: the corners of the surveyed bounds moved `inset` inwards, then the
+   *  middles of the two sides along x, then of the two along y (up to 8). */
+  int stations = 6;
+  double inset = 0.0;             ///< [m] from the bounds towards the centre
+  double head_height = 1.5;       ///< [m] the scanner's optical centre above the ground
+  double angular_step_deg = 0.2;  ///< between neighbouring beams, azimuth and elevation
+  double max_range = 15;          ///< [m]
+  double range_noise = 0.004;     ///< [m] per point along the beam (BLK360: 4 mm at 10 m)
+  double outlier_share = 0.002;   ///< mixed pixels: a share of points moved along the beam ...
+  double outlier_range = 0.3;     ///< ... by up to this much [m]
+};
+
 /** A terrain course as data: a list of height primitives read from a course file,
  *  applied in order over flat ground (height 0). The true terrain is the exact
  *  piecewise function; the prior map is a rasterized survey of it.
@@ -64,6 +82,7 @@ struct SurveyRegistration
  *  colors      RRGGBB RRGGBB ...          # optional: their colours in the class map image
  *  material    NAME                       # the class of the whole ground ...
  *  material    NAME xmin xmax ymin ymax   # ... or of a box (later lines win)
+ *  material    NAME polygon x1 y1 x2 y2 ... # ... or of a polygon
  *  \endcode */
 class TerrainCourse
 {
@@ -89,6 +108,16 @@ class TerrainCourse
   hmcl::maps::CElevationGridMap survey(double noise_std, uint32_t seed,
                                        const TSurveyErrors& e = {}) const;
 
+  /** The point cloud a laser scanner records from `o.stations` positions: the first
+   *  surface along each beam (so blocks and ridges cast shadows), range noise, a few
+   *  outliers, in the survey's frame (registered with the errors `e`, as survey()).
+   *  Seeded by `seed` (the survey's). */
+  mrpt::maps::CSimplePointsMap scan(const TScanOptions& o, uint32_t seed,
+                                    const TSurveyErrors& e = {}) const;
+  /** The class map Mc on the grid of `heights`: this course's classes and colours, the
+   *  class layer `cls` (as CTerrainClassGridMap::setClassLayer takes it). */
+  hmcl::maps::CTerrainClassGridMap classMap(const hmcl::maps::CElevationGridMap& heights,
+                                            const std::vector<uint8_t>& cls) const;
   /** Terrain classes of the course (empty: no material layer). */
   const std::vector<std::string>& classes() const { return m_classes; }
   /** Hex RGB colours of the classes (empty: the map's default palette). */
@@ -123,7 +152,8 @@ class TerrainCourse
   struct MaterialBox
   {
     int cls;
-    double x0, x1, y0, y1;
+    double x0, x1, y0, y1;       // the box, or the polygon's bounding box
+    std::vector<double> px, py;  // a polygon (empty: the box)
   };
   std::vector<std::string> m_classes, m_colors;
   std::vector<MaterialBox> m_materials;

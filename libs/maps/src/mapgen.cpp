@@ -1,0 +1,297 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/common/progress.h>
+#include <hmcl/maps/ply_check.h>
+#include <hmcl/maps/mapgen.h>
+#include <mrpt/system/filesystem.h>
+#include <mrpt/system/string_utils.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+namespace hmcl::maps
+{
+mrpt::maps::CSimplePointsMap loadCloud(const std::string& file)
+{
+  if (!mrpt::system::fileExists(file))
+    throw std::runtime_error("point cloud file not found: '" + file + "'");
+  const std::string ext = mrpt::system::lowerCase(mrpt::system::extractFileExtension(file));
+  mrpt::maps::CSimplePointsMap pts;
+  if (ext == "ply")
+  {
+    checkPLY(file);  // MRPT's importer crashes on some malformed files
+    if (!pts.loadFromPlyFile(file))
+      throw std::runtime_error("malformed PLY file '" + file + "': " + pts.getLoadPLYErrorString());
+  }
+  else if (ext == "txt" || ext == "xyz")
+  {
+    std::ifstream in(file);
+    if (!in) throw std::runtime_error("cannot read '" + file + "'");
+    std::string line;
+    for (std::size_t n = 1; std::getline(in, line); ++n)
+    {
+      const auto hash = line.find('#');
+      if (hash != std::string::npos) line.resize(hash);
+      if (line.find_first_not_of(" \t\r,") == std::string::npos) continue;
+      std::replace(line.begin(), line.end(), ',', ' ');
+      std::istringstream s(line);
+      double x, y, z;
+      if (!(s >> x >> y >> z))
+        throw std::runtime_error(file + ":" + std::to_string(n) + ": expected 'x y z'");
+      pts.insertPointFast(float(x), float(y), float(z));
+    }
+  }
+  else
+    throw std::runtime_error("'" + file + "': unknown point cloud extension (use .ply, .txt, .xyz)");
+  if (pts.empty()) throw std::runtime_error("'" + file + "' holds no points");
+  const auto &X = pts.getPointsBufferRef_x(), &Y = pts.getPointsBufferRef_y(),
+             &Z = pts.getPointsBufferRef_z();
+  for (std::size_t i = 0; i < X.size(); ++i)
+    if (!std::isfinite(X[i]) || !std::isfinite(Y[i]) || !std::isfinite(Z[i]))
+      throw std::runtime_error("'" + file + "': point " + std::to_string(i) +
+                               " has a non-finite coordinate");
+  return pts;
+}
+
+namespace
+{
+/** The ground height of one cell from its points' heights (sorted in place), or NaN. */
+float cellGround(std::vector<float>& z, const TElevationFromCloudOptions& o, TMapgenStats& st)
+{
+  std::sort(z.begin(), z.end());
+  // layers: runs of heights without a gap of layer_gap; the ground is the lowest one big
+  // enough
+  std::size_t begin = 0, layers = 0, gb = 0, ge = 0;
+  bool found = false;
+  for (std::size_t i = 1; i <= z.size(); ++i)
+    if (i == z.size() || z[i] - z[i - 1] > float(o.layer_gap))
+    {
+      if (i - begin >= std::size_t(o.min_layer_points))
+      {
+        ++layers;
+        if (!found) gb = begin, ge = i, found = true;
+      }
+      begin = i;
+    }
+  if (!found) return CElevationGridMap::unknownHeight();
+  if (layers > 1) ++st.overhang_cells;
+  const auto median = [](const float* a, std::size_t n)
+  { return n % 2 ? a[n / 2] : 0.5f * (a[n / 2 - 1] + a[n / 2]); };
+  const float med = median(z.data() + gb, ge - gb);
+  std::vector<float> dev(ge - gb);
+  for (std::size_t i = gb; i < ge; ++i) dev[i - gb] = std::abs(z[i] - med);
+  std::sort(dev.begin(), dev.end());
+  const float sd = std::max(float(o.min_spread), 1.4826f * median(dev.data(), dev.size()));
+  // the kept points are a contiguous run of the sorted layer
+  std::size_t kb = gb, ke = ge;
+  while (kb < ke && med - z[kb] > float(o.outlier_k) * sd) ++kb;
+  while (ke > kb && z[ke - 1] - med > float(o.outlier_k) * sd) --ke;
+  st.outliers += (ge - gb) - (ke - kb);
+  return median(z.data() + kb, ke - kb);
+}
+}  // namespace
+
+CElevationGridMap elevationFromCloud(const mrpt::maps::CSimplePointsMap& cloud,
+                                     const TElevationFromCloudOptions& o, TMapgenStats* stats,
+                                     std::ostream* progress)
+{
+  if (!(o.resolution > 0)) throw std::invalid_argument("mapgen: resolution must be > 0");
+  if (cloud.empty()) throw std::invalid_argument("mapgen: the cloud holds no points");
+  const auto &X = cloud.getPointsBufferRef_x(), &Y = cloud.getPointsBufferRef_y(),
+             &Z = cloud.getPointsBufferRef_z();
+  double x0 = o.x_min, x1 = o.x_max, y0 = o.y_min, y1 = o.y_max;
+  if (x0 == 0 && x1 == 0 && y0 == 0 && y1 == 0)
+  {
+    const auto [xl, xh] = std::minmax_element(X.begin(), X.end());
+    const auto [yl, yh] = std::minmax_element(Y.begin(), Y.end());
+    // cell centres on multiples of the resolution, covering every point
+    x0 = std::floor(double(*xl) / o.resolution + 0.5) * o.resolution;
+    y0 = std::floor(double(*yl) / o.resolution + 0.5) * o.resolution;
+    x1 = double(*xh), y1 = double(*yh);
+  }
+  if (!(x1 > x0) || !(y1 > y0)) throw std::invalid_argument("mapgen: empty grid bounds");
+  const auto nx = std::size_t(std::floor((x1 - x0) / o.resolution + 0.5)) + 1;
+  const auto ny = std::size_t(std::floor((y1 - y0) / o.resolution + 0.5)) + 1;
+  CElevationGridMap map(x0, y0, o.resolution, std::max<std::size_t>(nx, 2),
+                        std::max<std::size_t>(ny, 2), CElevationGridMap::unknownHeight());
+  const std::size_t NX = map.sizeX(), NY = map.sizeY(), N = NX * NY;
+  TMapgenStats st;
+  st.points = cloud.size();
+  st.cells = N;
+
+  // the points of each cell, contiguous (a counting sort by cell)
+  std::vector<uint32_t> cellOf(cloud.size());
+  std::vector<std::size_t> start(N + 1, 0);
+  constexpr uint32_t kNone = 0xffffffffu;
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+  {
+    const double u = std::floor((double(X[i]) - x0) / o.resolution + 0.5);
+    const double v = std::floor((double(Y[i]) - y0) / o.resolution + 0.5);
+    cellOf[i] = (u >= 0 && v >= 0 && u < double(NX) && v < double(NY))
+                    ? uint32_t(std::size_t(v) * NX + std::size_t(u))
+                    : kNone;
+    if (cellOf[i] != kNone) ++start[cellOf[i] + 1], ++st.points_in_grid;
+  }
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<float> zs(st.points_in_grid);
+  {
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < cloud.size(); ++i)
+      if (cellOf[i] != kNone) zs[fill[cellOf[i]]++] = Z[i];
+  }
+  cellOf = {};
+
+  hmcl::common::ProgressLine line("mapgen: cells", N, progress ? *progress : std::cerr);
+  std::vector<float> z;
+  for (std::size_t c = 0; c < N; ++c)
+  {
+    if (progress && c % 65536 == 0) line.update(c);
+    if (start[c + 1] == start[c]) continue;
+    z.assign(zs.begin() + long(start[c]), zs.begin() + long(start[c + 1]));
+    const float h = cellGround(z, o, st);
+    map.cell(c % NX, c / NX) = h;
+    if (!CElevationGridMap::isUnknown(h)) ++st.surveyed;
+  }
+  if (progress) line.finish();
+
+  // holes: 8-connected unknown regions; small ones away from the border are filled
+  cv::Mat unknown(int(NY), int(NX), CV_8U);
+  for (std::size_t iy = 0; iy < NY; ++iy)
+    for (std::size_t ix = 0; ix < NX; ++ix)
+    {
+      const float h = map.cell(ix, iy);
+      const bool u = CElevationGridMap::isUnknown(h);
+      unknown.at<uint8_t>(int(iy), int(ix)) = u ? 255 : 0;
+    }
+  cv::Mat labels, cstats, centroids;
+  const int n = cv::connectedComponentsWithStats(unknown, labels, cstats, centroids, 8, CV_32S);
+  const int maxCells = int(std::floor(o.max_hole / o.resolution + 1e-9));
+  std::vector<uint8_t> small(std::size_t(std::max(n, 1)), 0);
+  for (int k = 1; k < n; ++k)
+  {
+    const int l = cstats.at<int>(k, cv::CC_STAT_LEFT), t = cstats.at<int>(k, cv::CC_STAT_TOP);
+    const int w = cstats.at<int>(k, cv::CC_STAT_WIDTH), h = cstats.at<int>(k, cv::CC_STAT_HEIGHT);
+    const bool border = l == 0 || t == 0 || l + w == int(NX) || t + h == int(NY);
+    small[std::size_t(k)] = !border && w <= maxCells && h <= maxCells;
+  }
+  cv::Mat fill(unknown.size(), CV_8U, cv::Scalar(0));
+  for (int r = 0; r < labels.rows; ++r)
+    for (int c = 0; c < labels.cols; ++c)
+      if (small[std::size_t(labels.at<int>(r, c))]) fill.at<uint8_t>(r, c) = 255;
+  // fill from the rim inwards: each pass, a hole cell with known 8-neighbours takes their
+  // mean (the cells filled in one pass become known for the next)
+  std::vector<std::pair<int, int>> todo;
+  for (int r = 0; r < fill.rows; ++r)
+    for (int c = 0; c < fill.cols; ++c)
+      if (fill.at<uint8_t>(r, c)) todo.push_back({r, c});
+  st.filled = todo.size();
+  while (!todo.empty())
+  {
+    std::vector<std::pair<std::pair<int, int>, float>> done;
+    std::vector<std::pair<int, int>> rest;
+    for (const auto& [r, c] : todo)
+    {
+      double sum = 0;
+      int n = 0;
+      for (int dr = -1; dr <= 1; ++dr)
+        for (int dc = -1; dc <= 1; ++dc)
+        {
+          const int rr = r + dr, cc = c + dc;
+          if ((dr || dc) && rr >= 0 && cc >= 0 && rr < int(NY) && cc < int(NX))
+          {
+            const float h = map.cell(std::size_t(cc), std::size_t(rr));
+            if (!CElevationGridMap::isUnknown(h)) sum += h, ++n;
+          }
+        }
+      if (n > 0)
+        done.push_back({{r, c}, float(sum / n)});
+      else
+        rest.push_back({r, c});
+    }
+    if (done.empty()) break;  // cannot happen: a small hole has a known rim
+    for (const auto& [rc, h] : done) map.cell(std::size_t(rc.second), std::size_t(rc.first)) = h;
+    todo.swap(rest);
+  }
+  st.unknown = map.unknownCells();
+  if (stats) *stats = st;
+  return map;
+}
+
+mrpt::maps::CSimplePointsMap voxelDownsample(const mrpt::maps::CSimplePointsMap& cloud,
+                                             double voxel)
+{
+  if (!(voxel > 0)) throw std::invalid_argument("mapgen: voxel size must be > 0");
+  const auto &X = cloud.getPointsBufferRef_x(), &Y = cloud.getPointsBufferRef_y(),
+             &Z = cloud.getPointsBufferRef_z();
+  // 21 bits per axis: +-1e6 voxels, 2 km at 2 mm
+  constexpr int64_t kHalf = int64_t(1) << 20;
+  std::vector<std::pair<int64_t, uint32_t>> keys(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+  {
+    const auto q = [&](float v)
+    {
+      const double k = std::floor(double(v) / voxel);
+      if (k < -double(kHalf) || k >= double(kHalf))
+        throw std::invalid_argument("mapgen: the cloud spans more than 2^21 voxels per axis");
+      return int64_t(k) + kHalf;
+    };
+    keys[i] = {(q(X[i]) << 42) | (q(Y[i]) << 21) | q(Z[i]), uint32_t(i)};
+  }
+  std::sort(keys.begin(), keys.end());
+  mrpt::maps::CSimplePointsMap out;
+  for (std::size_t a = 0; a < keys.size();)
+  {
+    std::size_t b = a;
+    double sx = 0, sy = 0, sz = 0;
+    for (; b < keys.size() && keys[b].first == keys[a].first; ++b)
+    {
+      const auto i = keys[b].second;
+      sx += X[i], sy += Y[i], sz += Z[i];
+    }
+    const double m = double(b - a);
+    out.insertPointFast(float(sx / m), float(sy / m), float(sz / m));
+    a = b;
+  }
+  return out;
+}
+
+std::vector<uint8_t> rasterizeClasses(const CElevationGridMap& grid,
+                                      const std::function<int(double, double)>& classAt)
+{
+  std::vector<uint8_t> cls(grid.sizeX() * grid.sizeY(), 255);
+  for (std::size_t iy = 0; iy < grid.sizeY(); ++iy)
+    for (std::size_t ix = 0; ix < grid.sizeX(); ++ix)
+    {
+      const int c = classAt(grid.xMin() + double(ix) * grid.resolution(),
+                            grid.yMin() + double(iy) * grid.resolution());
+      if (c > 254) throw std::invalid_argument("mapgen: class index above 254");
+      if (c >= 0) cls[iy * grid.sizeX() + ix] = uint8_t(c);
+    }
+  return cls;
+}
+
+std::string mapsIniWithCloud(const std::string& gridIni, const std::string& cloudFile,
+                             const std::string& comment)
+{
+  std::string ini = gridIni;
+  if (ini.empty())
+    ini = "# Prior point cloud map M3, written by haptic-mcl.\n[MAPS]\ncontactPointCloudMap_count = 1\n";
+  else
+  {
+    const auto at = ini.find("_count = 1");
+    if (at == std::string::npos)
+      throw std::invalid_argument("mapsIniWithCloud: the grid ini declares no map");
+    ini.insert(at + 10, "\ncontactPointCloudMap_count = 1");
+    ini += "contacts = standing\n";
+  }
+  return ini + "\n[MAPS_contactPointCloudMap_00_creationOpts]\nfile = " + cloudFile + "   // " +
+         comment + "\nstructure = kdtree\n\n[MAPS_contactPointCloudMap_00_likelihoodOpts]\n" +
+         "sigma_z = 0.01\ncontacts = probe\n";
+}
+
+}  // namespace hmcl::maps
