@@ -24,6 +24,7 @@ rm -rf "$out"; mkdir -p "$out"
 t0=$(date +%s)
 # the survey does not depend on the run's seed: one scan and one mapgen per experiment
 for e in 1 3; do
+  mkdir -p "$out/exp$e"
   "$bin/haptic-simulate" --config "$root/config_ini/exp${e}_sim.ini" --trial 1 --distance 1 \
       --survey-ply --out-dir "$out/exp$e/survey" > "$out/exp$e/survey.log" 2>&1 \
     || { cat "$out/exp$e/survey.log"; exit 1; }
@@ -60,7 +61,7 @@ run() {  # run EXP SEED: simulate trial 1, localize against both map sets
 }
 export -f run json_get map_sets; export out bin model root
 for e in 1 3; do for s in $seeds; do mkdir -p "$out/exp$e/seed$s"; echo "$e $s"; done; done |
-  xargs -P "$jobs" -n 2 bash -c 'run "$@"' _
+  xargs -P "$jobs" -n 2 bash -c 'set -euo pipefail; run "$@"' _
 echo
 echo "Trial 1, ATE [m] against the simulator's survey maps and against haptic-mapgen's from survey.ply:"
 printf "%-12s %-6s %-8s %-10s %-10s\n" Experiment filter seed "sim maps" "mapgen"

@@ -381,6 +381,53 @@ TEST(HapticLocalize, Exp2ProbingFindsTheButton)
   EXPECT_LT(lastStdY, 0.05);
 }
 
+TEST(HapticMapgen, SurveyPlyIntoMapsThatHapticLocalizeTakes)
+{
+  // the simulator's laser scan of the class course, gridded with the course's materials
+  const auto d = tmpDir("mapgen");
+  const auto sim =
+      run(kBin + "/haptic-simulate --config " + kSrc +
+          "/config_ini/exp3_sim.ini --trial 9 --seed 42 --survey-ply --out-dir " + d + "/sim");
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  const std::string gen = kBin + "/haptic-mapgen --cloud " + d + "/sim/survey.ply";
+  const auto m = run(gen + " --classes " + kSrc + "/maps/exp3/course.txt --bounds " +
+                     "-0.5,7.5,-0.5,4.0 --kind class,cloud --out-dir " + d + "/maps");
+  ASSERT_EQ(m.code, 0) << m.out;
+  std::smatch g;
+  ASSERT_TRUE(
+      std::regex_search(m.out, g, std::regex("Grid 401 x 226 cells at 0.02 m: ([0-9]+) surveyed")))
+      << m.out;
+  EXPECT_GT(std::stoi(g[1]), 80000) << m.out;  // of 90626: the rest are shadows, filled
+  for (const char* f :
+       {"map_class.png", "map_class_classes.png", "map_class.ini", "map_cloud.ply", "maps.ini"})
+    EXPECT_TRUE(mrpt::system::fileExists(d + "/maps/" + f)) << f;
+  // haptic-localize reads the whole maps.ini (Mc and M3) and localizes the run on it
+  const auto loc =
+      run(kBin + "/haptic-localize -q --config " + kSrc + "/config_ini/exp3_hlg.ini --maps-ini " +
+          d + "/maps/maps.ini --rawlog " + d + "/sim/run.rawlog --out-dir " + d + "/loc");
+  ASSERT_EQ(loc.code, 0) << loc.out;
+  const double ate = ateOf(loc.out, "estimate");
+  EXPECT_GT(ate, 0) << loc.out;
+  EXPECT_LT(ate, 0.25) << loc.out;
+  // bad input is named
+  for (const auto& [args, part] : std::vector<std::pair<std::string, std::string>>{
+           {" --kind class", "--kind class needs --classes"},
+           {" --kind elevation,class --classes x", "elevation or class, not both"},
+           {" --kind mesh", "unknown map kind 'mesh'"},
+           {" --bounds 1,0,0,1", "--bounds needs"},
+           {" --bounds 0,1,0,x", "'x' is not a number"},
+           {" --resolution -1", "--resolution"}})
+  {
+    const auto r = run(gen + args + " --out-dir " + d + "/bad");
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_NE(r.out.find(part), std::string::npos) << args << ": " << r.out;
+  }
+  const auto noFile =
+      run(kBin + "/haptic-mapgen --cloud " + d + "/none.ply --out-dir " + d + "/bad");
+  EXPECT_NE(noFile.code, 0);
+  EXPECT_NE(noFile.out.find("none.ply"), std::string::npos) << noFile.out;
+}
+
 TEST(HapticSimulate, Exp2WritesTheCommittedRoomSurvey)
 {
   const auto out = tmpDir("sim2");

@@ -45,11 +45,11 @@ int mapgen_main(int argc, char** argv)
             "elevation grid M, the class map Mc (given where each material is) and the "
             "point cloud M3, with DIR/maps.ini declaring them for haptic-localize --maps-ini",
             ' ', "0.1");
-        TCLAP::ValueArg<std::string> cloudArg("c", "cloud", "the survey: .ply (ascii or binary) "
+        TCLAP::ValueArg<std::string> cloudArg("c", "cloud",
+                                              "the survey: .ply (ascii or binary) "
                                               "or .txt/.xyz (x y z per line)",
                                               true, "", "FILE", cmd);
-        TCLAP::ValueArg<double> res("r", "resolution", "grid cell size [m]", false, 0.02, "M",
-                                    cmd);
+        TCLAP::ValueArg<double> res("r", "resolution", "grid cell size [m]", false, 0.02, "M", cmd);
         TCLAP::ValueArg<std::string> classes(
             "", "classes",
             "where each material is: a course file's 'classes', 'colors' and 'material' lines "
@@ -62,8 +62,9 @@ int mapgen_main(int argc, char** argv)
             false, "", "LIST", cmd);
         TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
         TCLAP::ValueArg<std::string> bounds(
-            "", "bounds", "grid extent (cell centres) xmin,xmax,ymin,ymax [m] (default: the cloud's)",
-            false, "", "XMIN,XMAX,YMIN,YMAX", cmd);
+            "", "bounds",
+            "grid extent (cell centres) xmin,xmax,ymin,ymax [m] (default: the cloud's)", false, "",
+            "XMIN,XMAX,YMIN,YMAX", cmd);
         TCLAP::ValueArg<double> maxHole("", "max-hole",
                                         "fill holes up to this size across [m]; larger stay "
                                         "unknown (a foot there weighs as outside the map)",
@@ -112,7 +113,8 @@ int mapgen_main(int argc, char** argv)
             b.push_back(*v);
           }
           if (b.size() != 4 || !(b[1] > b[0]) || !(b[3] > b[2]))
-            throw std::runtime_error("--bounds needs xmin,xmax,ymin,ymax with xmin < xmax, ymin < ymax");
+            throw std::runtime_error(
+                "--bounds needs xmin,xmax,ymin,ymax with xmin < xmax, ymin < ymax");
           eo.x_min = b[0], eo.x_max = b[1], eo.y_min = b[2], eo.y_max = b[3];
         }
         const std::string dir = out.getValue();
@@ -127,12 +129,11 @@ int mapgen_main(int argc, char** argv)
         {
           hmcl::maps::TMapgenStats st;
           const auto grid = hmcl::maps::elevationFromCloud(cloud, eo, &st, &std::cerr);
-          std::cout << std::fixed << std::setprecision(1) << "Grid " << grid.sizeX() << " x "
-                    << grid.sizeY() << " cells at " << eo.resolution << " m: " << st.surveyed
-                    << " surveyed, " << st.filled << " filled (holes up to " << eo.max_hole
-                    << " m), " << st.unknown << " unknown, " << st.overhang_cells
-                    << " with an overhang; " << st.outliers << " outlier points of "
-                    << st.points_in_grid << "\n";
+          std::cout << "Grid " << grid.sizeX() << " x " << grid.sizeY() << " cells at "
+                    << eo.resolution << " m: " << st.surveyed << " surveyed, " << st.filled
+                    << " filled (holes up to " << eo.max_hole << " m), " << st.unknown
+                    << " unknown, " << st.overhang_cells << " with an overhang; " << st.outliers
+                    << " outlier points of " << st.points_in_grid << "\n";
           if (kinds.count("elevation"))
           {
             grid.saveWithIni(dir, "map_elevation");

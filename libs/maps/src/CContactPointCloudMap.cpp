@@ -2,7 +2,7 @@
 #include <dynamicEDT3D/dynamicEDTOctomap.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/maps/CContactPointCloudMap.h>
-#include <hmcl/maps/ply_check.h>
+#include <hmcl/maps/mapgen.h>
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/opengl/CPointCloud.h>
 #include <mrpt/opengl/CSetOfObjects.h>
@@ -156,25 +156,12 @@ void CContactPointCloudMap::rebuild()
 void CContactPointCloudMap::loadFromFile(const std::string& file, NearestPointStructure s,
                                          double fieldResolution, double fieldMaxDistance)
 {
-  if (!mrpt::system::fileExists(file))
-    throw std::runtime_error("CContactPointCloudMap: point cloud file not found: '" + file + "'");
   const std::string ext = mrpt::system::lowerCase(mrpt::system::extractFileExtension(file));
   mrpt::maps::CSimplePointsMap pts;
-  if (ext == "ply")
+  if (ext == "bin")
   {
-    checkPLY(file);  // MRPT's importer crashes on some malformed files
-    if (!pts.loadFromPlyFile(file))
-      throw std::runtime_error("CContactPointCloudMap: malformed PLY file '" + file +
-                               "': " + pts.getLoadPLYErrorString());
-  }
-  else if (ext == "txt" || ext == "xyz")
-  {
-    if (!pts.load3D_from_text_file(file))
-      throw std::runtime_error("CContactPointCloudMap: cannot parse '" + file +
-                               "' (expected 'x y z' per line)");
-  }
-  else if (ext == "bin")
-  {
+    if (!mrpt::system::fileExists(file))
+      throw std::runtime_error("CContactPointCloudMap: point cloud file not found: '" + file + "'");
     try
     {
       mrpt::io::CFileGZInputStream in(file);
@@ -185,12 +172,21 @@ void CContactPointCloudMap::loadFromFile(const std::string& file, NearestPointSt
       throw std::runtime_error("CContactPointCloudMap: '" + file +
                                "' is not a serialized MRPT CSimplePointsMap: " + e.what());
     }
+    if (pts.empty())
+      throw std::runtime_error("CContactPointCloudMap: '" + file + "' holds no points");
   }
   else
-    throw std::runtime_error("CContactPointCloudMap: '" + file +
-                             "': unknown extension (use .ply, .txt/.xyz or .bin)");
-  if (pts.empty())
-    throw std::runtime_error("CContactPointCloudMap: '" + file + "' holds no points");
+  {
+    try
+    {
+      pts = loadCloud(file);  // .ply, .txt, .xyz
+    }
+    catch (const std::exception& e)
+    {
+      throw std::runtime_error(std::string("CContactPointCloudMap: ") + e.what() +
+                               (ext == "ply" || ext == "txt" || ext == "xyz" ? "" : " or .bin"));
+    }
+  }
   setPoints(pts, s, fieldResolution, fieldMaxDistance);
 }
 

@@ -1,16 +1,16 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/common/progress.h>
-#include <hmcl/maps/ply_check.h>
 #include <hmcl/maps/mapgen.h>
+#include <hmcl/maps/ply_check.h>
 #include <mrpt/system/filesystem.h>
 #include <mrpt/system/string_utils.h>
-
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numeric>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
 
@@ -47,7 +47,8 @@ mrpt::maps::CSimplePointsMap loadCloud(const std::string& file)
     }
   }
   else
-    throw std::runtime_error("'" + file + "': unknown point cloud extension (use .ply, .txt, .xyz)");
+    throw std::runtime_error("'" + file +
+                             "': unknown point cloud extension (use .ply, .txt, .xyz)");
   if (pts.empty()) throw std::runtime_error("'" + file + "' holds no points");
   const auto &X = pts.getPointsBufferRef_x(), &Y = pts.getPointsBufferRef_y(),
              &Z = pts.getPointsBufferRef_z();
@@ -82,17 +83,24 @@ float cellGround(std::vector<float>& z, const TElevationFromCloudOptions& o, TMa
   if (layers > 1) ++st.overhang_cells;
   const auto median = [](const float* a, std::size_t n)
   { return n % 2 ? a[n / 2] : 0.5f * (a[n / 2 - 1] + a[n / 2]); };
-  const float med = median(z.data() + gb, ge - gb);
+  // the surface: the densest `surface_window` of heights in the layer (the lower one on a
+  // tie), so that a cell on a step edge takes the side most of its points lie on, not the
+  // vertical face between; its median is the cell's height
+  const float win = float(o.surface_window);
+  std::size_t wb = gb, we = gb;
+  for (std::size_t a = gb, b = gb; a < ge; ++a)
+  {
+    while (b < ge && z[b] - z[a] <= win) ++b;
+    if (b - a > we - wb) wb = a, we = b;
+  }
+  const float med = median(z.data() + wb, we - wb);
+  // outliers (counted, for the summary): farther than k robust deviations from it
   std::vector<float> dev(ge - gb);
   for (std::size_t i = gb; i < ge; ++i) dev[i - gb] = std::abs(z[i] - med);
   std::sort(dev.begin(), dev.end());
   const float sd = std::max(float(o.min_spread), 1.4826f * median(dev.data(), dev.size()));
-  // the kept points are a contiguous run of the sorted layer
-  std::size_t kb = gb, ke = ge;
-  while (kb < ke && med - z[kb] > float(o.outlier_k) * sd) ++kb;
-  while (ke > kb && z[ke - 1] - med > float(o.outlier_k) * sd) --ke;
-  st.outliers += (ge - gb) - (ke - kb);
-  return median(z.data() + kb, ke - kb);
+  for (const float d : dev) st.outliers += d > float(o.outlier_k) * sd;
+  return med;
 }
 }  // namespace
 
@@ -159,32 +167,26 @@ CElevationGridMap elevationFromCloud(const mrpt::maps::CSimplePointsMap& cloud,
   }
   if (progress) line.finish();
 
-  // holes: 8-connected unknown regions; small ones away from the border are filled
+  // holes: a cell without ground is filled when a surveyed cell lies within half of
+  // max_hole (so holes up to max_hole wide fill whole, and a wider one only along its rim);
+  // the rest stays unknown
   cv::Mat unknown(int(NY), int(NX), CV_8U);
   for (std::size_t iy = 0; iy < NY; ++iy)
     for (std::size_t ix = 0; ix < NX; ++ix)
-    {
-      const float h = map.cell(ix, iy);
-      const bool u = CElevationGridMap::isUnknown(h);
-      unknown.at<uint8_t>(int(iy), int(ix)) = u ? 255 : 0;
-    }
-  cv::Mat labels, cstats, centroids;
-  const int n = cv::connectedComponentsWithStats(unknown, labels, cstats, centroids, 8, CV_32S);
-  const int maxCells = int(std::floor(o.max_hole / o.resolution + 1e-9));
-  std::vector<uint8_t> small(std::size_t(std::max(n, 1)), 0);
-  for (int k = 1; k < n; ++k)
-  {
-    const int l = cstats.at<int>(k, cv::CC_STAT_LEFT), t = cstats.at<int>(k, cv::CC_STAT_TOP);
-    const int w = cstats.at<int>(k, cv::CC_STAT_WIDTH), h = cstats.at<int>(k, cv::CC_STAT_HEIGHT);
-    const bool border = l == 0 || t == 0 || l + w == int(NX) || t + h == int(NY);
-    small[std::size_t(k)] = !border && w <= maxCells && h <= maxCells;
-  }
+      unknown.at<uint8_t>(int(iy), int(ix)) =
+          CElevationGridMap::isUnknown(map.cell(ix, iy)) ? 255 : 0;
+  cv::Mat dist;  // per unknown cell: the distance to the nearest surveyed cell [cells]
+  cv::distanceTransform(unknown, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  const double reach = 0.5 * o.max_hole / o.resolution + 0.5 + 1e-9;
   cv::Mat fill(unknown.size(), CV_8U, cv::Scalar(0));
-  for (int r = 0; r < labels.rows; ++r)
-    for (int c = 0; c < labels.cols; ++c)
-      if (small[std::size_t(labels.at<int>(r, c))]) fill.at<uint8_t>(r, c) = 255;
-  // fill from the rim inwards: each pass, a hole cell with known 8-neighbours takes their
-  // mean (the cells filled in one pass become known for the next)
+  for (int r = 0; r < fill.rows; ++r)
+    for (int c = 0; c < fill.cols; ++c)
+      if (unknown.at<uint8_t>(r, c) && st.surveyed > 0 && double(dist.at<float>(r, c)) <= reach)
+        fill.at<uint8_t>(r, c) = 255;
+  // fill from the rim inwards: each pass, a hole cell with known 8-neighbours takes the
+  // lowest of them (the cells filled in one pass become known for the next). A hole beside
+  // surveyed ground is mostly a shadow behind an occluder (a ridge, a block edge), whose
+  // hidden ground lies below the occluder's top: the lowest rim is the better guess.
   std::vector<std::pair<int, int>> todo;
   for (int r = 0; r < fill.rows; ++r)
     for (int c = 0; c < fill.cols; ++c)
@@ -196,8 +198,7 @@ CElevationGridMap elevationFromCloud(const mrpt::maps::CSimplePointsMap& cloud,
     std::vector<std::pair<int, int>> rest;
     for (const auto& [r, c] : todo)
     {
-      double sum = 0;
-      int n = 0;
+      float lo = std::numeric_limits<float>::infinity();
       for (int dr = -1; dr <= 1; ++dr)
         for (int dc = -1; dc <= 1; ++dc)
         {
@@ -205,11 +206,11 @@ CElevationGridMap elevationFromCloud(const mrpt::maps::CSimplePointsMap& cloud,
           if ((dr || dc) && rr >= 0 && cc >= 0 && rr < int(NY) && cc < int(NX))
           {
             const float h = map.cell(std::size_t(cc), std::size_t(rr));
-            if (!CElevationGridMap::isUnknown(h)) sum += h, ++n;
+            if (!CElevationGridMap::isUnknown(h)) lo = std::min(lo, h);
           }
         }
-      if (n > 0)
-        done.push_back({{r, c}, float(sum / n)});
+      if (std::isfinite(lo))
+        done.push_back({{r, c}, lo});
       else
         rest.push_back({r, c});
     }
@@ -280,14 +281,24 @@ std::string mapsIniWithCloud(const std::string& gridIni, const std::string& clou
 {
   std::string ini = gridIni;
   if (ini.empty())
-    ini = "# Prior point cloud map M3, written by haptic-mcl.\n[MAPS]\ncontactPointCloudMap_count = 1\n";
+    ini =
+        "# Prior point cloud map M3, written by haptic-mcl.\n[MAPS]\ncontactPointCloudMap_count = "
+        "1\n";
   else
   {
     const auto at = ini.find("_count = 1");
     if (at == std::string::npos)
       throw std::invalid_argument("mapsIniWithCloud: the grid ini declares no map");
     ini.insert(at + 10, "\ncontactPointCloudMap_count = 1");
-    ini += "contacts = standing\n";
+    // the grid's likelihood weighs standing feet: a key at the end of its section
+    const auto lo = ini.find("_likelihoodOpts]");
+    if (lo == std::string::npos)
+      throw std::invalid_argument("mapsIniWithCloud: the grid ini has no likelihood section");
+    auto next = ini.find("\n[", lo);
+    if (next == std::string::npos) next = ini.size();
+    while (next > lo && ini[next - 1] == '\n') --next;  // before the blank lines
+    ini.insert(next, "\ncontacts = standing");
+    if (ini.back() != '\n') ini += '\n';
   }
   return ini + "\n[MAPS_contactPointCloudMap_00_creationOpts]\nfile = " + cloudFile + "   // " +
          comment + "\nstructure = kdtree\n\n[MAPS_contactPointCloudMap_00_likelihoodOpts]\n" +

@@ -96,7 +96,7 @@ TEST(Mapgen, OverhangGivesTheGroundBeneath)
 TEST(Mapgen, SmallHoleFilledLargeHoleUnknownAndWeighedAsOutside)
 {
   // a plane z = 0.1 x with no points in cell (7, 3) (small hole) and in x, y in
-  // [0.1, 0.4] x [0.6, 0.9] (4 x 4 cells: a large hole for max_hole 0.2 m)
+  // [0.1, 0.4] x [0.6, 0.9] (4 x 4 cells: wider than max_hole 0.2 m)
   CSimplePointsMap c;
   const auto full = grid([](double x, double) { return 0.1 * x; });
   for (std::size_t i = 0; i < full.size(); ++i)
@@ -112,9 +112,10 @@ TEST(Mapgen, SmallHoleFilledLargeHoleUnknownAndWeighedAsOutside)
   o.max_hole = 0.2;
   hmcl::maps::TMapgenStats st;
   auto m = hmcl::maps::elevationFromCloud(c, o, &st);
-  EXPECT_EQ(st.filled, 1u);
-  EXPECT_EQ(st.unknown, 16u);
-  EXPECT_NEAR(m.cell(7, 3), 0.07, 0.003);  // filled from its rim
+  // the 4 x 4 hole fills along its rim (one cell: max_hole / 2), its 2 x 2 inside stays
+  EXPECT_EQ(st.filled, 1u + 12u);
+  EXPECT_EQ(st.unknown, 4u);
+  EXPECT_NEAR(m.cell(7, 3), 0.06, 1e-6);  // the lowest cell of its rim
   EXPECT_TRUE(CElevationGridMap::isUnknown(m.cell(2, 7)));
   double h = 0;
   EXPECT_TRUE(m.height(0.72, 0.31, h));
@@ -141,11 +142,32 @@ TEST(Mapgen, SmallHoleFilledLargeHoleUnknownAndWeighedAsOutside)
   const auto p = m.saveToPNG(d + "/m.png");
   EXPECT_EQ(p.unknown_value, 0);
   back.loadFromPNG(d + "/m.png", 0.1, 0.0, 0.0, p);
-  EXPECT_EQ(back.unknownCells(), 16u);
+  EXPECT_EQ(back.unknownCells(), 4u);
   EXPECT_NEAR(back.cell(9, 1), m.cell(9, 1), 1e-4);
   back.smoothDisc(0.1);
-  EXPECT_EQ(back.unknownCells(), 16u);
-  EXPECT_TRUE(std::isfinite(back.cell(0, 6)));  // beside the hole: known cells only
+  EXPECT_EQ(back.unknownCells(), 4u);
+  EXPECT_TRUE(std::isfinite(back.cell(1, 7)));  // beside the inside: known cells only
+}
+
+TEST(Mapgen, ShadowBehindARidgeIsFilledWithTheGroundNotTheRidge)
+{
+  // a 13 cm ridge at x = 0.3 and, behind it, a strip one cell wide and 7 long that the
+  // scanner did not see: narrow enough to fill (its length does not matter), from below
+  CSimplePointsMap c;
+  const auto full = grid([](double x, double) { return std::abs(x - 0.3) < 0.05 ? 0.13 : 0.0; });
+  for (std::size_t i = 0; i < full.size(); ++i)
+  {
+    float x, y, z;
+    full.getPoint(i, x, y, z);
+    if (std::lround(x / 0.1) == 4 && std::lround(y / 0.1) >= 2 && std::lround(y / 0.1) <= 8)
+      continue;
+    c.insertPointFast(x, y, z);
+  }
+  hmcl::maps::TMapgenStats st;
+  const auto m = hmcl::maps::elevationFromCloud(c, opts(), &st);
+  EXPECT_EQ(st.filled, 7u);
+  EXPECT_EQ(st.unknown, 0u);
+  for (std::size_t iy = 2; iy <= 8; ++iy) EXPECT_NEAR(m.cell(4, iy), 0.0, 1e-6) << iy;
 }
 
 TEST(Mapgen, VoxelDownsampleKeepsOneCentroidPerVoxel)
@@ -191,8 +213,9 @@ TEST(Mapgen, MalformedCloudFilesAreNamed)
   expectError(tmpFile("bad.txt", "0 0 0\n1 2\n"), "bad.txt:2");
   expectError(tmpFile("nan.xyz", "0 0 0\n1 nan 2\n"), "nan.xyz:2");
   expectError(tmpFile("empty.txt", "# nothing\n"), "no points");
-  expectError(tmpFile("bad.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
-                                 "property float y\nproperty float z\nend_header\n0 0 0\n1 1\n"),
+  expectError(tmpFile("bad.ply",
+                      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                      "property float y\nproperty float z\nend_header\n0 0 0\n1 1\n"),
               "bad.ply");
   expectError(tmpFile("garbage.ply", "not a ply file at all\n"), "garbage.ply");
   expectError(tmpFile("cloud.las", "x"), "extension");
@@ -215,8 +238,9 @@ TEST(Mapgen, MalformedCloudFilesAreNamed)
   for (std::size_t cut = 1; cut <= bytes.size() - body; ++cut)
     expectError(tmpFile("cut.ply", bytes.substr(0, bytes.size() - cut)), "cut.ply");
   expectError(tmpFile("long.ply", bytes + "x"), "1 bytes after");
-  expectError(tmpFile("noz.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
-                                 "property float y\nend_header\n0 0\n"),
+  expectError(tmpFile("noz.ply",
+                      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                      "property float y\nend_header\n0 0\n"),
               "no scalar property 'z'");
   expectError(tmpFile("fmt.ply", "ply\nformat binary_middle_endian 1.0\nend_header\n"),
               "unknown format");

@@ -15,7 +15,8 @@
 
 namespace hmcl::maps
 {
-/** Reads a registered point cloud (map frame, metres): PLY (ascii or binary, through MRPT's importer) or text with `x y z` per line
+/** Reads a registered point cloud (map frame, metres): PLY (ascii or binary, through MRPT's
+ * importer) or text with `x y z` per line
  *  (.txt, .xyz; '#' comments; further columns ignored). Throws naming the file (and the line
  *  of a text file) on a missing, malformed or empty file and on a non-finite coordinate. */
 mrpt::maps::CSimplePointsMap loadCloud(const std::string& file);
@@ -32,12 +33,18 @@ struct TElevationFromCloudOptions
   /** A layer needs this many points; a cell whose layers are all smaller (isolated
    *  returns, mixed pixels) is left for the hole filling. */
   int min_layer_points = 2;
-  /** Within the ground layer, points farther than k robust standard deviations
-   *  (1.4826 MAD, at least `min_spread`) from its median are outliers. */
+  /** Within the ground layer, the surface is the densest span of heights this tall; the
+   *  cell is its points' median (a cell on a step edge takes the side most of its points
+   *  lie on, not the face between) [m]. */
+  double surface_window = 0.02;
+  /** Points of the layer farther than k robust standard deviations (1.4826 MAD, at least
+   *  `min_spread`) from the cell's height are counted as outliers. */
   double outlier_k = 3.0;
   double min_spread = 0.005;  ///< [m]
-  /** Holes (cells with no ground) up to this size across are filled from their rim
-   *  (each cell the mean of its known neighbours, from the rim inwards); larger ones, and holes on the grid's border, stay unknown. */
+  /** Cells with no ground within half this distance of a surveyed cell are filled, from
+   *  the rim inwards, each the lowest of its known neighbours (a hole beside surveyed ground
+   *  is mostly the shadow of an occluder): holes up to this wide fill whole, wider ones only
+   *  along their rim, and their inside stays unknown. */
   double max_hole = 0.10;  ///< [m]
 };
 
@@ -48,10 +55,11 @@ struct TMapgenStats
   std::size_t cells = 0, surveyed = 0, overhang_cells = 0, filled = 0, unknown = 0;
 };
 
-/** The elevation grid: per cell the median of its lowest layer of points after outlier
- *  rejection (see the options), small holes filled, large ones unknown (NaN). `progress`
+/** The elevation grid: per cell the median of the densest heights of its lowest layer of
+ *  points (see the options), small holes filled, large ones unknown (NaN). `progress`
  *  (optional) receives a progress line on big clouds. */
-CElevationGridMap elevationFromCloud(const mrpt::maps::CSimplePointsMap& cloud, const TElevationFromCloudOptions& o,
+CElevationGridMap elevationFromCloud(const mrpt::maps::CSimplePointsMap& cloud,
+                                     const TElevationFromCloudOptions& o,
                                      TMapgenStats* stats = nullptr,
                                      std::ostream* progress = nullptr);
 
