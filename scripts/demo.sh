@@ -178,7 +178,8 @@ echo "=== $(wc -l < "$joblist") runs, $jobs at a time: presets $presets; seeds $
 xargs -P "$jobs" -d '\n' -n 1 bash -c < "$joblist"
 
 # ---------------------------------------------------------------------------------------
-# Tables. stat DIRS... KEY: "mean ± std (worst W, seed S)" over the seeds' result files;
+# Tables. stat PRESET EXP TRIAL KEY [SCALE] [FORMAT]: "mean ± std (worst, seed)" over the
+# seeds' result files;
 # worst = largest (errors) or, with KEY prefixed by '-', smallest (improvements).
 stat() {  # stat PRESET EXP TRIAL KEY [SCALE] [FORMAT]
   local dirs=("$out/$1/exp$2/trial$3"/seed*) key="$4" scale="${5:-1}" fmt="${6:-%.3f}"

@@ -2,13 +2,11 @@
 #include <hmcl/apps/apps.h>
 #include <hmcl/apps/run_program.h>
 #include <hmcl/common/ini.h>
-#include <hmcl/maps/CTerrainClassGridMap.h>
 #include <hmcl/maps/mapgen.h>
 #include <hmcl/sim/TerrainCourse.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
 #include <mrpt/system/filesystem.h>
 
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <set>
@@ -16,24 +14,6 @@
 
 namespace hmcl::apps
 {
-namespace
-{
-std::string readText(const std::string& file)
-{
-  std::ifstream f(file);
-  if (!f) throw std::runtime_error("cannot read " + file);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-std::array<uint8_t, 3> parseHex(const std::string& h)
-{
-  const unsigned v = unsigned(std::stoul(h, nullptr, 16));
-  return {uint8_t(v >> 16), uint8_t(v >> 8), uint8_t(v)};
-}
-}  // namespace
-
 int mapgen_main(int argc, char** argv)
 {
   return run_program(
@@ -137,7 +117,7 @@ int mapgen_main(int argc, char** argv)
           if (kinds.count("elevation"))
           {
             grid.saveWithIni(dir, "map_elevation");
-            gridIni = readText(dir + "/map_elevation.ini");
+            gridIni = "map_elevation.ini";
             std::cout << "Wrote " << dir << "/map_elevation.{png,ini}\n";
           }
           else
@@ -145,27 +125,18 @@ int mapgen_main(int argc, char** argv)
             const auto course = hmcl::sim::TerrainCourse::load(classes.getValue());
             if (course.classes().empty())
               throw std::runtime_error(classes.getValue() + ": no 'classes' line");
-            hmcl::maps::CTerrainClassGridMap mc(grid.xMin(), grid.yMin(), grid.resolution(),
-                                                grid.sizeX(), grid.sizeY(), course.classes());
-            mc.setElevation(grid);
-            if (!course.classColors().empty())
-            {
-              std::vector<std::array<uint8_t, 3>> cols;
-              for (const auto& h : course.classColors()) cols.push_back(parseHex(h));
-              mc.setColors(cols);
-            }
             const auto cls = hmcl::maps::rasterizeClasses(
                 grid, [&](double x, double y) { return course.materialAt(x, y); });
-            mc.setClassLayer(cls);
+            const auto mc = course.classMap(grid, cls);
             const auto none = std::size_t(std::count(cls.begin(), cls.end(), uint8_t(255)));
             std::cout << "Classes: " << course.classes().size() << " from " << classes.getValue()
                       << "; " << none << " cells with no material\n";
             mc.saveWithIni(dir, "map_class");
-            gridIni = readText(dir + "/map_class.ini");
+            gridIni = "map_class.ini";
             std::cout << "Wrote " << dir << "/map_class.{png,ini}, map_class_classes.png\n";
           }
         }
-        std::string maps = gridIni;
+        std::string cloudFile;
         if (kinds.count("cloud"))
         {
           auto m3 = hmcl::maps::voxelDownsample(cloud, voxel.getValue());
@@ -173,11 +144,9 @@ int mapgen_main(int argc, char** argv)
             throw std::runtime_error("cannot write " + dir + "/map_cloud.ply");
           std::cout << "Point cloud map: " << m3.size() << " points (voxel " << voxel.getValue()
                     << " m); wrote " << dir << "/map_cloud.ply\n";
-          maps = hmcl::maps::mapsIniWithCloud(gridIni, "map_cloud.ply",
-                                              "the survey, voxel-downsampled");
+          cloudFile = "map_cloud.ply";
         }
-        std::ofstream f(dir + "/maps.ini");
-        if (!(f << maps)) throw std::runtime_error("cannot write " + dir + "/maps.ini");
+        hmcl::maps::writeMapsIni(dir, gridIni, cloudFile, "the survey, voxel-downsampled");
         std::cout << "Wrote " << dir << "/maps.ini (haptic-localize --maps-ini " << dir
                   << "/maps.ini)\n";
         return 0;

@@ -156,36 +156,14 @@ void CContactPointCloudMap::rebuild()
 void CContactPointCloudMap::loadFromFile(const std::string& file, NearestPointStructure s,
                                          double fieldResolution, double fieldMaxDistance)
 {
-  const std::string ext = mrpt::system::lowerCase(mrpt::system::extractFileExtension(file));
   mrpt::maps::CSimplePointsMap pts;
-  if (ext == "bin")
+  try
   {
-    if (!mrpt::system::fileExists(file))
-      throw std::runtime_error("CContactPointCloudMap: point cloud file not found: '" + file + "'");
-    try
-    {
-      mrpt::io::CFileGZInputStream in(file);
-      mrpt::serialization::archiveFrom(in) >> pts;
-    }
-    catch (const std::exception& e)
-    {
-      throw std::runtime_error("CContactPointCloudMap: '" + file +
-                               "' is not a serialized MRPT CSimplePointsMap: " + e.what());
-    }
-    if (pts.empty())
-      throw std::runtime_error("CContactPointCloudMap: '" + file + "' holds no points");
+    pts = loadCloud(file);
   }
-  else
+  catch (const std::exception& e)
   {
-    try
-    {
-      pts = loadCloud(file);  // .ply, .txt, .xyz
-    }
-    catch (const std::exception& e)
-    {
-      throw std::runtime_error(std::string("CContactPointCloudMap: ") + e.what() +
-                               (ext == "ply" || ext == "txt" || ext == "xyz" ? "" : " or .bin"));
-    }
+    throw std::runtime_error(std::string("CContactPointCloudMap: ") + e.what());
   }
   setPoints(pts, s, fieldResolution, fieldMaxDistance);
 }

@@ -197,6 +197,14 @@ std::size_t CElevationGridMap::unknownCells() const
   return std::size_t(std::count_if(m_z.begin(), m_z.end(), isUnknown));
 }
 
+std::pair<float, float> CElevationGridMap::knownHeightRange() const
+{
+  float lo = std::numeric_limits<float>::max(), hi = -lo;
+  for (const float z : m_z)
+    if (!isUnknown(z)) lo = std::min(lo, z), hi = std::max(hi, z);
+  return lo > hi ? std::pair{0.0f, 0.0f} : std::pair{lo, hi};
+}
+
 bool CElevationGridMap::height(double x, double y, double& z) const
 {
   if (m_z.empty()) return false;
@@ -241,10 +249,7 @@ void CElevationGridMap::loadFromPNG(const std::string& file, double resolution, 
 CElevationGridMap::TImageParams CElevationGridMap::saveToPNG(const std::string& file) const
 {
   if (m_z.empty()) throw std::runtime_error("CElevationGridMap: cannot save an empty map");
-  float lo = std::numeric_limits<float>::max(), hi = -lo;
-  for (const float z : m_z)
-    if (!isUnknown(z)) lo = std::min(lo, z), hi = std::max(hi, z);
-  if (lo > hi) lo = hi = 0;  // all unknown
+  const auto [lo, hi] = knownHeightRange();
   TImageParams p;
   p.height_scale = 1e-4;  // 0.1 mm per unit
   p.height_offset = std::floor(double(lo) * 100.0) / 100.0 - 0.01;
@@ -471,9 +476,7 @@ void CElevationGridMap::getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj
 {
   if (!genericMapParams.enableSaveAs3DObject || m_z.empty()) return;
   auto pts = mrpt::opengl::CPointCloudColoured::Create();
-  float lo = std::numeric_limits<float>::max(), hi = -lo;
-  for (const float z : m_z)
-    if (!isUnknown(z)) lo = std::min(lo, z), hi = std::max(hi, z);
+  const auto [lo, hi] = knownHeightRange();
   const float span = std::max(1e-3f, hi - lo);
   const std::size_t step = std::max<std::size_t>(1, std::size_t(0.04 / m_res));
   for (std::size_t iy = 0; iy < m_ny; iy += step)

@@ -36,16 +36,6 @@ std::string hex(const std::array<uint8_t, 3>& c)
   return b;
 }
 
-std::array<uint8_t, 3> parseHex(const std::string& s, const std::string& where)
-{
-  std::string h = s;
-  if (!h.empty() && h[0] == '#') h = h.substr(1);
-  if (h.size() != 6 || h.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos)
-    throw std::runtime_error(where + ": colour '" + s + "' is not a hex RGB like ff8000");
-  const unsigned long v = std::stoul(h, nullptr, 16);
-  return {uint8_t(v >> 16), uint8_t((v >> 8) & 0xff), uint8_t(v & 0xff)};
-}
-
 std::vector<std::string> words(const std::string& s)
 {
   std::istringstream in(s);
@@ -139,7 +129,7 @@ void CTerrainClassGridMap::TMapDefinition::loadFromConfigFile_map_specific(
     throw std::runtime_error(where + ": 'class_colors' has " + std::to_string(cols.size()) +
                              " colours for " + std::to_string(classes.size()) + " classes");
   else
-    for (const auto& c : cols) class_colors.push_back(parseHex(c, where));
+    for (const auto& c : cols) class_colors.push_back(parseColor(c, where));
   for (std::size_t i = 0; i < class_colors.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (class_colors[i] == class_colors[j])
@@ -183,6 +173,17 @@ CTerrainClassGridMap::CTerrainClassGridMap(double xMin, double yMin, double reso
   m_classes = std::move(classes);
   for (std::size_t i = 0; i < m_classes.size(); ++i) m_colors.push_back(defaultColor(i));
   setClassLayer(std::vector<uint8_t>(nx * ny, cls));
+}
+
+std::array<uint8_t, 3> CTerrainClassGridMap::parseColor(const std::string& s,
+                                                        const std::string& where)
+{
+  std::string h = s;
+  if (!h.empty() && h[0] == '#') h = h.substr(1);
+  if (h.size() != 6 || h.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos)
+    throw std::runtime_error(where + ": colour '" + s + "' is not a hex RGB like ff8000");
+  const unsigned long v = std::stoul(h, nullptr, 16);
+  return {uint8_t(v >> 16), uint8_t((v >> 8) & 0xff), uint8_t(v & 0xff)};
 }
 
 std::array<uint8_t, 3> CTerrainClassGridMap::defaultColor(std::size_t i)

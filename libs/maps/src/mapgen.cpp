@@ -2,6 +2,8 @@
 #include <hmcl/common/progress.h>
 #include <hmcl/maps/mapgen.h>
 #include <hmcl/maps/ply_check.h>
+#include <mrpt/io/CFileGZInputStream.h>
+#include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 #include <mrpt/system/string_utils.h>
 
@@ -46,9 +48,22 @@ mrpt::maps::CSimplePointsMap loadCloud(const std::string& file)
       pts.insertPointFast(float(x), float(y), float(z));
     }
   }
+  else if (ext == "bin")
+  {
+    try
+    {
+      mrpt::io::CFileGZInputStream in(file);
+      mrpt::serialization::archiveFrom(in) >> pts;
+    }
+    catch (const std::exception& e)
+    {
+      throw std::runtime_error("'" + file +
+                               "' is not a serialized MRPT CSimplePointsMap: " + e.what());
+    }
+  }
   else
     throw std::runtime_error("'" + file +
-                             "': unknown point cloud extension (use .ply, .txt, .xyz)");
+                             "': unknown point cloud extension (use .ply, .txt, .xyz or .bin)");
   if (pts.empty()) throw std::runtime_error("'" + file + "' holds no points");
   const auto &X = pts.getPointsBufferRef_x(), &Y = pts.getPointsBufferRef_y(),
              &Z = pts.getPointsBufferRef_z();
@@ -276,33 +291,44 @@ std::vector<uint8_t> rasterizeClasses(const CElevationGridMap& grid,
   return cls;
 }
 
-std::string mapsIniWithCloud(const std::string& gridIni, const std::string& cloudFile,
-                             const std::string& comment)
+void writeMapsIni(const std::string& dir, const std::string& gridIni, const std::string& cloudFile,
+                  const std::string& comment)
 {
-  std::string ini = gridIni;
-  if (ini.empty())
-    ini =
-        "# Prior point cloud map M3, written by haptic-mcl.\n[MAPS]\ncontactPointCloudMap_count = "
-        "1\n";
-  else
+  std::string ini;
+  if (!gridIni.empty())
   {
-    const auto at = ini.find("_count = 1");
-    if (at == std::string::npos)
-      throw std::invalid_argument("mapsIniWithCloud: the grid ini declares no map");
-    ini.insert(at + 10, "\ncontactPointCloudMap_count = 1");
-    // the grid's likelihood weighs standing feet: a key at the end of its section
-    const auto lo = ini.find("_likelihoodOpts]");
-    if (lo == std::string::npos)
-      throw std::invalid_argument("mapsIniWithCloud: the grid ini has no likelihood section");
-    auto next = ini.find("\n[", lo);
-    if (next == std::string::npos) next = ini.size();
-    while (next > lo && ini[next - 1] == '\n') --next;  // before the blank lines
-    ini.insert(next, "\ncontacts = standing");
-    if (ini.back() != '\n') ini += '\n';
+    std::ifstream g(dir + "/" + gridIni);
+    if (!g) throw std::runtime_error("cannot read " + dir + "/" + gridIni);
+    std::stringstream ss;
+    ss << g.rdbuf();
+    ini = ss.str();
   }
-  return ini + "\n[MAPS_contactPointCloudMap_00_creationOpts]\nfile = " + cloudFile + "   // " +
-         comment + "\nstructure = kdtree\n\n[MAPS_contactPointCloudMap_00_likelihoodOpts]\n" +
-         "sigma_z = 0.01\ncontacts = probe\n";
+  if (!cloudFile.empty())
+  {
+    if (ini.empty())
+      ini =
+          "# Prior point cloud map M3, written by haptic-mcl.\n[MAPS]\n"
+          "contactPointCloudMap_count = 1\n";
+    else
+    {
+      const auto at = ini.find("_count = 1");
+      if (at == std::string::npos || ini.find("_likelihoodOpts]") == std::string::npos)
+        throw std::runtime_error(dir + "/" + gridIni + ": no map with a likelihood section");
+      ini.insert(at + 10, "\ncontactPointCloudMap_count = 1");
+      // the grid's likelihood weighs standing feet: a key at the end of its section
+      const auto lo = ini.find("_likelihoodOpts]");
+      auto next = ini.find("\n[", lo);
+      if (next == std::string::npos) next = ini.size();
+      while (next > lo && ini[next - 1] == '\n') --next;  // before the blank lines
+      ini.insert(next, "\ncontacts = standing");
+      if (ini.back() != '\n') ini += '\n';
+    }
+    ini += "\n[MAPS_contactPointCloudMap_00_creationOpts]\nfile = " + cloudFile + "   // " +
+           comment + "\nstructure = kdtree\n\n[MAPS_contactPointCloudMap_00_likelihoodOpts]\n" +
+           "sigma_z = 0.01\ncontacts = probe\n";
+  }
+  std::ofstream f(dir + "/maps.ini");
+  if (!(f << ini)) throw std::runtime_error("cannot write " + dir + "/maps.ini");
 }
 
 }  // namespace hmcl::maps

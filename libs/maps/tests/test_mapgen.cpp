@@ -4,6 +4,8 @@
 #include <hmcl/maps/CElevationGridMap.h>
 #include <hmcl/maps/mapgen.h>
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <mrpt/io/CFileGZOutputStream.h>
+#include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 
 #include <cmath>
@@ -244,4 +246,12 @@ TEST(Mapgen, MalformedCloudFilesAreNamed)
               "no scalar property 'z'");
   expectError(tmpFile("fmt.ply", "ply\nformat binary_middle_endian 1.0\nend_header\n"),
               "unknown format");
+  // a serialized MRPT cloud (.bin) reads back; anything else with that extension is named
+  const std::string bin = tmpFile("ok.bin", "");
+  {
+    mrpt::io::CFileGZOutputStream o(bin);
+    mrpt::serialization::archiveFrom(o) << c;
+  }
+  EXPECT_EQ(hmcl::maps::loadCloud(bin).size(), 2u);
+  expectError(tmpFile("junk.bin", "not a points map"), "not a serialized MRPT CSimplePointsMap");
 }

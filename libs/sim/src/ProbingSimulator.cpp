@@ -145,14 +145,8 @@ TProbingSummary ProbingSimulator::run(const std::string& outDir) const
       scanned(x, m_o.right_wall_y - lean * z + (real ? rough() : 0.0), z);
   if (!cloud.save3D_to_text_file(outDir + "/map_room.txt"))
     throw std::runtime_error("cannot write " + outDir + "/map_room.txt");
-  {
-    std::ifstream e(outDir + "/map_elevation.ini");
-    std::stringstream ss;
-    ss << e.rdbuf();
-    std::ofstream m(outDir + "/maps.ini");
-    m << hmcl::maps::mapsIniWithCloud(ss.str(), "map_room.txt",
-                                      "the surveyed walls (x y z per line)");
-  }
+  hmcl::maps::writeMapsIni(outDir, "map_elevation.ini", "map_room.txt",
+                           "the surveyed walls (x y z per line)");
 
   // --- the scripted motion: lateral steps, each followed by a front and a side probe -----
   mrpt::random::CRandomGenerator rng(m_seed * 2654435761u + 11u);

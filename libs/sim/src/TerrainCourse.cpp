@@ -364,10 +364,7 @@ hmcl::maps::CTerrainClassGridMap TerrainCourse::classMap(
   {
     std::vector<std::array<uint8_t, 3>> cols;
     for (const auto& h : m_colors)
-    {
-      const unsigned long v = std::stoul(h, nullptr, 16);
-      cols.push_back({uint8_t(v >> 16), uint8_t((v >> 8) & 0xff), uint8_t(v & 0xff)});
-    }
+      cols.push_back(hmcl::maps::CTerrainClassGridMap::parseColor(h, "course colors"));
     cm.setColors(cols);
   }
   cm.setClassLayer(cls);

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace hmcl::maps
@@ -130,6 +131,8 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   static bool isUnknown(float z) { return z != z; }
   /** Number of unknown cells. */
   std::size_t unknownCells() const;
+  /** Lowest and highest known height (0, 0 when every cell is unknown). */
+  std::pair<float, float> knownHeightRange() const;
 
   /** Bilinear height at (x, y); false when outside the grid or next to an unknown cell. */
   bool height(double x, double y, double& z) const;

@@ -121,6 +121,8 @@ class CTerrainClassGridMap : public CElevationGridMap
   // --- IO ---------------------------------------------------------------------------
   /** Default palette (one colour per class, cycling). */
   static std::array<uint8_t, 3> defaultColor(std::size_t i);
+  /** A hex RGB colour ("ff8000" or "#ff8000"); throws naming `where` otherwise. */
+  static std::array<uint8_t, 3> parseColor(const std::string& hex, const std::string& where);
   const std::vector<std::array<uint8_t, 3>>& colors() const { return m_colors; }
   void setColors(std::vector<std::array<uint8_t, 3>> c);
   /** Loads the RGB class image; throws naming the file, the pixel and its colour. */

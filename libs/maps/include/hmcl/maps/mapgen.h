@@ -16,9 +16,10 @@
 namespace hmcl::maps
 {
 /** Reads a registered point cloud (map frame, metres): PLY (ascii or binary, through MRPT's
- * importer) or text with `x y z` per line
- *  (.txt, .xyz; '#' comments; further columns ignored). Throws naming the file (and the line
- *  of a text file) on a missing, malformed or empty file and on a non-finite coordinate. */
+ *  importer after checkPLY), text with `x y z` per line (.txt, .xyz; '#' comments; further
+ *  columns ignored) or a serialized MRPT CSimplePointsMap (.bin). Throws naming the file (and
+ *  the line of a text file) on a missing, malformed or empty file and on a non-finite
+ *  coordinate. */
 mrpt::maps::CSimplePointsMap loadCloud(const std::string& file);
 
 /** How the elevation grid is made from the cloud. */
@@ -74,10 +75,11 @@ mrpt::maps::CSimplePointsMap voxelDownsample(const mrpt::maps::CSimplePointsMap&
 std::vector<uint8_t> rasterizeClasses(const CElevationGridMap& grid,
                                       const std::function<int(double, double)>& classAt);
 
-/** The text of a maps.ini: the ini a grid map's saveWithIni wrote (`gridIni`; empty for
- *  none), its likelihood set to standing feet, plus a contact point cloud map M3 in
- *  `cloudFile` (relative to the ini; `comment` follows it) weighing probing contacts. */
-std::string mapsIniWithCloud(const std::string& gridIni, const std::string& cloudFile,
-                             const std::string& comment);
+/** Writes DIR/maps.ini: the maps of DIR/`gridIni` (the ini a grid map's saveWithIni wrote;
+ *  empty for none) and, when `cloudFile` is given, a contact point cloud map M3 in
+ *  DIR/`cloudFile` weighing probing contacts (`comment` follows its file name), the grid's
+ *  likelihood then set to standing feet. Throws naming the file it cannot read or write. */
+void writeMapsIni(const std::string& dir, const std::string& gridIni,
+                  const std::string& cloudFile = {}, const std::string& comment = {});
 
 }  // namespace hmcl::maps
