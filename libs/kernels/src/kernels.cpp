@@ -113,11 +113,47 @@ inline T bilinearCells(const TGrid& g, T u, T v, T& in)
   in = known ? in : T(0);
   return known ? h : T(0);
 }
+/** bilinearCells on a tiled grid: the same clamps and the same arithmetic on the same
+ *  (exactly dequantized) heights, so both layouts give the same values. */
+template <class T>
+inline T bilinearTiled(const TGrid& g, T u, T v, T& in)
+{
+  const T nx1 = T(g.nx - 1), ny1 = T(g.ny - 1);
+  in = (u >= 0 && v >= 0 && u <= nx1 && v <= ny1) ? T(1) : T(0);
+  const T cx = std::min(std::max(u, T(0)), nx1), cy = std::min(std::max(v, T(0)), ny1);
+  const int ix = int(std::min(cx, nx1 - 1)), iy = int(std::min(cy, ny1 - 1));
+  const T ax = cx - T(ix), ay = cy - T(iy);
+  const TTiles& t = *g.tiles;
+  const int s = t.slot[(iy >> kTileShift) * int(t.ntx) + (ix >> kTileShift)];
+  const int k = s * kTileHeights + (iy & (kTile - 1)) * kTileStride + (ix & (kTile - 1));
+  uint32_t r0, r1;  // each row's two neighbours in one load
+  std::memcpy(&r0, t.q + k, 4);
+  std::memcpy(&r1, t.q + k + kTileStride, 4);
+  const uint32_t q00 = r0 & 0xffffu, q01 = r0 >> 16, q10 = r1 & 0xffffu, q11 = r1 >> 16;
+  const bool known = (q00 != kUnknownHeight) & (q01 != kUnknownHeight) & (q10 != kUnknownHeight) &
+                     (q11 != kUnknownHeight);
+  const float o = t.off[s], sc = t.scale;
+  const T z00 = o + sc * float(q00), z01 = o + sc * float(q01), z10 = o + sc * float(q10),
+          z11 = o + sc * float(q11);
+  const T h = (1 - ay) * ((1 - ax) * z00 + ax * z01) + ay * ((1 - ax) * z10 + ax * z11);
+  in = known ? in : T(0);
+  return known ? h : T(0);
+}
+/** The grid's height at grid coordinates (u, v), of either layout. */
+template <bool Tiled, class T>
+inline T gridHeight(const TGrid& g, T u, T v, T& in)
+{
+  if constexpr (Tiled)
+    return bilinearTiled(g, u, v, in);
+  else
+    return bilinearCells(g, u, v, in);
+}
 /** Bilinear height at world (gx, gy). */
+template <bool Tiled>
 inline double bilinear(const TGrid& g, double gx, double gy, double& in)
 {
   const double inv = 1.0 / g.res;  // hoisted out of the loops by the compiler
-  return bilinearCells(g, (gx - g.xMin) * inv, (gy - g.yMin) * inv, in);
+  return gridHeight<Tiled>(g, (gx - g.xMin) * inv, (gy - g.yMin) * inv, in);
 }
 }  // namespace
 
@@ -285,7 +321,7 @@ namespace
  *  enter as grid coordinates computed in double, heights and covariances are well inside
  *  float's range and precision (cm, mrad). P is stored in float and updated in place; the
  *  pose and logw stay double. */
-template <int NF>
+template <int NF, bool Tiled>
 void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, float* const P[6],
                      double* logw)
 {
@@ -318,7 +354,7 @@ void verticalUpdateN(const TVerticalParams& p, std::size_t n, const TPoseSoA& s,
       const float oy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz;
       const float gz = R.m[6] * fx + R.m[7] * fy + R.m[8] * fz + z;
       float inside;
-      const float ri = gz - bilinearCells(p.grid, u0 + ox * invf, v0 + oy * invf, inside);
+      const float ri = gz - gridHeight<Tiled>(p.grid, u0 + ox * invf, v0 + oy * invf, inside);
       // a = (1, J1, J2) = (1, oy, -ox): s2 = a' P a + sigma^2
       const float pa0 = p00 + p01 * oy - p02 * ox;
       const float pa1 = p01 + p11 * oy - p12 * ox;
@@ -411,9 +447,12 @@ void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, 
   // blocking changes no result.
   constexpr std::size_t kBlock = 256;
   using Fn = void (*)(const TVerticalParams&, std::size_t, const TPoseSoA&, float* const*, double*);
-  static constexpr Fn kByFeet[5] = {verticalUpdateN<0>, verticalUpdateN<1>, verticalUpdateN<2>,
-                                    verticalUpdateN<3>, verticalUpdateN<4>};
-  const Fn fn = kByFeet[std::clamp(p.feet.n, 0, 4)];
+  static constexpr Fn kByFeet[2][5] = {
+      {verticalUpdateN<0, false>, verticalUpdateN<1, false>, verticalUpdateN<2, false>,
+       verticalUpdateN<3, false>, verticalUpdateN<4, false>},
+      {verticalUpdateN<0, true>, verticalUpdateN<1, true>, verticalUpdateN<2, true>,
+       verticalUpdateN<3, true>, verticalUpdateN<4, true>}};
+  const Fn fn = kByFeet[p.grid.tiles ? 1 : 0][std::clamp(p.feet.n, 0, 4)];
   for (std::size_t o = 0; o < n; o += kBlock)
   {
     const std::size_t m = std::min(kBlock, n - o);
@@ -423,7 +462,10 @@ void verticalUpdate(const TVerticalParams& p, std::size_t n, const TPoseSoA& s, 
   }
 }
 
-void elevationLogLikelihood(const TElevationParams& p, const TPoseBatch& b, double* out)
+namespace
+{
+template <bool Tiled>
+void elevationLogLikelihoodT(const TElevationParams& p, const TPoseBatch& b, double* out)
 {
   const std::size_t n = b.n;
   const int nf = p.feet.n;
@@ -445,7 +487,7 @@ void elevationLogLikelihood(const TElevationParams& p, const TPoseBatch& b, doub
       const double gy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz + b.y[i];
       const double gz = R.m[6] * fx + R.m[7] * fy + R.m[8] * fz + b.z[i];
       double inside;
-      const double r = gz - bilinear(p.grid, gx, gy, inside);
+      const double r = gz - bilinear<Tiled>(p.grid, gx, gy, inside);
       e[i] = -r * r * inv2s2;
       in[i] = inside;
     }
@@ -460,8 +502,57 @@ void elevationLogLikelihood(const TElevationParams& p, const TPoseBatch& b, doub
   }
 }
 
+}  // namespace
+
+void elevationLogLikelihood(const TElevationParams& p, const TPoseBatch& b, double* out)
+{
+  if (p.grid.tiles)
+    elevationLogLikelihoodT<true>(p, b, out);
+  else
+    elevationLogLikelihoodT<false>(p, b, out);
+}
+
+namespace
+{
+/** classLogLikelihood on a tiled class map: the nearest cell's palette entry, whose log l
+ *  each foot's table holds (no memo: the table has one entry per distinct neighbourhood). */
+void classLogLikelihoodTiled(const TClassParams& p, const TPoseBatch& b, double* out)
+{
+  const std::size_t n = b.n;
+  const TTiles& t = *p.tiles;
+  const double inv = 1.0 / p.res;
+  const double ux = double(p.nx) - 0.5, uy = double(p.ny) - 0.5;
+  const int ntx = int(t.ntx);
+  const double logOutside = std::log(std::max(std::max(p.rho, 1e-300), p.outsideLik));
+  for (int f = 0; f < p.nfeet; ++f)
+  {
+    const double fx = p.p[f][0], fy = p.p[f][1], fz = p.p[f][2];
+    const float* logl = p.logl[f];
+#pragma omp simd
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      const Rot R = toMatrix(b.qw[i], b.qx[i], b.qy[i], b.qz[i]);
+      const double gx = R.m[0] * fx + R.m[1] * fy + R.m[2] * fz + b.x[i];
+      const double gy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz + b.y[i];
+      const double u = (gx - p.xMin) * inv, v = (gy - p.yMin) * inv;
+      const bool in = (u > -0.5) & (v > -0.5) & (u < ux) & (v < uy);
+      const int cx = int(std::min(std::max(u, 0.0), ux) + 0.5);
+      const int cy = int(std::min(std::max(v, 0.0), uy) + 0.5);
+      const int s = in ? t.slot[(cy >> kTileShift) * ntx + (cx >> kTileShift)] : 0;
+      const int e = t.pal[s * kTile * kTile + (cy & (kTile - 1)) * kTile + (cx & (kTile - 1))];
+      out[i] += in ? double(logl[e]) : logOutside;
+    }
+  }
+}
+}  // namespace
+
 void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
 {
+  if (p.tiles)
+  {
+    if (p.nfeet > 0 && b.n > 0) classLogLikelihoodTiled(p, b, out);
+    return;
+  }
   const std::size_t n = b.n;
   const int nf = p.nfeet, K = p.K;
   if (nf == 0 || n == 0) return;

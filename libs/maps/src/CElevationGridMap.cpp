@@ -3,6 +3,8 @@
 #include <hmcl/maps/CElevationGridMap.h>
 #include <mrpt/config/CConfigFileBase.h>
 #include <mrpt/img/color_maps.h>
+#include <mrpt/io/CFileInputStream.h>
+#include <mrpt/io/CFileOutputStream.h>
 #include <mrpt/opengl/CPointCloudColoured.h>
 #include <mrpt/opengl/CSetOfObjects.h>
 #include <mrpt/serialization/CArchive.h>
@@ -83,13 +85,14 @@ void CElevationGridMap::TMapDefinition::loadFromConfigFile_map_specific(
     const mrpt::config::CConfigFileBase& src, const std::string& prefix)
 {
   const std::string sc = prefix + "_creationOpts";
-  hmcl::common::checkKnownKeys(
-      src, sc,
-      {"file", "resolution", "x_min", "y_min", "height_scale", "height_offset", "unknown_value",
-       "enableSaveAs3DObject", "enableObservationLikelihood", "enableObservationInsertion"});
+  hmcl::common::checkKnownKeys(src, sc,
+                               {"file", "layout", "resolution", "x_min", "y_min", "height_scale",
+                                "height_offset", "unknown_value", "enableSaveAs3DObject",
+                                "enableObservationLikelihood", "enableObservationInsertion"});
   hmcl::common::requireKey(src, sc, "file");
   file =
       hmcl::common::resolvePath(hmcl::common::configBaseDir(src), src.read_string(sc, "file", ""));
+  layout = readLayoutKey(src, sc, file);
   readGridKeys(src, sc, resolution, x_min, y_min, image);
   likelihoodOpts.loadFromConfigFile(src, prefix + "_likelihoodOpts");
 }
@@ -118,6 +121,33 @@ void CElevationGridMap::loadHeights(const std::string& file, double resolution, 
   if (lo.foot_radius > 0) smoothDisc(lo.foot_radius);
 }
 
+CElevationGridMap::Layout CElevationGridMap::readLayoutKey(const mrpt::config::CConfigFileBase& src,
+                                                           const std::string& sc,
+                                                           const std::string& file)
+{
+  static const hmcl::common::TEnumName<Layout> kNames[] = {
+      {Layout::AsStored, "as_stored"}, {Layout::Dense, "dense"}, {Layout::Tiled, "tiled"}};
+  const std::string where = "file " + hmcl::common::configFileName(src) + ", section [" + sc + "]";
+  const Layout l =
+      hmcl::common::enumValue(src.read_string(sc, "layout", "as_stored"), kNames, "layout", where);
+  if (isHmapFile(file))
+    for (const char* k : {"resolution", "x_min", "y_min", "height_scale", "height_offset",
+                          "unknown_value", "class_file", "classes", "class_colors"})
+      if (src.keyExists(sc, k))
+        throw std::runtime_error(where + ": key '" + k + "' does not apply to a .hmap file '" +
+                                 file + "', which holds its own grid (remove the key)");
+  return l;
+}
+
+void CElevationGridMap::finishLoad(const TElevationLikelihoodOptions& lo, Layout layout,
+                                   bool smoothed)
+{
+  likelihoodOptions = lo;
+  if (layout == Layout::Dense && isTiled()) makeDense();
+  if (!smoothed && lo.foot_radius > 0) smoothDisc(lo.foot_radius);
+  if (layout == Layout::Tiled && !isTiled()) makeTiled();
+}
+
 void CElevationGridMap::TMapDefinition::dumpToTextStream_map_specific(std::ostream& o) const
 {
   o << "  file               = " << file << "\n";
@@ -134,7 +164,12 @@ mrpt::maps::CMetricMap* CElevationGridMap::internal_CreateFromMapDefinition(
 {
   const auto& def = dynamic_cast<const CElevationGridMap::TMapDefinition&>(def_);
   auto m = std::make_unique<CElevationGridMap>();
-  m->loadHeights(def.file, def.resolution, def.x_min, def.y_min, def.image, def.likelihoodOpts);
+  const bool hmap = isHmapFile(def.file);
+  if (hmap)
+    m->loadFromHmap(def.file);
+  else
+    m->loadHeights(def.file, def.resolution, def.x_min, def.y_min, def.image, def.likelihoodOpts);
+  m->finishLoad(def.likelihoodOpts, def.layout, !hmap);
   return m.release();
 }
 
@@ -159,13 +194,42 @@ void CElevationGridMap::resize(double xMin, double yMin, double resolution, std:
   m_res = resolution;
   m_nx = nx;
   m_ny = ny;
+  m_tiles.reset();
   m_z.assign(nx * ny, z0);
+}
+
+void CElevationGridMap::makeTiled()
+{
+  if (m_tiles) return;
+  m_tiles = GridTiles::fromDense(m_z, long(m_nx), long(m_ny));
+  m_z = {};
+}
+
+void CElevationGridMap::makeDense()
+{
+  if (!m_tiles) return;
+  std::vector<float> z(m_nx * m_ny);
+  for (std::size_t iy = 0; iy < m_ny; ++iy)
+    for (std::size_t ix = 0; ix < m_nx; ++ix)
+      z[iy * m_nx + ix] = m_tiles->height(long(ix), long(iy));
+  m_tiles.reset();
+  m_z = std::move(z);
+}
+
+std::size_t CElevationGridMap::gridBytes() const
+{
+  return m_tiles ? m_tiles->bytes() : m_z.size() * sizeof(float);
 }
 
 void CElevationGridMap::smoothDisc(double radius)
 {
   const int r = int(std::round(radius / m_res));
-  if (r < 1 || m_z.empty()) return;
+  if (r < 1 || isEmpty()) return;
+  if (m_tiles)
+  {
+    m_tiles->smoothDisc(r);
+    return;
+  }
   cv::Mat k(2 * r + 1, 2 * r + 1, CV_32F, cv::Scalar(0));
   for (int i = -r; i <= r; ++i)
     for (int j = -r; j <= r; ++j)
@@ -194,11 +258,13 @@ void CElevationGridMap::smoothDisc(double radius)
 
 std::size_t CElevationGridMap::unknownCells() const
 {
+  if (m_tiles) return m_nx * m_ny - m_tiles->knownCells();
   return std::size_t(std::count_if(m_z.begin(), m_z.end(), isUnknown));
 }
 
 std::pair<float, float> CElevationGridMap::knownHeightRange() const
 {
+  if (m_tiles) return m_tiles->knownHeightRange();
   float lo = std::numeric_limits<float>::max(), hi = -lo;
   for (const float z : m_z)
     if (!isUnknown(z)) lo = std::min(lo, z), hi = std::max(hi, z);
@@ -207,15 +273,21 @@ std::pair<float, float> CElevationGridMap::knownHeightRange() const
 
 bool CElevationGridMap::height(double x, double y, double& z) const
 {
-  if (m_z.empty()) return false;
+  if (isEmpty()) return false;
   const double fx = (x - m_xMin) / m_res, fy = (y - m_yMin) / m_res;
   if (!(fx >= 0 && fy >= 0 && fx <= double(m_nx - 1) && fy <= double(m_ny - 1))) return false;
   const auto ix = std::min<std::size_t>(static_cast<std::size_t>(fx), m_nx - 2);
   const auto iy = std::min<std::size_t>(static_cast<std::size_t>(fy), m_ny - 2);
   const double ax = fx - double(ix), ay = fy - double(iy);
-  const float* r0 = &m_z[iy * m_nx + ix];
-  const float* r1 = r0 + m_nx;
-  z = (1 - ay) * ((1 - ax) * r0[0] + ax * r0[1]) + ay * ((1 - ax) * r1[0] + ax * r1[1]);
+  float c[4];
+  if (m_tiles)
+    m_tiles->corners(long(ix), long(iy), c);
+  else
+  {
+    const float* r0 = &m_z[iy * m_nx + ix];
+    c[0] = r0[0], c[1] = r0[1], c[2] = r0[m_nx], c[3] = r0[m_nx + 1];
+  }
+  z = (1 - ay) * ((1 - ax) * c[0] + ax * c[1]) + ay * ((1 - ax) * c[2] + ax * c[3]);
   return z == z;  // false next to an unknown cell
 }
 
@@ -248,7 +320,7 @@ void CElevationGridMap::loadFromPNG(const std::string& file, double resolution, 
 
 CElevationGridMap::TImageParams CElevationGridMap::saveToPNG(const std::string& file) const
 {
-  if (m_z.empty()) throw std::runtime_error("CElevationGridMap: cannot save an empty map");
+  if (isEmpty()) throw std::runtime_error("CElevationGridMap: cannot save an empty map");
   const auto [lo, hi] = knownHeightRange();
   TImageParams p;
   p.height_scale = 1e-4;  // 0.1 mm per unit
@@ -403,7 +475,7 @@ std::unique_ptr<const IBatchLikelihood::Batch> CElevationGridMap::prepareBatch(
   k.rho = likelihoodOptions.rho;
   k.outsideLik = likelihoodOptions.outside_likelihood;
   // no grid: every selected foot is outside
-  if (m_z.empty()) return constantBatch(k.feet.n * std::log(k.outsideLik));
+  if (isEmpty()) return constantBatch(k.feet.n * std::log(k.outsideLik));
   return std::make_unique<ElevationBatch>(k);
 }
 
@@ -449,7 +521,11 @@ double CElevationGridMap::internal_computeObservationLikelihood(
 
 void CElevationGridMap::internal_clear()
 {
-  m_z.assign(m_z.size(), 0.0f);
+  if (m_tiles)
+    m_tiles = GridTiles::build(
+        long(m_nx), long(m_ny), [](long, long) { return false; }, [](long, long) { return 0.0f; });
+  else
+    m_z.assign(m_z.size(), 0.0f);
 }
 
 bool CElevationGridMap::internal_insertObservation(const mrpt::obs::CObservation&,
@@ -474,7 +550,7 @@ std::string CElevationGridMap::asString() const
 
 void CElevationGridMap::getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj) const
 {
-  if (!genericMapParams.enableSaveAs3DObject || m_z.empty()) return;
+  if (!genericMapParams.enableSaveAs3DObject || isEmpty()) return;
   auto pts = mrpt::opengl::CPointCloudColoured::Create();
   const auto [lo, hi] = knownHeightRange();
   const float span = std::max(1e-3f, hi - lo);
@@ -495,7 +571,7 @@ void CElevationGridMap::getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj
 // ---------------------------------------------------------------------------------------
 uint8_t CElevationGridMap::serializeGetVersion() const
 {
-  return 0;
+  return 1;
 }
 
 void CElevationGridMap::serializeTo(mrpt::serialization::CArchive& out) const
@@ -505,6 +581,8 @@ void CElevationGridMap::serializeTo(mrpt::serialization::CArchive& out) const
   out << likelihoodOptions.sigma_z << likelihoodOptions.rho << likelihoodOptions.outside_likelihood
       << uint8_t(likelihoodOptions.contacts);
   out << m_image.height_scale << m_image.height_offset;
+  out.WriteAs<uint8_t>(m_tiles ? 1 : 0);  // the layout
+  if (m_tiles) return m_tiles->write(out);
   out.WriteAs<uint64_t>(m_z.size());
   if (!m_z.empty()) out.WriteBufferFixEndianness(m_z.data(), m_z.size());
 }
@@ -514,6 +592,7 @@ void CElevationGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint8_t
   switch (version)
   {
     case 0:
+    case 1:
     {
       in >> genericMapParams;
       uint64_t nx, ny;
@@ -524,6 +603,23 @@ void CElevationGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint8_t
       if (sel > 2) throw std::runtime_error("CElevationGridMap: corrupt contact selection");
       likelihoodOptions.contacts = ContactSelection(sel);
       in >> m_image.height_scale >> m_image.height_offset;
+      if (!(m_res > 0) || !std::isfinite(m_xMin) || !std::isfinite(m_yMin))
+        throw std::runtime_error("CElevationGridMap: corrupt grid geometry");
+      m_tiles.reset();
+      m_z = {};
+      const uint8_t layout = version >= 1 ? in.ReadAs<uint8_t>() : 0;
+      if (layout > 1) throw std::runtime_error("CElevationGridMap: corrupt layout");
+      if (layout == 1)
+      {
+        GridTiles t;
+        t.read(in);
+        if (uint64_t(t.nx()) != nx || uint64_t(t.ny()) != ny)
+          throw std::runtime_error("CElevationGridMap: corrupt tiled grid size");
+        m_nx = nx;
+        m_ny = ny;
+        m_tiles = std::move(t);
+        break;
+      }
       const auto n = in.ReadAs<uint64_t>();
       if (n != nx * ny || n > (uint64_t(1) << 32))
         throw std::runtime_error("CElevationGridMap: corrupt grid size");
@@ -536,6 +632,51 @@ void CElevationGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint8_t
     default:
       MRPT_THROW_UNKNOWN_SERIALIZATION_VERSION(version);
   }
+}
+
+// ---------------------------------------------------------------------------------------
+bool CElevationGridMap::isHmapFile(const std::string& file)
+{
+  return file.size() > 5 && file.compare(file.size() - 5, 5, ".hmap") == 0;
+}
+
+void CElevationGridMap::saveToHmap(const std::string& file) const
+{
+  mrpt::io::CFileOutputStream f;
+  if (!f.open(file)) throw std::runtime_error("cannot write map file '" + file + "'");
+  auto a = mrpt::serialization::archiveFrom(f);
+  a << *this;
+}
+
+void CElevationGridMap::loadFromHmap(const std::string& file)
+{
+  if (!mrpt::system::fileExists(file))
+    throw std::runtime_error("map file not found: '" + file + "'");
+  mrpt::io::CFileInputStream f;
+  if (!f.open(file)) throw std::runtime_error("cannot open map file '" + file + "'");
+  mrpt::serialization::CSerializable::Ptr obj;
+  try
+  {
+    auto a = mrpt::serialization::archiveFrom(f);
+    obj = a.ReadObject();
+  }
+  catch (const std::exception& e)
+  {
+    std::string what = e.what();
+    // MRPT's messages carry a stack trace: its first line says what went wrong
+    if (const auto nl = what.find('\n'); nl != std::string::npos) what.resize(nl);
+    throw std::runtime_error("map file '" + file + "' is truncated or corrupt: " + what);
+  }
+  if (!obj || obj->GetRuntimeClass() != GetRuntimeClass())
+    throw std::runtime_error(
+        "map file '" + file + "' holds a " +
+        (obj ? std::string(obj->GetRuntimeClass()->className) : "null object") + ", not a " +
+        GetRuntimeClass()->className);
+  if (f.getPosition() != f.getTotalBytesCount())
+    throw std::runtime_error("map file '" + file + "' has " +
+                             std::to_string(f.getTotalBytesCount() - f.getPosition()) +
+                             " bytes after the map");
+  assignFrom(dynamic_cast<const CElevationGridMap&>(*obj));
 }
 
 }  // namespace hmcl::maps

@@ -17,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace hmcl::maps
 {
@@ -93,8 +94,17 @@ void TClassLikelihoodOptions::dumpToTextStream(std::ostream& o) const
 
 double TClassLikelihoodOptions::classLikelihood(double dist) const
 {
+  if (dist > floorRadius()) return 0.0;
   const double u = dist / sigma_c;
   return kInvSqrt2Pi / sigma_c * std::exp(-0.5 * u * u);
+}
+
+double TClassLikelihoodOptions::floorRadius() const
+{
+  const double peak = kInvSqrt2Pi / sigma_c;
+  if (!(rho_c > 0)) return std::numeric_limits<double>::infinity();
+  if (rho_c >= peak) return 0.0;
+  return sigma_c * std::sqrt(2.0 * std::log(peak / rho_c));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -107,12 +117,17 @@ void CTerrainClassGridMap::TMapDefinition::loadFromConfigFile_map_specific(
   const std::string where = "file " + hmcl::common::configFileName(src) + ", section [" + sc + "]";
   hmcl::common::checkKnownKeys(
       src, sc,
-      {"file", "class_file", "classes", "class_colors", "resolution", "x_min", "y_min",
+      {"file", "layout", "class_file", "classes", "class_colors", "resolution", "x_min", "y_min",
        "height_scale", "height_offset", "unknown_value", "enableSaveAs3DObject",
        "enableObservationLikelihood", "enableObservationInsertion"});
-  for (const char* k : {"file", "class_file", "classes"}) hmcl::common::requireKey(src, sc, k);
+  hmcl::common::requireKey(src, sc, "file");
   const std::string base = hmcl::common::configBaseDir(src);
   file = hmcl::common::resolvePath(base, src.read_string(sc, "file", ""));
+  layout = readLayoutKey(src, sc, file);
+  likelihoodOpts.loadFromConfigFile(src, prefix + "_likelihoodOpts");
+  classLikelihoodOpts.loadFromConfigFile(src, prefix + "_classLikelihoodOpts");
+  if (isHmapFile(file)) return;  // the file holds the grid, the classes and their colours
+  for (const char* k : {"class_file", "classes"}) hmcl::common::requireKey(src, sc, k);
   class_file = hmcl::common::resolvePath(base, src.read_string(sc, "class_file", ""));
   classes = words(src.read_string(sc, "classes", ""));
   if (classes.empty() || classes.size() > 250)
@@ -136,8 +151,6 @@ void CTerrainClassGridMap::TMapDefinition::loadFromConfigFile_map_specific(
         throw std::runtime_error(where + ": classes '" + classes[j] + "' and '" + classes[i] +
                                  "' have the same colour");
   readGridKeys(src, sc, resolution, x_min, y_min, image);
-  likelihoodOpts.loadFromConfigFile(src, prefix + "_likelihoodOpts");
-  classLikelihoodOpts.loadFromConfigFile(src, prefix + "_classLikelihoodOpts");
 }
 
 void CTerrainClassGridMap::TMapDefinition::dumpToTextStream_map_specific(std::ostream& o) const
@@ -158,9 +171,18 @@ mrpt::maps::CMetricMap* CTerrainClassGridMap::internal_CreateFromMapDefinition(
 {
   const auto& def = dynamic_cast<const CTerrainClassGridMap::TMapDefinition&>(def_);
   auto m = std::make_unique<CTerrainClassGridMap>();
+  const bool hmap = isHmapFile(def.file);
+  if (hmap)
+    m->loadFromHmap(def.file);
+  else
+  {
+    m->classOptions = def.classLikelihoodOpts;
+    m->loadHeights(def.file, def.resolution, def.x_min, def.y_min, def.image, def.likelihoodOpts);
+    m->loadClassPNG(def.class_file, def.classes, def.class_colors);
+  }
   m->classOptions = def.classLikelihoodOpts;
-  m->loadHeights(def.file, def.resolution, def.x_min, def.y_min, def.image, def.likelihoodOpts);
-  m->loadClassPNG(def.class_file, def.classes, def.class_colors);
+  m->finishLoad(def.likelihoodOpts, def.layout, !hmap);
+  if (m->isTiled()) m->ensurePalette();
   return m.release();
 }
 
@@ -215,6 +237,8 @@ void CTerrainClassGridMap::setElevation(const CElevationGridMap& e)
 
 void CTerrainClassGridMap::setClassLayer(const std::vector<uint8_t>& cls)
 {
+  if (isTiled())
+    throw std::logic_error("CTerrainClassGridMap: the class layer of a tiled map is read-only");
   if (cls.size() != sizeX() * sizeY())
     throw std::invalid_argument("CTerrainClassGridMap: class layer of the wrong size");
   for (uint8_t c : cls)
@@ -263,22 +287,223 @@ void CTerrainClassGridMap::computeDistanceTransforms()
 
 int CTerrainClassGridMap::classAt(double x, double y) const
 {
-  if (m_cls.empty()) return -1;
+  if (!hasClasses()) return -1;
+  if (isTiled()) ensurePalette();
   const long ix = std::lround((x - xMin()) / resolution());
   const long iy = std::lround((y - yMin()) / resolution());
   if (ix < 0 || iy < 0 || ix >= long(sizeX()) || iy >= long(sizeY())) return -1;
-  const uint8_t c = m_cls[std::size_t(iy) * sizeX() + std::size_t(ix)];
+  const uint8_t c = classCell(std::size_t(ix), std::size_t(iy));
   return c == kNoClass ? -1 : int(c);
 }
 
 double CTerrainClassGridMap::distanceToClass(double x, double y, std::size_t c) const
 {
-  if (c >= m_dist.size()) return std::numeric_limits<double>::infinity();
+  if (c >= m_classes.size() || !hasClasses()) return std::numeric_limits<double>::infinity();
   const long ix = std::lround((x - xMin()) / resolution());
   const long iy = std::lround((y - yMin()) / resolution());
   if (ix < 0 || iy < 0 || ix >= long(sizeX()) || iy >= long(sizeY()))
     return std::numeric_limits<double>::infinity();
+  if (isTiled())
+  {
+    ensurePalette();
+    return m_pal.dist[std::size_t(tiles()->paletteEntry(ix, iy)) * m_classes.size() + c];
+  }
   return m_dist[c][std::size_t(iy) * sizeX() + std::size_t(ix)];
+}
+
+void CTerrainClassGridMap::makeTiled()
+{
+  if (isTiled()) return;
+  const long nx = long(sizeX()), ny = long(sizeY());
+  const std::vector<float>& z = data();
+  const auto cls = std::move(m_cls);
+  constexpr int T = GridTiles::kTile;
+  m_tiles = GridTiles::build(
+      nx, ny,
+      [&](long tx, long ty)
+      {
+        for (long iy = ty * T; iy < std::min(ny, (ty + 1) * T); ++iy)
+          for (long ix = tx * T; ix < std::min(nx, (tx + 1) * T); ++ix)
+          {
+            const std::size_t k = std::size_t(iy * nx + ix);
+            if (z[k] == z[k] || cls[k] != kNoClass) return true;
+          }
+        return false;
+      },
+      [&](long ix, long iy) { return z[std::size_t(iy * nx + ix)]; });
+  dropDenseHeights();
+  m_cls = {};
+  m_dist = {};
+  m_lik = TLikTable();
+  m_pal.sigma = -1;
+  buildPalette([&](long ix, long iy) { return cls[std::size_t(iy * nx + ix)]; });
+}
+
+void CTerrainClassGridMap::makeDense()
+{
+  if (!isTiled()) return;
+  ensurePalette();
+  std::vector<uint8_t> cls(sizeX() * sizeY());
+  for (std::size_t iy = 0; iy < sizeY(); ++iy)
+    for (std::size_t ix = 0; ix < sizeX(); ++ix) cls[iy * sizeX() + ix] = classCell(ix, iy);
+  CElevationGridMap::makeDense();
+  m_pal = TPalette();
+  setClassLayer(cls);
+}
+
+std::size_t CTerrainClassGridMap::gridBytes() const
+{
+  std::size_t b = CElevationGridMap::gridBytes();
+  if (isTiled())
+    return b + m_pal.cls.size() + (m_pal.dist.size() + m_pal.lik.size()) * sizeof(float);
+  b += m_cls.size() + m_lik.v.size() * sizeof(float) + m_lik.memo.size() * sizeof(uint64_t);
+  for (const auto& d : m_dist) b += d.size() * sizeof(float);
+  return b;
+}
+
+void CTerrainClassGridMap::ensurePalette() const
+{
+  if (m_pal.pending.empty() && m_pal.sigma == classOptions.sigma_c &&
+      m_pal.rho == classOptions.rho_c)
+    return;
+  std::lock_guard<std::mutex> lock(m_pal.m);
+  if (m_pal.pending.empty() && m_pal.sigma == classOptions.sigma_c &&
+      m_pal.rho == classOptions.rho_c)
+    return;
+  constexpr int T = GridTiles::kTile, S = GridTiles::kShift;
+  const GridTiles& t = *tiles();
+  if (!m_pal.pending.empty())
+  {
+    const auto pending = std::move(m_pal.pending);
+    m_pal.pending.clear();
+    buildPalette(
+        [&](long ix, long iy)
+        {
+          const std::size_t s = std::size_t(t.slotOf(ix >> S, iy >> S));
+          return pending[(s - 1) * T * T + std::size_t((iy & (T - 1)) * T + (ix & (T - 1)))];
+        });
+    return;
+  }
+  const TPalette old = m_pal;
+  const std::vector<uint16_t> entries = t.palette();
+  buildPalette(
+      [&](long ix, long iy)
+      {
+        const std::size_t s = std::size_t(t.slotOf(ix >> S, iy >> S));
+        return old.cls[entries[s * T * T + std::size_t((iy & (T - 1)) * T + (ix & (T - 1)))]];
+      });
+}
+
+void CTerrainClassGridMap::buildPalette(const std::function<uint8_t(long, long)>& clsOf) const
+{
+  constexpr int T = GridTiles::kTile;
+  GridTiles& tiles = const_cast<GridTiles&>(*m_tiles);  // the palette is derived data
+  const double R = classOptions.floorRadius();
+  if (!std::isfinite(R))
+    throw std::runtime_error(
+        "CTerrainClassGridMap: a tiled class map needs a class likelihood floor rho_c > 0 (its "
+        "distances reach only as far as the floor)");
+  const std::size_t K = m_classes.size();
+  const long nx = long(sizeX()), ny = long(sizeY());
+  const int m = int(std::ceil(R / resolution())) + 1;  // window margin [cells]
+  const int W = T + 2 * m;
+  const float res = float(resolution());
+  const float inf = std::numeric_limits<float>::infinity();
+  TPalette& P = m_pal;
+  P.cls.assign(1, kNoClass);
+  P.dist.assign(K, inf);
+  std::unordered_map<std::string, uint16_t> index;
+  const auto entry = [&](const float* rec) -> uint16_t
+  {
+    // rec = class, then K distances
+    if (rec[0] == float(kNoClass)) return 0;
+    std::string key(reinterpret_cast<const char*>(rec), (K + 1) * sizeof(float));
+    const auto it = index.find(key);
+    if (it != index.end()) return it->second;
+    if (P.cls.size() >= 65536)
+      throw std::runtime_error(
+          "CTerrainClassGridMap: more than 65535 distinct class neighbourhoods (a class layer "
+          "this fragmented needs the dense layout)");
+    const uint16_t e = uint16_t(P.cls.size());
+    P.cls.push_back(uint8_t(rec[0]));
+    P.dist.insert(P.dist.end(), rec + 1, rec + 1 + K);
+    index.emplace(std::move(key), e);
+    return e;
+  };
+  const long ntx = tiles.ntx(), nty = tiles.nty();
+  std::vector<long> stored;  // tile numbers, in slot order
+  for (long ty = 0; ty < nty; ++ty)
+    for (long tx = 0; tx < ntx; ++tx)
+      if (tiles.stored(tx, ty)) stored.push_back(ty * ntx + tx);
+  auto& pal = tiles.palette();
+  pal.assign((stored.size() + 1) * std::size_t(T * T), 0);
+  constexpr std::size_t kChunk = 1024;
+  const std::size_t R1 = K + 1;
+  std::vector<float> rec(kChunk * T * T * R1);
+  std::vector<int> uniform(kChunk);  // a window of one class value: that value, else -1
+  for (std::size_t c0 = 0; c0 < stored.size(); c0 += kChunk)
+  {
+    const long nc = long(std::min(kChunk, stored.size() - c0));
+#pragma omp parallel for schedule(dynamic, 8)
+    for (long i = 0; i < nc; ++i)
+    {
+      const long tx = stored[c0 + std::size_t(i)] % ntx, ty = stored[c0 + std::size_t(i)] / ntx;
+      // the classes of the tile and of its margin (kNoClass beyond the grid or stored tiles)
+      cv::Mat win(W, W, CV_8U);
+      for (int r = 0; r < W; ++r)
+        for (int c = 0; c < W; ++c)
+        {
+          const long ix = tx * T - m + c, iy = ty * T - m + r;
+          const bool in = ix >= 0 && iy >= 0 && ix < nx && iy < ny &&
+                          tiles.stored(ix >> GridTiles::kShift, iy >> GridTiles::kShift);
+          win.at<uint8_t>(r, c) = in ? clsOf(ix, iy) : kNoClass;
+        }
+      double lo, hi;
+      cv::minMaxLoc(win, &lo, &hi);
+      uniform[std::size_t(i)] = lo == hi ? int(lo) : -1;
+      if (lo == hi) continue;
+      float* out = rec.data() + std::size_t(i) * T * T * R1;
+      for (int j = 0; j < T * T; ++j)
+      {
+        out[std::size_t(j) * R1] = float(win.at<uint8_t>(m + j / T, m + j % T));
+        for (std::size_t c = 0; c < K; ++c) out[std::size_t(j) * R1 + 1 + c] = inf;
+      }
+      for (std::size_t c = 0; c < K; ++c)
+      {
+        const cv::Mat notC = win != uint8_t(c);  // 0 on the cells of class c
+        if (cv::countNonZero(notC) == W * W) continue;
+        cv::Mat d;
+        cv::distanceTransform(notC / 255, d, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+        for (int j = 0; j < T * T; ++j)
+        {
+          const float v = d.at<float>(m + j / T, m + j % T) * res;  // as the dense layout's
+          out[std::size_t(j) * R1 + 1 + c] = double(v) > R ? inf : v;
+        }
+      }
+    }
+    // entries in slot order: the palette does not depend on the threads
+    for (long i = 0; i < nc; ++i)
+    {
+      uint16_t* p = pal.data() + (c0 + std::size_t(i) + 1) * std::size_t(T * T);
+      const int u = uniform[std::size_t(i)];
+      if (u >= 0)
+      {
+        std::vector<float> one(R1, inf);
+        one[0] = float(u);
+        if (u != kNoClass) one[1 + std::size_t(u)] = 0.0f;
+        std::fill(p, p + T * T, entry(one.data()));
+        continue;
+      }
+      const float* r = rec.data() + std::size_t(i) * T * T * R1;
+      for (int j = 0; j < T * T; ++j) p[j] = entry(r + std::size_t(j) * R1);
+    }
+  }
+  P.lik.resize(P.dist.size());
+  for (std::size_t k = 0; k < P.dist.size(); ++k)
+    P.lik[k] = float(classOptions.classLikelihood(P.dist[k]));
+  P.sigma = classOptions.sigma_c;
+  P.rho = classOptions.rho_c;
+  tiles.refresh();
 }
 
 std::vector<int> CTerrainClassGridMap::classIndexMap(
@@ -336,7 +561,7 @@ double CTerrainClassGridMap::footClassLogLikelihood(const std::vector<float>& p,
 double CTerrainClassGridMap::terrainClassLogLikelihood(const hmcl::obs::CObservationTerrainClass& o,
                                                        const mrpt::poses::CPose3D& robotPose) const
 {
-  if (classOptions.mode == HapticMode::Geometry || m_cls.empty()) return 0.0;
+  if (classOptions.mode == HapticMode::Geometry || !hasClasses()) return 0.0;
   const auto toMap = classIndexMap(o);
   const mrpt::poses::CPose3D sensorPose =
       isIdentityPose(o.sensorPose) ? robotPose : robotPose + o.sensorPose;
@@ -385,7 +610,8 @@ class ClassBatch : public IBatchLikelihood::Batch
 {
  public:
   hmcl::kernels::TClassParams k;
-  double w[hmcl::obs::kNumFeet][256];  ///< per foot: the first K entries are used
+  double w[hmcl::obs::kNumFeet][256];            ///< per foot: the first K entries are used
+  std::vector<float> logl[hmcl::obs::kNumFeet];  ///< tiled maps: per foot, per palette entry
 
   void addLogLikelihood(const TPoseBatch& P, double* out) const override
   {
@@ -401,7 +627,7 @@ std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareBatc
     return providesGeometry() ? CElevationGridMap::prepareBatch(obs) : constantBatch(0.0);
   if (!IS_CLASS(obs, hmcl::obs::CObservationTerrainClass)) return nullptr;
   const auto& o = static_cast<const hmcl::obs::CObservationTerrainClass&>(obs);
-  if (classOptions.mode == HapticMode::Geometry || m_cls.empty()) return constantBatch(0.0);
+  if (classOptions.mode == HapticMode::Geometry || !hasClasses()) return constantBatch(0.0);
   const auto toMap = classIndexMap(o);
   auto b = std::make_unique<ClassBatch>();
   auto& k = b->k;
@@ -420,6 +646,29 @@ std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareBatc
     o.sensorPose.composePoint(q.x, q.y, q.z, k.p[j][0], k.p[j][1], k.p[j][2]);
     k.w0[j] = classWeights(p, toMap, b->w[j]);
     k.w[j] = b->w[j];
+  }
+  if (isTiled())
+  {
+    // log l of each palette entry, as the dense layout's memo computes it per cell
+    ensurePalette();
+    const std::size_t P = m_pal.cls.size(), K = m_classes.size();
+    const double floor = std::max(k.rho, 1e-300);
+    k.tiles = &tiles()->view();
+    for (int j = 0; j < k.nfeet; ++j)
+    {
+      auto& l = b->logl[j];
+      l.resize(P);
+      l[0] = float(std::log(std::max(floor, k.outsideLik)));
+      for (std::size_t e = 1; e < P; ++e)
+      {
+        const float* t = m_pal.lik.data() + e * K;
+        double v = k.w0[j];
+        for (std::size_t c = 0; c < K; ++c) v += k.w[j][c] * double(t[c]);
+        l[e] = float(std::log(std::max(floor, v)));
+      }
+      k.logl[j] = l.data();
+    }
+    return b;
   }
   k.lik = likelihoodTable(k.nfeet, k.epoch, k.memo).data();
   static_assert(kNoClass == 255, "hmcl::kernels::TClassParams::cls marks no class by 255");
@@ -544,7 +793,7 @@ std::string CTerrainClassGridMap::asString() const
 
 void CTerrainClassGridMap::getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj) const
 {
-  if (!genericMapParams.enableSaveAs3DObject || m_cls.empty()) return;
+  if (!genericMapParams.enableSaveAs3DObject || !hasClasses()) return;
   auto pts = mrpt::opengl::CPointCloudColoured::Create();
   const std::size_t step = std::max<std::size_t>(1, std::size_t(0.04 / resolution()));
   for (std::size_t iy = 0; iy < sizeY(); iy += step)
@@ -562,7 +811,7 @@ void CTerrainClassGridMap::getVisualizationInto(mrpt::opengl::CSetOfObjects& out
 // ---------------------------------------------------------------------------------------
 uint8_t CTerrainClassGridMap::serializeGetVersion() const
 {
-  return 0;
+  return 1;
 }
 
 void CTerrainClassGridMap::serializeTo(mrpt::serialization::CArchive& out) const
@@ -573,6 +822,18 @@ void CTerrainClassGridMap::serializeTo(mrpt::serialization::CArchive& out) const
   out.WriteAs<uint32_t>(uint32_t(m_classes.size()));
   for (std::size_t i = 0; i < m_classes.size(); ++i)
     out << m_classes[i] << m_colors[i][0] << m_colors[i][1] << m_colors[i][2];
+  if (isTiled())
+  {
+    // the class of each cell of the stored tiles, in slot order (the palette is rebuilt)
+    ensurePalette();
+    constexpr int T = GridTiles::kTile;
+    const auto& pal = tiles()->palette();
+    std::vector<uint8_t> cls(pal.size() - std::size_t(T * T));
+    for (std::size_t i = 0; i < cls.size(); ++i) cls[i] = paletteClass(pal[i + T * T]);
+    out.WriteAs<uint64_t>(cls.size());
+    out.WriteBuffer(cls.data(), cls.size());
+    return;
+  }
   out.WriteAs<uint64_t>(m_cls.size());
   if (!m_cls.empty()) out.WriteBuffer(m_cls.data(), m_cls.size());
 }
@@ -582,8 +843,9 @@ void CTerrainClassGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint
   switch (version)
   {
     case 0:
+    case 1:
     {
-      CElevationGridMap::serializeFrom(in, 0);
+      CElevationGridMap::serializeFrom(in, version);
       uint8_t mode, variant;
       in >> mode >> variant >> classOptions.sigma_c >> classOptions.rho_c >>
           classOptions.outside_likelihood;
@@ -598,6 +860,23 @@ void CTerrainClassGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint
       for (std::size_t i = 0; i < n; ++i)
         in >> m_classes[i] >> m_colors[i][0] >> m_colors[i][1] >> m_colors[i][2];
       const auto nc = in.ReadAs<uint64_t>();
+      m_cls = {};
+      m_dist = {};
+      m_lik = TLikTable();
+      m_pal = TPalette();
+      if (isTiled())
+      {
+        constexpr int T = GridTiles::kTile;
+        if (nc != tiles()->storedTiles() * T * T)
+          throw std::runtime_error("CTerrainClassGridMap: corrupt class layer size");
+        m_pal.pending.resize(nc);
+        if (nc) in.ReadBuffer(m_pal.pending.data(), nc);
+        for (const uint8_t c : m_pal.pending)
+          if (c != kNoClass && c >= n)
+            throw std::runtime_error("CTerrainClassGridMap: corrupt class index");
+        if (nc == 0) m_pal.pending.assign(1, kNoClass);  // still to build (empty)
+        break;
+      }
       if (nc != sizeX() * sizeY())
         throw std::runtime_error("CTerrainClassGridMap: corrupt class layer size");
       std::vector<uint8_t> cls(nc);

@@ -110,12 +110,40 @@ HMCL_KERNEL_API void drawNormals(uint64_t seed, std::size_t n, float* out);
 HMCL_KERNEL_API void predict(const TPredictParams& p, const float* normals, std::size_t n,
                              const TPoseSoA& pose);
 
-/** A 2.5D grid of heights at cell centres (x_min + ix res, y_min + iy res), row-major in iy. */
+/** Side of a map tile [cells]: the tiled grid layout stores square tiles of kTile x kTile
+ *  cells, only those a survey covers. */
+constexpr int kTileShift = 4, kTile = 1 << kTileShift;
+/** Heights of one tile: (kTile + 1)^2 values, the extra row and column repeating the first
+ *  of the next tiles, so that a bilinear lookup reads one tile. */
+constexpr int kTileStride = kTile + 1, kTileHeights = kTileStride * kTileStride;
+/** A height value that marks an unknown cell. */
+constexpr uint16_t kUnknownHeight = 0xffff;
+
+/** The tiled layout of a grid: tile (tx, ty) covers cells [tx kTile, (tx + 1) kTile) x
+ *  [ty kTile, ...); `slot[ty * ntx + tx]` is where its data lives, slot 0 being the empty
+ *  tile (every cell unknown, no class) that stands for all unsurveyed ones. A cell's
+ *  height is off[s] + scale * q (q < kUnknownHeight), scale a power of two and off a
+ *  multiple of it, so that the value is exact in float whatever the arithmetic's order. */
+struct TTiles
+{
+  const int32_t* slot = nullptr;
+  long ntx = 0;
+  const uint16_t* q = nullptr;  ///< slot s, cell (lx, ly): q[s kTileHeights + ly kTileStride + lx]
+  const float* off = nullptr;
+  float scale = 1;
+  /** Class maps: per cell, its entry in the class palette (see TClassParams), slot s, cell
+   *  (lx, ly) at pal[s kTile^2 + ly kTile + lx]; entry 0 is "no class". */
+  const uint16_t* pal = nullptr;
+};
+
+/** A 2.5D grid of heights at cell centres (x_min + ix res, y_min + iy res), row-major in iy,
+ *  in `z`, or tiled (`tiles` set, `z` unused). */
 struct TGrid
 {
   const float* z = nullptr;
   long nx = 0, ny = 0;
   double xMin = 0, yMin = 0, res = 1;
+  const TTiles* tiles = nullptr;
 };
 
 /** The feet one observation selects, in the base frame. */
@@ -166,6 +194,10 @@ HMCL_KERNEL_API void elevationLogLikelihood(const TElevationParams& p, const TPo
  *  The value is the same whoever computes it, so results do not depend on the threads. */
 struct TClassParams
 {
+  /** Tiled class maps: the grid's tiles (their palette indices) and, per foot, log l of
+   *  each palette entry; then lik, cls and memo are unused. */
+  const TTiles* tiles = nullptr;
+  const float* logl[4] = {};
   const float* lik = nullptr;
   const uint8_t* cls = nullptr;  ///< per cell: class index, 255 unclassified
   uint64_t* memo = nullptr;      ///< nx * ny entries

@@ -2,12 +2,15 @@
 #pragma once
 
 #include <hmcl/maps/BatchLikelihood.h>
+#include <hmcl/maps/GridTiles.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <mrpt/config/CLoadableOptions.h>
 #include <mrpt/maps/CMetricMap.h>
 
 #include <cstdint>
 #include <limits>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -113,14 +116,41 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   double yMin() const { return m_yMin; }
   double xMax() const { return m_xMin + double(m_nx - 1) * m_res; }
   double yMax() const { return m_yMin + double(m_ny - 1) * m_res; }
-  float& cell(std::size_t ix, std::size_t iy) { return m_z[iy * m_nx + ix]; }
-  float cell(std::size_t ix, std::size_t iy) const { return m_z[iy * m_nx + ix]; }
+  /** A cell to write (the dense layout only). */
+  float& cell(std::size_t ix, std::size_t iy)
+  {
+    if (m_tiles) throw std::logic_error("CElevationGridMap: cells of a tiled map are read-only");
+    return m_z[iy * m_nx + ix];
+  }
+  float cell(std::size_t ix, std::size_t iy) const
+  {
+    return m_tiles ? m_tiles->height(long(ix), long(iy)) : m_z[iy * m_nx + ix];
+  }
+  /** The dense layout's heights (empty when tiled). */
   const std::vector<float>& data() const { return m_z; }
   /** The grid as the vectorized kernels take it (valid while the map is unchanged). */
   hmcl::kernels::TGrid kernelGrid() const
   {
-    return {m_z.data(), long(m_nx), long(m_ny), m_xMin, m_yMin, m_res};
+    return {m_z.data(),
+            long(m_nx),
+            long(m_ny),
+            m_xMin,
+            m_yMin,
+            m_res,
+            m_tiles ? &m_tiles->view() : nullptr};
   }
+
+  // --- layout -------------------------------------------------------------------------
+  /** Whether the grid is stored as sparse tiles (GridTiles) rather than dense. */
+  bool isTiled() const { return m_tiles.has_value(); }
+  const GridTiles* tiles() const { return m_tiles ? &*m_tiles : nullptr; }
+  /** To the tiled layout: only tiles with a known cell are kept, heights quantized to
+   *  GridTiles::scale(). */
+  virtual void makeTiled();
+  /** To the dense layout (the tiled heights, exactly). */
+  virtual void makeDense();
+  /** Bytes the grid holds (heights, and for class maps the class data). */
+  virtual std::size_t gridBytes() const;
 
   /** Replaces each height by its mean over the known cells of a disc of `radius` metres
    *  (edges replicate); unknown cells stay unknown. */
@@ -147,6 +177,16 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   /** Writes `<dir>/<name>.png` and `<dir>/<name>.ini` with a [MAPS] section that
    *  declares this map (so haptic-localize can read it). */
   void saveWithIni(const std::string& dir, const std::string& name) const;
+  /** The binary map format (`.hmap`): this map object in MRPT's serialization, with its
+   *  layout; heights as stored (a loader smooths them by its foot_radius). */
+  void saveToHmap(const std::string& file) const;
+  /** Reads a `.hmap` file holding a map of exactly this class; throws std::runtime_error
+   *  naming the file on a missing, truncated or corrupt one. */
+  void loadFromHmap(const std::string& file);
+  /** *this = o, o of this map's class (loadFromHmap). */
+  virtual void assignFrom(const CElevationGridMap& o) { *this = o; }
+  /** Whether `file` names a binary map (ends in .hmap). */
+  static bool isHmapFile(const std::string& file);
 
   // --- likelihood -------------------------------------------------------------------
   /** Sum over selected feet of log max(rho, N(z; 0, sigma_z)). */
@@ -172,7 +212,7 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   virtual bool providesGeometry() const { return true; }
 
   // --- CMetricMap -------------------------------------------------------------------
-  bool isEmpty() const override { return m_z.empty(); }
+  bool isEmpty() const override { return m_z.empty() && !m_tiles; }
   void saveMetricMapRepresentationToFile(const std::string& filNamePrefix) const override;
   std::string asString() const override;
   void getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj) const override;
@@ -188,13 +228,34 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   /** Loads the heights from a PNG and averages them over the foot sole (foot_radius). */
   void loadHeights(const std::string& file, double resolution, double x_min, double y_min,
                    const TImageParams& image, const TElevationLikelihoodOptions& lo);
+  /** Grid layout asked for in a map definition: as the file has it (dense for PNG), or
+   *  converted. */
+  enum class Layout : uint8_t
+  {
+    AsStored = 0,
+    Dense = 1,
+    Tiled = 2
+  };
+  /** Reads `layout` (dense | tiled) of a `_creationOpts` section and checks that a .hmap
+   *  `file` comes without the grid keys it holds itself. */
+  static Layout readLayoutKey(const mrpt::config::CConfigFileBase& src, const std::string& section,
+                              const std::string& file);
+  /** After a load: the likelihood options, the foot-sole smoothing (PNG maps are smoothed
+   *  while dense), the layout asked for. */
+  void finishLoad(const TElevationLikelihoodOptions& lo, Layout layout, bool smoothed);
 
   MAP_DEFINITION_START(CElevationGridMap)
-  std::string file;  ///< resolved path of the PNG
+  std::string file;  ///< resolved path of the PNG or .hmap
+  Layout layout = Layout::AsStored;
   double resolution = 0.02, x_min = 0, y_min = 0;
   TImageParams image;
   TElevationLikelihoodOptions likelihoodOpts;
   MAP_DEFINITION_END(CElevationGridMap)
+
+ protected:
+  std::optional<GridTiles> m_tiles;  ///< set: the tiled layout (m_z empty)
+  /** Frees the dense heights (once m_tiles holds them). */
+  void dropDenseHeights() { m_z = {}; }
 
  private:
   double m_xMin = 0, m_yMin = 0, m_res = 0.02;

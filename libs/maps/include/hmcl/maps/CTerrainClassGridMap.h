@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -47,8 +48,13 @@ struct TClassLikelihoodOptions : public mrpt::config::CLoadableOptions
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
   void dumpToTextStream(std::ostream& out) const override;
   /** Likelihood of a foot whose nearest cell of the detected class is `dist` metres away
-   *  (0 when the foot stands on it): 1/(sigma_c sqrt(2 pi)) or N(dist; 0, sigma_c). */
+   *  (0 when the foot stands on it): N(dist; 0, sigma_c) up to floorRadius(), 0 beyond,
+   *  where the floor rho_c takes over: so a class map needs each class's distances only
+   *  up to that radius. */
   double classLikelihood(double dist) const;
+  /** The distance where N(d; 0, sigma_c) falls to rho_c (3 sigma_c for the default
+   *  rho_c); +inf when rho_c = 0. */
+  double floorRadius() const;
 };
 
 /** Prior map Mc: a 2.5D grid with an elevation (as CElevationGridMap, whose likelihood it
@@ -95,7 +101,13 @@ class CTerrainClassGridMap : public CElevationGridMap
 
   const std::vector<std::string>& classes() const { return m_classes; }
   /** Class index of a cell (kNoClass if none). */
-  uint8_t classCell(std::size_t ix, std::size_t iy) const { return m_cls[iy * sizeX() + ix]; }
+  uint8_t classCell(std::size_t ix, std::size_t iy) const
+  {
+    return tiles() ? paletteClass(tiles()->paletteEntry(long(ix), long(iy)))
+                   : m_cls[iy * sizeX() + ix];
+  }
+  /** Whether the map has a class layer. */
+  bool hasClasses() const { return !m_cls.empty() || tiles(); }
   /** Sets the whole class layer (size sizeX() x sizeY(), values < classes().size() or
    *  kNoClass) and recomputes the distance transforms. */
   void setClassLayer(const std::vector<uint8_t>& cls);
@@ -105,7 +117,9 @@ class CTerrainClassGridMap : public CElevationGridMap
   /** Class index at (x, y) (nearest cell), or -1 outside the grid / unclassified. */
   int classAt(double x, double y) const;
   /** Distance [m] from (x, y) to the centre of the nearest cell of class c (0 on it);
-   *  +inf if the map has no such cell or (x, y) is outside. O(1). */
+   *  +inf if the map has no such cell or (x, y) is outside. O(1). A tiled map keeps the
+   *  distances up to classOptions.floorRadius() only (+inf beyond), and none from an
+   *  unclassified cell. */
   double distanceToClass(double x, double y, std::size_t c) const;
 
   /** Sum over feet with an estimate of log max(rho_c, class likelihood). */
@@ -118,6 +132,19 @@ class CTerrainClassGridMap : public CElevationGridMap
   /** Whether the elevation term is used (HL-G, HL-GC). */
   bool providesGeometry() const override { return classOptions.mode != HapticMode::Class; }
 
+  /** The tiled layout keeps, per cell, an entry of a palette of the distinct class
+   *  neighbourhoods (a class and the distances to the others up to the floor radius):
+   *  2 bytes a cell instead of a distance per class. Tiles with a known height or a class
+   *  are kept. */
+  void makeTiled() override;
+  void makeDense() override;
+  std::size_t gridBytes() const override;
+  /** Number of palette entries (tiled layout; entry 0 is "no class"). */
+  std::size_t paletteSize() const { return m_pal.cls.size(); }
+  void assignFrom(const CElevationGridMap& o) override
+  {
+    *this = dynamic_cast<const CTerrainClassGridMap&>(o);
+  }
   // --- IO ---------------------------------------------------------------------------
   /** Default palette (one colour per class, cycling). */
   static std::array<uint8_t, 3> defaultColor(std::size_t i);
@@ -140,6 +167,7 @@ class CTerrainClassGridMap : public CElevationGridMap
 
   MAP_DEFINITION_START(CTerrainClassGridMap)
   std::string file, class_file;  ///< resolved paths
+  Layout layout = Layout::AsStored;
   std::vector<std::string> classes;
   std::vector<std::array<uint8_t, 3>> class_colors;
   double resolution = 0.02, x_min = 0, y_min = 0;
@@ -177,6 +205,35 @@ class CTerrainClassGridMap : public CElevationGridMap
     }
   };
   mutable TLikTable m_lik;
+  /** Tiled layout: the palette of class neighbourhoods, built for the class options it
+   *  records (rebuilt when they change), and the class bytes a .hmap brought, per stored
+   *  tile, until the palette is built from them. */
+  struct TPalette
+  {
+    std::vector<uint8_t> cls;  ///< per entry: its class (kNoClass for entry 0)
+    std::vector<float> dist;   ///< per entry, per class: distance [m], +inf beyond the floor
+    std::vector<float> lik;    ///< per entry, per class: classLikelihood(dist)
+    double sigma = -1, rho = -1;
+    std::vector<uint8_t> pending;
+    std::mutex m;
+    TPalette() = default;
+    TPalette(const TPalette& o)
+        : cls(o.cls), dist(o.dist), lik(o.lik), sigma(o.sigma), rho(o.rho), pending(o.pending)
+    {
+    }
+    TPalette& operator=(const TPalette& o)
+    {
+      cls = o.cls, dist = o.dist, lik = o.lik, sigma = o.sigma, rho = o.rho, pending = o.pending;
+      return *this;
+    }
+  };
+  mutable TPalette m_pal;
+  uint8_t paletteClass(uint16_t e) const { return e < m_pal.cls.size() ? m_pal.cls[e] : kNoClass; }
+  /** Builds the palette and the tiles' entries from the class of each cell of the stored
+   *  tiles. */
+  void buildPalette(const std::function<uint8_t(long ix, long iy)>& cls) const;
+  /** Builds the palette if it is missing or stale (class options changed). */
+  void ensurePalette() const;
   /** The likelihood table (built if needed) and `n` fresh memo epochs. */
   const std::vector<float>& likelihoodTable(int n, uint32_t* epochs, uint64_t*& memo) const;
   /** The observation's class indices mapped to this map's (-1: unknown), by name; empty

@@ -1,0 +1,323 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/maps/GridTiles.h>
+#include <mrpt/serialization/CArchive.h>
+
+#include <algorithm>
+#include <atomic>
+#include <climits>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace hmcl::maps
+{
+GridTiles::GridTiles(const GridTiles& o)
+    : m_nx(o.m_nx),
+      m_ny(o.m_ny),
+      m_ntx(o.m_ntx),
+      m_nty(o.m_nty),
+      m_slot(o.m_slot),
+      m_q(o.m_q),
+      m_off(o.m_off),
+      m_scale(o.m_scale),
+      m_pal(o.m_pal)
+{
+  refresh();
+}
+
+GridTiles::GridTiles(GridTiles&& o) noexcept
+    : m_nx(o.m_nx),
+      m_ny(o.m_ny),
+      m_ntx(o.m_ntx),
+      m_nty(o.m_nty),
+      m_slot(std::move(o.m_slot)),
+      m_q(std::move(o.m_q)),
+      m_off(std::move(o.m_off)),
+      m_scale(o.m_scale),
+      m_pal(std::move(o.m_pal))
+{
+  refresh();
+}
+
+GridTiles& GridTiles::operator=(const GridTiles& o)
+{
+  if (this != &o) *this = GridTiles(o);
+  return *this;
+}
+
+GridTiles& GridTiles::operator=(GridTiles&& o) noexcept
+{
+  m_nx = o.m_nx, m_ny = o.m_ny, m_ntx = o.m_ntx, m_nty = o.m_nty;
+  m_slot = std::move(o.m_slot);
+  m_q = std::move(o.m_q);
+  m_off = std::move(o.m_off);
+  m_scale = o.m_scale;
+  m_pal = std::move(o.m_pal);
+  refresh();
+  return *this;
+}
+
+void GridTiles::refresh()
+{
+  m_view.slot = m_slot.data();
+  m_view.ntx = m_ntx;
+  m_view.q = m_q.data();
+  m_view.off = m_off.data();
+  m_view.scale = m_scale;
+  m_view.pal = m_pal.empty() ? nullptr : m_pal.data();
+}
+
+namespace
+{
+void checkExtent(long nx, long ny)
+{
+  if (nx < 2 || ny < 2) throw std::invalid_argument("GridTiles: need at least 2x2 cells");
+  const long ntx = (nx + GridTiles::kTile - 1) >> GridTiles::kShift;
+  const long nty = (ny + GridTiles::kTile - 1) >> GridTiles::kShift;
+  // the kernels index cells and tiles with 32 bits
+  if (nx >= (1L << 30) || ny >= (1L << 30) || double(ntx) * double(nty) >= double(INT_MAX))
+    throw std::invalid_argument("GridTiles: grid of " + std::to_string(nx) + " x " +
+                                std::to_string(ny) + " cells is too large");
+}
+}  // namespace
+
+GridTiles GridTiles::build(long nx, long ny, const TileFn& stored, const HeightFn& height)
+{
+  checkExtent(nx, ny);
+  GridTiles g;
+  g.m_nx = nx, g.m_ny = ny;
+  g.m_ntx = (nx + kTile - 1) >> kShift;
+  g.m_nty = (ny + kTile - 1) >> kShift;
+  g.m_slot.assign(std::size_t(g.m_ntx * g.m_nty), 0);
+  std::vector<long> tiles;  // stored tiles, row-major: slot i + 1
+  for (long ty = 0; ty < g.m_nty; ++ty)
+    for (long tx = 0; tx < g.m_ntx; ++tx)
+      if (stored(tx, ty))
+      {
+        tiles.push_back(ty * g.m_ntx + tx);
+        g.m_slot[std::size_t(tiles.back())] = int32_t(tiles.size());
+      }
+  if (double(tiles.size() + 1) * kHeights >= double(INT_MAX))
+    throw std::invalid_argument("GridTiles: too many tiles");
+  const std::size_t S = tiles.size() + 1;
+  g.m_q.assign(S * kHeights, kUnknown);
+  g.m_off.assign(S, 0.0f);
+  // a cell's value is its own tile's: unknown beyond the grid and in tiles not stored
+  const auto value = [&](long ix, long iy)
+  {
+    if (ix >= nx || iy >= ny || g.m_slot[std::size_t((iy >> kShift) * g.m_ntx + (ix >> kShift))] == 0)
+      return std::numeric_limits<double>::quiet_NaN();
+    return double(height(ix, iy));
+  };
+  for (double scale = 1.0 / 8192;; scale *= 2)
+  {
+    std::atomic<int> bad{0};  // 1: a tile spans too much for this scale, 2: a height is inf
+#pragma omp parallel for schedule(dynamic, 16)
+    for (long i = 0; i < long(tiles.size()); ++i)
+    {
+      if (bad.load(std::memory_order_relaxed)) continue;
+      const long tx = tiles[std::size_t(i)] % g.m_ntx, ty = tiles[std::size_t(i)] / g.m_ntx;
+      long long k[kHeights];
+      long long kmin = LLONG_MAX, kmax = LLONG_MIN;
+      for (int ly = 0; ly < kStride; ++ly)
+        for (int lx = 0; lx < kStride; ++lx)
+        {
+          const double h = value(tx * kTile + lx, ty * kTile + ly);
+          long long& v = k[ly * kStride + lx];
+          v = LLONG_MIN;  // unknown
+          if (h != h) continue;
+          if (!std::isfinite(h))
+          {
+            bad = 2;
+            break;
+          }
+          if (std::abs(h) >= scale * double(1 << 23))
+          {
+            bad = 1;
+            break;
+          }
+          v = std::llround(h / scale);
+          kmin = std::min(kmin, v), kmax = std::max(kmax, v);
+        }
+      if (bad.load(std::memory_order_relaxed)) continue;
+      if (kmin > kmax) kmin = kmax = 0;  // no known cell
+      if (kmax - kmin >= kUnknown)
+      {
+        bad = 1;
+        continue;
+      }
+      const std::size_t s = std::size_t(i) + 1;
+      g.m_off[s] = float(double(kmin) * scale);  // exact: |kmin| < 2^23
+      uint16_t* q = g.m_q.data() + s * kHeights;
+      for (int j = 0; j < kHeights; ++j)
+        q[j] = k[j] == LLONG_MIN ? kUnknown : uint16_t(k[j] - kmin);
+    }
+    if (bad == 2) throw std::invalid_argument("GridTiles: a height is infinite");
+    if (bad == 0)
+    {
+      g.m_scale = float(scale);
+      break;
+    }
+    if (scale >= 1.0)
+      throw std::invalid_argument("GridTiles: heights span more than 65 km within one tile");
+  }
+  g.refresh();
+  return g;
+}
+
+GridTiles GridTiles::fromDense(const std::vector<float>& z, long nx, long ny)
+{
+  if (z.size() != std::size_t(nx * ny))
+    throw std::invalid_argument("GridTiles: dense grid of the wrong size");
+  return build(
+      nx, ny,
+      [&](long tx, long ty)
+      {
+        for (long iy = ty * kTile; iy < std::min(ny, (ty + 1) * kTile); ++iy)
+          for (long ix = tx * kTile; ix < std::min(nx, (tx + 1) * kTile); ++ix)
+            if (z[std::size_t(iy * nx + ix)] == z[std::size_t(iy * nx + ix)]) return true;
+        return false;
+      },
+      [&](long ix, long iy) { return z[std::size_t(iy * nx + ix)]; });
+}
+
+void GridTiles::corners(long ix, long iy, float z[4]) const
+{
+  const int32_t s = slotOf(ix >> kShift, iy >> kShift);
+  const std::size_t k = std::size_t(s) * kHeights + std::size_t((iy & (kTile - 1)) * kStride + (ix & (kTile - 1)));
+  const uint16_t q[4] = {m_q[k], m_q[k + 1], m_q[k + kStride], m_q[k + kStride + 1]};
+  const float o = m_off[std::size_t(s)];
+  for (int i = 0; i < 4; ++i)
+    z[i] = q[i] == kUnknown ? std::numeric_limits<float>::quiet_NaN() : o + m_scale * float(q[i]);
+}
+
+std::size_t GridTiles::knownCells() const
+{
+  std::size_t n = 0;
+  for (long ty = 0; ty < m_nty; ++ty)
+    for (long tx = 0; tx < m_ntx; ++tx)
+    {
+      const int32_t s = slotOf(tx, ty);
+      if (s == 0) continue;
+      const uint16_t* q = m_q.data() + std::size_t(s) * kHeights;
+      for (long ly = 0; ly < kTile && ty * kTile + ly < m_ny; ++ly)
+        for (long lx = 0; lx < kTile && tx * kTile + lx < m_nx; ++lx)
+          n += q[ly * kStride + lx] != kUnknown;
+    }
+  return n;
+}
+
+std::pair<float, float> GridTiles::knownHeightRange() const
+{
+  float lo = std::numeric_limits<float>::max(), hi = -lo;
+  for (std::size_t s = 1; s < m_off.size(); ++s)
+  {
+    const uint16_t* q = m_q.data() + s * kHeights;
+    for (int j = 0; j < kHeights; ++j)
+      if (q[j] != kUnknown)
+      {
+        const float z = m_off[s] + m_scale * float(q[j]);
+        lo = std::min(lo, z), hi = std::max(hi, z);
+      }
+  }
+  return lo > hi ? std::pair{0.0f, 0.0f} : std::pair{lo, hi};
+}
+
+void GridTiles::smoothDisc(int r)
+{
+  if (r < 1 || storedTiles() == 0) return;
+  std::vector<std::pair<int, int>> disc;
+  for (int i = -r; i <= r; ++i)
+    for (int j = -r; j <= r; ++j)
+      if (i * i + j * j <= r * r) disc.emplace_back(j, i);
+  const GridTiles old = *this;
+  auto pal = std::move(m_pal);
+  *this = build(
+      m_nx, m_ny, [&](long tx, long ty) { return old.stored(tx, ty); },
+      [&](long ix, long iy)
+      {
+        if (old.height(ix, iy) != old.height(ix, iy)) return std::numeric_limits<float>::quiet_NaN();
+        double sum = 0;
+        int n = 0;
+        for (const auto& [dx, dy] : disc)
+        {
+          const float z = old.height(std::clamp(ix + dx, 0L, m_nx - 1), std::clamp(iy + dy, 0L, m_ny - 1));
+          if (z == z) sum += double(z), ++n;
+        }
+        return float(sum / n);
+      });
+  m_pal = std::move(pal);
+  refresh();
+}
+
+std::size_t GridTiles::bytes() const
+{
+  return m_slot.size() * sizeof(int32_t) + m_q.size() * sizeof(uint16_t) +
+         m_off.size() * sizeof(float) + m_pal.size() * sizeof(uint16_t);
+}
+
+void GridTiles::write(mrpt::serialization::CArchive& out) const
+{
+  out.WriteAs<int64_t>(m_nx);
+  out.WriteAs<int64_t>(m_ny);
+  out << m_scale;
+  std::vector<uint32_t> tiles;
+  for (std::size_t t = 0; t < m_slot.size(); ++t)
+    if (m_slot[t]) tiles.push_back(uint32_t(t));
+  out.WriteAs<uint64_t>(tiles.size());
+  if (!tiles.empty())
+  {
+    out.WriteBufferFixEndianness(tiles.data(), tiles.size());
+    out.WriteBufferFixEndianness(m_off.data() + 1, tiles.size());
+    out.WriteBufferFixEndianness(m_q.data() + kHeights, tiles.size() * kHeights);
+  }
+}
+
+void GridTiles::read(mrpt::serialization::CArchive& in)
+{
+  const auto nx = in.ReadAs<int64_t>(), ny = in.ReadAs<int64_t>();
+  float scale;
+  in >> scale;
+  try
+  {
+    checkExtent(long(nx), long(ny));
+  }
+  catch (const std::invalid_argument& e)
+  {
+    throw std::runtime_error(std::string("corrupt tiled grid: ") + e.what());
+  }
+  int e2;
+  if (!(scale > 0) || std::frexp(scale, &e2) != 0.5f || scale < 1.0f / 8192 || scale > 1.0f)
+    throw std::runtime_error("corrupt tiled grid: height scale " + std::to_string(scale));
+  GridTiles g;
+  g.m_nx = long(nx), g.m_ny = long(ny);
+  g.m_ntx = (g.m_nx + kTile - 1) >> kShift;
+  g.m_nty = (g.m_ny + kTile - 1) >> kShift;
+  g.m_scale = scale;
+  const auto n = in.ReadAs<uint64_t>();
+  if (n > uint64_t(g.m_ntx * g.m_nty))
+    throw std::runtime_error("corrupt tiled grid: " + std::to_string(n) + " tiles in a grid of " +
+                             std::to_string(g.m_ntx * g.m_nty));
+  std::vector<uint32_t> tiles(n);
+  g.m_off.assign(n + 1, 0.0f);
+  g.m_q.assign((n + 1) * kHeights, kUnknown);
+  g.m_slot.assign(std::size_t(g.m_ntx * g.m_nty), 0);
+  if (n)
+  {
+    in.ReadBufferFixEndianness(tiles.data(), n);
+    in.ReadBufferFixEndianness(g.m_off.data() + 1, n);
+    in.ReadBufferFixEndianness(g.m_q.data() + kHeights, n * kHeights);
+  }
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    if (tiles[i] >= g.m_slot.size() || (i > 0 && tiles[i] <= tiles[i - 1]))
+      throw std::runtime_error("corrupt tiled grid: tile list not increasing or out of range");
+    g.m_slot[tiles[i]] = int32_t(i + 1);
+    const float o = g.m_off[i + 1];
+    if (!std::isfinite(o) || std::abs(o) >= scale * float(1 << 23) || o / scale != std::round(o / scale))
+      throw std::runtime_error("corrupt tiled grid: tile offset " + std::to_string(o));
+  }
+  *this = std::move(g);
+}
+
+}  // namespace hmcl::maps
