@@ -124,18 +124,30 @@ inline T bilinearTiled(const TGrid& g, T u, T v, T& in)
   const int ix = int(std::min(cx, nx1 - 1)), iy = int(std::min(cy, ny1 - 1));
   const T ax = cx - T(ix), ay = cy - T(iy);
   const TTiles& t = *g.tiles;
-  const int s = t.slot[(iy >> kTileShift) * int(t.ntx) + (ix >> kTileShift)];
+  const uint64_t rec = t.rec[(iy >> kTileShift) * int(t.ntx) + (ix >> kTileShift)];
+  const int s = int(uint32_t(rec));
   const int k = s * kTileHeights + (iy & (kTile - 1)) * kTileStride + (ix & (kTile - 1));
-  uint32_t r0, r1;  // each row's two neighbours in one load
+  int32_t r0, r1;  // each row's two neighbours in one load
   std::memcpy(&r0, t.q + k, 4);
   std::memcpy(&r1, t.q + k + kTileStride, 4);
-  const uint32_t q00 = r0 & 0xffffu, q01 = r0 >> 16, q10 = r1 & 0xffffu, q11 = r1 >> 16;
-  const bool known = (q00 != kUnknownHeight) & (q01 != kUnknownHeight) & (q10 != kUnknownHeight) &
-                     (q11 != kUnknownHeight);
-  const float o = t.off[s], sc = t.scale;
-  const T z00 = o + sc * float(q00), z01 = o + sc * float(q01), z10 = o + sc * float(q10),
-          z11 = o + sc * float(q11);
+  const float o = floatBits(rec, 32), sc = t.scale;
+  // an unknown value (0xffff) becomes NaN, all bits of its float set, in integer
+  // operations: a select on an integer condition would keep the loops from vectorizing
+  const auto height = [&](int q)
+  {
+    const float z = o + sc * float(q);
+    uint32_t b;
+    std::memcpy(&b, &z, 4);
+    b |= uint32_t(-((q + 1) >> 16));
+    float r;
+    std::memcpy(&r, &b, 4);
+    return r;
+  };
+  const T z00 = height(r0 & 0xffff), z01 = height((r0 >> 16) & 0xffff), z10 = height(r1 & 0xffff),
+          z11 = height((r1 >> 16) & 0xffff);
   const T h = (1 - ay) * ((1 - ax) * z00 + ax * z01) + ay * ((1 - ax) * z10 + ax * z11);
+  // an unknown cell among the four weighs as outside the map
+  const bool known = h == h;
   in = known ? in : T(0);
   return known ? h : T(0);
 }
@@ -512,47 +524,8 @@ void elevationLogLikelihood(const TElevationParams& p, const TPoseBatch& b, doub
     elevationLogLikelihoodT<false>(p, b, out);
 }
 
-namespace
-{
-/** classLogLikelihood on a tiled class map: the nearest cell's palette entry, whose log l
- *  each foot's table holds (no memo: the table has one entry per distinct neighbourhood). */
-void classLogLikelihoodTiled(const TClassParams& p, const TPoseBatch& b, double* out)
-{
-  const std::size_t n = b.n;
-  const TTiles& t = *p.tiles;
-  const double inv = 1.0 / p.res;
-  const double ux = double(p.nx) - 0.5, uy = double(p.ny) - 0.5;
-  const int ntx = int(t.ntx);
-  const double logOutside = std::log(std::max(std::max(p.rho, 1e-300), p.outsideLik));
-  for (int f = 0; f < p.nfeet; ++f)
-  {
-    const double fx = p.p[f][0], fy = p.p[f][1], fz = p.p[f][2];
-    const float* logl = p.logl[f];
-#pragma omp simd
-    for (std::size_t i = 0; i < n; ++i)
-    {
-      const Rot R = toMatrix(b.qw[i], b.qx[i], b.qy[i], b.qz[i]);
-      const double gx = R.m[0] * fx + R.m[1] * fy + R.m[2] * fz + b.x[i];
-      const double gy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz + b.y[i];
-      const double u = (gx - p.xMin) * inv, v = (gy - p.yMin) * inv;
-      const bool in = (u > -0.5) & (v > -0.5) & (u < ux) & (v < uy);
-      const int cx = int(std::min(std::max(u, 0.0), ux) + 0.5);
-      const int cy = int(std::min(std::max(v, 0.0), uy) + 0.5);
-      const int s = in ? t.slot[(cy >> kTileShift) * ntx + (cx >> kTileShift)] : 0;
-      const int e = t.pal[s * kTile * kTile + (cy & (kTile - 1)) * kTile + (cx & (kTile - 1))];
-      out[i] += in ? double(logl[e]) : logOutside;
-    }
-  }
-}
-}  // namespace
-
 void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
 {
-  if (p.tiles)
-  {
-    if (p.nfeet > 0 && b.n > 0) classLogLikelihoodTiled(p, b, out);
-    return;
-  }
   const std::size_t n = b.n;
   const int nf = p.nfeet, K = p.K;
   if (nf == 0 || n == 0) return;
@@ -560,7 +533,7 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
   int* cell = reinterpret_cast<int*>(scratch().floats(n));
   const double floor = std::max(p.rho, 1e-300), inv = 1.0 / p.res;
   const double ux = double(p.nx) - 0.5, uy = double(p.ny) - 0.5;
-  const int nx = int(p.nx);
+  const int nx = int(p.nx), ny = int(p.ny);
   const double logOutside = std::log(std::max(floor, p.outsideLik));
   for (int f = 0; f < nf; ++f)
   {
@@ -569,17 +542,58 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
     const double w0 = p.w0[f];
     const uint64_t tag = uint64_t(p.epoch[f]) << 32;
     // the nearest cell (lround(u) = int(u + 0.5) for u > -0.5); -1 off the grid
-#pragma omp simd
-    for (std::size_t i = 0; i < n; ++i)
+    const auto nearest = [&](std::size_t i, int& cx, int& cy)
     {
       const Rot R = toMatrix(b.qw[i], b.qx[i], b.qy[i], b.qz[i]);
       const double gx = R.m[0] * fx + R.m[1] * fy + R.m[2] * fz + b.x[i];
       const double gy = R.m[3] * fx + R.m[4] * fy + R.m[5] * fz + b.y[i];
       const double u = (gx - p.xMin) * inv, v = (gy - p.yMin) * inv;
-      const bool in = (u > -0.5) & (v > -0.5) & (u < ux) & (v < uy);
-      const int cx = int(std::min(std::max(u, 0.0), ux) + 0.5);
-      const int cy = int(std::min(std::max(v, 0.0), uy) + 0.5);
-      cell[i] = in ? cy * nx + cx : -1;
+      cx = int(std::min(std::max(u, 0.0), ux) + 0.5);
+      cy = int(std::min(std::max(v, 0.0), uy) + 0.5);
+      return (u > -0.5) & (v > -0.5) & (u < ux) & (v < uy);
+    };
+    if (p.tiles)
+    {
+      // a tiled map: the cell's palette entry, whose memo and table take the cell's place
+      const TTiles& t = *p.tiles;
+      const int ntx = int(t.ntx);
+#pragma omp simd
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        int cx, cy;
+        const bool in = nearest(i, cx, cy);
+        // clamped onto the grid, so that every load is valid and unconditional (off the
+        // grid the result is dropped); the byte of `local` read as the low byte of a 32-bit
+        // load, which gathers (the array is padded)
+        const int x = std::min(cx, nx - 1), y = std::min(cy, ny - 1);
+        const int s = t.slot[(y >> kTileShift) * ntx + (x >> kTileShift)];
+        uint32_t l4;
+        std::memcpy(&l4,
+                    t.local + s * kTile * kTile + (y & (kTile - 1)) * kTile + (x & (kTile - 1)), 4);
+        const int e = int(t.entries[t.base[s] + (l4 & 0xffu)]);
+        cell[i] = in ? e : -1;
+      }
+    }
+    else if (p.window)
+    {
+#pragma omp simd
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        int cx, cy;
+        const bool in = nearest(i, cx, cy);
+        const int e = int(p.window[std::min(cy, ny - 1) * nx + std::min(cx, nx - 1)]);
+        cell[i] = in ? e : -1;
+      }
+    }
+    else
+    {
+#pragma omp simd
+      for (std::size_t i = 0; i < n; ++i)
+      {
+        int cx, cy;
+        const bool in = nearest(i, cx, cy);
+        cell[i] = in ? cy * nx + cx : -1;
+      }
     }
     // log l per cell, from the memo or computed (once per cell and estimate)
     for (std::size_t i = 0; i < n; ++i)
@@ -624,6 +638,11 @@ void extrema(std::size_t n, const double* logw, double& mx, double& mn)
   for (std::size_t i = 0; i < n; ++i) mx = std::max(mx, logw[i]), mn = std::min(mn, logw[i]);
 }
 }  // namespace
+
+void range(std::size_t n, const double* v, double& mn, double& mx)
+{
+  extrema(n, v, mx, mn);
+}
 
 double normalizeLogWeights(std::size_t n, double* logw, double* min)
 {

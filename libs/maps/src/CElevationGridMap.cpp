@@ -205,6 +205,15 @@ void CElevationGridMap::makeTiled()
   m_z = {};
 }
 
+void CElevationGridMap::setTiles(double xMin, double yMin, double resolution, GridTiles tiles)
+{
+  if (!(resolution > 0)) throw std::invalid_argument("CElevationGridMap: resolution must be > 0");
+  m_xMin = xMin, m_yMin = yMin, m_res = resolution;
+  m_nx = std::size_t(tiles.nx()), m_ny = std::size_t(tiles.ny());
+  m_z = {};
+  m_tiles = std::move(tiles);
+}
+
 void CElevationGridMap::makeDense()
 {
   if (!m_tiles) return;
@@ -214,6 +223,41 @@ void CElevationGridMap::makeDense()
       z[iy * m_nx + ix] = m_tiles->height(long(ix), long(iy));
   m_tiles.reset();
   m_z = std::move(z);
+}
+
+bool CElevationGridMap::regionCells(double x0, double x1, double y0, double y1, long& ix0,
+                                    long& ix1, long& iy0, long& iy1) const
+{
+  if (!(x0 <= x1 && y0 <= y1)) return false;
+  const auto lo = [&](double v, double v0, std::size_t n)
+  { return long(std::clamp(std::floor((v - v0) / m_res) - 1, 0.0, double(n) - 2)); };
+  ix0 = lo(x0, m_xMin, m_nx), iy0 = lo(y0, m_yMin, m_ny);
+  const auto hi = [&](double v, double v0, std::size_t n, long l)
+  { return long(std::clamp(std::ceil((v - v0) / m_res) + 1, double(l + 1), double(n) - 1)); };
+  ix1 = hi(x1, m_xMin, m_nx, ix0), iy1 = hi(y1, m_yMin, m_ny, iy0);
+  return true;
+}
+
+bool CElevationGridMap::windowCells(long ix0, long ix1, long iy0, long iy1, long& a0, long& a1,
+                                    long& b0, long& b1) const
+{
+  const long mx = std::max((ix1 - ix0) / 2, long(std::ceil(1.0 / m_res)));
+  const long my = std::max((iy1 - iy0) / 2, long(std::ceil(1.0 / m_res)));
+  a0 = std::max(0L, ix0 - mx), b0 = std::max(0L, iy0 - my);
+  a1 = std::min(long(m_nx) - 1, ix1 + mx), b1 = std::min(long(m_ny) - 1, iy1 + my);
+  return double(a1 - a0 + 1) * double(b1 - b0 + 1) <= double(kMaxWindowCells);
+}
+
+CElevationGridMap::TGridView CElevationGridMap::kernelGridOver(double x0, double x1, double y0,
+                                                               double y1) const
+{
+  const auto w = windowOver(m_window, x0, x1, y0, y1,
+                            [&](long ix, long iy) { return m_tiles->height(ix, iy); });
+  if (!w) return {kernelGrid(), nullptr};
+  hmcl::kernels::TGrid g{
+      w->v.data(), w->nx,  w->ny, m_xMin + double(w->ix0) * m_res, m_yMin + double(w->iy0) * m_res,
+      m_res,       nullptr};
+  return {g, w};
 }
 
 std::size_t CElevationGridMap::gridBytes() const
@@ -424,7 +468,10 @@ std::unique_ptr<const IBatchLikelihood::Batch> perPoseBatch(F lik)
 class ElevationBatch : public IBatchLikelihood::Batch
 {
  public:
-  explicit ElevationBatch(const hmcl::kernels::TElevationParams& k) : m_k(k) {}
+  ElevationBatch(const hmcl::kernels::TElevationParams& k, std::shared_ptr<const void> hold)
+      : m_k(k), m_hold(std::move(hold))
+  {
+  }
   void addLogLikelihood(const TPoseBatch& P, double* out) const override
   {
     hmcl::kernels::elevationLogLikelihood(m_k, P, out);
@@ -432,6 +479,7 @@ class ElevationBatch : public IBatchLikelihood::Batch
 
  private:
   hmcl::kernels::TElevationParams m_k;
+  std::shared_ptr<const void> m_hold;  ///< a tiled map's window, if the grid is one
 };
 
 /** Adds a constant to every pose. */
@@ -457,6 +505,18 @@ std::unique_ptr<const IBatchLikelihood::Batch> IBatchLikelihood::constantBatch(d
 std::unique_ptr<const IBatchLikelihood::Batch> CElevationGridMap::prepareBatch(
     const mrpt::obs::CObservation& obs) const
 {
+  return prepareElevation(obs, nullptr);
+}
+
+std::unique_ptr<const IBatchLikelihood::Batch> CElevationGridMap::prepareBatchIn(
+    const mrpt::obs::CObservation& obs, const TPoseRegion& region) const
+{
+  return prepareElevation(obs, &region);
+}
+
+std::unique_ptr<const IBatchLikelihood::Batch> CElevationGridMap::prepareElevation(
+    const mrpt::obs::CObservation& obs, const TPoseRegion* r) const
+{
   if (!IS_CLASS(obs, hmcl::obs::CObservationFootContacts)) return nullptr;
   const auto& o = static_cast<const hmcl::obs::CObservationFootContacts&>(obs);
   if (!isIdentityPose(o.sensorPose))
@@ -476,7 +536,17 @@ std::unique_ptr<const IBatchLikelihood::Batch> CElevationGridMap::prepareBatch(
   k.outsideLik = likelihoodOptions.outside_likelihood;
   // no grid: every selected foot is outside
   if (isEmpty()) return constantBatch(k.feet.n * std::log(k.outsideLik));
-  return std::make_unique<ElevationBatch>(k);
+  if (!r || !m_tiles) return std::make_unique<ElevationBatch>(k, nullptr);
+  // a tiled map: a dense window of the region the feet can reach
+  double reach = 0;
+  for (int f = 0; f < k.feet.n; ++f)
+  {
+    const double* p = k.feet.p[f];
+    reach = std::max(reach, std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]));
+  }
+  auto view = kernelGridOver(r->x0 - reach, r->x1 + reach, r->y0 - reach, r->y1 + reach);
+  k.grid = view.grid;
+  return std::make_unique<ElevationBatch>(k, std::move(view.hold));
 }
 
 std::size_t CElevationGridMap::contactResiduals(const hmcl::obs::CObservationFootContacts& o,

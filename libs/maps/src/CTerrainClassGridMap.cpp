@@ -8,6 +8,7 @@
 #include <mrpt/system/filesystem.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -335,8 +336,25 @@ void CTerrainClassGridMap::makeTiled()
   m_cls = {};
   m_dist = {};
   m_lik = TLikTable();
-  m_pal.sigma = -1;
+  m_pal = TPalette();
   buildPalette([&](long ix, long iy) { return cls[std::size_t(iy * nx + ix)]; });
+}
+
+void CTerrainClassGridMap::setTiles(double xMin, double yMin, double resolution, GridTiles tiles,
+                                    std::vector<std::string> classes,
+                                    const std::function<uint8_t(long, long)>& cls)
+{
+  if (classes.empty() || classes.size() > 250)
+    throw std::invalid_argument("CTerrainClassGridMap: 1 to 250 classes needed");
+  CElevationGridMap::setTiles(xMin, yMin, resolution, std::move(tiles));
+  m_classes = std::move(classes);
+  m_colors.clear();
+  for (std::size_t i = 0; i < m_classes.size(); ++i) m_colors.push_back(defaultColor(i));
+  m_cls = {};
+  m_dist = {};
+  m_lik = TLikTable();
+  m_pal = TPalette();
+  buildPalette(cls);
 }
 
 void CTerrainClassGridMap::makeDense()
@@ -384,13 +402,15 @@ void CTerrainClassGridMap::ensurePalette() const
         });
     return;
   }
-  const TPalette old = m_pal;
-  const std::vector<uint16_t> entries = t.palette();
+  const std::vector<uint8_t> oldCls = m_pal.cls;
+  const GridTiles::TPaletteIndex oldIndex = t.palette();
   buildPalette(
       [&](long ix, long iy)
       {
         const std::size_t s = std::size_t(t.slotOf(ix >> S, iy >> S));
-        return old.cls[entries[s * T * T + std::size_t((iy & (T - 1)) * T + (ix & (T - 1)))]];
+        return oldCls[oldIndex.entries[oldIndex.base[s] +
+                                       oldIndex.local[s * T * T + std::size_t((iy & (T - 1)) * T +
+                                                                              (ix & (T - 1)))]]];
       });
 }
 
@@ -413,18 +433,16 @@ void CTerrainClassGridMap::buildPalette(const std::function<uint8_t(long, long)>
   P.cls.assign(1, kNoClass);
   P.dist.assign(K, inf);
   std::unordered_map<std::string, uint16_t> index;
-  const auto entry = [&](const float* rec) -> uint16_t
+  const auto entry = [&](const float* rec) -> uint32_t
   {
     // rec = class, then K distances
     if (rec[0] == float(kNoClass)) return 0;
     std::string key(reinterpret_cast<const char*>(rec), (K + 1) * sizeof(float));
     const auto it = index.find(key);
     if (it != index.end()) return it->second;
-    if (P.cls.size() >= 65536)
-      throw std::runtime_error(
-          "CTerrainClassGridMap: more than 65535 distinct class neighbourhoods (a class layer "
-          "this fragmented needs the dense layout)");
-    const uint16_t e = uint16_t(P.cls.size());
+    if (P.cls.size() >= 0x7fffffffu)
+      throw std::runtime_error("CTerrainClassGridMap: more than 2^31 class neighbourhoods");
+    const uint32_t e = uint32_t(P.cls.size());
     P.cls.push_back(uint8_t(rec[0]));
     P.dist.insert(P.dist.end(), rec + 1, rec + 1 + K);
     index.emplace(std::move(key), e);
@@ -435,12 +453,23 @@ void CTerrainClassGridMap::buildPalette(const std::function<uint8_t(long, long)>
   for (long ty = 0; ty < nty; ++ty)
     for (long tx = 0; tx < ntx; ++tx)
       if (tiles.stored(tx, ty)) stored.push_back(ty * ntx + tx);
-  auto& pal = tiles.palette();
-  pal.assign((stored.size() + 1) * std::size_t(T * T), 0);
+  GridTiles::TPaletteIndex pal;
+  pal.local.assign((stored.size() + 1) * std::size_t(T * T) + GridTiles::kLocalPadding, 0);
+  pal.base.assign(stored.size() + 1, 0);
+  pal.entries.assign(1, 0);    // slot 0: "no class"
+  std::vector<uint32_t> list;  // a tile's entries
+  const auto local = [&](uint32_t e)
+  {
+    const auto it = std::find(list.begin(), list.end(), e);
+    if (it != list.end()) return uint8_t(it - list.begin());
+    list.push_back(e);
+    return uint8_t(list.size() - 1);
+  };
   constexpr std::size_t kChunk = 1024;
   const std::size_t R1 = K + 1;
   std::vector<float> rec(kChunk * T * T * R1);
-  std::vector<int> uniform(kChunk);  // a window of one class value: that value, else -1
+  std::vector<int> uniform(kChunk);   // a window of one class value: that value, else -1
+  std::atomic<bool> badClass{false};  // no exception may leave the parallel loop
   for (std::size_t c0 = 0; c0 < stored.size(); c0 += kChunk)
   {
     const long nc = long(std::min(kChunk, stored.size() - c0));
@@ -456,13 +485,29 @@ void CTerrainClassGridMap::buildPalette(const std::function<uint8_t(long, long)>
           const long ix = tx * T - m + c, iy = ty * T - m + r;
           const bool in = ix >= 0 && iy >= 0 && ix < nx && iy < ny &&
                           tiles.stored(ix >> GridTiles::kShift, iy >> GridTiles::kShift);
-          win.at<uint8_t>(r, c) = in ? clsOf(ix, iy) : kNoClass;
+          uint8_t v = in ? clsOf(ix, iy) : kNoClass;
+          if (v != kNoClass && v >= K) badClass = true, v = kNoClass;
+          win.at<uint8_t>(r, c) = v;
         }
-      double lo, hi;
-      cv::minMaxLoc(win, &lo, &hi);
-      uniform[std::size_t(i)] = lo == hi ? int(lo) : -1;
-      if (lo == hi) continue;
+      // at most one class in the window (unclassified cells aside): each cell is that class
+      // at distance 0 from itself and beyond the floor from any other, or unclassified
+      int only = -1;
+      bool several = false;
+      for (int j = 0; j < W * W && !several; ++j)
+      {
+        const int v = win.data[j];
+        if (v == kNoClass || v == only) continue;
+        several = only >= 0;
+        only = v;
+      }
+      uniform[std::size_t(i)] = several ? -1 : (only < 0 ? int(kNoClass) : only);
       float* out = rec.data() + std::size_t(i) * T * T * R1;
+      if (!several)
+      {
+        for (int j = 0; j < T * T; ++j)
+          out[std::size_t(j) * R1] = float(win.at<uint8_t>(m + j / T, m + j % T));
+        continue;
+      }
       for (int j = 0; j < T * T; ++j)
       {
         out[std::size_t(j) * R1] = float(win.at<uint8_t>(m + j / T, m + j % T));
@@ -481,21 +526,29 @@ void CTerrainClassGridMap::buildPalette(const std::function<uint8_t(long, long)>
         }
       }
     }
+    if (badClass) throw std::invalid_argument("CTerrainClassGridMap: class index out of range");
     // entries in slot order: the palette does not depend on the threads
     for (long i = 0; i < nc; ++i)
     {
-      uint16_t* p = pal.data() + (c0 + std::size_t(i) + 1) * std::size_t(T * T);
+      const std::size_t slot = c0 + std::size_t(i) + 1;
+      uint8_t* p = pal.local.data() + slot * std::size_t(T * T);
       const int u = uniform[std::size_t(i)];
+      const float* r = rec.data() + std::size_t(i) * T * T * R1;
+      list.clear();
       if (u >= 0)
       {
+        // one class c (or none): the entry of c alone, unclassified cells 0
         std::vector<float> one(R1, inf);
         one[0] = float(u);
         if (u != kNoClass) one[1 + std::size_t(u)] = 0.0f;
-        std::fill(p, p + T * T, entry(one.data()));
-        continue;
+        const uint32_t e = entry(one.data());
+        for (int j = 0; j < T * T; ++j)
+          p[j] = local(r[std::size_t(j) * R1] == float(kNoClass) ? 0 : e);
       }
-      const float* r = rec.data() + std::size_t(i) * T * T * R1;
-      for (int j = 0; j < T * T; ++j) p[j] = entry(r + std::size_t(j) * R1);
+      else
+        for (int j = 0; j < T * T; ++j) p[j] = local(entry(r + std::size_t(j) * R1));
+      pal.base[slot] = uint32_t(pal.entries.size());
+      pal.entries.insert(pal.entries.end(), list.begin(), list.end());
     }
   }
   P.lik.resize(P.dist.size());
@@ -503,7 +556,9 @@ void CTerrainClassGridMap::buildPalette(const std::function<uint8_t(long, long)>
     P.lik[k] = float(classOptions.classLikelihood(P.dist[k]));
   P.sigma = classOptions.sigma_c;
   P.rho = classOptions.rho_c;
-  tiles.refresh();
+  P.memo.clear();
+  P.epoch = 0;
+  tiles.setPalette(std::move(pal));
 }
 
 std::vector<int> CTerrainClassGridMap::classIndexMap(
@@ -591,15 +646,21 @@ const std::vector<float>& CTerrainClassGridMap::likelihoodTable(int n, uint32_t*
     m_lik.sigma = classOptions.sigma_c;
     m_lik.memo.clear();  // its values came from the old table
   }
-  if (m_lik.memo.size() != cells || uint64_t(m_lik.epoch) + uint64_t(n) > 0xffffffffull)
-  {
-    // fresh memo (first use, new table, or the epochs wrapped around): all entries stale
-    m_lik.memo.assign(cells, 0);
-    m_lik.epoch = 0;
-  }
-  for (int i = 0; i < n; ++i) epochs[i] = ++m_lik.epoch;
+  takeEpochs(m_lik.memo, m_lik.epoch, cells, n, epochs);
   memo = m_lik.memo.data();
   return m_lik.v;
+}
+
+void CTerrainClassGridMap::takeEpochs(std::vector<uint64_t>& memo, uint32_t& epoch,
+                                      std::size_t size, int n, uint32_t* epochs)
+{
+  if (memo.size() != size || uint64_t(epoch) + uint64_t(n) > 0xffffffffull)
+  {
+    // fresh memo (first use, new table, or the epochs wrapped around): all entries stale
+    memo.assign(size, 0);
+    epoch = 0;
+  }
+  for (int i = 0; i < n; ++i) epochs[i] = ++epoch;
 }
 
 namespace
@@ -610,8 +671,8 @@ class ClassBatch : public IBatchLikelihood::Batch
 {
  public:
   hmcl::kernels::TClassParams k;
-  double w[hmcl::obs::kNumFeet][256];            ///< per foot: the first K entries are used
-  std::vector<float> logl[hmcl::obs::kNumFeet];  ///< tiled maps: per foot, per palette entry
+  double w[hmcl::obs::kNumFeet][256];  ///< per foot: the first K entries are used
+  std::shared_ptr<const void> hold;    ///< a tiled map's window of palette entries
 
   void addLogLikelihood(const TPoseBatch& P, double* out) const override
   {
@@ -623,8 +684,20 @@ class ClassBatch : public IBatchLikelihood::Batch
 std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareBatch(
     const mrpt::obs::CObservation& obs) const
 {
+  return prepareClass(obs, nullptr);
+}
+
+std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareBatchIn(
+    const mrpt::obs::CObservation& obs, const TPoseRegion& region) const
+{
+  return prepareClass(obs, &region);
+}
+
+std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareClass(
+    const mrpt::obs::CObservation& obs, const TPoseRegion* r) const
+{
   if (IS_CLASS(obs, hmcl::obs::CObservationFootContacts))
-    return providesGeometry() ? CElevationGridMap::prepareBatch(obs) : constantBatch(0.0);
+    return providesGeometry() ? prepareElevation(obs, r) : constantBatch(0.0);
   if (!IS_CLASS(obs, hmcl::obs::CObservationTerrainClass)) return nullptr;
   const auto& o = static_cast<const hmcl::obs::CObservationTerrainClass&>(obs);
   if (classOptions.mode == HapticMode::Geometry || !hasClasses()) return constantBatch(0.0);
@@ -649,24 +722,33 @@ std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareBatc
   }
   if (isTiled())
   {
-    // log l of each palette entry, as the dense layout's memo computes it per cell
+    // per palette entry what the dense layout has per cell: classes, likelihoods, memo
     ensurePalette();
-    const std::size_t P = m_pal.cls.size(), K = m_classes.size();
-    const double floor = std::max(k.rho, 1e-300);
+    std::lock_guard<std::mutex> lock(m_pal.m);
+    takeEpochs(m_pal.memo, m_pal.epoch, m_pal.cls.size(), k.nfeet, k.epoch);
     k.tiles = &tiles()->view();
-    for (int j = 0; j < k.nfeet; ++j)
+    k.lik = m_pal.lik.data();
+    k.cls = m_pal.cls.data();
+    k.memo = m_pal.memo.data();
+    if (r)
     {
-      auto& l = b->logl[j];
-      l.resize(P);
-      l[0] = float(std::log(std::max(floor, k.outsideLik)));
-      for (std::size_t e = 1; e < P; ++e)
+      // a dense window of the palette entries where the feet can reach
+      double reach = 0;
+      for (int j = 0; j < k.nfeet; ++j)
+        reach = std::max(reach, std::sqrt(k.p[j][0] * k.p[j][0] + k.p[j][1] * k.p[j][1] +
+                                          k.p[j][2] * k.p[j][2]));
+      const GridTiles& t = *tiles();
+      auto w = windowOver(m_entryWindow, r->x0 - reach, r->x1 + reach, r->y0 - reach, r->y1 + reach,
+                          [&](long ix, long iy) { return t.paletteEntry(ix, iy); });
+      if (w)
       {
-        const float* t = m_pal.lik.data() + e * K;
-        double v = k.w0[j];
-        for (std::size_t c = 0; c < K; ++c) v += k.w[j][c] * double(t[c]);
-        l[e] = float(std::log(std::max(floor, v)));
+        k.tiles = nullptr;
+        k.window = w->v.data();
+        k.nx = w->nx, k.ny = w->ny;
+        k.xMin = xMin() + double(w->ix0) * resolution();
+        k.yMin = yMin() + double(w->iy0) * resolution();
+        b->hold = std::move(w);
       }
-      k.logl[j] = l.data();
     }
     return b;
   }
@@ -828,8 +910,12 @@ void CTerrainClassGridMap::serializeTo(mrpt::serialization::CArchive& out) const
     ensurePalette();
     constexpr int T = GridTiles::kTile;
     const auto& pal = tiles()->palette();
-    std::vector<uint8_t> cls(pal.size() - std::size_t(T * T));
-    for (std::size_t i = 0; i < cls.size(); ++i) cls[i] = paletteClass(pal[i + T * T]);
+    std::vector<uint8_t> cls(pal.local.size() - std::size_t(T * T) - GridTiles::kLocalPadding);
+    for (std::size_t i = 0; i < cls.size(); ++i)
+    {
+      const std::size_t slot = i / (T * T) + 1;
+      cls[i] = paletteClass(pal.entries[pal.base[slot] + pal.local[i + T * T]]);
+    }
     out.WriteAs<uint64_t>(cls.size());
     out.WriteBuffer(cls.data(), cls.size());
     return;

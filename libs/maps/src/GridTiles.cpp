@@ -6,6 +6,7 @@
 #include <atomic>
 #include <climits>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -59,12 +60,32 @@ GridTiles& GridTiles::operator=(GridTiles&& o) noexcept
 
 void GridTiles::refresh()
 {
+  static std::atomic<uint64_t> versions{0};
+  m_version = ++versions;
+  m_rec.resize(m_slot.size());
+  for (std::size_t t = 0; t < m_slot.size(); ++t)
+  {
+    uint32_t off;
+    std::memcpy(&off, &m_off[std::size_t(m_slot[t])], 4);
+    m_rec[t] = uint64_t(uint32_t(m_slot[t])) | uint64_t(off) << 32;
+  }
+  m_view.rec = m_rec.data();
   m_view.slot = m_slot.data();
   m_view.ntx = m_ntx;
   m_view.q = m_q.data();
   m_view.off = m_off.data();
   m_view.scale = m_scale;
-  m_view.pal = m_pal.empty() ? nullptr : m_pal.data();
+  m_view.local = m_pal.local.empty() ? nullptr : m_pal.local.data();
+  m_view.base = m_pal.base.empty() ? nullptr : m_pal.base.data();
+  m_view.entries = m_pal.entries.empty() ? nullptr : m_pal.entries.data();
+}
+
+void GridTiles::setPalette(TPaletteIndex p)
+{
+  if (p.local.size() != m_off.size() * kCells + kLocalPadding || p.base.size() != m_off.size())
+    throw std::invalid_argument("GridTiles: palette index of the wrong size");
+  m_pal = std::move(p);
+  refresh();
 }
 
 namespace
@@ -82,6 +103,22 @@ void checkExtent(long nx, long ny)
 }  // namespace
 
 GridTiles GridTiles::build(long nx, long ny, const TileFn& stored, const HeightFn& height)
+{
+  return buildTiles(nx, ny, stored,
+                    [&](long tx, long ty, float* out)
+                    {
+                      for (int ly = 0; ly < kStride; ++ly)
+                        for (int lx = 0; lx < kStride; ++lx)
+                        {
+                          const long ix = tx * kTile + lx, iy = ty * kTile + ly;
+                          out[ly * kStride + lx] = ix < nx && iy < ny
+                                                       ? height(ix, iy)
+                                                       : std::numeric_limits<float>::quiet_NaN();
+                        }
+                    });
+}
+
+GridTiles GridTiles::buildTiles(long nx, long ny, const TileFn& stored, const FillFn& fill)
 {
   checkExtent(nx, ny);
   GridTiles g;
@@ -103,42 +140,54 @@ GridTiles GridTiles::build(long nx, long ny, const TileFn& stored, const HeightF
   g.m_q.assign(S * kHeights, kUnknown);
   g.m_off.assign(S, 0.0f);
   // a cell's value is its own tile's: unknown beyond the grid and in tiles not stored
-  const auto value = [&](long ix, long iy)
+  const auto owned = [&](long ix, long iy)
   {
-    if (ix >= nx || iy >= ny || g.m_slot[std::size_t((iy >> kShift) * g.m_ntx + (ix >> kShift))] == 0)
-      return std::numeric_limits<double>::quiet_NaN();
-    return double(height(ix, iy));
+    return ix < nx && iy < ny &&
+           g.m_slot[std::size_t((iy >> kShift) * g.m_ntx + (ix >> kShift))] != 0;
   };
+  // the first pass at 2^-13 m; a tile spanning more takes the next power of two, and all
+  // tiles again (one quantum for the whole grid keeps apron and owner values equal)
+  std::vector<float> vals(S * kHeights);
+  std::atomic<int> bad{0};  // 2: a height is infinite
+#pragma omp parallel for schedule(dynamic, 16)
+  for (long i = 0; i < long(tiles.size()); ++i)
+  {
+    const long tx = tiles[std::size_t(i)] % g.m_ntx, ty = tiles[std::size_t(i)] / g.m_ntx;
+    float* v = vals.data() + (std::size_t(i) + 1) * kHeights;
+    fill(tx, ty, v);
+    for (int ly = 0; ly < kStride; ++ly)
+      for (int lx = 0; lx < kStride; ++lx)
+      {
+        float& h = v[ly * kStride + lx];
+        if (!owned(tx * kTile + lx, ty * kTile + ly)) h = std::numeric_limits<float>::quiet_NaN();
+        if (h == h && !std::isfinite(h)) bad = 2;
+      }
+  }
+  if (bad == 2) throw std::invalid_argument("GridTiles: a height is infinite");
   for (double scale = 1.0 / 8192;; scale *= 2)
   {
-    std::atomic<int> bad{0};  // 1: a tile spans too much for this scale, 2: a height is inf
+    bad = 0;
 #pragma omp parallel for schedule(dynamic, 16)
     for (long i = 0; i < long(tiles.size()); ++i)
     {
       if (bad.load(std::memory_order_relaxed)) continue;
-      const long tx = tiles[std::size_t(i)] % g.m_ntx, ty = tiles[std::size_t(i)] / g.m_ntx;
+      const std::size_t s = std::size_t(i) + 1;
+      const float* v = vals.data() + s * kHeights;
       long long k[kHeights];
       long long kmin = LLONG_MAX, kmax = LLONG_MIN;
-      for (int ly = 0; ly < kStride; ++ly)
-        for (int lx = 0; lx < kStride; ++lx)
+      for (int j = 0; j < kHeights; ++j)
+      {
+        const double h = double(v[j]);
+        k[j] = LLONG_MIN;  // unknown
+        if (h != h) continue;
+        if (std::abs(h) >= scale * double(1 << 23))
         {
-          const double h = value(tx * kTile + lx, ty * kTile + ly);
-          long long& v = k[ly * kStride + lx];
-          v = LLONG_MIN;  // unknown
-          if (h != h) continue;
-          if (!std::isfinite(h))
-          {
-            bad = 2;
-            break;
-          }
-          if (std::abs(h) >= scale * double(1 << 23))
-          {
-            bad = 1;
-            break;
-          }
-          v = std::llround(h / scale);
-          kmin = std::min(kmin, v), kmax = std::max(kmax, v);
+          bad = 1;
+          break;
         }
+        k[j] = std::llround(h / scale);
+        kmin = std::min(kmin, k[j]), kmax = std::max(kmax, k[j]);
+      }
       if (bad.load(std::memory_order_relaxed)) continue;
       if (kmin > kmax) kmin = kmax = 0;  // no known cell
       if (kmax - kmin >= kUnknown)
@@ -146,13 +195,11 @@ GridTiles GridTiles::build(long nx, long ny, const TileFn& stored, const HeightF
         bad = 1;
         continue;
       }
-      const std::size_t s = std::size_t(i) + 1;
       g.m_off[s] = float(double(kmin) * scale);  // exact: |kmin| < 2^23
       uint16_t* q = g.m_q.data() + s * kHeights;
       for (int j = 0; j < kHeights; ++j)
         q[j] = k[j] == LLONG_MIN ? kUnknown : uint16_t(k[j] - kmin);
     }
-    if (bad == 2) throw std::invalid_argument("GridTiles: a height is infinite");
     if (bad == 0)
     {
       g.m_scale = float(scale);
@@ -184,7 +231,8 @@ GridTiles GridTiles::fromDense(const std::vector<float>& z, long nx, long ny)
 void GridTiles::corners(long ix, long iy, float z[4]) const
 {
   const int32_t s = slotOf(ix >> kShift, iy >> kShift);
-  const std::size_t k = std::size_t(s) * kHeights + std::size_t((iy & (kTile - 1)) * kStride + (ix & (kTile - 1)));
+  const std::size_t k =
+      std::size_t(s) * kHeights + std::size_t((iy & (kTile - 1)) * kStride + (ix & (kTile - 1)));
   const uint16_t q[4] = {m_q[k], m_q[k + 1], m_q[k + kStride], m_q[k + kStride + 1]};
   const float o = m_off[std::size_t(s)];
   for (int i = 0; i < 4; ++i)
@@ -226,34 +274,53 @@ std::pair<float, float> GridTiles::knownHeightRange() const
 void GridTiles::smoothDisc(int r)
 {
   if (r < 1 || storedTiles() == 0) return;
-  std::vector<std::pair<int, int>> disc;
+  std::vector<std::pair<int, int>> disc;  // (dx, dy), in a fixed order
   for (int i = -r; i <= r; ++i)
     for (int j = -r; j <= r; ++j)
       if (i * i + j * j <= r * r) disc.emplace_back(j, i);
-  const GridTiles old = *this;
-  auto pal = std::move(m_pal);
-  *this = build(
-      m_nx, m_ny, [&](long tx, long ty) { return old.stored(tx, ty); },
-      [&](long ix, long iy)
+  const GridTiles old = std::move(*this);
+  const int W = kStride + 2 * r;
+  *this = buildTiles(
+      old.m_nx, old.m_ny, [&](long tx, long ty) { return old.stored(tx, ty); },
+      [&](long tx, long ty, float* out)
       {
-        if (old.height(ix, iy) != old.height(ix, iy)) return std::numeric_limits<float>::quiet_NaN();
-        double sum = 0;
-        int n = 0;
-        for (const auto& [dx, dy] : disc)
-        {
-          const float z = old.height(std::clamp(ix + dx, 0L, m_nx - 1), std::clamp(iy + dy, 0L, m_ny - 1));
-          if (z == z) sum += double(z), ++n;
-        }
-        return float(sum / n);
+        // the window of the old heights around the tile and its apron (edges replicate);
+        // each value then depends on its cell only, so the apron matches the owner's
+        std::vector<float> win(std::size_t(W * W));
+        for (int wy = 0; wy < W; ++wy)
+          for (int wx = 0; wx < W; ++wx)
+            win[std::size_t(wy * W + wx)] =
+                old.height(std::clamp(tx * kTile + wx - r, 0L, old.m_nx - 1),
+                           std::clamp(ty * kTile + wy - r, 0L, old.m_ny - 1));
+        for (int ly = 0; ly < kStride; ++ly)
+          for (int lx = 0; lx < kStride; ++lx)
+          {
+            const float* c = win.data() + (ly + r) * W + (lx + r);
+            float& o = out[ly * kStride + lx];
+            if (*c != *c)
+            {
+              o = std::numeric_limits<float>::quiet_NaN();
+              continue;
+            }
+            double sum = 0;
+            int n = 0;
+            for (const auto& [dx, dy] : disc)
+            {
+              const float z = c[dy * W + dx];
+              if (z == z) sum += double(z), ++n;
+            }
+            o = float(sum / n);
+          }
       });
-  m_pal = std::move(pal);
+  m_pal = old.m_pal;
   refresh();
 }
 
 std::size_t GridTiles::bytes() const
 {
-  return m_slot.size() * sizeof(int32_t) + m_q.size() * sizeof(uint16_t) +
-         m_off.size() * sizeof(float) + m_pal.size() * sizeof(uint16_t);
+  return m_slot.size() * sizeof(int32_t) + m_rec.size() * sizeof(uint64_t) +
+         m_q.size() * sizeof(uint16_t) + m_off.size() * sizeof(float) + m_pal.local.size() +
+         (m_pal.base.size() + m_pal.entries.size()) * sizeof(uint32_t);
 }
 
 void GridTiles::write(mrpt::serialization::CArchive& out) const
@@ -314,7 +381,8 @@ void GridTiles::read(mrpt::serialization::CArchive& in)
       throw std::runtime_error("corrupt tiled grid: tile list not increasing or out of range");
     g.m_slot[tiles[i]] = int32_t(i + 1);
     const float o = g.m_off[i + 1];
-    if (!std::isfinite(o) || std::abs(o) >= scale * float(1 << 23) || o / scale != std::round(o / scale))
+    if (!std::isfinite(o) || std::abs(o) >= scale * float(1 << 23) ||
+        o / scale != std::round(o / scale))
       throw std::runtime_error("corrupt tiled grid: tile offset " + std::to_string(o));
   }
   *this = std::move(g);

@@ -43,7 +43,7 @@ CTerrainClassGridMap site()
       if ((x - 110) * (x - 110) + (y - 60) * (y - 60) < 100) c = 2;
       if (iy >= 5 && iy < 8) c = CTerrainClassGridMap::kNoClass;
       if (ix >= 40 && ix < 45 && iy >= 20 && iy < 26) z = kNaN;  // a hole in a tile
-      if (ix >= 16 && ix < 48 && iy >= 48 && iy < 80)  // tiles (1..2, 3..4): unsurveyed
+      if (ix >= 16 && ix < 48 && iy >= 48 && iy < 80)            // tiles (1..2, 3..4): unsurveyed
         z = kNaN, c = CTerrainClassGridMap::kNoClass;
       m.cell(ix, iy) = z;
       cls[iy * nx + ix] = c;
@@ -158,7 +158,7 @@ TEST(GridTiles, StoresOnlySurveyedTilesAndKeepsEveryHeightExactly)
       if (a == a)
       {
         ASSERT_NEAR(b, a, 0.5 * q + 1e-7) << ix << "," << iy;  // quantized to 2^-13 m
-        ASSERT_EQ(double(b) / q, std::round(double(b) / q));  // exactly on the quantum
+        ASSERT_EQ(double(b) / q, std::round(double(b) / q));   // exactly on the quantum
       }
       ASSERT_EQ(t.classCell(ix, iy), dense.classCell(ix, iy)) << ix << "," << iy;
     }
@@ -250,6 +250,30 @@ TEST(GridTiles, TiledAndDenseGiveIdenticalLikelihoodsOnTheSamePoses)
   // would move a log-weight by about 0.3)
   for (std::size_t i = 0; i < out[0].size(); ++i)
     ASSERT_NEAR(out[0][i], out[1][i], 1e-4 * std::max(1.0, std::abs(out[1][i]))) << i;
+  // the dense window a filter's compact cloud works in holds the same heights, so the
+  // same poses weigh the same in it (poses whose feet all fall inside the region)
+  {
+    const auto view = tiled.kernelGridOver(0.2, 1.4, 0.5, 1.6);
+    ASSERT_EQ(view.grid.tiles, nullptr);
+    ASSERT_TRUE(view.hold);
+    const auto& g = view.grid;
+    EXPECT_LE(g.xMin, 0.2 - 0.02);
+    EXPECT_GE(g.xMin + double(g.nx - 1) * 0.02, 1.4 + 0.02);
+    for (long iy = 0; iy < g.ny; ++iy)
+      for (long ix = 0; ix < g.nx; ++ix)
+      {
+        const float a = g.z[iy * g.nx + ix];
+        const float b = static_cast<const CElevationGridMap&>(tiled).cell(
+            std::size_t(std::lround((g.xMin - tiled.xMin()) / 0.02) + ix),
+            std::size_t(std::lround((g.yMin - tiled.yMin()) / 0.02) + iy));
+        ASSERT_TRUE((a != a && b != b) || a == b) << ix << "," << iy;
+      }
+    // a region within the last one reuses it; one beyond the 16 MB cap gets the tiles
+    EXPECT_EQ(tiled.kernelGridOver(0.3, 1.3, 0.6, 1.5).hold, view.hold);
+    CElevationGridMap big(0, 0, 0.02, 3000, 3000);
+    big.makeTiled();
+    EXPECT_NE(big.kernelGridOver(0, 59, 0, 59).grid.tiles, nullptr);
+  }
   // the class distances up to the floor radius (3 sigma_c), +inf beyond
   const double R = tiled.classOptions.floorRadius();
   EXPECT_NEAR(R, 0.15, 1e-4);
@@ -276,7 +300,7 @@ TEST(GridTiles, FewBytesPerSurveyedCell)
   e.makeTiled();
   m.makeTiled();
   const double cells = 320.0 * 320.0;
-  EXPECT_LE(double(e.gridBytes()) / cells, 2.3);  // 2 bytes + the apron + offsets
+  EXPECT_LE(double(e.gridBytes()) / cells, 2.4);  // 2 bytes + the apron + tile records
   EXPECT_LE(double(m.gridBytes()) / cells, 4.4);  // + 2 bytes of palette entry
   EXPECT_LE(m.paletteSize(), 40u);                // a straight boundary: few neighbourhoods
 }

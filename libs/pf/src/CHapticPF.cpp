@@ -298,6 +298,19 @@ double CHapticPF::observationLogLikelihood(const mrpt::obs::CSensoryFrame& sf,
   return l;
 }
 
+bool CHapticPF::anyTiledMap() const
+{
+  const auto tiled = [](const mrpt::maps::CMetricMap* m)
+  {
+    const auto* g = dynamic_cast<const hmcl::maps::CElevationGridMap*>(m);
+    return g && g->isTiled();
+  };
+  if (const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map))
+    return std::any_of(mm->maps.begin(), mm->maps.end(),
+                       [&](const auto& m) { return tiled(m.get()); });
+  return tiled(map);
+}
+
 void CHapticPF::prediction_and_update_pfStandardProposal(
     const mrpt::obs::CActionCollection* action, const mrpt::obs::CSensoryFrame* observation,
     const mrpt::bayes::CParticleFilter::TParticleFilterOptions& PF_options)
@@ -362,11 +375,29 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   }
   const double pw = PF_options.powFactor;
   const bool vertical = marginal && fc;
+  // Tiled maps weigh the predicted cloud in a dense window of it: the region where every
+  // predicted base falls, the cloud's box grown by the increment and the largest
+  // translation noise (the normals are truncated at 5.77 sigma: hmcl::kernels::drawNormals)
+  std::optional<hmcl::maps::IBatchLikelihood::TPoseRegion> region;
+  if (anyTiledMap() && !m_f[0].empty())
+  {
+    double noise = 0;
+    for (int a = 0; a < pp.ndims; ++a)
+      if (pp.dims[a] < 3)
+        for (int b = 0; b <= a; ++b) noise += 5.77 * std::abs(pp.L[a][b]);
+    const double grow =
+        std::sqrt(pp.td[0] * pp.td[0] + pp.td[1] * pp.td[1] + pp.td[2] * pp.td[2]) + noise;
+    double xa, xb, ya, yb;
+    hmcl::kernels::range(m_f[0].size(), m_f[0].data(), xa, xb);
+    hmcl::kernels::range(m_f[1].size(), m_f[1].data(), ya, yb);
+    region = hmcl::maps::IBatchLikelihood::TPoseRegion{xa - grow, xb + grow, ya - grow, yb + grow};
+  }
+  hmcl::maps::CElevationGridMap::TGridView gridView;  // keeps a tiled map's window alive
   if (vertical)
   {
     const auto& lo = em->likelihoodOptions;
-    vp.grid = em->kernelGrid();
     const bool ident = hmcl::maps::isIdentityPose(fc->sensorPose);
+    double reach = 0;  // the farthest foot from the base
     for (const auto& f : fc->feet)
       if (hmcl::maps::selects(lo.contacts, f))
       {
@@ -375,7 +406,12 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
           p[0] = f.position.x, p[1] = f.position.y, p[2] = f.position.z;
         else
           fc->sensorPose.composePoint(f.position.x, f.position.y, f.position.z, p[0], p[1], p[2]);
+        reach = std::max(reach, std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]));
       }
+    gridView = region ? em->kernelGridOver(region->x0 - reach, region->x1 + reach,
+                                           region->y0 - reach, region->y1 + reach)
+                      : hmcl::maps::CElevationGridMap::TGridView{em->kernelGrid(), nullptr};
+    vp.grid = gridView.grid;
     vp.sigma2 = lo.sigma_z * lo.sigma_z;
     vp.rho = lo.rho;
     vp.logRho = std::log(std::max(lo.rho, 1e-300));
@@ -405,7 +441,9 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
             !(marginal && m == em && IS_CLASS(*o, hmcl::obs::CObservationFootContacts)))
         {
           const auto* bl = dynamic_cast<const hmcl::maps::IBatchLikelihood*>(m);
-          pairs.push_back({m, bl ? bl->prepareBatch(*o) : nullptr, o.get()});
+          pairs.push_back(
+              {m, bl ? (region ? bl->prepareBatchIn(*o, *region) : bl->prepareBatch(*o)) : nullptr,
+               o.get()});
         }
   }
 

@@ -127,13 +127,19 @@ constexpr uint16_t kUnknownHeight = 0xffff;
 struct TTiles
 {
   const int32_t* slot = nullptr;
+  /** Per tile, as slot[]: its slot in the low 32 bits, the bits of off[slot] in the high
+   *  ones (one load where the heights need both). */
+  const uint64_t* rec = nullptr;
   long ntx = 0;
   const uint16_t* q = nullptr;  ///< slot s, cell (lx, ly): q[s kTileHeights + ly kTileStride + lx]
   const float* off = nullptr;
   float scale = 1;
-  /** Class maps: per cell, its entry in the class palette (see TClassParams), slot s, cell
-   *  (lx, ly) at pal[s kTile^2 + ly kTile + lx]; entry 0 is "no class". */
-  const uint16_t* pal = nullptr;
+  /** Class maps: the class-palette entry of slot s, cell (lx, ly) is
+   *  entries[base[s] + local[s kTile^2 + ly kTile + lx]] (see TClassParams); entry 0 is
+   *  "no class". `local` has 3 bytes of padding after its last cell. */
+  const uint8_t* local = nullptr;
+  const uint32_t* base = nullptr;
+  const uint32_t* entries = nullptr;
 };
 
 /** A 2.5D grid of heights at cell centres (x_min + ix res, y_min + iy res), row-major in iy,
@@ -194,10 +200,12 @@ HMCL_KERNEL_API void elevationLogLikelihood(const TElevationParams& p, const TPo
  *  The value is the same whoever computes it, so results do not depend on the threads. */
 struct TClassParams
 {
-  /** Tiled class maps: the grid's tiles (their palette indices) and, per foot, log l of
-   *  each palette entry; then lik, cls and memo are unused. */
+  /** Tiled class maps: the grid's tiles, whose cells name an entry of the palette of class
+   *  neighbourhoods; lik, cls and memo are then per palette entry instead of per cell. */
   const TTiles* tiles = nullptr;
-  const float* logl[4] = {};
+  /** Or a dense window of a tiled map: per cell of the nx x ny grid at (xMin, yMin), its
+   *  palette entry. */
+  const uint32_t* window = nullptr;
   const float* lik = nullptr;
   const uint8_t* cls = nullptr;  ///< per cell: class index, 255 unclassified
   uint64_t* memo = nullptr;      ///< nx * ny entries
@@ -213,6 +221,9 @@ struct TClassParams
 };
 HMCL_KERNEL_API void classLogLikelihood(const TClassParams& p, const TPoseBatch& poses,
                                         double* out);
+
+/** The smallest and largest of v[0..n), n > 0 (a vectorized reduction). */
+HMCL_KERNEL_API void range(std::size_t n, const double* v, double& mn, double& mx);
 
 /** logw[i] -= max over logw (n > 0); returns that max, and the min before the shift in
  *  *min. */

@@ -31,9 +31,24 @@ class IBatchLikelihood
     virtual void addLogLikelihood(const TPoseBatch& poses, double* out) const = 0;
   };
 
+  /** Where the poses a batch will weigh stand: base positions within [x0, x1] x [y0, y1]
+   *  (a filter's predicted cloud). */
+  struct TPoseRegion
+  {
+    double x0, x1, y0, y1;
+  };
+
   virtual ~IBatchLikelihood() = default;
   /** The observation prepared for weighing, or nullptr for one this map does not weigh. */
   virtual std::unique_ptr<const Batch> prepareBatch(const mrpt::obs::CObservation& obs) const = 0;
+  /** prepareBatch for poses within `region` only (weighing others gives undefined
+   *  values): a tiled map then reads a dense window of the region. */
+  virtual std::unique_ptr<const Batch> prepareBatchIn(const mrpt::obs::CObservation& obs,
+                                                      const TPoseRegion& region) const
+  {
+    (void)region;
+    return prepareBatch(obs);
+  }
 
   /** prepareBatch, then one batch: out[i] += log p(obs | pose i) for i < poses.n. Returns
    *  false (adding nothing) for an observation this map does not weigh. */

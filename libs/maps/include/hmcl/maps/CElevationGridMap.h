@@ -9,6 +9,8 @@
 
 #include <cstdint>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -140,6 +142,18 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
             m_tiles ? &m_tiles->view() : nullptr};
   }
 
+  /** kernelGrid() for lookups within [x0, x1] x [y0, y1] only: a tiled map gives a dense
+   *  window of its heights there (the same values; kept while later regions fall inside
+   *  it, so a filter's compact cloud decodes its tiles once), or its tiles when the
+   *  window would exceed kMaxWindowCells. `hold` keeps the window alive. Thread-safe. */
+  struct TGridView
+  {
+    hmcl::kernels::TGrid grid;
+    std::shared_ptr<const void> hold;
+  };
+  TGridView kernelGridOver(double x0, double x1, double y0, double y1) const;
+  static constexpr std::size_t kMaxWindowCells = std::size_t(1) << 22;  // 16 MB of floats
+
   // --- layout -------------------------------------------------------------------------
   /** Whether the grid is stored as sparse tiles (GridTiles) rather than dense. */
   bool isTiled() const { return m_tiles.has_value(); }
@@ -147,6 +161,9 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   /** To the tiled layout: only tiles with a known cell are kept, heights quantized to
    *  GridTiles::scale(). */
   virtual void makeTiled();
+  /** Replaces the grid by `tiles` (tiled layout) with its cell (0, 0) centred at
+   *  (xMin, yMin): maps as large as a site, built tile by tile (GridTiles::build). */
+  void setTiles(double xMin, double yMin, double resolution, GridTiles tiles);
   /** To the dense layout (the tiled heights, exactly). */
   virtual void makeDense();
   /** Bytes the grid holds (heights, and for class maps the class data). */
@@ -205,6 +222,8 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
 
   /** Batch form of footContactsLogLikelihood (IBatchLikelihood). */
   std::unique_ptr<const Batch> prepareBatch(const mrpt::obs::CObservation& obs) const override;
+  std::unique_ptr<const Batch> prepareBatchIn(const mrpt::obs::CObservation& obs,
+                                              const TPoseRegion& region) const override;
 
   /** Whether this map's foot-height likelihood is in use (a class map in HL-C mode
    *  keeps its heights for display only); the filter marginalizes z, roll and pitch
@@ -254,6 +273,65 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
 
  protected:
   std::optional<GridTiles> m_tiles;  ///< set: the tiled layout (m_z empty)
+  /** A dense window of per-cell values of a tiled map: cells [ix0, ix0 + nx) x
+   *  [iy0, iy0 + ny) of the tiles of a given version. */
+  template <class T>
+  struct TWindow
+  {
+    std::vector<T> v;
+    long ix0 = 0, iy0 = 0, nx = 0, ny = 0;
+    uint64_t version = 0;
+  };
+  /** The last window, shared with the batches using it; a copy of the map starts without. */
+  template <class T>
+  struct TWindowCache
+  {
+    std::shared_ptr<const TWindow<T>> w;
+    std::mutex m;
+    TWindowCache() = default;
+    TWindowCache(const TWindowCache&) {}
+    TWindowCache& operator=(const TWindowCache&)
+    {
+      w.reset();
+      return *this;
+    }
+  };
+  /** The cache's window covering the region (built with `value(ix, iy)` if it does not),
+   *  or nullptr for a region too large for a window. Locks the cache. */
+  template <class T, class F>
+  std::shared_ptr<const TWindow<T>> windowOver(TWindowCache<T>& cache, double x0, double x1,
+                                               double y0, double y1, const F& value) const
+  {
+    long ix0, ix1, iy0, iy1, a0, a1, b0, b1;
+    if (!m_tiles || !regionCells(x0, x1, y0, y1, ix0, ix1, iy0, iy1)) return nullptr;
+    std::lock_guard<std::mutex> lock(cache.m);
+    const auto& w = cache.w;
+    if (w && w->version == m_tiles->version() && ix0 >= w->ix0 && iy0 >= w->iy0 &&
+        ix1 < w->ix0 + w->nx && iy1 < w->iy0 + w->ny)
+      return w;
+    if (!windowCells(ix0, ix1, iy0, iy1, a0, a1, b0, b1)) return nullptr;
+    auto n = std::make_shared<TWindow<T>>();
+    n->ix0 = a0, n->iy0 = b0, n->nx = a1 - a0 + 1, n->ny = b1 - b0 + 1;
+    n->version = m_tiles->version();
+    n->v.resize(std::size_t(n->nx * n->ny));
+    for (long iy = 0; iy < n->ny; ++iy)
+      for (long ix = 0; ix < n->nx; ++ix)
+        n->v[std::size_t(iy * n->nx + ix)] = value(a0 + ix, b0 + iy);
+    cache.w = n;
+    return n;
+  }
+  /** The cells [ix0, ix1] x [iy0, iy1] around a region, clipped to the grid (two cells at
+   *  least each way); false for an empty region. */
+  bool regionCells(double x0, double x1, double y0, double y1, long& ix0, long& ix1, long& iy0,
+                   long& iy1) const;
+  /** A window for cells [ix0, ix1] x [iy0, iy1] with room for the cloud to move (half its
+   *  size each way, 1 m at least), clipped to the grid: cells [a0, a1] x [b0, b1]; false
+   *  when it would exceed kMaxWindowCells. */
+  bool windowCells(long ix0, long ix1, long iy0, long iy1, long& a0, long& a1, long& b0,
+                   long& b1) const;
+  /** prepareBatch, for poses within `region` if given. */
+  std::unique_ptr<const Batch> prepareElevation(const mrpt::obs::CObservation& obs,
+                                                const TPoseRegion* region) const;
   /** Frees the dense heights (once m_tiles holds them). */
   void dropDenseHeights() { m_z = {}; }
 
@@ -262,6 +340,7 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   std::size_t m_nx = 0, m_ny = 0;
   std::vector<float> m_z;
   TImageParams m_image;
+  mutable TWindowCache<float> m_window;  ///< kernelGridOver's heights
 
   void internal_clear() override;
   bool internal_insertObservation(

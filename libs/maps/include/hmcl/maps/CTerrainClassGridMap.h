@@ -128,6 +128,8 @@ class CTerrainClassGridMap : public CElevationGridMap
 
   /** Batch form of both likelihoods (IBatchLikelihood). */
   std::unique_ptr<const Batch> prepareBatch(const mrpt::obs::CObservation& obs) const override;
+  std::unique_ptr<const Batch> prepareBatchIn(const mrpt::obs::CObservation& obs,
+                                              const TPoseRegion& region) const override;
 
   /** Whether the elevation term is used (HL-G, HL-GC). */
   bool providesGeometry() const override { return classOptions.mode != HapticMode::Class; }
@@ -137,9 +139,14 @@ class CTerrainClassGridMap : public CElevationGridMap
    *  2 bytes a cell instead of a distance per class. Tiles with a known height or a class
    *  are kept. */
   void makeTiled() override;
+  /** A tiled class map: heights from `tiles` (as CElevationGridMap::setTiles), the class of
+   *  each cell of its stored tiles from `cls` (kNoClass: none). */
+  void setTiles(double xMin, double yMin, double resolution, GridTiles tiles,
+                std::vector<std::string> classes, const std::function<uint8_t(long, long)>& cls);
   void makeDense() override;
   std::size_t gridBytes() const override;
-  /** Number of palette entries (tiled layout; entry 0 is "no class"). */
+  /** Number of palette entries (tiled layout; entry 0 is "no class"): the distinct class
+   *  neighbourhoods of the map. */
   std::size_t paletteSize() const { return m_pal.cls.size(); }
   void assignFrom(const CElevationGridMap& o) override
   {
@@ -215,6 +222,8 @@ class CTerrainClassGridMap : public CElevationGridMap
     std::vector<float> lik;    ///< per entry, per class: classLikelihood(dist)
     double sigma = -1, rho = -1;
     std::vector<uint8_t> pending;
+    std::vector<uint64_t> memo;  ///< per entry, as TLikTable::memo per cell
+    uint32_t epoch = 0;
     std::mutex m;
     TPalette() = default;
     TPalette(const TPalette& o)
@@ -224,14 +233,22 @@ class CTerrainClassGridMap : public CElevationGridMap
     TPalette& operator=(const TPalette& o)
     {
       cls = o.cls, dist = o.dist, lik = o.lik, sigma = o.sigma, rho = o.rho, pending = o.pending;
+      memo.clear(), epoch = 0;
       return *this;
     }
   };
   mutable TPalette m_pal;
-  uint8_t paletteClass(uint16_t e) const { return e < m_pal.cls.size() ? m_pal.cls[e] : kNoClass; }
+  mutable TWindowCache<uint32_t> m_entryWindow;  ///< palette entries of a region
+  std::unique_ptr<const Batch> prepareClass(const mrpt::obs::CObservation& obs,
+                                            const TPoseRegion* region) const;
+  uint8_t paletteClass(uint32_t e) const { return e < m_pal.cls.size() ? m_pal.cls[e] : kNoClass; }
   /** Builds the palette and the tiles' entries from the class of each cell of the stored
    *  tiles. */
   void buildPalette(const std::function<uint8_t(long ix, long iy)>& cls) const;
+  /** `n` fresh epochs of a memo of `size` entries (renewed when it has another size or the
+   *  epochs would wrap around). */
+  static void takeEpochs(std::vector<uint64_t>& memo, uint32_t& epoch, std::size_t size, int n,
+                         uint32_t* epochs);
   /** Builds the palette if it is missing or stale (class options changed). */
   void ensurePalette() const;
   /** The likelihood table (built if needed) and `n` fresh memo epochs. */

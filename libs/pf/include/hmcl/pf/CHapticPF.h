@@ -182,6 +182,8 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   mrpt::random::CRandomGenerator m_rng{0u};  ///< initial sampling
   uint32_t m_seed = 0;
   const hmcl::maps::CElevationGridMap* elevationMap() const;
+  /** Whether a map is in the tiled layout (the step then prepares a window of the cloud). */
+  bool anyTiledMap() const;
   uint32_t m_step = 0;
   LineageStore m_lineage;
   LineageWindow m_window;
