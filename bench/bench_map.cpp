@@ -34,8 +34,7 @@ using hmcl::maps::CTerrainClassGridMap;
 std::string siteDir(const std::string& name, const std::string& args)
 {
   const char* tmp = std::getenv("TMPDIR");
-  const std::string dir =
-      std::string(tmp && *tmp ? tmp : "/tmp") + "/hmcl-bench-sites/" + name;
+  const std::string dir = std::string(tmp && *tmp ? tmp : "/tmp") + "/hmcl-bench-sites/" + name;
   if (!mrpt::system::fileExists(dir + "/maps.ini"))
   {
     const std::string cmd = std::string(HMCL_BINARY_DIR) + "/bin/hmcl-site " + args +

@@ -22,8 +22,7 @@ int main(int argc, char** argv)
     TCLAP::ValueArg<double> coverage("", "coverage", "share surveyed, in corridors (1 = all)",
                                      false, 0.1, "F", cmd);
     TCLAP::ValueArg<double> res("", "resolution", "cell size [m]", false, 0.02, "M", cmd);
-    TCLAP::ValueArg<unsigned> seed("", "seed", "terrain texture and materials", false, 1, "N",
-                                   cmd);
+    TCLAP::ValueArg<unsigned> seed("", "seed", "terrain texture and materials", false, 1, "N", cmd);
     TCLAP::ValueArg<std::string> embed(
         "", "embed-ini",
         "a localizer ini whose class map is embedded at its coordinates; its likelihood "
@@ -59,8 +58,7 @@ int main(int argc, char** argv)
     }
     const auto t0 = std::chrono::steady_clock::now();
     const auto site = hmcl::bench::makeSite(o);
-    const double dt =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto known = site->sizeX() * site->sizeY() - site->unknownCells();
     std::cout << "hmcl-site: " << site->sizeX() << " x " << site->sizeY() << " cells, " << known
               << " surveyed (" << 100.0 * double(known) / double(site->sizeX() * site->sizeY())

@@ -33,10 +33,10 @@ std::unique_ptr<hmcl::maps::CTerrainClassGridMap> makeSite(const TSiteOptions& o
   const double res = o.resolution;
   const long n = long(std::llround(o.size / res)) + 1;
   // a whole cell from the embedded map's grid: its cells keep their centres
-  const double x0 = e ? e->xMin() - res * std::round((e->xMin() - (cx - 0.5 * o.size)) / res)
-                      : cx - 0.5 * o.size;
-  const double y0 = e ? e->yMin() - res * std::round((e->yMin() - (cy - 0.5 * o.size)) / res)
-                      : cy - 0.5 * o.size;
+  const double x0 =
+      e ? e->xMin() - res * std::round((e->xMin() - (cx - 0.5 * o.size)) / res) : cx - 0.5 * o.size;
+  const double y0 =
+      e ? e->yMin() - res * std::round((e->yMin() - (cy - 0.5 * o.size)) / res) : cy - 0.5 * o.size;
   const double L = 40.0, w = o.coverage >= 1 ? L : L * (1 - std::sqrt(1 - o.coverage));
   const auto inCorridor = [&](double x, double y)
   {

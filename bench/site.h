@@ -14,7 +14,7 @@ namespace hmcl::bench
 {
 struct TSiteOptions
 {
-  double size = 200;        ///< side [m]
+  double size = 200;         ///< side [m]
   double resolution = 0.02;  ///< [m]
   /** Share of the area surveyed: corridors every 40 m in x and y of the width that gives
    *  it; 1 = everything. */

@@ -41,6 +41,11 @@ int mapgen_main(int argc, char** argv)
             "--classes, else elevation)",
             false, "", "LIST", cmd);
         TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
+        TCLAP::ValueArg<std::string> format(
+            "", "format",
+            "grid map files: png (images + ini keys) or hmap (binary, tiled: only surveyed "
+            "tiles, fast to load; for large sites)",
+            false, "png", "png|hmap", cmd);
         TCLAP::ValueArg<std::string> bounds(
             "", "bounds",
             "grid extent (cell centres) xmin,xmax,ymin,ymax [m] (default: the cloud's)", false, "",
@@ -97,6 +102,12 @@ int mapgen_main(int argc, char** argv)
                 "--bounds needs xmin,xmax,ymin,ymax with xmin < xmax, ymin < ymax");
           eo.x_min = b[0], eo.x_max = b[1], eo.y_min = b[2], eo.y_max = b[3];
         }
+        if (format.getValue() != "png" && format.getValue() != "hmap")
+          throw std::runtime_error("--format: '" + format.getValue() + "' is not png or hmap");
+        const auto fmt = format.getValue() == "hmap"
+                             ? hmcl::maps::CElevationGridMap::MapFormat::Hmap
+                             : hmcl::maps::CElevationGridMap::MapFormat::Png;
+        const std::string ext = format.getValue() == "hmap" ? "hmap" : "png";
         const std::string dir = out.getValue();
         if (!mrpt::system::directoryExists(dir) && !mrpt::system::createDirectory(dir))
           throw std::runtime_error("cannot create directory " + dir);
@@ -116,9 +127,9 @@ int mapgen_main(int argc, char** argv)
                     << " outlier points of " << st.points_in_grid << "\n";
           if (kinds.count("elevation"))
           {
-            grid.saveWithIni(dir, "map_elevation");
+            grid.saveWithIni(dir, "map_elevation", fmt);
             gridIni = "map_elevation.ini";
-            std::cout << "Wrote " << dir << "/map_elevation.{png,ini}\n";
+            std::cout << "Wrote " << dir << "/map_elevation.{" << ext << ",ini}\n";
           }
           else
           {
@@ -131,9 +142,10 @@ int mapgen_main(int argc, char** argv)
             const auto none = std::size_t(std::count(cls.begin(), cls.end(), uint8_t(255)));
             std::cout << "Classes: " << course.classes().size() << " from " << classes.getValue()
                       << "; " << none << " cells with no material\n";
-            mc.saveWithIni(dir, "map_class");
+            mc.saveWithIni(dir, "map_class", fmt);
             gridIni = "map_class.ini";
-            std::cout << "Wrote " << dir << "/map_class.{png,ini}, map_class_classes.png\n";
+            std::cout << "Wrote " << dir << "/map_class.{" << ext << ",ini}"
+                      << (ext == "png" ? ", map_class_classes.png" : "") << "\n";
           }
         }
         std::string cloudFile;

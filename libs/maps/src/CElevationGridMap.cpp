@@ -387,33 +387,54 @@ CElevationGridMap::TImageParams CElevationGridMap::saveToPNG(const std::string& 
   return p;
 }
 
-void CElevationGridMap::saveWithIni(const std::string& dir, const std::string& name) const
+void CElevationGridMap::saveWithIni(const std::string& dir, const std::string& name,
+                                    MapFormat format) const
 {
-  const auto p = saveToPNG(dir + "/" + name + ".png");
+  const bool hmap = format == MapFormat::Hmap;
+  TImageParams p;
+  if (hmap)
+    saveTiledHmap(dir + "/" + name + ".hmap");
+  else
+    p = saveToPNG(dir + "/" + name + ".png");
   std::ofstream f(dir + "/" + name + ".ini");
   if (!f) throw std::runtime_error("CElevationGridMap: cannot write " + dir + "/" + name + ".ini");
   f.precision(10);
   f << "# Prior elevation map M (2.5D), written by haptic-mcl.\n"
-    << "# Heights [m] = height_offset + PNG value * height_scale; row 0 of the PNG is y max.\n"
+    << (hmap ? "# The binary map format: the grid, tiled, in " + name + ".hmap.\n"
+             : "# Heights [m] = height_offset + PNG value * height_scale; row 0 of the PNG is y "
+               "max.\n")
     << "[MAPS]\nelevationGridMap_count = 1\n\n"
     << "[MAPS_elevationGridMap_00_creationOpts]\n";
-  writeGridKeys(f, name + ".png", p, "[MAPS_elevationGridMap_00_likelihoodOpts]");
+  writeGridKeys(f, name + (hmap ? ".hmap" : ".png"), hmap ? nullptr : &p,
+                "[MAPS_elevationGridMap_00_likelihoodOpts]");
 }
 
-void CElevationGridMap::writeGridKeys(std::ostream& f, const std::string& png,
-                                      const TImageParams& p,
+void CElevationGridMap::saveTiledHmap(const std::string& file) const
+{
+  if (isTiled()) return saveToHmap(file);
+  auto t = *this;
+  t.makeTiled();
+  t.saveToHmap(file);
+}
+
+void CElevationGridMap::writeGridKeys(std::ostream& f, const std::string& file,
+                                      const TImageParams* image,
                                       const std::string& likelihoodHeader) const
 {
-  f << "file          = " << png << "\n"
-    << "resolution    = " << m_res << "   // [m]\n"
-    << "x_min         = " << m_xMin << "   // [m] x of column 0 (cell centre)\n"
-    << "y_min         = " << m_yMin << "   // [m] y of the bottom row (cell centre)\n"
-    << "height_scale  = " << p.height_scale << "   // [m per PNG unit]\n"
-    << "height_offset = " << p.height_offset << "   // [m]\n"
-    << (p.unknown_value >= 0 ? "unknown_value = " + std::to_string(p.unknown_value) +
-                                   "   // PNG value of the cells never surveyed\n"
-                             : std::string())
-    << "\n"
+  f << "file          = " << file << "\n";
+  if (image)
+  {
+    const TImageParams& p = *image;
+    f << "resolution    = " << m_res << "   // [m]\n"
+      << "x_min         = " << m_xMin << "   // [m] x of column 0 (cell centre)\n"
+      << "y_min         = " << m_yMin << "   // [m] y of the bottom row (cell centre)\n"
+      << "height_scale  = " << p.height_scale << "   // [m per PNG unit]\n"
+      << "height_offset = " << p.height_offset << "   // [m]\n"
+      << (p.unknown_value >= 0 ? "unknown_value = " + std::to_string(p.unknown_value) +
+                                     "   // PNG value of the cells never surveyed\n"
+                               : std::string());
+  }
+  f << "\n"
     << likelihoodHeader << "\n"
     << "sigma_z = " << likelihoodOptions.sigma_z << "   // [m]\n"
     << "rho     = " << likelihoodOptions.rho << "   // [1/m] per-foot likelihood floor\n"

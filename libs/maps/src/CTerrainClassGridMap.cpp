@@ -357,6 +357,14 @@ void CTerrainClassGridMap::setTiles(double xMin, double yMin, double resolution,
   buildPalette(cls);
 }
 
+void CTerrainClassGridMap::saveTiledHmap(const std::string& file) const
+{
+  if (isTiled()) return saveToHmap(file);
+  auto t = *this;
+  t.makeTiled();
+  t.saveToHmap(file);
+}
+
 void CTerrainClassGridMap::makeDense()
 {
   if (!isTiled()) return;
@@ -832,25 +840,39 @@ void CTerrainClassGridMap::saveClassPNG(const std::string& file) const
     throw std::runtime_error("CTerrainClassGridMap: cannot write " + file);
 }
 
-void CTerrainClassGridMap::saveWithIni(const std::string& dir, const std::string& name) const
+void CTerrainClassGridMap::saveWithIni(const std::string& dir, const std::string& name,
+                                       MapFormat format) const
 {
-  const auto p = saveToPNG(dir + "/" + name + ".png");
-  saveClassPNG(dir + "/" + name + "_classes.png");
+  const bool hmap = format == MapFormat::Hmap;
+  TImageParams p;
+  if (hmap)
+    saveTiledHmap(dir + "/" + name + ".hmap");
+  else
+  {
+    p = saveToPNG(dir + "/" + name + ".png");
+    saveClassPNG(dir + "/" + name + "_classes.png");
+  }
   std::ofstream f(dir + "/" + name + ".ini");
   if (!f)
     throw std::runtime_error("CTerrainClassGridMap: cannot write " + dir + "/" + name + ".ini");
   f.precision(10);
   f << "# Prior class map Mc (2.5D heights + a terrain class per cell), written by haptic-mcl.\n"
-    << "# Heights [m] = height_offset + PNG value * height_scale; row 0 of the PNGs is y max.\n"
+    << (hmap ? "# The binary map format: grid, classes and colours, tiled, in " + name + ".hmap.\n"
+             : "# Heights [m] = height_offset + PNG value * height_scale; row 0 of the PNGs is "
+               "y max.\n")
     << "[MAPS]\nterrainClassGridMap_count = 1\n\n"
-    << "[MAPS_terrainClassGridMap_00_creationOpts]\n"
-    << "class_file    = " << name << "_classes.png\n"
-    << "classes       =";
-  for (const auto& c : m_classes) f << " " << c;
-  f << "\nclass_colors  =";
-  for (const auto& c : m_colors) f << " " << hex(c);
-  f << "\n";
-  writeGridKeys(f, name + ".png", p, "[MAPS_terrainClassGridMap_00_likelihoodOpts]");
+    << "[MAPS_terrainClassGridMap_00_creationOpts]\n";
+  if (!hmap)
+  {
+    f << "class_file    = " << name << "_classes.png\n"
+      << "classes       =";
+    for (const auto& c : m_classes) f << " " << c;
+    f << "\nclass_colors  =";
+    for (const auto& c : m_colors) f << " " << hex(c);
+    f << "\n";
+  }
+  writeGridKeys(f, name + (hmap ? ".hmap" : ".png"), hmap ? nullptr : &p,
+                "[MAPS_terrainClassGridMap_00_likelihoodOpts]");
   f << "\n"
     << "[MAPS_terrainClassGridMap_00_classLikelihoodOpts]\n"
     << "mode    = " << toString(classOptions.mode) << "   // HL-G | HL-GC | HL-C\n"

@@ -76,10 +76,19 @@ mrpt::maps::CSimplePointsMap loadCloud(const std::string& file)
 
 namespace
 {
-/** The ground height of one cell from its points' heights (sorted in place), or NaN. */
-float cellGround(std::vector<float>& z, const TElevationFromCloudOptions& o, TMapgenStats& st)
+/** A point of a cell: its height and its squared distance from the cell's centre. */
+struct TCellPoint
 {
-  std::sort(z.begin(), z.end());
+  float z, d2;
+  bool operator<(const TCellPoint& o) const { return z < o.z; }
+};
+
+/** The ground height of one cell from its points (sorted in place), or NaN. */
+float cellGround(std::vector<TCellPoint>& p, const TElevationFromCloudOptions& o, TMapgenStats& st)
+{
+  std::sort(p.begin(), p.end());
+  std::vector<float> z(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) z[i] = p[i].z;
   // layers: runs of heights without a gap of layer_gap; the ground is the lowest one big
   // enough
   std::size_t begin = 0, layers = 0, gb = 0, ge = 0;
@@ -98,6 +107,21 @@ float cellGround(std::vector<float>& z, const TElevationFromCloudOptions& o, TMa
   if (layers > 1) ++st.overhang_cells;
   const auto median = [](const float* a, std::size_t n)
   { return n % 2 ? a[n / 2] : 0.5f * (a[n / 2 - 1] + a[n / 2]); };
+  // a step edge in the cell (the layer spans more than two surface windows): the surface
+  // at its centre is what its nearest points say (the half of them closest to it, in x-y),
+  // not the side the scanner happened to see most of
+  if (z[ge - 1] - z[gb] > 2 * float(o.surface_window) &&
+      ge - gb >= 2 * std::size_t(o.min_layer_points))
+  {
+    std::vector<TCellPoint> layer(p.begin() + long(gb), p.begin() + long(ge));
+    const std::size_t keep = std::max(std::size_t(o.min_layer_points), layer.size() / 2);
+    std::nth_element(layer.begin(), layer.begin() + long(keep) - 1, layer.end(),
+                     [](const TCellPoint& a, const TCellPoint& b) { return a.d2 < b.d2; });
+    z.resize(gb + keep);
+    for (std::size_t i = 0; i < keep; ++i) z[gb + i] = layer[i].z;
+    std::sort(z.begin() + long(gb), z.end());
+    ge = z.size();
+  }
   // the surface: the densest `surface_window` of heights in the layer (the lower one on a
   // tie), so that a cell on a step edge takes the side most of its points lie on, not the
   // vertical face between; its median is the cell's height
@@ -161,21 +185,45 @@ CElevationGridMap elevationFromCloud(const mrpt::maps::CSimplePointsMap& cloud,
     if (cellOf[i] != kNone) ++start[cellOf[i] + 1], ++st.points_in_grid;
   }
   std::partial_sum(start.begin(), start.end(), start.begin());
-  std::vector<float> zs(st.points_in_grid);
+  struct TPoint
+  {
+    float z, x, y;
+  };
+  std::vector<TPoint> zs(st.points_in_grid);
   {
     std::vector<std::size_t> fill(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < cloud.size(); ++i)
-      if (cellOf[i] != kNone) zs[fill[cellOf[i]]++] = Z[i];
+      if (cellOf[i] != kNone) zs[fill[cellOf[i]]++] = {Z[i], X[i], Y[i]};
   }
   cellOf = {};
 
   hmcl::common::ProgressLine line("mapgen: cells", N, progress ? *progress : std::cerr);
-  std::vector<float> z;
+  std::vector<TCellPoint> z;
   for (std::size_t c = 0; c < N; ++c)
   {
     if (progress && c % 65536 == 0) line.update(c);
     if (start[c + 1] == start[c]) continue;
-    z.assign(zs.begin() + long(start[c]), zs.begin() + long(start[c + 1]));
+    const long cx = long(c % NX), cy = long(c / NX);
+    const float px = float(x0 + double(cx) * o.resolution),
+                py = float(y0 + double(cy) * o.resolution);
+    const auto take = [&](std::size_t k)
+    {
+      for (std::size_t i = start[k]; i < start[k + 1]; ++i)
+      {
+        const float dx = zs[i].x - px, dy = zs[i].y - py;
+        z.push_back({zs[i].z, dx * dx + dy * dy});
+      }
+    };
+    z.clear();
+    take(c);
+    // sparse: the points of the cells around it
+    for (long r = 1; r <= 2 && z.size() < std::size_t(o.min_points); ++r)
+    {
+      z.clear();
+      for (long y = std::max(0L, cy - r); y <= std::min(long(NY) - 1, cy + r); ++y)
+        for (long x = std::max(0L, cx - r); x <= std::min(long(NX) - 1, cx + r); ++x)
+          take(std::size_t(y) * NX + std::size_t(x));
+    }
     const float h = cellGround(z, o, st);
     map.cell(c % NX, c / NX) = h;
     if (!CElevationGridMap::isUnknown(h)) ++st.surveyed;

@@ -191,9 +191,18 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   /** Saves a 16-bit PNG; the scale/offset are chosen to cover the height range unless
    *  given. Returns the parameters used. */
   TImageParams saveToPNG(const std::string& file) const;
-  /** Writes `<dir>/<name>.png` and `<dir>/<name>.ini` with a [MAPS] section that
-   *  declares this map (so haptic-localize can read it). */
-  void saveWithIni(const std::string& dir, const std::string& name) const;
+  /** Map file formats: PNG images (+ the grid keys in the ini), or the binary .hmap. */
+  enum class MapFormat : uint8_t
+  {
+    Png = 0,
+    Hmap = 1
+  };
+  /** Writes `<dir>/<name>.png` (or `.hmap`, the tiled layout) and `<dir>/<name>.ini` with a
+   *  [MAPS] section that declares this map (so haptic-localize can read it). */
+  void saveWithIni(const std::string& dir, const std::string& name,
+                   MapFormat format = MapFormat::Png) const;
+  /** saveToHmap of the tiled layout (of a tiled copy of a dense map). */
+  virtual void saveTiledHmap(const std::string& file) const;
   /** The binary map format (`.hmap`): this map object in MRPT's serialization, with its
    *  layout; heights as stored (a loader smooths them by its foot_radius). */
   void saveToHmap(const std::string& file) const;
@@ -240,9 +249,9 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
    *  y_min, height_scale, height_offset) of a `_creationOpts` section. */
   static void readGridKeys(const mrpt::config::CConfigFileBase& src, const std::string& section,
                            double& resolution, double& x_min, double& y_min, TImageParams& image);
-  /** Writes `file = <png>` and the grid and image keys, then (after `likelihoodHeader`)
-   *  the elevation likelihood keys. */
-  void writeGridKeys(std::ostream& f, const std::string& png, const TImageParams& p,
+  /** Writes `file = <file>` and, for a PNG (`image` given), the grid and image keys, then
+   *  (after `likelihoodHeader`) the elevation likelihood keys. */
+  void writeGridKeys(std::ostream& f, const std::string& file, const TImageParams* image,
                      const std::string& likelihoodHeader) const;
   /** Loads the heights from a PNG and averages them over the foot sole (foot_radius). */
   void loadHeights(const std::string& file, double resolution, double x_min, double y_min,

@@ -144,6 +144,7 @@ class CTerrainClassGridMap : public CElevationGridMap
   void setTiles(double xMin, double yMin, double resolution, GridTiles tiles,
                 std::vector<std::string> classes, const std::function<uint8_t(long, long)>& cls);
   void makeDense() override;
+  void saveTiledHmap(const std::string& file) const override;
   std::size_t gridBytes() const override;
   /** Number of palette entries (tiled layout; entry 0 is "no class"): the distinct class
    *  neighbourhoods of the map. */
@@ -164,9 +165,10 @@ class CTerrainClassGridMap : public CElevationGridMap
                     const std::vector<std::array<uint8_t, 3>>& colors);
   /** Writes the class layer as an RGB PNG (unclassified cells black). */
   void saveClassPNG(const std::string& file) const;
-  /** Writes `<dir>/<name>.png` (heights), `<dir>/<name>_classes.png` and `<dir>/<name>.ini`
-   *  declaring this map. */
-  void saveWithIni(const std::string& dir, const std::string& name) const;
+  /** Writes `<dir>/<name>.png` (heights), `<dir>/<name>_classes.png` (or `<dir>/<name>.hmap`,
+   *  tiled) and `<dir>/<name>.ini` declaring this map. */
+  void saveWithIni(const std::string& dir, const std::string& name,
+                   MapFormat format = MapFormat::Png) const;
 
   std::string asString() const override;
   void getVisualizationInto(mrpt::opengl::CSetOfObjects& outObj) const override;

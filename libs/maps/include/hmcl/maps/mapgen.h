@@ -47,6 +47,10 @@ struct TElevationFromCloudOptions
    *  is mostly the shadow of an occluder): holes up to this wide fill whole, wider ones only
    *  along their rim, and their inside stays unknown. */
   double max_hole = 0.10;  ///< [m]
+  /** A cell with fewer points than this (far from every station, at a grazing angle)
+   *  takes its height from the points of the 3 x 3 cells around it, or the 5 x 5 if those
+   *  are still fewer: a few points' noise would otherwise become texture the filter fits. */
+  int min_points = 4;
 };
 
 /** What a conversion did, for the program's summary. */
