@@ -5,7 +5,8 @@
 //   map/load/<site>/<layout>           a load through the [MAPS] ini as haptic-localize does
 //                                      it (heights smoothed, class palette or distance
 //                                      transforms built): time, resident memory it added
-//                                      (rss_MB, and per surveyed cell) and its peak
+//                                      (rss_MB, and per surveyed cell) and its peak, the
+//                                      last iteration's (each starts after malloc_trim)
 //     site200_10pct/tiled_hmap          200 x 200 m at 2 cm, 10 % surveyed (corridors)
 //     site60_full/<tiled_hmap|dense_png> 60 x 60 m at 2 cm, all surveyed
 //   map/step/HLGC/dense_vs_tiled/100000  the Experiment 3 filter step on the dense class map
@@ -17,6 +18,8 @@
 #include <hmcl/maps/load_maps.h>
 #include <hmcl/pf/CHapticLocalizer.h>
 #include <mrpt/system/filesystem.h>
+
+#include <malloc.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -74,6 +77,9 @@ void mapLoad(benchmark::State& st, const std::string& name, const std::string& a
   double rss = 0, peak = 0, cells = 0, gridBytes = 0;
   for (auto _ : st)
   {
+    // the memory the last iteration freed back to the system first, so that this one's
+    // allocations show in the resident size
+    malloc_trim(0);
     hmcl::bench::resetPeak();
     const double rss0 = double(hmcl::bench::residentBytes());
     const auto t0 = std::chrono::steady_clock::now();
