@@ -17,9 +17,8 @@
 #include <hmcl/common/ini.h>
 #include <hmcl/maps/load_maps.h>
 #include <hmcl/pf/CHapticLocalizer.h>
-#include <mrpt/system/filesystem.h>
-
 #include <malloc.h>
+#include <mrpt/system/filesystem.h>
 
 #include <chrono>
 #include <cstdlib>

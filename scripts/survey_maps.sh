@@ -4,11 +4,11 @@
 # course as a laser scanner sees it (--survey-ply), haptic-mapgen turns it into the maps
 # (Experiment 3: with the course's material polygons for the class layer), and each run is
 # localized against both map sets; prints the ATE of each and their difference.
-#   scripts/survey_maps.sh [--seeds "1 2 3"] [--out DIR] [--jobs N]
+#   scripts/survey_maps.sh [--seeds "1 2 3 4 5 6 7 8"] [--out DIR] [--jobs N]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/scripts/lib.sh"
-seeds="1 2 3"; out="$root/out/survey_maps"; jobs="$(nproc)"
+seeds="1 2 3 4 5 6 7 8"; out="$root/out/survey_maps"; jobs="$(nproc)"
 while [ $# -gt 0 ]; do
   case "$1" in
     --seeds) seeds="$2"; shift 2 ;;

@@ -409,6 +409,23 @@ TEST(HapticMapgen, SurveyPlyIntoMapsThatHapticLocalizeTakes)
   const double ate = ateOf(loc.out, "estimate");
   EXPECT_GT(ate, 0) << loc.out;
   EXPECT_LT(ate, 0.25) << loc.out;
+  // the class layer from a label image (the one just written): the same class PNG; and the
+  // binary tiled maps, which localize the run as the PNG maps do (to the height quantum)
+  const auto li = run(gen + " --classes " + kSrc + "/maps/exp3/course.txt --bounds " +
+                      "-0.5,7.5,-0.5,4.0 --class-image " + d + "/maps/map_class_classes.png " +
+                      "--out-dir " + d + "/labels");
+  ASSERT_EQ(li.code, 0) << li.out;
+  EXPECT_EQ(hmcl::e2e::readFile(d + "/labels/map_class_classes.png"),
+            hmcl::e2e::readFile(d + "/maps/map_class_classes.png"));
+  const auto hm = run(gen + " --classes " + kSrc + "/maps/exp3/course.txt --bounds " +
+                      "-0.5,7.5,-0.5,4.0 --format hmap --out-dir " + d + "/hmap");
+  ASSERT_EQ(hm.code, 0) << hm.out;
+  EXPECT_TRUE(mrpt::system::fileExists(d + "/hmap/map_class.hmap")) << hm.out;
+  const auto loch =
+      run(kBin + "/haptic-localize -q --config " + kSrc + "/config_ini/exp3_hlg.ini --maps-ini " +
+          d + "/hmap/maps.ini --rawlog " + d + "/sim/run.rawlog --out-dir " + d + "/loch");
+  ASSERT_EQ(loch.code, 0) << loch.out;
+  EXPECT_NEAR(ateOf(loch.out, "estimate"), ate, 0.25 * ate) << loch.out;
   // bad input is named
   for (const auto& [args, part] : std::vector<std::pair<std::string, std::string>>{
            {" --kind class", "--kind class needs --classes"},
@@ -416,7 +433,9 @@ TEST(HapticMapgen, SurveyPlyIntoMapsThatHapticLocalizeTakes)
            {" --kind mesh", "unknown map kind 'mesh'"},
            {" --bounds 1,0,0,1", "--bounds needs"},
            {" --bounds 0,1,0,x", "'x' is not a number"},
-           {" --resolution -1", "--resolution"}})
+           {" --resolution -1", "--resolution"},
+           {" --class-image x.png", "--class-image needs --classes"},
+           {" --format tiff", "'tiff' is not png or hmap"}})
   {
     const auto r = run(gen + args + " --out-dir " + d + "/bad");
     EXPECT_NE(r.code, 0) << args;

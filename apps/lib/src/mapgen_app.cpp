@@ -41,6 +41,12 @@ int mapgen_main(int argc, char** argv)
             "--classes, else elevation)",
             false, "", "LIST", cmd);
         TCLAP::ValueArg<std::string> out("o", "out-dir", "output directory", true, "", "DIR", cmd);
+        TCLAP::ValueArg<std::string> classImage(
+            "", "class-image",
+            "the class layer from a label image aligned to the grid (RGB PNG, row 0 = y max, "
+            "one pixel per cell, colours as --classes FILE's 'colors' line names them) "
+            "instead of its material lines",
+            false, "", "PNG", cmd);
         TCLAP::ValueArg<std::string> format(
             "", "format",
             "grid map files: png (images + ini keys) or hmap (binary, tiled: only surveyed "
@@ -79,6 +85,9 @@ int mapgen_main(int argc, char** argv)
           throw std::runtime_error("--kind: elevation or class, not both (Mc holds the heights)");
         if (kinds.count("class") && classes.getValue().empty())
           throw std::runtime_error("--kind class needs --classes FILE");
+        if (!classImage.getValue().empty() && classes.getValue().empty())
+          throw std::runtime_error(
+              "--class-image needs --classes FILE (the class names and colours)");
         hmcl::maps::TElevationFromCloudOptions eo;
         eo.resolution = res.getValue();
         eo.max_hole = maxHole.getValue();
@@ -136,8 +145,22 @@ int mapgen_main(int argc, char** argv)
             const auto course = hmcl::sim::TerrainCourse::load(classes.getValue());
             if (course.classes().empty())
               throw std::runtime_error(classes.getValue() + ": no 'classes' line");
-            const auto cls = hmcl::maps::rasterizeClasses(
-                grid, [&](double x, double y) { return course.materialAt(x, y); });
+            std::vector<uint8_t> cls;
+            if (classImage.getValue().empty())
+              cls = hmcl::maps::rasterizeClasses(
+                  grid, [&](double x, double y) { return course.materialAt(x, y); });
+            else
+            {
+              // the label image on the grid, in the colours the classes file names
+              auto labels = course.classMap(
+                  grid, std::vector<uint8_t>(grid.sizeX() * grid.sizeY(),
+                                             hmcl::maps::CTerrainClassGridMap::kNoClass));
+              labels.loadClassPNG(classImage.getValue(), labels.classes(), labels.colors());
+              cls.resize(grid.sizeX() * grid.sizeY());
+              for (std::size_t iy = 0; iy < grid.sizeY(); ++iy)
+                for (std::size_t ix = 0; ix < grid.sizeX(); ++ix)
+                  cls[iy * grid.sizeX() + ix] = labels.classCell(ix, iy);
+            }
             const auto mc = course.classMap(grid, cls);
             const auto none = std::size_t(std::count(cls.begin(), cls.end(), uint8_t(255)));
             std::cout << "Classes: " << course.classes().size() << " from " << classes.getValue()
