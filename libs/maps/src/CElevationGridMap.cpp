@@ -217,6 +217,9 @@ void CElevationGridMap::setTiles(double xMin, double yMin, double resolution, Gr
 void CElevationGridMap::makeDense()
 {
   if (!m_tiles) return;
+  if (double(m_nx) * double(m_ny) >= 2147483647.0 - double(m_nx))
+    throw std::invalid_argument(
+        "CElevationGridMap: more than 2^31 cells: too large for the dense layout");
   std::vector<float> z(m_nx * m_ny);
   for (std::size_t iy = 0; iy < m_ny; ++iy)
     for (std::size_t ix = 0; ix < m_nx; ++ix)
@@ -694,7 +697,7 @@ void CElevationGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint8_t
       if (sel > 2) throw std::runtime_error("CElevationGridMap: corrupt contact selection");
       likelihoodOptions.contacts = ContactSelection(sel);
       in >> m_image.height_scale >> m_image.height_offset;
-      if (!(m_res > 0) || !std::isfinite(m_xMin) || !std::isfinite(m_yMin))
+      if (!(m_res >= 1e-4 && m_res <= 100) || !std::isfinite(m_xMin) || !std::isfinite(m_yMin))
         throw std::runtime_error("CElevationGridMap: corrupt grid geometry");
       m_tiles.reset();
       m_z = {};

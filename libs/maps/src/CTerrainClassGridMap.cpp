@@ -315,6 +315,10 @@ double CTerrainClassGridMap::distanceToClass(double x, double y, std::size_t c) 
 void CTerrainClassGridMap::makeTiled()
 {
   if (isTiled()) return;
+  if (!std::isfinite(classOptions.floorRadius()))
+    throw std::runtime_error(
+        "CTerrainClassGridMap: a tiled class map needs a class likelihood floor rho_c > 0 (its "
+        "distances reach only as far as the floor)");
   const long nx = long(sizeX()), ny = long(sizeY());
   const std::vector<float>& z = data();
   const auto cls = std::move(m_cls);
@@ -389,25 +393,25 @@ std::size_t CTerrainClassGridMap::gridBytes() const
 
 void CTerrainClassGridMap::ensurePalette() const
 {
-  if (m_pal.pending.empty() && m_pal.sigma == classOptions.sigma_c &&
-      m_pal.rho == classOptions.rho_c)
-    return;
   std::lock_guard<std::mutex> lock(m_pal.m);
-  if (m_pal.pending.empty() && m_pal.sigma == classOptions.sigma_c &&
-      m_pal.rho == classOptions.rho_c)
-    return;
   constexpr int T = GridTiles::kTile, S = GridTiles::kShift;
   const GridTiles& t = *tiles();
+  // tiles replaced under the palette (clear(), the heights set anew): no class anywhere
+  const bool indexed = t.palette().base.size() == t.storedTiles() + 1;
+  if (indexed && m_pal.pending.empty() && m_pal.sigma == classOptions.sigma_c &&
+      m_pal.rho == classOptions.rho_c)
+    return;
+  if (!indexed && m_pal.pending.empty()) return buildPalette([](long, long) { return kNoClass; });
   if (!m_pal.pending.empty())
   {
-    const auto pending = std::move(m_pal.pending);
-    m_pal.pending.clear();
+    const auto& pending = m_pal.pending;  // cleared once the palette is built from it
     buildPalette(
         [&](long ix, long iy)
         {
           const std::size_t s = std::size_t(t.slotOf(ix >> S, iy >> S));
           return pending[(s - 1) * T * T + std::size_t((iy & (T - 1)) * T + (ix & (T - 1)))];
         });
+    m_pal.pending.clear();
     return;
   }
   const std::vector<uint8_t> oldCls = m_pal.cls;
@@ -431,16 +435,24 @@ void CTerrainClassGridMap::buildPalette(const std::function<uint8_t(long, long)>
     throw std::runtime_error(
         "CTerrainClassGridMap: a tiled class map needs a class likelihood floor rho_c > 0 (its "
         "distances reach only as far as the floor)");
+  if (R / resolution() > 1000)
+    throw std::runtime_error("CTerrainClassGridMap: a class floor radius of " + std::to_string(R) +
+                             " m is more than 1000 cells");
   const std::size_t K = m_classes.size();
   const long nx = long(sizeX()), ny = long(sizeY());
   const int m = int(std::ceil(R / resolution())) + 1;  // window margin [cells]
   const int W = T + 2 * m;
   const float res = float(resolution());
   const float inf = std::numeric_limits<float>::infinity();
-  TPalette& P = m_pal;
+  // built aside, and taken only once complete (an error leaves the map as it was)
+  struct
+  {
+    std::vector<uint8_t> cls;
+    std::vector<float> dist;
+  } P;
   P.cls.assign(1, kNoClass);
   P.dist.assign(K, inf);
-  std::unordered_map<std::string, uint16_t> index;
+  std::unordered_map<std::string, uint32_t> index;
   const auto entry = [&](const float* rec) -> uint32_t
   {
     // rec = class, then K distances
@@ -559,14 +571,17 @@ void CTerrainClassGridMap::buildPalette(const std::function<uint8_t(long, long)>
       pal.entries.insert(pal.entries.end(), list.begin(), list.end());
     }
   }
-  P.lik.resize(P.dist.size());
+  std::vector<float> lik(P.dist.size());
   for (std::size_t k = 0; k < P.dist.size(); ++k)
-    P.lik[k] = float(classOptions.classLikelihood(P.dist[k]));
-  P.sigma = classOptions.sigma_c;
-  P.rho = classOptions.rho_c;
-  P.memo.clear();
-  P.epoch = 0;
+    lik[k] = float(classOptions.classLikelihood(P.dist[k]));
   tiles.setPalette(std::move(pal));
+  m_pal.cls = std::move(P.cls);
+  m_pal.dist = std::move(P.dist);
+  m_pal.lik = std::move(lik);
+  m_pal.memo.clear();
+  m_pal.epoch = 0;
+  m_pal.sigma = classOptions.sigma_c;
+  m_pal.rho = classOptions.rho_c;
 }
 
 std::vector<int> CTerrainClassGridMap::classIndexMap(
@@ -645,13 +660,15 @@ const std::vector<float>& CTerrainClassGridMap::likelihoodTable(int n, uint32_t*
 {
   std::lock_guard<std::mutex> lock(m_lik.m);
   const std::size_t K = m_classes.size(), cells = m_cls.size();
-  if (!(m_lik.sigma == classOptions.sigma_c && m_lik.v.size() == K * cells))
+  if (!(m_lik.sigma == classOptions.sigma_c && m_lik.rho == classOptions.rho_c &&
+        m_lik.v.size() == K * cells))
   {
     m_lik.v.resize(K * cells);
     for (std::size_t cell = 0; cell < cells; ++cell)
       for (std::size_t c = 0; c < K; ++c)
         m_lik.v[cell * K + c] = float(classOptions.classLikelihood(m_dist[c][cell]));
     m_lik.sigma = classOptions.sigma_c;
+    m_lik.rho = classOptions.rho_c;
     m_lik.memo.clear();  // its values came from the old table
   }
   takeEpochs(m_lik.memo, m_lik.epoch, cells, n, epochs);

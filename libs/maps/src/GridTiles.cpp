@@ -95,8 +95,9 @@ void checkExtent(long nx, long ny)
   if (nx < 2 || ny < 2) throw std::invalid_argument("GridTiles: need at least 2x2 cells");
   const long ntx = (nx + GridTiles::kTile - 1) >> GridTiles::kShift;
   const long nty = (ny + GridTiles::kTile - 1) >> GridTiles::kShift;
-  // the kernels index cells and tiles with 32 bits
-  if (nx >= (1L << 30) || ny >= (1L << 30) || double(ntx) * double(nty) >= double(INT_MAX))
+  // the kernels index cells and tiles with 32 bits, and place cells in float lanes (exact
+  // below 2^24); the slot table of a grid this size is at most 1 GB
+  if (nx >= (1L << 24) || ny >= (1L << 24) || double(ntx) * double(nty) >= double(1L << 27))
     throw std::invalid_argument("GridTiles: grid of " + std::to_string(nx) + " x " +
                                 std::to_string(ny) + " cells is too large");
 }
@@ -274,6 +275,9 @@ std::pair<float, float> GridTiles::knownHeightRange() const
 void GridTiles::smoothDisc(int r)
 {
   if (r < 1 || storedTiles() == 0) return;
+  if (r > 256)
+    throw std::invalid_argument("GridTiles: smoothing radius of " + std::to_string(r) +
+                                " cells (at most 256)");
   std::vector<std::pair<int, int>> disc;  // (dx, dy), in a fixed order
   for (int i = -r; i <= r; ++i)
     for (int j = -r; j <= r; ++j)
@@ -362,19 +366,37 @@ void GridTiles::read(mrpt::serialization::CArchive& in)
   g.m_nty = (g.m_ny + kTile - 1) >> kShift;
   g.m_scale = scale;
   const auto n = in.ReadAs<uint64_t>();
-  if (n > uint64_t(g.m_ntx * g.m_nty))
+  if (n > uint64_t(g.m_ntx * g.m_nty) || double(n + 1) * kHeights >= double(INT_MAX))
     throw std::runtime_error("corrupt tiled grid: " + std::to_string(n) + " tiles in a grid of " +
                              std::to_string(g.m_ntx * g.m_nty));
-  std::vector<uint32_t> tiles(n);
-  g.m_off.assign(n + 1, 0.0f);
-  g.m_q.assign((n + 1) * kHeights, kUnknown);
-  g.m_slot.assign(std::size_t(g.m_ntx * g.m_nty), 0);
-  if (n)
+  // read in chunks, the arrays growing with what the file holds: a corrupt count ends at
+  // the end of the file, not in one huge allocation
+  std::vector<uint32_t> tiles;
+  g.m_off.assign(1, 0.0f);
+  g.m_q.assign(kHeights, kUnknown);
+  constexpr std::size_t kChunk = 1 << 16;
+  for (std::size_t done = 0; done < n;)
   {
-    in.ReadBufferFixEndianness(tiles.data(), n);
-    in.ReadBufferFixEndianness(g.m_off.data() + 1, n);
-    in.ReadBufferFixEndianness(g.m_q.data() + kHeights, n * kHeights);
+    const std::size_t k = std::min<std::size_t>(kChunk, n - done);
+    tiles.resize(done + k);
+    in.ReadBufferFixEndianness(tiles.data() + done, k);
+    done += k;
   }
+  for (std::size_t done = 0; done < n;)
+  {
+    const std::size_t k = std::min<std::size_t>(kChunk, n - done);
+    g.m_off.resize(1 + done + k);
+    in.ReadBufferFixEndianness(g.m_off.data() + 1 + done, k);
+    done += k;
+  }
+  for (std::size_t done = 0; done < n;)
+  {
+    const std::size_t k = std::min<std::size_t>(kChunk, n - done);
+    g.m_q.resize((1 + done + k) * kHeights);
+    in.ReadBufferFixEndianness(g.m_q.data() + (1 + done) * kHeights, k * kHeights);
+    done += k;
+  }
+  g.m_slot.assign(std::size_t(g.m_ntx * g.m_nty), 0);
   for (std::size_t i = 0; i < n; ++i)
   {
     if (tiles[i] >= g.m_slot.size() || (i > 0 && tiles[i] <= tiles[i - 1]))

@@ -427,8 +427,47 @@ TEST(GridTiles, MalformedHmapFilesAreClearErrors)
     EXPECT_NE(std::string(ex.what()).find("'resolution' does not apply"), std::string::npos)
         << ex.what();
   }
-  // a tiled class map needs a floor
+  // a tiled class map needs a floor; the refusal leaves the map as it was
   auto f = site();
   f.classOptions.rho_c = 0;
   EXPECT_THROW(f.makeTiled(), std::runtime_error);
+  EXPECT_FALSE(f.isTiled());
+  EXPECT_EQ(f.classCell(110, 60), 2);
+  // clear() empties a tiled map's classes with its heights
+  auto c = site();
+  c.makeTiled();
+  c.clear();
+  EXPECT_EQ(c.classAt(1.7, 1.4), -1);
+  EXPECT_EQ(c.unknownCells(), c.sizeX() * c.sizeY());
+}
+
+TEST(GridTiles, AFragmentedClassLayerKeepsEveryNeighbourhood)
+{
+  // eight classes in 3 x 3-cell patches: most cells have their own neighbourhood, more than
+  // 65536 palette entries; every cell's class and distances as the dense map has them
+  const std::size_t n = 420;
+  CTerrainClassGridMap d(0, 0, 0.02, n, n, {"a", "b", "c", "d", "e", "f", "g", "h"});
+  std::vector<uint8_t> cls(n * n);
+  mrpt::random::CRandomGenerator rng(3);
+  std::vector<uint8_t> patch((n / 3 + 1) * (n / 3 + 1));
+  for (auto& p : patch) p = uint8_t(rng.drawUniform32bit() % 8);
+  for (std::size_t iy = 0; iy < n; ++iy)
+    for (std::size_t ix = 0; ix < n; ++ix)
+      cls[iy * n + ix] = patch[(iy / 3) * (n / 3 + 1) + ix / 3];
+  d.setClassLayer(cls);
+  auto t = d;
+  t.makeTiled();
+  EXPECT_GT(t.paletteSize(), 65536u);
+  const double R = t.classOptions.floorRadius();
+  for (std::size_t iy = 0; iy < n; iy += 1)
+    for (std::size_t ix = 0; ix < n; ix += 1)
+    {
+      ASSERT_EQ(t.classCell(ix, iy), d.classCell(ix, iy)) << ix << "," << iy;
+      const double x = 0.02 * double(ix), y = 0.02 * double(iy);
+      for (std::size_t c = 0; c < 8; c += 3)
+      {
+        const double dd = d.distanceToClass(x, y, c), dt = t.distanceToClass(x, y, c);
+        ASSERT_EQ(dt, dd <= R ? dd : std::numeric_limits<double>::infinity()) << ix << "," << iy;
+      }
+    }
 }

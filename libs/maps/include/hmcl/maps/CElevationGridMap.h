@@ -143,9 +143,10 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   }
 
   /** kernelGrid() for lookups within [x0, x1] x [y0, y1] only: a tiled map gives a dense
-   *  window of its heights there (the same values; kept while later regions fall inside
-   *  it, so a filter's compact cloud decodes its tiles once), or its tiles when the
-   *  window would exceed kMaxWindowCells. `hold` keeps the window alive. Thread-safe. */
+   *  window of its heights there (the same heights; a lookup's coordinates, relative to
+   *  the window's origin, may round differently in the last bit), kept while later regions
+   *  fall inside it, so a filter's compact cloud decodes its tiles once; or its tiles when
+   *  the window would exceed kMaxWindowCells. `hold` keeps the window alive. Thread-safe. */
   struct TGridView
   {
     hmcl::kernels::TGrid grid;

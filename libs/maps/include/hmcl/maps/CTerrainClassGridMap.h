@@ -103,8 +103,9 @@ class CTerrainClassGridMap : public CElevationGridMap
   /** Class index of a cell (kNoClass if none). */
   uint8_t classCell(std::size_t ix, std::size_t iy) const
   {
-    return tiles() ? paletteClass(tiles()->paletteEntry(long(ix), long(iy)))
-                   : m_cls[iy * sizeX() + ix];
+    if (!tiles()) return m_cls[iy * sizeX() + ix];
+    ensurePalette();
+    return paletteClass(tiles()->paletteEntry(long(ix), long(iy)));
   }
   /** Whether the map has a class layer. */
   bool hasClasses() const { return !m_cls.empty() || tiles(); }
@@ -200,15 +201,15 @@ class CTerrainClassGridMap : public CElevationGridMap
   struct TLikTable
   {
     std::vector<float> v;
-    double sigma = -1;
+    double sigma = -1, rho = -1;
     std::vector<uint64_t> memo;  ///< per cell: epoch << 32 | float bits of log l
     uint32_t epoch = 0;          ///< the last epoch given out
     std::mutex m;
     TLikTable() = default;
-    TLikTable(const TLikTable& o) : v(o.v), sigma(o.sigma) {}
+    TLikTable(const TLikTable& o) : v(o.v), sigma(o.sigma), rho(o.rho) {}
     TLikTable& operator=(const TLikTable& o)
     {
-      v = o.v, sigma = o.sigma;
+      v = o.v, sigma = o.sigma, rho = o.rho;
       memo.clear(), epoch = 0;
       return *this;
     }
