@@ -15,6 +15,11 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 option(HMCL_BUILD_TESTS "Build unit and end-to-end tests" ON)
 option(HMCL_BUILD_BENCH "Build Google Benchmark programs" ON)
+option(HMCL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test.sh --sanitize)" OFF)
+if(HMCL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(MRPT 2.5 REQUIRED COMPONENTS slam maps obs bayes poses opengl img
   serialization io config rtti system math random containers hwdrivers)

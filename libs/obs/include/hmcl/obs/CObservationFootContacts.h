@@ -25,7 +25,9 @@ constexpr std::size_t kNumFeet = 4;
 const char* footName(std::size_t foot);
 
 /** State of one foot at a four-point-support instant. */
-struct TFootState
+/** Aligned for its floats: MRPT packs TPoint3Df (#pragma pack 1), so an array of these
+ *  structs would otherwise place later feet's coordinates at odd addresses. */
+struct alignas(4) TFootState
 {
   /** Contact point (sole) in the robot base frame [m], from forward kinematics. */
   mrpt::math::TPoint3Df position{0, 0, 0};
@@ -68,7 +70,7 @@ class CObservationFootContacts : public mrpt::obs::CObservation
   int8_t signalFoot = -1;
   /** With signalFoot >= 0: where that touchdown's contact is, in this step's base frame
    *  [m] (the foothold carried by the odometry from its touchdown to this step). */
-  mrpt::math::TPoint3Df signalPosition{0, 0, 0};
+  alignas(4) mrpt::math::TPoint3Df signalPosition{0, 0, 0};
   /** With signalFoot >= 0: the onset time of that touchdown. */
   mrpt::Clock::time_point signalOnset{};
   /** Pose of the frame of `feet[*].position` relative to the robot base (identity). */

@@ -25,7 +25,7 @@ class CObservationTerrainClass : public mrpt::obs::CObservation
   /** Per foot: where the classified contact is, in the sensor (base) frame [m], copied
    *  from the CObservationFootContacts of the same step, so a class map can weigh this
    *  observation on its own (paper eq. 7 needs the foot's x, y). */
-  std::array<mrpt::math::TPoint3Df, kNumFeet> footPositions{};
+  alignas(4) std::array<mrpt::math::TPoint3Df, kNumFeet> footPositions{};  // packed points
   mrpt::poses::CPose3D sensorPose;
 
   /** The most likely class of a foot, or -1 if it has no estimate. */
