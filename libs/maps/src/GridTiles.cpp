@@ -374,28 +374,21 @@ void GridTiles::read(mrpt::serialization::CArchive& in)
   std::vector<uint32_t> tiles;
   g.m_off.assign(1, 0.0f);
   g.m_q.assign(kHeights, kUnknown);
-  constexpr std::size_t kChunk = 1 << 16;
-  for (std::size_t done = 0; done < n;)
+  // `per` values a tile, after `first` already there
+  const auto readChunked = [&](auto& v, std::size_t first, std::size_t per)
   {
-    const std::size_t k = std::min<std::size_t>(kChunk, n - done);
-    tiles.resize(done + k);
-    in.ReadBufferFixEndianness(tiles.data() + done, k);
-    done += k;
-  }
-  for (std::size_t done = 0; done < n;)
-  {
-    const std::size_t k = std::min<std::size_t>(kChunk, n - done);
-    g.m_off.resize(1 + done + k);
-    in.ReadBufferFixEndianness(g.m_off.data() + 1 + done, k);
-    done += k;
-  }
-  for (std::size_t done = 0; done < n;)
-  {
-    const std::size_t k = std::min<std::size_t>(kChunk, n - done);
-    g.m_q.resize((1 + done + k) * kHeights);
-    in.ReadBufferFixEndianness(g.m_q.data() + (1 + done) * kHeights, k * kHeights);
-    done += k;
-  }
+    constexpr std::size_t kChunk = 1 << 16;
+    for (std::size_t done = 0; done < n;)
+    {
+      const std::size_t k = std::min<std::size_t>(kChunk, n - done);
+      v.resize(first + (done + k) * per);
+      in.ReadBufferFixEndianness(v.data() + first + done * per, k * per);
+      done += k;
+    }
+  };
+  readChunked(tiles, 0, 1);
+  readChunked(g.m_off, 1, 1);
+  readChunked(g.m_q, kHeights, kHeights);
   g.m_slot.assign(std::size_t(g.m_ntx * g.m_nty), 0);
   for (std::size_t i = 0; i < n; ++i)
   {
