@@ -415,9 +415,10 @@ void CElevationGridMap::saveWithIni(const std::string& dir, const std::string& n
 void CElevationGridMap::saveTiledHmap(const std::string& file) const
 {
   if (isTiled()) return saveToHmap(file);
-  auto t = *this;
-  t.makeTiled();
-  t.saveToHmap(file);
+  // a copy of this map's own class (a class map tiles its classes too)
+  std::unique_ptr<CElevationGridMap> t(static_cast<CElevationGridMap*>(clone()));
+  t->makeTiled();
+  t->saveToHmap(file);
 }
 
 void CElevationGridMap::writeGridKeys(std::ostream& f, const std::string& file,

@@ -361,14 +361,6 @@ void CTerrainClassGridMap::setTiles(double xMin, double yMin, double resolution,
   buildPalette(cls);
 }
 
-void CTerrainClassGridMap::saveTiledHmap(const std::string& file) const
-{
-  if (isTiled()) return saveToHmap(file);
-  auto t = *this;
-  t.makeTiled();
-  t.saveToHmap(file);
-}
-
 void CTerrainClassGridMap::makeDense()
 {
   if (!isTiled()) return;

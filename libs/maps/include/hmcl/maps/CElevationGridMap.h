@@ -203,7 +203,7 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
   void saveWithIni(const std::string& dir, const std::string& name,
                    MapFormat format = MapFormat::Png) const;
   /** saveToHmap of the tiled layout (of a tiled copy of a dense map). */
-  virtual void saveTiledHmap(const std::string& file) const;
+  void saveTiledHmap(const std::string& file) const;
   /** The binary map format (`.hmap`): this map object in MRPT's serialization, with its
    *  layout; heights as stored (a loader smooths them by its foot_radius). */
   void saveToHmap(const std::string& file) const;

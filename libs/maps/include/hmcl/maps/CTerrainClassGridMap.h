@@ -145,7 +145,6 @@ class CTerrainClassGridMap : public CElevationGridMap
   void setTiles(double xMin, double yMin, double resolution, GridTiles tiles,
                 std::vector<std::string> classes, const std::function<uint8_t(long, long)>& cls);
   void makeDense() override;
-  void saveTiledHmap(const std::string& file) const override;
   std::size_t gridBytes() const override;
   /** Number of palette entries (tiled layout; entry 0 is "no class"): the distinct class
    *  neighbourhoods of the map. */
