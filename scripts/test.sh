@@ -7,6 +7,8 @@
 #   sanitizer report fails its test. Leak checking is off (MRPT's and libtorch's
 #   process-lifetime singletons are reported as leaks).
 set -euo pipefail
+# One ctest run at a time on this machine: the live tests bind fixed UDP ports.
+lock="${TMPDIR:-/tmp}/hmcl-ctest.lock"
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/deps.sh"
 if [ "${1:-}" = "--sanitize" ]; then
@@ -17,9 +19,9 @@ if [ "${1:-}" = "--sanitize" ]; then
   cmake --build "$root/build-sanitize" -j "${HMCL_JOBS:-$(nproc)}"
   cd "$root/build-sanitize"
   export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1" UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-  ctest --output-on-failure -j "${HMCL_JOBS:-$(nproc)}" "$@"
+  flock "$lock" ctest --output-on-failure -j "${HMCL_JOBS:-$(nproc)}" "$@"
   exit
 fi
 "$root/scripts/build.sh"
 cd "$root/build"
-ctest --output-on-failure -j "${HMCL_JOBS:-$(nproc)}" "$@"
+flock "$lock" ctest --output-on-failure -j "${HMCL_JOBS:-$(nproc)}" "$@"
