@@ -109,6 +109,7 @@ struct CLocalizeApp::Session
   void preclassify(int foot, mrpt::Clock::time_point onset,
                    const std::vector<hmcl::obs::TFTSample>& signal);
   void start(const RawlogStep& first, bool live);
+  void startGaussian(const RawlogStep& first, bool live);
   hmcl::pf::TStepResult step(const RawlogStep& s, std::size_t k, std::size_t total);
   void finish();
 };
@@ -206,6 +207,26 @@ void CLocalizeApp::Session::preclassify(int foot, mrpt::Clock::time_point onset,
 
 void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
 {
+  if (opts.init.mode == hmcl::pf::TInitOptions::Mode::Uniform && p.initial_pose.empty())
+  {
+    // a global start: nothing about the pose is known; the odometry's trajectory (an output
+    // for comparison) starts at the ground truth when there is one
+    if (!loc) loc = std::make_unique<hmcl::pf::CHapticLocalizer>(opts, maps, p.seed);
+    loc->initializeUniform(*first.sf);
+    const auto gt0 = find_pose(*first.sf, "ground_truth");
+    odo = gt0 ? gt0->pose.mean : loc->particles().lastStats().mean;
+    log << "Uniform start: " << loc->particles().size() << " particles\n";
+  }
+  else
+    startGaussian(first, live);
+  estimateTum = std::make_unique<hmcl::eval::TumWriter>(p.out_dir + "/estimate.tum", live);
+  stats.open(p.out_dir + "/stats.csv");
+  stats << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,"
+           "contacts,probes,particles,log_lik,fit_fast,fit_slow,injected\n";
+}
+
+void CLocalizeApp::Session::startGaussian(const RawlogStep& first, bool live)
+{
   mrpt::poses::CPose3D x0 = opts.init.pose();
   const bool given = !p.initial_pose.empty();
   if (given)
@@ -225,11 +246,6 @@ void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
   odo = x0;
   if (!loc) loc = std::make_unique<hmcl::pf::CHapticLocalizer>(opts, maps, p.seed);
   loc->initialize(x0);
-
-  estimateTum = std::make_unique<hmcl::eval::TumWriter>(p.out_dir + "/estimate.tum", live);
-  stats.open(p.out_dir + "/stats.csv");
-  stats << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,"
-           "contacts,probes\n";
 }
 
 hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size_t k,
@@ -309,7 +325,8 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
   stats << k << "," << std::fixed << std::setprecision(3) << t << std::setprecision(6) << ","
         << r.ess << "," << r.weights_variance << "," << int(r.resampled) << "," << int(r.zonly)
         << "," << r.std_x << "," << r.std_y << "," << r.std_z << "," << r.std_yaw_deg << ","
-        << r.std_xy << "," << contacts << "," << probes << "\n";
+        << r.std_xy << "," << contacts << "," << probes << "," << r.particles << "," << r.fit.logLik
+        << "," << r.fit.fast << "," << r.fit.slow << "," << r.fit.injected << "\n";
   if (probes > 0)
   {
     if (!probesCsv.is_open())

@@ -132,18 +132,45 @@ void CContactPointCloudMap::rebuild()
     m_points.kdTreeClosestPoint3D(0, 0, 0, x, y, z, d2);  // builds the tree now, not mid-run
     return;
   }
-  auto f = std::make_shared<Field>();
-  f->tree = std::make_unique<octomap::OcTree>(m_fieldRes);
+  if (!(m_fieldRes >= 1e-3 && m_fieldRes <= 1.0) || !(m_fieldMax >= 1e-3 && m_fieldMax <= 10.0))
+    throw std::runtime_error("CContactPointCloudMap: distance field resolution " +
+                             std::to_string(m_fieldRes) + " m or maximum distance " +
+                             std::to_string(m_fieldMax) + " m outside [0.001, 1] / [0.001, 10]");
   const auto& xs = m_points.getPointsBufferRef_x();
   const auto& ys = m_points.getPointsBufferRef_y();
   const auto& zs = m_points.getPointsBufferRef_z();
+  // OctoMap addresses 2^15 voxels either side of the origin, and dynamicEDT3D allocates
+  // every voxel of the cloud's box (about 24 bytes each)
+  const double reach = m_fieldRes * 32767 - m_fieldMax - m_fieldRes;
   float lo[3] = {1e9f, 1e9f, 1e9f}, hi[3] = {-1e9f, -1e9f, -1e9f};
   for (std::size_t i = 0; i < xs.size(); ++i)
   {
-    f->tree->updateNode(octomap::point3d(xs[i], ys[i], zs[i]), true);
     const float p[3] = {xs[i], ys[i], zs[i]};
-    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
+    for (int k = 0; k < 3; ++k)
+    {
+      if (!(std::abs(double(p[k])) <= reach))
+        throw std::runtime_error("CContactPointCloudMap: point " + std::to_string(i) +
+                                 " lies beyond the distance field's reach of +-" +
+                                 std::to_string(reach) + " m at resolution " +
+                                 std::to_string(m_fieldRes) +
+                                 " m (use structure = kdtree, or a coarser field_resolution)");
+      lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
+    }
   }
+  double voxels = 1;
+  for (int k = 0; k < 3; ++k) voxels *= (double(hi[k]) - lo[k] + 2 * m_fieldMax) / m_fieldRes + 1;
+  constexpr double kMaxVoxels = double(1 << 26);
+  if (voxels > kMaxVoxels)
+    throw std::runtime_error(
+        "CContactPointCloudMap: the distance field over the cloud's box would "
+        "hold " +
+        std::to_string(voxels) +
+        " voxels, more than 2^26 (use "
+        "structure = kdtree, or a coarser field_resolution)");
+  auto f = std::make_shared<Field>();
+  f->tree = std::make_unique<octomap::OcTree>(m_fieldRes);
+  for (std::size_t i = 0; i < xs.size(); ++i)
+    f->tree->updateNode(octomap::point3d(xs[i], ys[i], zs[i]), true);
   const float m = float(m_fieldMax);
   f->maxDist = m;
   f->edt = std::make_unique<DynamicEDTOctomap>(
@@ -165,7 +192,14 @@ void CContactPointCloudMap::loadFromFile(const std::string& file, NearestPointSt
   {
     throw std::runtime_error(std::string("CContactPointCloudMap: ") + e.what());
   }
-  setPoints(pts, s, fieldResolution, fieldMaxDistance);
+  try
+  {
+    setPoints(pts, s, fieldResolution, fieldMaxDistance);
+  }
+  catch (const std::exception& e)
+  {
+    throw std::runtime_error("'" + file + "': " + e.what());
+  }
 }
 
 double CContactPointCloudMap::nearestDistance(double x, double y, double z) const

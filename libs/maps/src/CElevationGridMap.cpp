@@ -7,6 +7,7 @@
 #include <mrpt/io/CFileOutputStream.h>
 #include <mrpt/opengl/CPointCloudColoured.h>
 #include <mrpt/opengl/CSetOfObjects.h>
+#include <mrpt/random/RandomGenerators.h>
 #include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 
@@ -572,6 +573,76 @@ std::unique_ptr<const IBatchLikelihood::Batch> CElevationGridMap::prepareElevati
   auto view = kernelGridOver(r->x0 - reach, r->x1 + reach, r->y0 - reach, r->y1 + reach);
   k.grid = view.grid;
   return std::make_unique<ElevationBatch>(k, std::move(view.hold));
+}
+
+std::optional<IVerticalLikelihood::TVertical> CElevationGridMap::prepareVertical(
+    const mrpt::obs::CObservation& obs, const TPoseRegion* r) const
+{
+  if (!weighsVertical() || !IS_CLASS(obs, hmcl::obs::CObservationFootContacts)) return std::nullopt;
+  const auto& fc = static_cast<const hmcl::obs::CObservationFootContacts&>(obs);
+  TVertical v;
+  auto& vp = v.params;
+  const auto& lo = likelihoodOptions;
+  const bool ident = isIdentityPose(fc.sensorPose);
+  double reach = 0;  // the farthest foot from the base
+  for (const auto& f : fc.feet)
+    if (selects(lo.contacts, f))
+    {
+      auto& p = vp.feet.p[vp.feet.n++];
+      if (ident)
+        p[0] = f.position.x, p[1] = f.position.y, p[2] = f.position.z;
+      else
+        fc.sensorPose.composePoint(f.position.x, f.position.y, f.position.z, p[0], p[1], p[2]);
+      reach = std::max(reach, std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]));
+    }
+  if (r)
+  {
+    auto view = kernelGridOver(r->x0 - reach, r->x1 + reach, r->y0 - reach, r->y1 + reach);
+    vp.grid = view.grid;
+    v.hold = std::move(view.hold);
+  }
+  else
+    vp.grid = kernelGrid();
+  vp.sigma2 = lo.sigma_z * lo.sigma_z;
+  vp.rho = lo.rho;
+  vp.logRho = std::log(std::max(lo.rho, 1e-300));
+  vp.logOutside = std::log(std::max(lo.outside_likelihood, 1e-300));
+  return v;
+}
+
+TPoseRegion CElevationGridMap::extent() const
+{
+  if (isEmpty()) return {1, 0, 1, 0};
+  return {m_xMin, xMax(), m_yMin, yMax()};
+}
+
+bool CElevationGridMap::samplePoses(const mrpt::obs::CObservation& obs, const TPoseRegion& region,
+                                    std::size_t n, uint64_t seed, double* x, double* y, double* yaw,
+                                    double* logq) const
+{
+  if (isEmpty() || !IS_CLASS(obs, hmcl::obs::CObservationFootContacts)) return false;
+  const double x0 = std::max(region.x0, m_xMin), x1 = std::min(region.x1, xMax());
+  const double y0 = std::max(region.y0, m_yMin), y1 = std::min(region.y1, yMax());
+  if (!(x0 < x1 && y0 < y1)) return false;
+  mrpt::random::CRandomGenerator rng(uint32_t(hmcl::kernels::mix64(seed)));
+  // rejection on unknown cells, bounded: a region almost without heights keeps the last draws
+  std::size_t tries = 0, accepted = 0;
+  const std::size_t maxTries = 64 * n + 1024;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    double h;
+    do
+    {
+      x[i] = rng.drawUniform(x0, x1), y[i] = rng.drawUniform(y0, y1);
+    } while (!height(x[i], y[i], h) && ++tries < maxTries);
+    accepted += tries < maxTries;
+    yaw[i] = rng.drawUniform(-M_PI, M_PI);
+  }
+  // uniform over the known part of the box: its area estimated from the acceptance rate
+  const double known = (x1 - x0) * (y1 - y0) * double(std::max<std::size_t>(accepted, 1)) /
+                       double(std::max<std::size_t>(accepted + tries, 1));
+  for (std::size_t i = 0; i < n; ++i) logq[i] = -std::log(known * 2 * M_PI);
+  return true;
 }
 
 std::size_t CElevationGridMap::contactResiduals(const hmcl::obs::CObservationFootContacts& o,

@@ -4,6 +4,7 @@
 #include <mrpt/config/CConfigFileBase.h>
 #include <mrpt/opengl/CPointCloudColoured.h>
 #include <mrpt/opengl/CSetOfObjects.h>
+#include <mrpt/random/RandomGenerators.h>
 #include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 
@@ -626,6 +627,94 @@ double CTerrainClassGridMap::footClassLogLikelihood(const std::vector<float>& p,
       if (w[c] != 0) l += w[c] * opt.classLikelihood(distanceToClass(gx, gy, c));
   }
   return std::log(std::max(opt.rho_c, std::max(l, 1e-300)));
+}
+
+bool CTerrainClassGridMap::samplePoses(const mrpt::obs::CObservation& obs,
+                                       const TPoseRegion& region, std::size_t n, uint64_t seed,
+                                       double* x, double* y, double* yaw, double* logq) const
+{
+  if (!IS_CLASS(obs, hmcl::obs::CObservationTerrainClass))
+    return CElevationGridMap::samplePoses(obs, region, n, seed, x, y, yaw, logq);
+  if (classOptions.mode == HapticMode::Geometry || !hasClasses()) return false;
+  const auto& o = static_cast<const hmcl::obs::CObservationTerrainClass&>(obs);
+  const auto toMap = classIndexMap(o);
+  const std::size_t K = m_classes.size();
+  // the feet with an estimate: their positions in the base frame, their class weights
+  struct Foot
+  {
+    double px, py;
+    std::vector<double> p;  ///< over the map's classes: (1 - eps) p(c) + eps / K
+  };
+  std::vector<Foot> feet;
+  constexpr double kEps = 0.1;
+  for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
+  {
+    if (o.probabilities[f].empty()) continue;
+    Foot ft;
+    const auto& q = o.footPositions[f];
+    double gz;
+    o.sensorPose.composePoint(q.x, q.y, q.z, ft.px, ft.py, gz);
+    ft.p.assign(K, kEps / double(K));
+    for (std::size_t i = 0; i < o.probabilities[f].size(); ++i)
+    {
+      const int c = toMap.empty() ? int(i) : toMap[i];
+      if (c >= 0 && std::size_t(c) < K) ft.p[std::size_t(c)] += (1 - kEps) * o.probabilities[f][i];
+    }
+    feet.push_back(std::move(ft));
+  }
+  if (feet.empty()) return false;
+  // the cells of each class within the region
+  const double res = resolution();
+  const long ix0 = std::max(0L, long(std::ceil((region.x0 - xMin()) / res - 0.5)));
+  const long ix1 = std::min(long(sizeX()) - 1, long(std::floor((region.x1 - xMin()) / res + 0.5)));
+  const long iy0 = std::max(0L, long(std::ceil((region.y0 - yMin()) / res - 0.5)));
+  const long iy1 = std::min(long(sizeY()) - 1, long(std::floor((region.y1 - yMin()) / res + 0.5)));
+  if (ix0 > ix1 || iy0 > iy1) return false;
+  std::vector<std::vector<uint32_t>> cells(K);
+  for (long iy = iy0; iy <= iy1; ++iy)
+    for (long ix = ix0; ix <= ix1; ++ix)
+    {
+      const uint8_t c = classCell(std::size_t(ix), std::size_t(iy));
+      if (c < K) cells[c].push_back(uint32_t((iy - iy0) * (ix1 - ix0 + 1) + (ix - ix0)));
+    }
+  // classes without cells here drop out of every foot's weights
+  for (auto& ft : feet)
+  {
+    double s = 0;
+    for (std::size_t c = 0; c < K; ++c) s += cells[c].empty() ? (ft.p[c] = 0) : ft.p[c];
+    if (s <= 0) return false;
+    for (double& v : ft.p) v /= s;
+  }
+  const long wx = ix1 - ix0 + 1;
+  const double cellArea = res * res;
+  mrpt::random::CRandomGenerator rng(uint32_t(hmcl::kernels::mix64(seed ^ 0xc1a55u)));
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const Foot& ft =
+        feet[std::min(feet.size() - 1, std::size_t(rng.drawUniform(0, double(feet.size()))))];
+    double u = rng.drawUniform(0, 1);
+    std::size_t c = 0;
+    while (c + 1 < K && (u -= ft.p[c]) > 0) ++c;
+    while (cells[c].empty()) c = (c + 1) % K;  // u past the last weight by rounding
+    const auto& list = cells[c];
+    const uint32_t k =
+        list[std::min(list.size() - 1, std::size_t(rng.drawUniform(0, double(list.size()))))];
+    const double fx = xMin() + double(ix0 + long(k) % wx) * res + rng.drawUniform(-0.5, 0.5) * res;
+    const double fy = yMin() + double(iy0 + long(k) / wx) * res + rng.drawUniform(-0.5, 0.5) * res;
+    yaw[i] = rng.drawUniform(-M_PI, M_PI);
+    const double cy = std::cos(yaw[i]), sy = std::sin(yaw[i]);
+    x[i] = fx - (cy * ft.px - sy * ft.py);
+    y[i] = fy - (sy * ft.px + cy * ft.py);
+    // the density of the mixture over the feet at this pose
+    double q = 0;
+    for (const auto& g : feet)
+    {
+      const int cg = classAt(x[i] + cy * g.px - sy * g.py, y[i] + sy * g.px + cy * g.py);
+      if (cg >= 0) q += g.p[std::size_t(cg)] / (double(cells[std::size_t(cg)].size()) * cellArea);
+    }
+    logq[i] = std::log(std::max(q, 1e-300) / double(feet.size()) / (2 * M_PI));
+  }
+  return true;
 }
 
 double CTerrainClassGridMap::terrainClassLogLikelihood(const hmcl::obs::CObservationTerrainClass& o,

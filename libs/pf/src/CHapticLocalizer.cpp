@@ -14,7 +14,10 @@ namespace hmcl::pf
 namespace
 {
 constexpr double kD2R = M_PI / 180.0;
-}
+using InitMode = TInitOptions::Mode;
+const hmcl::common::TEnumName<InitMode> kInitModes[] = {{InitMode::Gaussian, "gaussian"},
+                                                        {InitMode::Uniform, "uniform"}};
+}  // namespace
 
 // --- options ---------------------------------------------------------------------------
 mrpt::poses::CPose3D TInitOptions::pose() const
@@ -44,8 +47,13 @@ void TInitOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, co
   using hmcl::common::readDoubleInRange;
   hmcl::common::checkKnownKeys(
       c, s,
-      {"from_ground_truth", "x", "y", "z", "yaw_deg", "pitch_deg", "roll_deg", "std_xy", "std_z",
-       "std_yaw_deg", "std_rollpitch_deg", "offset_x", "offset_y", "offset_z", "offset_yaw_deg"});
+      {"mode", "region", "from_ground_truth", "x", "y", "z", "yaw_deg", "pitch_deg", "roll_deg",
+       "std_xy", "std_z", "std_yaw_deg", "std_rollpitch_deg", "offset_x", "offset_y", "offset_z",
+       "offset_yaw_deg"});
+  mode = hmcl::common::enumValue(
+      c.read_string(s, "mode", enumName(mode, kInitModes)), kInitModes, "mode",
+      "file " + hmcl::common::configFileName(c) + ", section [" + s + "]");
+  region = readRegion(c, s, "region", region);
   from_ground_truth = c.read_bool(s, "from_ground_truth", from_ground_truth);
   x = readDoubleInRange(c, s, "x", x, -1e7, 1e7);
   y = readDoubleInRange(c, s, "y", y, -1e7, 1e7);
@@ -65,6 +73,19 @@ void TInitOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c, co
 
 void TInitOptions::dumpToTextStream(std::ostream& o) const
 {
+  if (mode == Mode::Uniform)
+  {
+    o << "  mode = uniform over ";
+    if (region)
+      o << "[" << region->x0 << ", " << region->x1 << "] x [" << region->y0 << ", " << region->y1
+        << "] m";
+    else
+      o << "the maps' extent";
+    o << ", z from the floor; std_z = " << std_z << " m, std_rollpitch = " << std_rollpitch_deg
+      << " deg\n";
+    return;
+  }
+  o << "  mode = gaussian\n";
   o << "  from_ground_truth = " << (from_ground_truth ? "true" : "false") << "\n";
   if (!from_ground_truth)
     o << "  x0 = [" << x << " " << y << " " << z << "] m, ypr = [" << yaw_deg << " " << pitch_deg
@@ -110,10 +131,35 @@ void TLocalizerOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& 
   {
     throw std::runtime_error("file " + file + ", section [PF_options]: " + e.what());
   }
+  kld.reset();
   if (pf.adaptiveSampleSize)
-    throw std::runtime_error("file " + file +
-                             ", section [PF_options]: adaptiveSampleSize=true (KLD) is not "
-                             "supported by the haptic filter; use a fixed sampleSize");
+  {
+    hmcl::common::checkKnownKeys(
+        c, "KLD_options",
+        {"KLD_binSize_XY", "KLD_binSize_PHI", "KLD_delta", "KLD_epsilon", "KLD_minSampleSize",
+         "KLD_maxSampleSize", "KLD_minSamplesPerBin"});
+    mrpt::slam::TKLDParams k;
+    try
+    {
+      k.loadFromConfigFile(c, "KLD_options");
+    }
+    catch (const std::exception& e)
+    {
+      throw std::runtime_error("file " + file + ", section [KLD_options]: " + e.what());
+    }
+    const std::string where = "file " + file + ", section [KLD_options]: ";
+    if (!(k.KLD_binSize_XY > 0) || !(k.KLD_binSize_PHI > 0))
+      throw std::runtime_error(where + "KLD_binSize_XY and KLD_binSize_PHI must be > 0");
+    if (!(k.KLD_delta > 0 && k.KLD_delta < 1) || !(k.KLD_epsilon > 0 && k.KLD_epsilon < 1))
+      throw std::runtime_error(where + "KLD_delta and KLD_epsilon must be in (0, 1)");
+    if (k.KLD_minSampleSize < 1 || k.KLD_maxSampleSize < k.KLD_minSampleSize)
+      throw std::runtime_error(where + "need 1 <= KLD_minSampleSize <= KLD_maxSampleSize");
+    if (k.KLD_minSamplesPerBin != 0)
+      throw std::runtime_error(where + "KLD_minSamplesPerBin is not supported (0 only)");
+    kld = k;
+    // MRPT's own KLD path is not used: the filter adapts the count at its resamplings
+    pf.adaptiveSampleSize = false;
+  }
   if (pf.PF_algorithm != mrpt::bayes::CParticleFilter::pfStandardProposal)
     throw std::runtime_error("file " + file +
                              ", section [PF_options]: PF_algorithm must be pfStandardProposal");
@@ -124,6 +170,7 @@ void TLocalizerOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& 
   motion.loadFromConfigFile(c, "MotionModel");
   init.loadFromConfigFile(c, "Initialization");
   estimate.loadFromConfigFile(c, "Estimate");
+  recovery.loadFromConfigFile(c, "Recovery");
   hmcl::common::checkKnownKeys(c, "Execution", {"threads"});
   threads = int(hmcl::common::readDoubleInRange(c, "Execution", "threads", threads, 1, 256));
 }
@@ -136,13 +183,22 @@ void TLocalizerOptions::dumpToTextStream(std::ostream& o) const
     << mrpt::typemeta::TEnumType<mrpt::bayes::CParticleFilter::TParticleResamplingAlgorithm>::
            value2name(pf.resamplingMethod)
     << "\n  sampleSize       = " << pf.sampleSize << "\n  BETA             = " << pf.BETA
-    << " (resample when ESS/N < BETA)\n  powFactor        = " << pf.powFactor << "\n";
+    << " (resample when ESS/N < BETA)\n  powFactor        = " << pf.powFactor << "\n"
+    << "  adaptiveSampleSize = " << (kld ? "true (KLD)" : "false") << "\n";
+  if (kld)
+    o << "[KLD_options]\n  KLD_binSize_XY = " << kld->KLD_binSize_XY
+      << " m, KLD_binSize_PHI = " << kld->KLD_binSize_PHI * 180 / M_PI
+      << " deg\n  KLD_delta = " << kld->KLD_delta << ", KLD_epsilon = " << kld->KLD_epsilon
+      << "\n  KLD_minSampleSize = " << kld->KLD_minSampleSize
+      << ", KLD_maxSampleSize = " << kld->KLD_maxSampleSize << "\n";
   o << "[MotionModel]\n";
   motion.dumpToTextStream(o);
   o << "[Initialization]\n";
   init.dumpToTextStream(o);
   o << "[Estimate]\n";
   estimate.dumpToTextStream(o);
+  o << "[Recovery]\n";
+  recovery.dumpToTextStream(o);
   o << "[Execution]\n  threads = " << threads << " (the result does not depend on it)\n"
     << "  kernels built for " << hmcl::kernels::isa() << "\n";
 }
@@ -157,6 +213,8 @@ CHapticLocalizer::CHapticLocalizer(const TLocalizerOptions& opts,
   m_pdf.motion = m_opts.motion;
   m_pdf.threads = m_opts.threads;
   m_pdf.lineageLag = uint32_t(m_opts.estimate.lineage_lag);
+  m_pdf.kld = m_opts.kld;
+  m_pdf.recovery = m_opts.recovery;
   m_pdf.seed(seed);
   // Resampling draws from MRPT's global generator: seed it too, for reproducible runs.
   mrpt::random::getRandomGenerator().randomize(seed + 0x9e3779b9u);
@@ -166,6 +224,14 @@ void CHapticLocalizer::initialize(const mrpt::poses::CPose3D& x0)
 {
   m_pdf.resetGaussian(x0, m_opts.init.covTangent(), std::size_t(m_opts.pf.sampleSize));
   m_lastEstimate = x0;
+  m_initialized = true;
+}
+
+void CHapticLocalizer::initializeUniform(const mrpt::obs::CSensoryFrame& first, double z0)
+{
+  m_pdf.resetUniform(std::size_t(m_opts.pf.sampleSize), &first, m_opts.init.covTangent(), z0,
+                     m_opts.init.region);
+  m_lastEstimate = m_pdf.lastStats().mean;
   m_initialized = true;
 }
 
@@ -189,6 +255,8 @@ TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
   r.std_z = std::sqrt(st.var_z);
   r.std_yaw_deg = st.std_yaw / kD2R;
   r.std_xy = std::sqrt(0.5 * (st.var_x + st.var_y));
+  r.particles = m_pdf.size();
+  r.fit = m_pdf.fit();
 
   // Estimate policy (paper Sec. 5.1): full update when the xy spread is small, else
   // propagate the previous estimate with the odometry and correct z only.

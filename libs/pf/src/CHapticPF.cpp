@@ -2,7 +2,7 @@
 #include <hmcl/common/ini.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/pf/CHapticPF.h>
-#include <mrpt/maps/CMultiMetricMap.h>
+#include <mrpt/math/distributions.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/poses/Lie/SE.h>
 #include <mrpt/poses/Lie/SO.h>
@@ -12,7 +12,10 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
+#include <sstream>
 #include <stdexcept>
 
 namespace hmcl::pf
@@ -50,6 +53,78 @@ void TMotionModelOptions::dumpToTextStream(std::ostream& o) const
     << "  extra_std_yaw_deg       = " << extra_std_yaw_deg << " deg/step\n"
     << "  extra_std_rollpitch_deg = " << extra_std_rollpitch_deg << " deg/step\n"
     << "  vertical                = " << hmcl::common::enumName(vertical, kVerticalNames) << "\n";
+}
+
+void TRecoveryOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
+                                          const std::string& s)
+{
+  using hmcl::common::readDoubleInRange;
+  hmcl::common::checkKnownKeys(c, s,
+                               {"enabled", "alpha_slow", "alpha_fast", "margin", "max_share",
+                                "uniform_share", "candidates", "warmup", "region"});
+  const std::string where = "file " + hmcl::common::configFileName(c) + ", section [" + s + "]";
+  enabled = c.read_bool(s, "enabled", enabled);
+  alpha_slow = readDoubleInRange(c, s, "alpha_slow", alpha_slow, 0.0, 1.0);
+  alpha_fast = readDoubleInRange(c, s, "alpha_fast", alpha_fast, 0.0, 1.0);
+  if (alpha_fast < alpha_slow)
+    throw std::runtime_error(where + ": alpha_fast must be >= alpha_slow");
+  margin = readDoubleInRange(c, s, "margin", margin, 0.0, 1e6);
+  max_share = readDoubleInRange(c, s, "max_share", max_share, 0.0, 1.0);
+  uniform_share = readDoubleInRange(c, s, "uniform_share", uniform_share, 0.0, 1.0);
+  candidates = int(readDoubleInRange(c, s, "candidates", candidates, 1, 1000));
+  warmup = int(readDoubleInRange(c, s, "warmup", warmup, 0, 1e9));
+  region = readRegion(c, s, "region", region);
+}
+
+void TRecoveryOptions::dumpToTextStream(std::ostream& o) const
+{
+  o << "  enabled       = " << (enabled ? "true" : "false") << "\n";
+  if (!enabled) return;
+  o << "  alpha_slow    = " << alpha_slow << ", alpha_fast = " << alpha_fast << " per step\n"
+    << "  margin        = " << margin << " nats\n"
+    << "  max_share     = " << max_share
+    << " of the particles per step, uniform_share = " << uniform_share
+    << "\n  candidates    = " << candidates << " per injected particle, warmup = " << warmup
+    << " steps\n  region        = ";
+  if (region)
+    o << "[" << region->x0 << ", " << region->x1 << "] x [" << region->y0 << ", " << region->y1
+      << "] m\n";
+  else
+    o << "the maps' extent\n";
+}
+
+std::optional<hmcl::maps::TPoseRegion> readRegion(const mrpt::config::CConfigFileBase& c,
+                                                  const std::string& s, const std::string& key,
+                                                  const std::optional<hmcl::maps::TPoseRegion>& def)
+{
+  const std::string v = c.read_string(s, key, "");
+  if (v.empty()) return def;
+  std::vector<double> r;
+  std::string item;
+  std::istringstream in(v);
+  while (std::getline(in, item, ','))
+  {
+    std::size_t used = 0;
+    double d = 0;
+    try
+    {
+      d = std::stod(item, &used);
+    }
+    catch (const std::exception&)
+    {
+      used = 0;
+    }
+    if (used == 0 || item.find_first_not_of(" \t", used) != std::string::npos || !std::isfinite(d))
+      r.clear(), r.resize(5);  // malformed
+    else
+      r.push_back(d);
+  }
+  if (r.size() != 4 || !(r[0] < r[1] && r[2] < r[3]))
+    throw std::runtime_error("file " + hmcl::common::configFileName(c) + ", section [" + s +
+                             "], key '" + key +
+                             "': expected xmin,xmax,ymin,ymax with xmin < xmax " +
+                             "and ymin < ymax [m], got '" + v + "'");
+  return hmcl::maps::TPoseRegion{r[0], r[1], r[2], r[3]};
 }
 
 namespace
@@ -99,19 +174,6 @@ void sampleTangent(mrpt::random::CRandomGenerator& rng, const Eigen::Matrix<doub
 }
 }  // namespace
 
-const hmcl::maps::CElevationGridMap* CHapticPF::elevationMap() const
-{
-  if (!map) return nullptr;
-  // the first floor map whose height likelihood is in use (not a class map in HL-C mode)
-  if (const auto* e = dynamic_cast<const hmcl::maps::CElevationGridMap*>(map))
-    return e->providesGeometry() && !e->isEmpty() ? e : nullptr;
-  if (const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map))
-    for (const auto& m : mm->maps)
-      if (const auto* e = dynamic_cast<const hmcl::maps::CElevationGridMap*>(m.get()))
-        if (e->providesGeometry() && !e->isEmpty()) return e;
-  return nullptr;
-}
-
 // --- the particle arrays ---------------------------------------------------------------
 void CHapticPF::prepare(std::size_t N)
 {
@@ -160,6 +222,8 @@ void CHapticPF::setParticle(std::size_t i, const mrpt::poses::CPose3D& p, double
   applyShift();
   m_logw[i] = logw;
   m_essValid = m_extremaValid = false;
+  m_boxValid = false;
+  m_logMass = std::numeric_limits<double>::quiet_NaN();  // recomputed by the next step
 }
 
 void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
@@ -167,20 +231,16 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
 {
   if (N == 0) throw std::invalid_argument("CHapticPF: particle count must be > 0");
   Eigen::Matrix<double, 6, 6> C0 = covTangent.asEigen();
-  Eigen::Matrix3d V0 = Eigen::Matrix3d::Zero();
-  if (motion.vertical == TMotionModelOptions::VerticalModel::Marginalized && elevationMap())
+  m_V0.setZero();
+  if (marginalizes(hmcl::maps::mapSet(map)))
   {
     // z, rx, ry are carried as a Gaussian per particle instead of being sampled.
-    V0.diagonal() << std::max(C0(2, 2), 1e-12), std::max(C0(3, 3), 1e-14),
+    m_V0.diagonal() << std::max(C0(2, 2), 1e-12), std::max(C0(3, 3), 1e-14),
         std::max(C0(4, 4), 1e-14);
     dropVertical(C0);
   }
   const Eigen::Matrix<double, 6, 6> L = C0.isZero(0.0) ? C0 : choleskyL(C0);
   prepare(N);
-  m_step = 0;
-  m_lineage.clear();
-  if (lineageLag == 0) m_lineage.reserve(4 * N);
-  m_resampled = false;
   mrpt::poses::Lie::SE<3>::tangent_vector eps;
   for (std::size_t i = 0; i < N; ++i)
   {
@@ -193,15 +253,28 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
     x.x(mean.x() + eps[0]);
     x.y(mean.y() + eps[1]);
     x.z(mean.z() + eps[2]);
-    setParticle(i, x, 0.0, V0);
-    if (lineageLag == 0) m_lin[i] = m_lineage.add(x, 0u, LineageStore::kNone);
+    setParticle(i, x, 0.0, m_V0);
   }
-  if (lineageLag > 0)
+  restart(mean);
+}
+
+void CHapticPF::restart(const mrpt::poses::CPose3D& mean)
+{
+  const std::size_t N = m_logw.size();
+  m_step = 0;
+  m_resampled = false;
+  m_lineage.clear();
+  const hmcl::kernels::TPoseSoA s{m_f[0].data(), m_f[1].data(), m_f[2].data(), m_f[3].data(),
+                                  m_f[4].data(), m_f[5].data(), m_f[6].data()};
+  if (lineageLag == 0)
+  {
+    m_lineage.reserve(4 * N);
+    for (std::size_t i = 0; i < N; ++i) m_lin[i] = m_lineage.add(pose(i), 0u, LineageStore::kNone);
+  }
+  else
   {
     // step 0: every particle its own parent
     for (std::size_t i = 0; i < N; ++i) m_lin[i] = LineageStore::Id(i);
-    const hmcl::kernels::TPoseSoA s{m_f[0].data(), m_f[1].data(), m_f[2].data(), m_f[3].data(),
-                                    m_f[4].data(), m_f[5].data(), m_f[6].data()};
     hmcl::kernels::packPoses(N, s, m_lin.data(), 0, m_window.open(N));
     m_window.commit(0, true);
   }
@@ -209,6 +282,10 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
   m_stats = TParticleStats();
   m_stats.mean = mean;
   m_stats.ess = 1;
+  m_boxValid = false;
+  m_logMass = std::log(double(N));
+  m_fit = TFitStats();
+  m_fitSteps = 0;
 }
 
 double CHapticPF::normalizeWeights(double* out_max_log_w)
@@ -227,6 +304,7 @@ double CHapticPF::normalizeWeights(double* out_max_log_w)
     applyShift();
     mx = hmcl::kernels::normalizeLogWeights(m_logw.size(), m_logw.data(), &mn);
   }
+  m_logMass -= mx;
   if (out_max_log_w) *out_max_log_w = mx;
   return std::exp(mx - mn);  // as MRPT's: the ratio of the largest to the smallest weight
 }
@@ -282,6 +360,7 @@ void CHapticPF::performSubstitution(const std::vector<size_t>& indx)
   for (int k = 0; k < 6; ++k) m_P[k].swap(m_Pswap[k]);
   m_lin.swap(m_linSwap);
   m_logw.assign(n, 0.0);
+  m_logMass = std::log(double(n));
   m_shift = 0;
   m_extremaValid = false;
   m_essValid = false;
@@ -298,17 +377,63 @@ double CHapticPF::observationLogLikelihood(const mrpt::obs::CSensoryFrame& sf,
   return l;
 }
 
-bool CHapticPF::anyTiledMap() const
+// --- one step's observation model --------------------------------------------------------
+/** What weighs poses in a step: the vertical update and the (map, observation) pairs, chosen
+ *  once per step; weigh() is what the chunk loop does after the prediction, for any poses. */
+struct CHapticPF::StepModel
 {
-  const auto tiled = [](const mrpt::maps::CMetricMap* m)
+  struct Pair
   {
-    const auto* g = dynamic_cast<const hmcl::maps::CElevationGridMap*>(m);
-    return g && g->isTiled();
+    const mrpt::maps::CMetricMap* map;
+    std::unique_ptr<const hmcl::maps::IBatchLikelihood::Batch> batch;  ///< or pose by pose
+    const mrpt::obs::CObservation* obs;
   };
-  if (const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map))
-    return std::any_of(mm->maps.begin(), mm->maps.end(),
-                       [&](const auto& m) { return tiled(m.get()); });
-  return tiled(map);
+  hmcl::maps::TMapSet maps;
+  const mrpt::obs::CSensoryFrame* sf = nullptr;
+  bool marginal = false;  ///< z, roll, pitch marginalized
+  bool vertical = false;  ///< ... and updated by an observation this step
+  hmcl::kernels::TVerticalParams vp;
+  std::shared_ptr<const void> hold;  ///< keeps vp.grid alive
+  std::vector<Pair> pairs;
+  double pw = 1;
+  std::optional<hmcl::maps::TPoseRegion> region;
+
+  /** logw[i] += the step's log-likelihood of pose i (P: its vertical covariance, updated);
+   *  `lik`: n doubles of scratch. */
+  void weigh(const hmcl::kernels::TPoseSoA& s, float* const P[6], double* logw, std::size_t n,
+             double* lik) const
+  {
+    if (vertical)
+      hmcl::kernels::verticalUpdate(vp, n, s, P, logw);
+    else if (marginal)
+      hmcl::kernels::addVerticalNoise(vp.Q, n, P);
+    if (pairs.empty()) return;
+    hmcl::kernels::TPoseBatch b;
+    b.n = n, b.x = s.x, b.y = s.y, b.z = s.z;
+    b.qw = s.qw, b.qx = s.qx, b.qy = s.qy, b.qz = s.qz;
+    // with powFactor 1 (the default) the likelihoods go straight into logw
+    double* const acc = pw == 1 ? logw : lik;
+    if (pw != 1) std::fill(lik, lik + n, 0.0);
+    for (const auto& pr : pairs)
+      if (pr.batch)
+        pr.batch->addLogLikelihood(b, acc);
+      else
+        for (std::size_t i = 0; i < n; ++i)
+          acc[i] += pr.map->computeObservationLikelihood(
+              *pr.obs, mrpt::poses::CPose3D(
+                           mrpt::math::CQuaternionDouble(s.qw[i], s.qx[i], s.qy[i], s.qz[i]),
+                           s.x[i], s.y[i], s.z[i]));
+    if (pw != 1)
+      for (std::size_t i = 0; i < n; ++i) logw[i] += pw * lik[i];
+  }
+  bool weighsAnything() const { return vertical || !pairs.empty(); }
+};
+
+bool CHapticPF::marginalizes(const hmcl::maps::TMapSet& maps) const
+{
+  // marginalizing needs a floor map to update the vertical components with; without one
+  // they are sampled like the others
+  return maps.vertical && motion.vertical == TMotionModelOptions::VerticalModel::Marginalized;
 }
 
 void CHapticPF::prediction_and_update_pfStandardProposal(
@@ -316,6 +441,14 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     const mrpt::bayes::CParticleFilter::TParticleFilterOptions& PF_options)
 {
   ++m_step;
+  if (std::isnan(m_logMass) && !m_logw.empty())
+  {
+    // the prior's mass after weights were set from outside
+    const double mx = *std::max_element(m_logw.begin(), m_logw.end());
+    double sum = 0;
+    for (double l : m_logw) sum += std::exp(l - mx);
+    m_logMass = mx + m_shift + std::log(sum);
+  }
   // every particle its own parent in this step's ring slot unless the last step resampled
   // (the substitution is the only thing that reorders m_lin)
   const bool ownParents = !m_resampled;
@@ -339,20 +472,17 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   C(4, 4) += std::pow(motion.extra_std_rollpitch_deg * d2r, 2);
   C(5, 5) += std::pow(motion.extra_std_yaw_deg * d2r, 2);
 
-  // Marginalizing needs a floor map to update the vertical components with; without one
-  // they are sampled like the others.
-  const hmcl::maps::CElevationGridMap* em = elevationMap();
-  hmcl::obs::CObservationFootContacts::Ptr fc;
-  const bool marginal = em && motion.vertical == TMotionModelOptions::VerticalModel::Marginalized;
-  if (marginal && observation)
-    fc = observation->getObservationByClass<hmcl::obs::CObservationFootContacts>();
-
+  StepModel sm;
+  sm.maps = hmcl::maps::mapSet(map);
+  sm.sf = observation;
+  sm.marginal = marginalizes(sm.maps);
+  sm.pw = PF_options.powFactor;
   // Marginalized: z/rx/ry noise (tangent 2, 3, 4) goes into each particle's Gaussian.
-  hmcl::kernels::TVerticalParams vp;
-  if (marginal)
+  double Q[3] = {0, 0, 0};
+  if (sm.marginal)
   {
-    vp.Q[0] = C(2, 2);
-    vp.Q[1] = vp.Q[2] = 0.5 * (C(3, 3) + C(4, 4));
+    Q[0] = C(2, 2);
+    Q[1] = Q[2] = 0.5 * (C(3, 3) + C(4, 4));
     dropVertical(C);
   }
   // the prediction: delta, and the Cholesky factor over the dimensions with noise
@@ -373,79 +503,53 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
         for (int b = 0; b <= a; ++b) pp.L[a][b] = L(a, b);
     }
   }
-  const double pw = PF_options.powFactor;
-  const bool vertical = marginal && fc;
-  // Tiled maps weigh the predicted cloud in a dense window of it: the region where every
-  // predicted base falls, the cloud's box grown by the increment and the largest
-  // translation noise (the normals are truncated at 5.77 sigma: hmcl::kernels::drawNormals)
-  std::optional<hmcl::maps::IBatchLikelihood::TPoseRegion> region;
-  if (anyTiledMap() && !m_f[0].empty())
+  // The region where every predicted base falls: the cloud's box grown by the increment and
+  // the largest translation noise (the normals are truncated at 5.77 sigma:
+  // hmcl::kernels::drawNormals). A tiled map weighs the cloud in a dense window of it.
+  if (!m_f[0].empty())
   {
+    if (!m_boxValid)
+    {
+      hmcl::kernels::range(m_f[0].size(), m_f[0].data(), m_box[0], m_box[1]);
+      hmcl::kernels::range(m_f[1].size(), m_f[1].data(), m_box[2], m_box[3]);
+    }
     double noise = 0;
     for (int a = 0; a < pp.ndims; ++a)
       if (pp.dims[a] < 3)
         for (int b = 0; b <= a; ++b) noise += 5.77 * std::abs(pp.L[a][b]);
     const double grow =
         std::sqrt(pp.td[0] * pp.td[0] + pp.td[1] * pp.td[1] + pp.td[2] * pp.td[2]) + noise;
-    double xa, xb, ya, yb;
-    hmcl::kernels::range(m_f[0].size(), m_f[0].data(), xa, xb);
-    hmcl::kernels::range(m_f[1].size(), m_f[1].data(), ya, yb);
-    region = hmcl::maps::IBatchLikelihood::TPoseRegion{xa - grow, xb + grow, ya - grow, yb + grow};
+    sm.region =
+        hmcl::maps::TPoseRegion{m_box[0] - grow, m_box[1] + grow, m_box[2] - grow, m_box[3] + grow};
   }
-  hmcl::maps::CElevationGridMap::TGridView gridView;  // keeps a tiled map's window alive
-  if (vertical)
-  {
-    const auto& lo = em->likelihoodOptions;
-    const bool ident = hmcl::maps::isIdentityPose(fc->sensorPose);
-    double reach = 0;  // the farthest foot from the base
-    for (const auto& f : fc->feet)
-      if (hmcl::maps::selects(lo.contacts, f))
-      {
-        auto& p = vp.feet.p[vp.feet.n++];
-        if (ident)
-          p[0] = f.position.x, p[1] = f.position.y, p[2] = f.position.z;
-        else
-          fc->sensorPose.composePoint(f.position.x, f.position.y, f.position.z, p[0], p[1], p[2]);
-        reach = std::max(reach, std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]));
-      }
-    gridView = region ? em->kernelGridOver(region->x0 - reach, region->x1 + reach,
-                                           region->y0 - reach, region->y1 + reach)
-                      : hmcl::maps::CElevationGridMap::TGridView{em->kernelGrid(), nullptr};
-    vp.grid = gridView.grid;
-    vp.sigma2 = lo.sigma_z * lo.sigma_z;
-    vp.rho = lo.rho;
-    vp.logRho = std::log(std::max(lo.rho, 1e-300));
-    vp.logOutside = std::log(std::max(lo.outside_likelihood, 1e-300));
-    vp.pw = pw;
-  }
-
-  // The (map, observation) pairs weighed per chunk, chosen once per step: those the map
-  // can weigh (the others add exactly 0), minus the foot heights already in the marginal.
-  struct Pair
-  {
-    const mrpt::maps::CMetricMap* map;
-    std::unique_ptr<const hmcl::maps::IBatchLikelihood::Batch> batch;  ///< or the generic path
-    const mrpt::obs::CObservation* obs;
-  };
-  std::vector<Pair> pairs;
-  if (observation && map)
-  {
-    std::vector<const mrpt::maps::CMetricMap*> maps;
-    if (const auto* mm = dynamic_cast<const mrpt::maps::CMultiMetricMap*>(map))
-      for (const auto& m : mm->maps) maps.push_back(m.get());
-    else
-      maps.push_back(map);
-    for (const auto* m : maps)
-      for (const auto& o : *observation)
-        if (o && m->canComputeObservationLikelihood(*o) &&
-            !(marginal && m == em && IS_CLASS(*o, hmcl::obs::CObservationFootContacts)))
+  const hmcl::maps::TPoseRegion* const region = sm.region ? &*sm.region : nullptr;
+  // the vertical update: the first observation the floor map weighs in closed form
+  const mrpt::obs::CObservation* verticalObs = nullptr;
+  if (sm.marginal && observation)
+    for (const auto& o : *observation)
+      if (o)
+        if (auto v = sm.maps.vertical->prepareVertical(*o, region))
         {
-          const auto* bl = dynamic_cast<const hmcl::maps::IBatchLikelihood*>(m);
-          pairs.push_back(
-              {m, bl ? (region ? bl->prepareBatchIn(*o, *region) : bl->prepareBatch(*o)) : nullptr,
-               o.get()});
+          sm.vp = v->params;
+          sm.hold = std::move(v->hold);
+          verticalObs = o.get();
+          break;
         }
-  }
+  sm.vertical = verticalObs != nullptr;
+  for (int k = 0; k < 3; ++k) sm.vp.Q[k] = Q[k];
+  sm.vp.pw = sm.pw;
+  // The (map, observation) pairs weighed per chunk: those the map can weigh (the others add
+  // exactly 0), minus the one the vertical update weighs.
+  if (observation)
+    for (const auto& e : sm.maps.maps)
+      for (const auto& o : *observation)
+        if (o && e.map->canComputeObservationLikelihood(*o) &&
+            !(e.map == sm.maps.verticalMap && o.get() == verticalObs))
+          sm.pairs.push_back(
+              {e.map,
+               e.batch ? (region ? e.batch->prepareBatchIn(*o, *region) : e.batch->prepareBatch(*o))
+                       : nullptr,
+               o.get()});
 
   // --- the per-particle work, in chunks of kChunk particles: each chunk draws from its own
   // stream, seeded by (seed, step, chunk), and its statistics are merged in chunk order, so
@@ -455,6 +559,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   const double shift = m_shift;
   m_shift = 0;  // folded into m_logw by the chunks below
   std::vector<hmcl::kernels::TMoments> chunkMoments(nChunks);
+  std::vector<std::array<double, 4>> chunkBox(nChunks);
   // the ring's slot for this step: each chunk writes its poses and parents there once done
   // with them (still in cache), and the slot is committed after the statistics
   LineageWindow::Node* const ring = lineageLag > 0 ? m_window.open(N) : nullptr;
@@ -487,29 +592,12 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
             std::size_t(pp.ndims) * n, normals.data());
       }
       hmcl::kernels::predict(pp, normals.data(), n, s);
+      auto& bx = chunkBox[c];
+      hmcl::kernels::range(n, s.x, bx[0], bx[1]);
+      hmcl::kernels::range(n, s.y, bx[2], bx[3]);
       float* const P[6] = {m_P[0].data() + off, m_P[1].data() + off, m_P[2].data() + off,
                            m_P[3].data() + off, m_P[4].data() + off, m_P[5].data() + off};
-      if (vertical)
-        hmcl::kernels::verticalUpdate(vp, n, s, P, logw);
-      else if (marginal)
-        hmcl::kernels::addVerticalNoise(vp.Q, n, P);
-      if (!pairs.empty())
-      {
-        hmcl::kernels::TPoseBatch b;
-        b.n = n, b.x = s.x, b.y = s.y, b.z = s.z;
-        b.qw = s.qw, b.qx = s.qx, b.qy = s.qy, b.qz = s.qz;
-        // with powFactor 1 (the default) the likelihoods go straight into logw
-        double* const acc = pw == 1 ? logw : lik.data();
-        if (pw != 1) std::fill(lik.begin(), lik.begin() + long(n), 0.0);
-        for (const auto& pr : pairs)
-          if (pr.batch)
-            pr.batch->addLogLikelihood(b, acc);
-          else
-            for (std::size_t i = 0; i < n; ++i)
-              acc[i] += pr.map->computeObservationLikelihood(*pr.obs, pose(off + i));
-        if (pw != 1)
-          for (std::size_t i = 0; i < n; ++i) logw[i] += pw * lik[i];
-      }
+      sm.weigh(s, P, logw, n, lik.data());
       chunkMoments[c] = hmcl::kernels::moments(n, logw, s, m_ref, w.data());
       if (ring) hmcl::kernels::packPoses(n, s, m_lin.data() + off, uint32_t(off), ring + off);
     }
@@ -522,7 +610,14 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     m.merge(chunkMoments[c]);
     const std::size_t b = c * kChunk + chunkMoments[c].best;
     if (m_logw[b] > m_logw[best]) best = b;
+    const auto& bx = chunkBox[c];
+    if (c == 0)
+      std::copy(bx.begin(), bx.end(), m_box);
+    else
+      m_box[0] = std::min(m_box[0], bx[0]), m_box[1] = std::max(m_box[1], bx[1]),
+      m_box[2] = std::min(m_box[2], bx[2]), m_box[3] = std::max(m_box[3], bx[3]);
   }
+  m_boxValid = N > 0;
   TParticleStats& st = m_stats;
   st.best = best;
   const double dN = double(N);
@@ -548,10 +643,301 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   m_essValid = true;
   m_maxLogW = m.maxLogW, m_minLogW = m.minLogW;
   m_extremaValid = N > 0;
+  // --- how well the step's observations fit the cloud: l_k = log sum_i w_i p(z | x_i) over
+  // the normalized prior weights ------------------------------------------------------------
+  const double logMass = N > 0 && m.sw > 0 ? m.maxLogW + std::log(m.sw) : -HUGE_VAL;
+  m_fit.injectShare = 0;
+  m_fit.injected = 0;
+  if (sm.weighsAnything() && N > 0)
+  {
+    m_fit.logLik = logMass - m_logMass;
+    const double l = std::max(m_fit.logLik, -1e6);  // a cloud off every map: finite
+    if (m_fitSteps++ == 0)
+      m_fit.slow = m_fit.fast = l;
+    else
+    {
+      m_fit.slow += recovery.alpha_slow * (l - m_fit.slow);
+      m_fit.fast += recovery.alpha_fast * (l - m_fit.fast);
+    }
+    const double d = m_fit.fast - m_fit.slow + recovery.margin;
+    if (recovery.enabled && m_fitSteps > uint32_t(recovery.warmup) && d < 0)
+      m_fit.injectShare = std::min(recovery.max_share, 1 - std::exp(d));
+  }
+  else
+    m_fit.logLik = std::numeric_limits<double>::quiet_NaN();
+  m_logMass = logMass;
   if (ring)
     m_window.commit(best, ownParents);
   else
     extendLineage();
+  if (kld || m_fit.injectShare > 0) adaptAndInject(sm, PF_options.BETA);
+}
+
+// --- KLD-sampling and injection ------------------------------------------------------------
+std::vector<std::size_t> CHapticPF::systematic(std::size_t n, double u0) const
+{
+  // the linear weights' running sum, then n evenly spaced draws (u0 in [0, 1))
+  const std::size_t N = m_logw.size();
+  std::vector<double> cum(N);
+  const double mx = *std::max_element(m_logw.begin(), m_logw.end());
+  double s = 0;
+  for (std::size_t i = 0; i < N; ++i) cum[i] = (s += std::exp(m_logw[i] - mx));
+  std::vector<std::size_t> idx(n);
+  const double step = s / double(n);
+  std::size_t j = 0;
+  for (std::size_t k = 0; k < n; ++k)
+  {
+    const double u = (double(k) + u0) * step;
+    while (j + 1 < N && cum[j] <= u) ++j;
+    idx[k] = j;
+  }
+  return idx;
+}
+
+std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx) const
+{
+  // (x, y, yaw) bins of the distinct particles drawn, counted in a bitmap over their box
+  const double bxy = kld->KLD_binSize_XY, bphi = kld->KLD_binSize_PHI;
+  std::vector<std::size_t> u;
+  u.reserve(idx.size());
+  for (std::size_t k = 0; k < idx.size(); ++k)
+    if (k == 0 || idx[k] != idx[k - 1]) u.push_back(idx[k]);
+  const long n = long(u.size());
+  std::vector<int64_t> key(3 * u.size());
+  int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+  for (long a = 0; a < n; ++a)
+  {
+    const std::size_t i = u[std::size_t(a)];
+    const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
+    const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
+    const int64_t k3[3] = {int64_t(std::floor(m_f[0][i] / bxy)),
+                           int64_t(std::floor(m_f[1][i] / bxy)), int64_t(std::floor(yaw / bphi))};
+    for (int d = 0; d < 3; ++d)
+    {
+      key[3 * std::size_t(a) + std::size_t(d)] = k3[d];
+      lo[d] = std::min(lo[d], k3[d]), hi[d] = std::max(hi[d], k3[d]);
+    }
+  }
+  if (n == 0) return 0;
+  const uint64_t nx = uint64_t(hi[0] - lo[0] + 1), ny = uint64_t(hi[1] - lo[1] + 1),
+                 nz = uint64_t(hi[2] - lo[2] + 1);
+  std::vector<uint64_t> cells(u.size());
+  for (long a = 0; a < n; ++a)
+  {
+    const int64_t* k3 = &key[3 * std::size_t(a)];
+    cells[std::size_t(a)] =
+        (uint64_t(k3[2] - lo[2]) * ny + uint64_t(k3[1] - lo[1])) * nx + uint64_t(k3[0] - lo[0]);
+  }
+  if (nx * ny * nz <= (uint64_t(1) << 30))
+  {
+    std::vector<uint64_t> bits((nx * ny * nz + 63) / 64, 0);
+    std::size_t k = 0;
+    for (const uint64_t c : cells)
+    {
+      uint64_t& w = bits[c >> 6];
+      const uint64_t b = uint64_t(1) << (c & 63);
+      k += (w & b) == 0;
+      w |= b;
+    }
+    return k;
+  }
+  std::sort(cells.begin(), cells.end());
+  return std::size_t(std::unique(cells.begin(), cells.end()) - cells.begin());
+}
+
+bool CHapticPF::adaptAndInject(const StepModel& sm, double beta)
+{
+  const std::size_t N = m_logw.size();
+  if (N == 0) return false;
+  mrpt::random::CRandomGenerator rng(streamSeed(m_seed, m_step, 0xfffffffeu));
+  const double u0 = rng.drawUniform(0.0, 1.0);
+  bool resample = m_stats.ess < beta;
+  std::size_t target = N;
+  std::vector<std::size_t> idx;
+  if (kld)
+  {
+    idx = systematic(N, u0);
+    const std::size_t k = kldBins(idx);
+    double nx = double(kld->KLD_minSampleSize);
+    if (k > 1)
+      nx = std::round(0.5 / kld->KLD_epsilon *
+                      mrpt::math::chi2inv(1 - kld->KLD_delta, unsigned(k - 1)));
+    target = std::size_t(std::clamp(nx, double(std::max<unsigned>(1, kld->KLD_minSampleSize)),
+                                    double(std::max<unsigned>(1, kld->KLD_maxSampleSize))));
+    if (target < N / 2) resample = true;
+  }
+  const std::size_t nInject =
+      std::min(target - 1, std::size_t(std::llround(m_fit.injectShare * double(target))));
+  if (nInject > 0) resample = true;
+  if (!resample) return false;
+  const std::size_t keep = target - nInject;
+  if (idx.size() != keep) idx = systematic(keep, u0);
+  // an injected particle's past is the most likely particle's
+  const LineageStore::Id bestLin = m_lin[m_stats.best];
+  performSubstitution(idx);
+  if (nInject > 0)
+  {
+    resize(target);
+    for (std::size_t i = keep; i < target; ++i) m_lin[i] = bestLin;
+    inject(sm, keep, nInject);
+    m_fit.injected = nInject;
+    m_boxValid = false;
+  }
+  m_logMass = std::log(double(target));
+  return true;
+}
+
+namespace
+{
+/** The base height that puts the feet (base frame, level attitude) on the floor at (x, y,
+ *  yaw): the mean over the feet whose floor is known, else the floor under the base, else
+ *  `fallback`. */
+double baseHeight(const hmcl::maps::IVerticalLikelihood* floor, const hmcl::kernels::TFeet* feet,
+                  double x, double y, double yaw, double fallback)
+{
+  if (!floor) return fallback;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  double sum = 0, meanFootZ = 0;
+  int n = 0;
+  if (feet)
+    for (int f = 0; f < feet->n; ++f)
+    {
+      const double* p = feet->p[f];
+      meanFootZ += p[2] / feet->n;
+      double h;
+      if (floor->floorHeight(x + c * p[0] - s * p[1], y + s * p[0] + c * p[1], h))
+        sum += h - p[2], ++n;
+    }
+  if (n > 0) return sum / n;
+  double h;
+  return floor->floorHeight(x, y, h) ? h - meanFootZ : fallback;
+}
+}  // namespace
+
+void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
+{
+  hmcl::maps::TPoseRegion R = recovery.region ? *recovery.region : sm.maps.extent();
+  if (R.x0 > R.x1) return;  // no map knows any place: the slots keep their survivors' copies
+  // the proposals: each (sampler, observation) that proposes anything, and the uniform one
+  struct Proposal
+  {
+    const hmcl::maps::IPoseSampler* sampler;  ///< nullptr: uniform over R
+    const mrpt::obs::CObservation* obs;
+  };
+  std::vector<Proposal> props;
+  if (sm.sf)
+    for (const auto& e : sm.maps.maps)
+      if (e.sampler)
+        for (const auto& o : *sm.sf)
+          if (o && e.sampler->samplePoses(*o, R, 0, 0, nullptr, nullptr, nullptr, nullptr))
+            props.push_back({e.sampler, o.get()});
+  const std::size_t nUniform =
+      props.empty() ? n : std::size_t(std::llround(recovery.uniform_share * double(n)));
+  const double rollPitch[2] = {m_stats.mean.pitch(), m_stats.mean.roll()};
+  const hmcl::kernels::TFeet* feet = sm.vertical ? &sm.vp.feet : nullptr;
+  const double zFallback = m_stats.mean.z();
+  std::size_t written = at;
+  const std::size_t nProps = props.size() + 1;
+  for (std::size_t p = 0; p < nProps; ++p)
+  {
+    const bool uniform = p == props.size();
+    const std::size_t want =
+        uniform ? nUniform
+                : (n - nUniform) / props.size() + (p < (n - nUniform) % props.size() ? 1 : 0);
+    if (want == 0) continue;
+    const std::size_t nc = want * std::size_t(std::max(1, recovery.candidates));
+    const uint64_t seed = uint64_t(streamSeed(m_seed, m_step, 0xfffffff0u - uint32_t(p)));
+    std::vector<double> x(nc), y(nc), yaw(nc), logq(nc);
+    if (uniform)
+    {
+      mrpt::random::CRandomGenerator rng(uint32_t(hmcl::kernels::mix64(seed)));
+      const double lq = -std::log((R.x1 - R.x0) * (R.y1 - R.y0) * 2 * M_PI);
+      for (std::size_t i = 0; i < nc; ++i)
+      {
+        x[i] = rng.drawUniform(R.x0, R.x1), y[i] = rng.drawUniform(R.y0, R.y1);
+        yaw[i] = rng.drawUniform(-M_PI, M_PI);
+        logq[i] = lq;
+      }
+    }
+    else
+      props[p].sampler->samplePoses(*props[p].obs, R, nc, seed, x.data(), y.data(), yaw.data(),
+                                    logq.data());
+    // the candidates as particles, weighed by the step's observations
+    std::vector<hmcl::kernels::AlignedVector<double>> f(kFields,
+                                                        hmcl::kernels::AlignedVector<double>(nc));
+    std::vector<hmcl::kernels::AlignedVector<float>> P(6, hmcl::kernels::AlignedVector<float>(nc));
+    for (std::size_t i = 0; i < nc; ++i)
+    {
+      const mrpt::poses::CPose3D pose(
+          x[i], y[i],
+          baseHeight(sm.marginal ? sm.maps.vertical : nullptr, feet, x[i], y[i], yaw[i], zFallback),
+          yaw[i], rollPitch[0], rollPitch[1]);
+      const Eigen::Quaterniond q(pose.getRotationMatrix().asEigen());
+      const double v[kFields] = {pose.x(), pose.y(), pose.z(), q.w(), q.x(), q.y(), q.z()};
+      for (int k = 0; k < kFields; ++k) f[std::size_t(k)][i] = v[k];
+      const double pv[6] = {m_V0(0, 0), m_V0(0, 1), m_V0(0, 2), m_V0(1, 1), m_V0(1, 2), m_V0(2, 2)};
+      for (int k = 0; k < 6; ++k) P[std::size_t(k)][i] = float(pv[k]);
+    }
+    std::vector<double> lw(nc, 0.0), scratch(nc);
+    const hmcl::kernels::TPoseSoA s{f[0].data(), f[1].data(), f[2].data(), f[3].data(),
+                                    f[4].data(), f[5].data(), f[6].data()};
+    float* const Pp[6] = {P[0].data(), P[1].data(), P[2].data(),
+                          P[3].data(), P[4].data(), P[5].data()};
+    sm.weigh(s, Pp, lw.data(), nc, scratch.data());
+    // importance weights L / q, then `want` systematic draws
+    double mx = -HUGE_VAL;
+    for (std::size_t i = 0; i < nc; ++i) mx = std::max(mx, lw[i] -= logq[i]);
+    std::vector<double> cum(nc);
+    double sum = 0;
+    for (std::size_t i = 0; i < nc; ++i)
+      cum[i] = (sum += std::isfinite(lw[i]) ? std::exp(lw[i] - mx) : 0.0);
+    mrpt::random::CRandomGenerator rng(uint32_t(hmcl::kernels::mix64(seed + 1)));
+    const double u0 = rng.drawUniform(0.0, 1.0);
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < want && written < at + n; ++k, ++written)
+    {
+      const double u = sum > 0 ? (double(k) + u0) * sum / double(want) : 0;
+      while (sum > 0 && j + 1 < nc && cum[j] <= u) ++j;
+      const std::size_t src = sum > 0 ? j : std::min(nc - 1, k * nc / want);
+      for (int q = 0; q < kFields; ++q) m_f[q][written] = f[std::size_t(q)][src];
+      for (int q = 0; q < 6; ++q) m_P[q][written] = P[std::size_t(q)][src];
+      m_logw[written] = 0;
+    }
+  }
+}
+
+void CHapticPF::resetUniform(std::size_t N, const mrpt::obs::CSensoryFrame* first,
+                             const mrpt::math::CMatrixDouble66& covTangent, double z,
+                             const std::optional<hmcl::maps::TPoseRegion>& region)
+{
+  if (N == 0) throw std::invalid_argument("CHapticPF: particle count must be > 0");
+  const auto maps = hmcl::maps::mapSet(map);
+  const hmcl::maps::TPoseRegion R =
+      region ? *region : (recovery.region ? *recovery.region : maps.extent());
+  if (!(R.x0 < R.x1 && R.y0 < R.y1))
+    throw std::runtime_error(
+        "CHapticPF: a uniform start needs a region, or a map whose extent it takes");
+  const Eigen::Matrix<double, 6, 6> C0 = covTangent.asEigen();
+  // the feet of the first step, to put on the floor
+  std::optional<hmcl::maps::IVerticalLikelihood::TVertical> v;
+  if (maps.vertical && first)
+    for (const auto& o : *first)
+      if (o && (v = maps.vertical->prepareVertical(*o, nullptr))) break;
+  const bool marginal = marginalizes(maps);
+  m_V0.setZero();
+  if (marginal)
+    m_V0.diagonal() << std::max(C0(2, 2), 1e-12), std::max(C0(3, 3), 1e-14),
+        std::max(C0(4, 4), 1e-14);
+  prepare(N);
+  for (std::size_t i = 0; i < N; ++i)
+  {
+    const double x = m_rng.drawUniform(R.x0, R.x1), y = m_rng.drawUniform(R.y0, R.y1);
+    const double yaw = m_rng.drawUniform(-M_PI, M_PI);
+    double h = baseHeight(maps.vertical, v ? &v->params.feet : nullptr, x, y, yaw, z);
+    if (!marginal) h += std::sqrt(C0(2, 2)) * m_rng.drawGaussian1D_normalized();
+    setParticle(i, mrpt::poses::CPose3D(x, y, h, yaw, 0, 0), 0.0, m_V0);
+  }
+  restart(mrpt::poses::CPose3D(0.5 * (R.x0 + R.x1), 0.5 * (R.y0 + R.y1), z, 0, 0, 0));
 }
 
 std::vector<mrpt::math::TPose3D> CHapticPF::trajectory(std::size_t i) const

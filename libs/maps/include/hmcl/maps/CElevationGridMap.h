@@ -86,7 +86,10 @@ struct TElevationLikelihoodOptions : public mrpt::config::CLoadableOptions
  *  [MAPS_elevationGridMap_00_likelihoodOpts]
  *  sigma_z = 0.01
  *  \endcode */
-class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
+class CElevationGridMap : public mrpt::maps::CMetricMap,
+                          public IBatchLikelihood,
+                          public IVerticalLikelihood,
+                          public IPoseSampler
 {
   DEFINE_SERIALIZABLE(CElevationGridMap, hmcl::maps)
 
@@ -239,6 +242,21 @@ class CElevationGridMap : public mrpt::maps::CMetricMap, public IBatchLikelihood
    *  keeps its heights for display only); the filter marginalizes z, roll and pitch
    *  against the first map that provides geometry. */
   virtual bool providesGeometry() const { return true; }
+
+  // --- IVerticalLikelihood: the standing feet's heights, marginalized by the filter --------
+  bool weighsVertical() const override { return providesGeometry() && !isEmpty(); }
+  /** For a CObservationFootContacts: its selected feet in the base frame and this map's
+   *  height model (sigma_z, rho, outside likelihood). */
+  std::optional<TVertical> prepareVertical(const mrpt::obs::CObservation& obs,
+                                           const TPoseRegion* region) const override;
+  bool floorHeight(double x, double y, double& z) const override { return height(x, y, z); }
+
+  // --- IPoseSampler -----------------------------------------------------------------
+  TPoseRegion extent() const override;
+  /** For a CObservationFootContacts: uniform over the cells of `region` whose height is
+   *  known (by rejection), yaw uniform. */
+  bool samplePoses(const mrpt::obs::CObservation& obs, const TPoseRegion& region, std::size_t n,
+                   uint64_t seed, double* x, double* y, double* yaw, double* logq) const override;
 
   // --- CMetricMap -------------------------------------------------------------------
   bool isEmpty() const override { return m_z.empty() && !m_tiles; }

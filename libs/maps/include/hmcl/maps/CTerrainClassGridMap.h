@@ -132,6 +132,14 @@ class CTerrainClassGridMap : public CElevationGridMap
   std::unique_ptr<const Batch> prepareBatchIn(const mrpt::obs::CObservation& obs,
                                               const TPoseRegion& region) const override;
 
+  /** For a CObservationTerrainClass (and a class likelihood in use): poses that put a
+   *  classified foot on a cell of the class it felt. Per draw: a foot with an estimate,
+   *  a class c ~ (1 - 0.1) p(c) + 0.1 / K (a wrong estimate must not exclude the true
+   *  place), a cell of class c within `region` uniformly, the foot uniformly within it, a
+   *  yaw uniformly, the base where that puts it. log q is the mixture's density over all
+   *  feet with an estimate. Any other observation: as CElevationGridMap. */
+  bool samplePoses(const mrpt::obs::CObservation& obs, const TPoseRegion& region, std::size_t n,
+                   uint64_t seed, double* x, double* y, double* yaw, double* logq) const override;
   /** Whether the elevation term is used (HL-G, HL-GC). */
   bool providesGeometry() const override { return classOptions.mode != HapticMode::Class; }
 

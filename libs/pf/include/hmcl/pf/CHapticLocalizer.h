@@ -10,9 +10,18 @@
 
 namespace hmcl::pf
 {
-/** Initial belief x_0^i ~ N(x_0, Sigma_0) (paper: 20 cm). */
+/** Initial belief: x_0^i ~ N(x_0, Sigma_0) (paper: 20 cm), or uniform over the map (a
+ *  global start). */
 struct TInitOptions : public mrpt::config::CLoadableOptions
 {
+  enum class Mode : uint8_t
+  {
+    Gaussian = 0,  ///< around x_0 (below), with the std's below
+    Uniform = 1    ///< x, y, yaw uniform over `region` or the maps' extent; z from the floor
+  };
+  Mode mode = Mode::Gaussian;
+  /** Uniform start: [xmin, xmax] x [ymin, ymax] [m] (default: the maps' extent). */
+  std::optional<hmcl::maps::TPoseRegion> region;
   /** Take x_0 from the first ground-truth pose of the log (the paper bootstraps the
    *  robot-map pose with motion capture); otherwise from x, y, z, *_deg below. */
   bool from_ground_truth = true;
@@ -54,7 +63,11 @@ struct TLocalizerOptions
   TMotionModelOptions motion;                               ///< [MotionModel]
   TInitOptions init;                                        ///< [Initialization]
   TEstimateOptions estimate;                                ///< [Estimate]
-  int threads = 1;  ///< [Execution] threads: per-particle work on this many threads
+  /** [PF_options] adaptiveSampleSize = true: KLD-sampling with [KLD_options] (MRPT's keys
+   *  and defaults). The filter does it itself (CHapticPF::kld); MRPT's is not used. */
+  std::optional<mrpt::slam::TKLDParams> kld;
+  TRecoveryOptions recovery;  ///< [Recovery]
+  int threads = 1;            ///< [Execution] threads: per-particle work on this many threads
 
   /** Loads and validates all sections; throws naming the file/section/key. */
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c);
@@ -72,7 +85,9 @@ struct TStepResult
   double ess = 0;               ///< normalized ESS before resampling, in (0, 1]
   double weights_variance = 0;  ///< variance of the linear weights before resampling
   bool resampled = false;
-  bool zonly = false;  ///< the z-only policy was applied
+  bool zonly = false;         ///< the z-only policy was applied
+  std::size_t particles = 0;  ///< after the step (KLD changes it at resamplings)
+  TFitStats fit;              ///< lost detection and injection (TRecoveryOptions)
 };
 
 /** The haptic localizer: a CHapticPF run by mrpt::bayes::CParticleFilter, plus the
@@ -88,6 +103,11 @@ class CHapticLocalizer
   void prepare() { m_pdf.prepare(std::size_t(m_opts.pf.sampleSize)); }
   /** Samples the initial particles around x0 and resets the trajectory. */
   void initialize(const mrpt::poses::CPose3D& x0);
+  /** A global start: particles uniform over [Initialization] region or the maps' extent,
+   *  their z from the feet of `first` (the first step's observations) on the floor. x0
+   *  (what the estimate reports until the particles agree) is the region's centre at
+   *  `z0`. */
+  void initializeUniform(const mrpt::obs::CSensoryFrame& first, double z0 = 0);
   bool initialized() const { return m_initialized; }
 
   /** One four-point-support step: prediction with the odometry increment in `acts`,

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
-#include <hmcl/maps/CElevationGridMap.h>
+#include <hmcl/maps/BatchLikelihood.h>
 #include <hmcl/obs/increment_cov.h>
 #include <hmcl/pf/LineageStore.h>
 #include <mrpt/bayes/CParticleFilter.h>
@@ -14,10 +14,13 @@
 #include <mrpt/obs/CSensoryFrame.h>
 #include <mrpt/poses/CPose3D.h>
 #include <mrpt/random/RandomGenerators.h>
+#include <mrpt/slam/TKLDParams.h>
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <vector>
 
 namespace hmcl::pf
@@ -52,6 +55,49 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
 
   void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
   void dumpToTextStream(std::ostream& out) const override;
+};
+
+/** Lost detection and recovery (augmented MCL, as nav2 AMCL's recovery_alpha_slow/fast):
+ *  l_k, the log of the mean observation likelihood of a step under the predicted cloud,
+ *  is followed by a slow and a fast exponential average (in the log domain: a step's
+ *  likelihood spans hundreds of nats between terrains, so its linear mean would follow the
+ *  best step only). When the fast average falls more than `margin` below the slow one, a
+ *  share 1 - exp(fast - slow + margin) of the particles (at most `max_share`) is replaced,
+ *  at once, by new ones drawn from the maps' proposals for the step's observations (a class
+ *  map: where the touchdown foot's class is; an elevation map: where the floor is known),
+ *  and `uniform_share` of them uniformly over the region; each proposal's candidates are
+ *  importance-resampled by L / q. */
+struct TRecoveryOptions : public mrpt::config::CLoadableOptions
+{
+  bool enabled = false;
+  double alpha_slow = 0.01;    ///< per step
+  double alpha_fast = 0.2;     ///< per step
+  double margin = 1.0;         ///< [nats] of fast below slow before anything is injected
+  double max_share = 0.2;      ///< of the particles, per step
+  double uniform_share = 0.2;  ///< of the injected
+  int candidates = 8;          ///< drawn per injected particle
+  int warmup = 10;             ///< steps after a reset before injecting
+  /** Where new particles go (and a uniform start): [x0, x1] x [y0, y1] [m]; when not
+   *  given, the maps' extent. */
+  std::optional<hmcl::maps::TPoseRegion> region;
+
+  void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
+  void dumpToTextStream(std::ostream& out) const override;
+};
+
+/** `key = xmin,xmax,ymin,ymax` [m] of section `s`, or `def` when absent; throws naming the
+ *  file, section and key when malformed. */
+std::optional<hmcl::maps::TPoseRegion> readRegion(
+    const mrpt::config::CConfigFileBase& c, const std::string& s, const std::string& key,
+    const std::optional<hmcl::maps::TPoseRegion>& def);
+
+/** How well the observations fit the cloud, per step (TRecoveryOptions). */
+struct TFitStats
+{
+  double logLik = 0;  ///< l_k: log mean observation likelihood (NaN: no observation)
+  double slow = 0, fast = 0;
+  double injectShare = 0;  ///< share asked for this step
+  std::size_t injected = 0;
 };
 
 /** How the filter reads an odometry increment's covariance (hmcl/obs/increment_cov.h). */
@@ -117,6 +163,24 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   void resetGaussian(const mrpt::poses::CPose3D& mean,
                      const mrpt::math::CMatrixDouble66& covTangent, std::size_t N);
 
+  /** N particles uniform in x, y and yaw over `region` (default: the recovery region, else
+   *  the maps' extent), equal weights. z puts the standing feet of `first` (the first step's
+   *  observations) on the floor at level attitude, or the floor under the base plus
+   *  `z` when there are none; roll and pitch are 0. The vertical components keep the
+   *  spread of `covTangent` (z, rx, ry). Throws when no map knows any place. */
+  void resetUniform(std::size_t N, const mrpt::obs::CSensoryFrame* first,
+                    const mrpt::math::CMatrixDouble66& covTangent, double z = 0,
+                    const std::optional<hmcl::maps::TPoseRegion>& region = std::nullopt);
+
+  /** KLD-sampling (Fox 2003), with MRPT's parameters and bound: when set, every resampling
+   *  draws N = round(chi2inv(1 - delta, k - 1) / (2 epsilon)) particles, clamped to
+   *  [KLD_minSampleSize, KLD_maxSampleSize], k being the bins (KLD_binSize_XY in x and y,
+   *  KLD_binSize_PHI in yaw) that a systematic resampling of the current size occupies; a
+   *  step also resamples (whatever the ESS) when N falls below half the count. */
+  std::optional<mrpt::slam::TKLDParams> kld;
+  TRecoveryOptions recovery;
+  const TFitStats& fit() const { return m_fit; }
+
   /** Number of prediction/update steps done since the reset. */
   uint32_t stepCount() const { return m_step; }
 
@@ -158,6 +222,7 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
     applyShift();
     m_logw[i] = w;
     m_essValid = m_extremaValid = false;
+    m_logMass = std::numeric_limits<double>::quiet_NaN();  // recomputed by the next step
   }
   size_t particlesCount() const override { return m_logw.size(); }
   double normalizeWeights(double* out_max_log_w = nullptr) override;
@@ -181,9 +246,32 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
  private:
   mrpt::random::CRandomGenerator m_rng{0u};  ///< initial sampling
   uint32_t m_seed = 0;
-  const hmcl::maps::CElevationGridMap* elevationMap() const;
-  /** Whether a map is in the tiled layout (the step then prepares a window of the cloud). */
-  bool anyTiledMap() const;
+  /** Whether z, roll and pitch are marginalized against `vertical`. */
+  bool marginalizes(const hmcl::maps::TMapSet& maps) const;
+  /** The initial vertical covariance of new particles (from the last reset). */
+  Eigen::Matrix3d m_V0 = Eigen::Matrix3d::Zero();
+  /** The x-y box of the cloud after the last prediction (valid while m_boxValid). */
+  double m_box[4] = {0, 0, 0, 0};
+  bool m_boxValid = false;
+  /** log of the sum of the linear weights exp(getW(i)): the prior's mass at the next step
+   *  (NaN: to be recomputed). */
+  double m_logMass = 0;
+  /** Step 0 of the particles just written: lineage, statistics, fit. */
+  void restart(const mrpt::poses::CPose3D& mean);
+  TFitStats m_fit;
+  uint32_t m_fitSteps = 0;
+  /** One step's weighing, as the chunk loop does it, for other poses (new particles). */
+  struct StepModel;
+  /** Resamples to a KLD count and/or injects new particles (the step's end when either
+   *  is on); returns whether it resampled. */
+  bool adaptAndInject(const StepModel& sm, double beta);
+  /** Systematic resampling of the current weights to n draws (sorted indices). */
+  std::vector<std::size_t> systematic(std::size_t n, double u0) const;
+  /** KLD bins occupied by the particles at `idx`. */
+  std::size_t kldBins(const std::vector<std::size_t>& idx) const;
+  /** Draws `n` new particles from the maps' proposals (and uniformly), importance-resampled
+   *  by the step's likelihood, into the arrays from index `at`. */
+  void inject(const StepModel& sm, std::size_t at, std::size_t n);
   uint32_t m_step = 0;
   LineageStore m_lineage;
   LineageWindow m_window;
