@@ -5,9 +5,10 @@
 // The steps go 6.5 cm forward and back in turn, so that however many iterations the benchmark
 // runs, the particles stay on the course (a run that checks it has left it fails):
 //   pf_step/HLG/<ours|ours_sampled|ours_2threads|stock>/N   Experiment 1 course, 4 feet
-//   pf_step/HLGC/<ours|ours_2threads|ours_resample_always|stock>/N
+//   pf_step/HLGC/<ours|ours_2threads|ours_resample_always|ours_kld|stock>/N
 //                                                           Experiment 3 class map, 4 feet
 //                                                           + one terrain-class estimate
+//                                                           (ours_kld: KLD-sampling, 2 threads)
 //   pf_step/<HLG|HLGC>/ours_1v2threads/100000                1 and 2 threads in turn
 //   build/bin/hmcl-bench --benchmark_filter=pf_step
 #include <benchmark/benchmark.h>
@@ -49,12 +50,19 @@ mrpt::bayes::CParticleFilter::TParticleFilterOptions pfOptions(std::size_t n)
 }
 
 void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOptions::VerticalModel vm,
-              int threads, double beta = 0.5)
+              int threads, double beta = 0.5, bool kld = false)
 {
   const auto& s = scene(withClass);
   hmcl::pf::TLocalizerOptions o;
   o.pf = pfOptions(std::size_t(st.range(0)));
   o.pf.BETA = beta;
+  if (kld)
+  {
+    // KLD-sampling's work every step (the resampling draw, the bins, the bound), its count
+    // held at N (min = max) so that every timed step has N particles
+    o.kld = mrpt::slam::TKLDParams();
+    o.kld->KLD_minSampleSize = o.kld->KLD_maxSampleSize = unsigned(st.range(0));
+  }
   o.motion.vertical = vm;
   o.threads = threads;
   hmcl::pf::CHapticLocalizer loc(o, s.map, 1);
@@ -179,6 +187,8 @@ HMCL_PF_BENCH("HLGC/ours_2threads", oursStep, HLGC_ours_2threads, true, VM::Marg
 HMCL_PF_BENCH("HLGC/ours_resample_always", oursStep, HLGC_ours_resample_always, true,
               VM::Marginalized, 1, 1.0);
 HMCL_PF_BENCH("HLGC/stock", stockStep, HLGC_stock, true);
+// KLD-sampling on 2 threads (beside HLGC/ours_2threads)
+HMCL_PF_BENCH("HLGC/ours_kld", oursStep, HLGC_ours_kld, true, VM::Marginalized, 2, 0.5, true);
 // 1 against 2 threads, stepped in turn (100k particles: the case)
 BENCHMARK_CAPTURE(threadsStep, HLG_threads, false)
     ->Name("pf_step/HLG/ours_1v2threads")

@@ -11,4 +11,5 @@ target_link_libraries(hmcl_pf
 
 if(HMCL_BUILD_TESTS)
   hmcl_add_test(NAME test_pf SOURCES tests/test_pf.cpp LIBS hmcl_pf hmcl_maps)
+  hmcl_add_test(NAME test_lost_found SOURCES tests/test_lost_found.cpp LIBS hmcl_pf hmcl_maps hmcl_common)
 endif()

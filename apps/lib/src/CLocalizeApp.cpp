@@ -93,7 +93,7 @@ struct CLocalizeApp::Session
 
   TLocalizeResult res;
   std::unique_ptr<hmcl::eval::TumWriter> estimateTum;
-  std::ofstream stats, probesCsv;
+  std::ofstream stats, probesCsv, hypotheses;
   mrpt::poses::CPose3D odo;
   std::size_t resamplings = 0, zonly = 0;
   std::size_t classified = 0, classChecked = 0, classAgree = 0;
@@ -222,7 +222,10 @@ void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
   estimateTum = std::make_unique<hmcl::eval::TumWriter>(p.out_dir + "/estimate.tum", live);
   stats.open(p.out_dir + "/stats.csv");
   stats << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,"
-           "contacts,probes,particles,log_lik,fit_fast,fit_slow,injected\n";
+           "contacts,probes,particles,log_lik,fit_fast,fit_slow,injected,modes,from_mode\n";
+  hypotheses.open(p.out_dir + "/hypotheses.csv");
+  hypotheses << "step,t,mode,weight,particles,x,y,yaw_deg,std_x,std_y,std_yaw_deg,cov_xy,"
+                "cov_x_yaw,cov_y_yaw\n";
 }
 
 void CLocalizeApp::Session::startGaussian(const RawlogStep& first, bool live)
@@ -355,6 +358,7 @@ void CLocalizeApp::Session::finish()
 {
   if (estimateTum) estimateTum->close();
   stats.close();
+  hypotheses.close();
   if (loc)
   {
     const auto bestPoses = loc->bestTrajectory();
@@ -413,7 +417,8 @@ void CLocalizeApp::Session::finish()
     std::ofstream j(p.out_dir + "/ate.json");
     writeAteJson(j, res.ate, res);
   }
-  log << "Outputs in " << p.out_dir << ": estimate.tum best_trajectory.tum odometry.tum stats.csv"
+  log << "Outputs in " << p.out_dir
+      << ": estimate.tum best_trajectory.tum odometry.tum stats.csv hypotheses.csv"
       << (res.has_ground_truth ? " ground_truth.tum ate.json" : "") << "\n";
 }
 

@@ -41,6 +41,11 @@ int eval_main(int argc, char** argv)
             false, "", "INI", cmd);
         TCLAP::ValueArg<double> maxDt("", "max-dt", "time-stamp matching tolerance [s]", false,
                                       0.05, "S", cmd);
+        TCLAP::MultiArg<std::string> statsCsv(
+            "", "stats",
+            "a localizer's stats.csv (repeat, in the order of --est): with --plot-prefix, also "
+            "<prefix>_modes.png, the particle set's modes and count against the step",
+            false, "FILE", cmd);
         if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
 
         std::vector<hmcl::eval::NamedTrajectory> all;
@@ -103,6 +108,14 @@ int eval_main(int argc, char** argv)
           auto files = hmcl::eval::plot_trajectories(plot.getValue(), all, title.getValue(),
                                                      bg ? &*bg : nullptr);
           files.push_back(hmcl::eval::plot_errors(plot.getValue(), all, title.getValue()));
+          if (!statsCsv.getValue().empty())
+          {
+            std::vector<std::pair<std::string, std::string>> st;
+            for (std::size_t i = 0; i < statsCsv.getValue().size(); ++i)
+              st.push_back({i + 1 < all.size() ? all[i + 1].name : statsCsv.getValue()[i],
+                            statsCsv.getValue()[i]});
+            files.push_back(hmcl::eval::plot_filter_stats(plot.getValue(), st, title.getValue()));
+          }
           std::cout << "Plots:";
           for (const auto& f : files) std::cout << " " << f;
           std::cout << "\n";

@@ -47,10 +47,12 @@ std::unique_ptr<hmcl::common::IniFile> simulation_ini(const std::string& config,
 }
 
 void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, double distance,
-                  const std::string& outDir, std::ostream& out, bool surveyPly)
+                  const std::string& outDir, std::ostream& out, bool surveyPly,
+                  const std::optional<hmcl::sim::TSimulationOptions::TKidnap>& kidnap)
 {
   if (ini.sectionExists("Room"))
   {
+    if (kidnap) throw std::runtime_error("--kidnap-at: Experiments 1 and 3 only");
     if (surveyPly)
       throw std::runtime_error(
           "--survey-ply: Experiments 1 and 3 only (Experiment 2 writes its room scan, "
@@ -70,6 +72,7 @@ void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, do
   hmcl::sim::TSimulationOptions o;
   o.loadFromConfigFile(ini, trial);
   o.write_scan = surveyPly;
+  o.kidnap = kidnap;
   if (distance > 0)
   {
     o.trial.duration *= distance / o.trial.distance;
@@ -78,6 +81,9 @@ void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, do
   out << "haptic-simulate: config " << ini.path() << ", trial " << trial << ", seed " << seed
       << "\n";
   o.dumpToTextStream(out);
+  if (kidnap)
+    out << "Kidnapping at step " << kidnap->step << ": carried by (" << kidnap->dx << ", "
+        << kidnap->dy << ") m and " << kidnap->dyaw_deg << " deg, unseen by the odometry\n";
   hmcl::sim::Simulator sim(o, seed);
   const auto s = sim.run(outDir, &std::cerr);
   out << std::fixed << std::setprecision(2) << "Simulated " << s.steps << " steps, " << s.distance
@@ -137,7 +143,28 @@ int simulate_main(int argc, char** argv)
             "also write survey.ply: the course as a laser scanner sees it from a few stations "
             "([SurveyScan]: shadows behind blocks, range noise, outliers), for haptic-mapgen",
             cmd);
+        TCLAP::ValueArg<int> kidnapAt(
+            "", "kidnap-at",
+            "carry the robot at this step (with --kidnap): the odometry does not see it", false, -1,
+            "STEP", cmd);
+        TCLAP::ValueArg<std::string> kidnap(
+            "", "kidnap", "the carry: x and y [m, world] and yaw [deg] (with --kidnap-at)", false,
+            "", "DX,DY,DYAW_DEG", cmd);
         if (!cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
+        std::optional<hmcl::sim::TSimulationOptions::TKidnap> kid;
+        if (kidnapAt.isSet() != kidnap.isSet())
+          throw std::runtime_error("--kidnap-at and --kidnap go together");
+        if (kidnapAt.isSet())
+        {
+          if (kidnapAt.getValue() < 1) throw std::runtime_error("--kidnap-at: must be >= 1");
+          const auto v =
+              hmcl::common::parseNumberList(kidnap.getValue()).value_or(std::vector<double>{});
+          if (v.size() != 3)
+            throw std::runtime_error("--kidnap: expected DX,DY,DYAW_DEG, got '" +
+                                     kidnap.getValue() + "'");
+          kid = hmcl::sim::TSimulationOptions::TKidnap{std::size_t(kidnapAt.getValue()), v[0], v[1],
+                                                       v[2]};
+        }
 
         if (dataset.getValue() > 0)
         {
@@ -155,7 +182,7 @@ int simulate_main(int argc, char** argv)
           throw std::runtime_error("give --config FILE (a run) or --dataset N (a terrain dataset)");
         const auto ini = simulation_ini(cfg.getValue(), preset.getValue(), set.getValue());
         simulate_run(*ini, trial.getValue(), seed.getValue(), dist.getValue(), out.getValue(),
-                     std::cout, surveyPly.getValue());
+                     std::cout, surveyPly.getValue(), kid);
         return 0;
       });
 }

@@ -3,10 +3,12 @@
 #include <mrpt/math/wrap2pi.h>
 #include <mrpt/system/filesystem.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace hmcl::eval
@@ -120,6 +122,68 @@ std::string plot_errors(const std::string& prefix, const std::vector<NamedTrajec
     g << (i ? ", " : "") << "'" << files[i] << "' u 1:2 w l " << kStyles[(i + 1) % 6] << " t '"
       << esc(trajs[i + 1].name) << "'";
   g << "\n";
+  g.close();
+  runGnuplot(script);
+  return png;
+}
+
+std::string plot_filter_stats(const std::string& prefix,
+                              const std::vector<std::pair<std::string, std::string>>& stats,
+                              const std::string& title)
+{
+  std::vector<std::string> files;
+  for (std::size_t i = 0; i < stats.size(); ++i)
+  {
+    const std::string& path = stats[i].second;
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("cannot open stats file '" + path + "'");
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> cols;
+    {
+      std::istringstream h(line);
+      std::string c;
+      while (std::getline(h, c, ',')) cols.push_back(c);
+    }
+    const auto col = [&](const char* name)
+    {
+      const auto it = std::find(cols.begin(), cols.end(), name);
+      if (it == cols.end())
+        throw std::runtime_error("stats file '" + path + "': no column '" + name + "'");
+      return std::size_t(it - cols.begin());
+    };
+    const std::size_t cs = col("step"), cm = col("modes"), cp = col("particles");
+    const std::string f = prefix + "_modes" + std::to_string(i) + ".txt";
+    std::ofstream o(f);
+    std::size_t row = 1;
+    while (std::getline(in, line))
+    {
+      ++row;
+      std::vector<std::string> v;
+      std::istringstream r(line);
+      std::string c;
+      while (std::getline(r, c, ',')) v.push_back(c);
+      if (v.size() != cols.size())
+        throw std::runtime_error("stats file '" + path + "', line " + std::to_string(row) + ": " +
+                                 std::to_string(v.size()) + " fields, the header has " +
+                                 std::to_string(cols.size()));
+      o << v[cs] << " " << v[cm] << " " << v[cp] << "\n";
+    }
+    files.push_back(f);
+  }
+  const std::string png = prefix + "_modes.png", script = prefix + "_modes.gp";
+  std::ofstream g(script);
+  g << "set terminal pngcairo size 1000,600 font ',10'\nset output '" << png << "'\n"
+    << "set multiplot layout 2,1 title '" << esc(title) << "'\nset grid\n"
+    << "set ylabel 'modes'\nset yrange [0:*]\nplot ";
+  for (std::size_t i = 0; i < files.size(); ++i)
+    g << (i ? ", " : "") << "'" << files[i] << "' u 1:2 w steps " << kStyles[(i + 1) % 6] << " t '"
+      << esc(stats[i].first) << "'";
+  g << "\nset xlabel 'step'\nset ylabel 'particles'\nset logscale y\nset yrange [*:*]\nplot ";
+  for (std::size_t i = 0; i < files.size(); ++i)
+    g << (i ? ", " : "") << "'" << files[i] << "' u 1:3 w steps " << kStyles[(i + 1) % 6] << " t '"
+      << esc(stats[i].first) << "'";
+  g << "\nunset multiplot\n";
   g.close();
   runGnuplot(script);
   return png;

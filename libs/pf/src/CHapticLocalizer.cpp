@@ -100,15 +100,18 @@ void TInitOptions::dumpToTextStream(std::ostream& o) const
 void TEstimateOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
                                           const std::string& s)
 {
-  hmcl::common::checkKnownKeys(c, s, {"zonly_xy_std", "lineage_lag"});
+  hmcl::common::checkKnownKeys(c, s, {"zonly_xy_std", "lineage_lag", "dominant_mode_weight"});
+  dominant_mode_weight =
+      hmcl::common::readDoubleInRange(c, s, "dominant_mode_weight", dominant_mode_weight, 0.5, 1.0);
   lineage_lag = int(hmcl::common::readDoubleInRange(c, s, "lineage_lag", lineage_lag, 0, 1e9));
   zonly_xy_std = hmcl::common::readDoubleInRange(c, s, "zonly_xy_std", zonly_xy_std, 0, 1e6);
 }
 
 void TEstimateOptions::dumpToTextStream(std::ostream& o) const
 {
-  o << "  zonly_xy_std = " << zonly_xy_std << " m\n  lineage_lag  = " << lineage_lag
-    << " steps (fixed-lag X*_k; 0 = exact)\n";
+  o << "  zonly_xy_std = " << zonly_xy_std
+    << " m\n  dominant_mode_weight = " << dominant_mode_weight
+    << "\n  lineage_lag  = " << lineage_lag << " steps (fixed-lag X*_k; 0 = exact)\n";
 }
 
 void TLocalizerOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c)
@@ -260,8 +263,33 @@ TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
 
   // Estimate policy (paper Sec. 5.1): full update when the xy spread is small, else
   // propagate the previous estimate with the odometry and correct z only.
+  // The modes of the cloud: with one that dominates and is compact, its mean.
+  // A compact cloud is one mode (its moments, from the step's pass); the search over cells
+  // runs when the cloud is wide, where it matters.
+  if (r.std_xy <= m_opts.estimate.zonly_xy_std && r.std_yaw_deg <= 10)
+  {
+    THypothesis h;
+    h.weight = 1;
+    h.particles = m_pdf.size();
+    h.x = r.mean.x(), h.y = r.mean.y(), h.yaw = r.mean.yaw();
+    h.cov.diagonal() << st.var_x, st.var_y, st.std_yaw * st.std_yaw;
+    r.hypotheses.push_back(h);
+  }
+  else
+    r.hypotheses = m_pdf.hypotheses();
+  const THypothesis* dom = !r.hypotheses.empty() &&
+                                   r.hypotheses[0].weight >= m_opts.estimate.dominant_mode_weight &&
+                                   r.hypotheses[0].stdXY() <= m_opts.estimate.zonly_xy_std
+                               ? &r.hypotheses[0]
+                               : nullptr;
   if (r.std_xy <= m_opts.estimate.zonly_xy_std)
     r.estimate = r.mean;
+  else if (dom)
+  {
+    r.fromMode = true;
+    r.estimate =
+        mrpt::poses::CPose3D(dom->x, dom->y, r.mean.z(), dom->yaw, r.mean.pitch(), r.mean.roll());
+  }
   else
   {
     r.zonly = true;

@@ -3,6 +3,7 @@
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/pf/CHapticPF.h>
 #include <mrpt/math/distributions.h>
+#include <mrpt/math/wrap2pi.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/poses/Lie/SE.h>
 #include <mrpt/poses/Lie/SO.h>
@@ -17,6 +18,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <unordered_map>
 
 namespace hmcl::pf
 {
@@ -61,7 +63,7 @@ void TRecoveryOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c
   using hmcl::common::readDoubleInRange;
   hmcl::common::checkKnownKeys(c, s,
                                {"enabled", "alpha_slow", "alpha_fast", "margin", "max_share",
-                                "uniform_share", "candidates", "warmup", "region"});
+                                "uniform_share", "candidates", "warmup", "region", "particles"});
   const std::string where = "file " + hmcl::common::configFileName(c) + ", section [" + s + "]";
   enabled = c.read_bool(s, "enabled", enabled);
   alpha_slow = readDoubleInRange(c, s, "alpha_slow", alpha_slow, 0.0, 1.0);
@@ -73,6 +75,7 @@ void TRecoveryOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c
   uniform_share = readDoubleInRange(c, s, "uniform_share", uniform_share, 0.0, 1.0);
   candidates = int(readDoubleInRange(c, s, "candidates", candidates, 1, 1000));
   warmup = int(readDoubleInRange(c, s, "warmup", warmup, 0, 1e9));
+  particles = std::size_t(readDoubleInRange(c, s, "particles", double(particles), 1, 1e8));
   region = readRegion(c, s, "region", region);
 }
 
@@ -99,26 +102,7 @@ std::optional<hmcl::maps::TPoseRegion> readRegion(const mrpt::config::CConfigFil
 {
   const std::string v = c.read_string(s, key, "");
   if (v.empty()) return def;
-  std::vector<double> r;
-  std::string item;
-  std::istringstream in(v);
-  while (std::getline(in, item, ','))
-  {
-    std::size_t used = 0;
-    double d = 0;
-    try
-    {
-      d = std::stod(item, &used);
-    }
-    catch (const std::exception&)
-    {
-      used = 0;
-    }
-    if (used == 0 || item.find_first_not_of(" \t", used) != std::string::npos || !std::isfinite(d))
-      r.clear(), r.resize(5);  // malformed
-    else
-      r.push_back(d);
-  }
+  const std::vector<double> r = hmcl::common::parseNumberList(v).value_or(std::vector<double>{});
   if (r.size() != 4 || !(r[0] < r[1] && r[2] < r[3]))
     throw std::runtime_error("file " + hmcl::common::configFileName(c) + ", section [" + s +
                              "], key '" + key +
@@ -286,6 +270,8 @@ void CHapticPF::restart(const mrpt::poses::CPose3D& mean)
   m_logMass = std::log(double(N));
   m_fit = TFitStats();
   m_fitSteps = 0;
+  m_burst = false;
+  m_baseCount = kld ? std::max<std::size_t>(1, kld->KLD_minSampleSize) : N;
 }
 
 double CHapticPF::normalizeWeights(double* out_max_log_w)
@@ -660,7 +646,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
       m_fit.fast += recovery.alpha_fast * (l - m_fit.fast);
     }
     const double d = m_fit.fast - m_fit.slow + recovery.margin;
-    if (recovery.enabled && m_fitSteps > uint32_t(recovery.warmup) && d < 0)
+    if (recovery.enabled && !m_burst && m_fitSteps > uint32_t(recovery.warmup) && d < 0)
       m_fit.injectShare = std::min(recovery.max_share, 1 - std::exp(d));
   }
   else
@@ -670,7 +656,8 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     m_window.commit(best, ownParents);
   else
     extendLineage();
-  if (kld || m_fit.injectShare > 0) adaptAndInject(sm, PF_options.BETA);
+  if (kld || m_burst || m_fit.injectShare > 0) adaptAndInject(sm, PF_options.BETA);
+  if (m_burst && m_logw.size() <= m_baseCount) m_burst = false;
 }
 
 // --- KLD-sampling and injection ------------------------------------------------------------
@@ -694,10 +681,11 @@ std::vector<std::size_t> CHapticPF::systematic(std::size_t n, double u0) const
   return idx;
 }
 
-std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx) const
+std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx,
+                               const mrpt::slam::TKLDParams& k) const
 {
   // (x, y, yaw) bins of the distinct particles drawn, counted in a bitmap over their box
-  const double bxy = kld->KLD_binSize_XY, bphi = kld->KLD_binSize_PHI;
+  const double bxy = k.KLD_binSize_XY, bphi = k.KLD_binSize_PHI;
   std::vector<std::size_t> u;
   u.reserve(idx.size());
   for (std::size_t k = 0; k < idx.size(); ++k)
@@ -752,38 +740,58 @@ bool CHapticPF::adaptAndInject(const StepModel& sm, double beta)
   mrpt::random::CRandomGenerator rng(streamSeed(m_seed, m_step, 0xfffffffeu));
   const double u0 = rng.drawUniform(0.0, 1.0);
   bool resample = m_stats.ess < beta;
+  // the count: KLD's (the configured one, or during a recovery burst MRPT's defaults from the
+  // burst's size down to the count before it)
+  mrpt::slam::TKLDParams burstKld;
+  burstKld.KLD_minSampleSize = unsigned(m_baseCount);
+  burstKld.KLD_maxSampleSize = unsigned(std::max<std::size_t>(m_baseCount, recovery.particles));
+  const mrpt::slam::TKLDParams* k = kld ? &*kld : (m_burst ? &burstKld : nullptr);
   std::size_t target = N;
   std::vector<std::size_t> idx;
-  if (kld)
+  if (k)
   {
     idx = systematic(N, u0);
-    const std::size_t k = kldBins(idx);
-    double nx = double(kld->KLD_minSampleSize);
-    if (k > 1)
-      nx = std::round(0.5 / kld->KLD_epsilon *
-                      mrpt::math::chi2inv(1 - kld->KLD_delta, unsigned(k - 1)));
-    target = std::size_t(std::clamp(nx, double(std::max<unsigned>(1, kld->KLD_minSampleSize)),
-                                    double(std::max<unsigned>(1, kld->KLD_maxSampleSize))));
+    const std::size_t bins = kldBins(idx, *k);
+    double nx = double(k->KLD_minSampleSize);
+    if (bins > 1)
+      nx = std::round(0.5 / k->KLD_epsilon *
+                      mrpt::math::chi2inv(1 - k->KLD_delta, unsigned(bins - 1)));
+    target = std::size_t(std::clamp(nx, double(std::max<unsigned>(1, k->KLD_minSampleSize)),
+                                    double(std::max<unsigned>(1, k->KLD_maxSampleSize))));
     if (target < N / 2) resample = true;
   }
-  const std::size_t nInject =
-      std::min(target - 1, std::size_t(std::llround(m_fit.injectShare * double(target))));
-  if (nInject > 0) resample = true;
+  // lost: a burst of new particles, of recovery.particles (at least the current count),
+  // beside the survivors of a share 1 - injectShare of the cloud
+  std::size_t keep = target, nInject = 0;
+  if (m_fit.injectShare > 0)
+  {
+    keep = std::max<std::size_t>(1, std::size_t(std::llround((1 - m_fit.injectShare) * double(N))));
+    const std::size_t total = std::max({N, recovery.particles, keep + 1});
+    nInject = total - keep;
+    resample = true;
+    m_burst = true;
+  }
   if (!resample) return false;
-  const std::size_t keep = target - nInject;
   if (idx.size() != keep) idx = systematic(keep, u0);
   // an injected particle's past is the most likely particle's
   const LineageStore::Id bestLin = m_lin[m_stats.best];
   performSubstitution(idx);
   if (nInject > 0)
   {
-    resize(target);
-    for (std::size_t i = keep; i < target; ++i) m_lin[i] = bestLin;
+    const std::size_t total = keep + nInject;
+    resize(total);
+    for (std::size_t i = keep; i < total; ++i) m_lin[i] = bestLin;
     inject(sm, keep, nInject);
+    // the mixture augmented MCL draws from, as weights: the survivors keep the mass 1 - s,
+    // the new particles share s (however many there are)
+    const double s = m_fit.injectShare;
+    const double ls = std::log((1 - s) / double(keep)), li = std::log(s / double(nInject));
+    for (std::size_t i = 0; i < total; ++i) m_logw[i] = i < keep ? ls : li;
+    m_essValid = false;
     m_fit.injected = nInject;
     m_boxValid = false;
+    m_logMass = 0;
   }
-  m_logMass = std::log(double(target));
   return true;
 }
 
@@ -938,6 +946,113 @@ void CHapticPF::resetUniform(std::size_t N, const mrpt::obs::CSensoryFrame* firs
     setParticle(i, mrpt::poses::CPose3D(x, y, h, yaw, 0, 0), 0.0, m_V0);
   }
   restart(mrpt::poses::CPose3D(0.5 * (R.x0 + R.x1), 0.5 * (R.y0 + R.y1), z, 0, 0, 0));
+}
+
+std::vector<THypothesis> CHapticPF::hypotheses(const THypothesisOptions& o) const
+{
+  const std::size_t N = m_logw.size();
+  std::vector<THypothesis> out;
+  if (N == 0) return out;
+  const double cxy = o.cell_xy;
+  const long nyaw = std::max(1L, long(std::lround(360 / o.cell_yaw_deg)));
+  const double cyaw = 2 * M_PI / double(nyaw);
+  // per occupied cell: weighted sums relative to the cell's centre
+  struct Cell
+  {
+    double w = 0, dx = 0, dy = 0, dt = 0, dxx = 0, dyy = 0, dtt = 0, dxy = 0, dxt = 0, dyt = 0;
+    std::size_t n = 0;
+    long comp = -1;
+  };
+  double x0 = m_f[0][0], y0 = m_f[1][0];
+  for (std::size_t i = 0; i < N; ++i) x0 = std::min(x0, m_f[0][i]), y0 = std::min(y0, m_f[1][i]);
+  const double mx = *std::max_element(m_logw.begin(), m_logw.end());
+  std::unordered_map<uint64_t, Cell> cells;
+  const auto key = [&](long ix, long iy, long it)
+  {
+    return (uint64_t(uint32_t(ix)) << 40) | (uint64_t(uint32_t(iy) & 0xffffff) << 16) |
+           uint64_t(it);
+  };
+  for (std::size_t i = 0; i < N; ++i)
+  {
+    const double w = std::exp(m_logw[i] - mx);
+    if (!(w > 1e-12)) continue;
+    const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
+    const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
+    const long ix = long((m_f[0][i] - x0) / cxy), iy = long((m_f[1][i] - y0) / cxy);
+    const long it =
+        (long(std::floor((yaw + M_PI) / (2 * M_PI) * double(nyaw))) % nyaw + nyaw) % nyaw;
+    const double dx = m_f[0][i] - (x0 + (double(ix) + 0.5) * cxy);
+    const double dy = m_f[1][i] - (y0 + (double(iy) + 0.5) * cxy);
+    const double dt = mrpt::math::wrapToPi(yaw - (-M_PI + (double(it) + 0.5) * cyaw));
+    Cell& c = cells[key(ix, iy, it)];
+    c.w += w, c.n++;
+    c.dx += w * dx, c.dy += w * dy, c.dt += w * dt;
+    c.dxx += w * dx * dx, c.dyy += w * dy * dy, c.dtt += w * dt * dt;
+    c.dxy += w * dx * dy, c.dxt += w * dx * dt, c.dyt += w * dy * dt;
+  }
+  double total = 0;
+  for (const auto& kv : cells) total += kv.second.w;
+  // connected components, each accumulated about its first cell's centre (yaw unwrapped
+  // along the search)
+  long nComp = 0;
+  for (auto& kv : cells)
+  {
+    if (kv.second.comp >= 0) continue;
+    THypothesis h;
+    double sw = 0, s[3] = {0, 0, 0}, ss[3][3] = {};
+    const long c0 = nComp++;
+    std::vector<std::pair<uint64_t, std::array<double, 3>>> stack;
+    const auto cellIndex = [](uint64_t k) {
+      return std::array<long, 3>{long(k >> 40), long((k >> 16) & 0xffffff), long(k & 0xffff)};
+    };
+    const auto i0 = cellIndex(kv.first);
+    stack.push_back({kv.first, {0, 0, 0}});
+    kv.second.comp = c0;
+    while (!stack.empty())
+    {
+      const auto [k, off] = stack.back();
+      stack.pop_back();
+      const Cell& c = cells[k];
+      // the cell's sums about the component's reference: offsets off (its centre) + d
+      const double m1[3] = {c.dx + c.w * off[0], c.dy + c.w * off[1], c.dt + c.w * off[2]};
+      const double d[3] = {c.dx, c.dy, c.dt};
+      const double dd[3][3] = {{c.dxx, c.dxy, c.dxt}, {c.dxy, c.dyy, c.dyt}, {c.dxt, c.dyt, c.dtt}};
+      sw += c.w;
+      h.particles += c.n;
+      for (int a = 0; a < 3; ++a)
+      {
+        s[a] += m1[a];
+        for (int b = 0; b < 3; ++b)
+          ss[a][b] += dd[a][b] + off[a] * d[b] + off[b] * d[a] + c.w * off[a] * off[b];
+      }
+      const auto ci = cellIndex(k);
+      for (int ax = -1; ax <= 1; ++ax)
+        for (int ay = -1; ay <= 1; ++ay)
+          for (int at = -1; at <= 1; ++at)
+          {
+            if (!ax && !ay && !at) continue;
+            const long nt = ((ci[2] + at) % nyaw + nyaw) % nyaw;
+            const uint64_t nk = key(ci[0] + ax, ci[1] + ay, nt);
+            auto it = cells.find(nk);
+            if (it == cells.end() || it->second.comp >= 0) continue;
+            it->second.comp = c0;
+            stack.push_back({nk, {off[0] + ax * cxy, off[1] + ay * cxy, off[2] + at * cyaw}});
+          }
+    }
+    (void)i0;
+    if (sw <= 0 || sw / total < o.min_weight) continue;
+    const double m[3] = {s[0] / sw, s[1] / sw, s[2] / sw};
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) h.cov(a, b) = ss[a][b] / sw - m[a] * m[b];
+    h.weight = sw / total;
+    h.x = x0 + (double(i0[0]) + 0.5) * cxy + m[0];
+    h.y = y0 + (double(i0[1]) + 0.5) * cxy + m[1];
+    h.yaw = mrpt::math::wrapToPi(-M_PI + (double(i0[2]) + 0.5) * cyaw + m[2]);
+    out.push_back(h);
+  }
+  std::sort(out.begin(), out.end(),
+            [](const THypothesis& a, const THypothesis& b) { return a.weight > b.weight; });
+  return out;
 }
 
 std::vector<mrpt::math::TPose3D> CHapticPF::trajectory(std::size_t i) const

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/common/ini.h>
 #include <hmcl/sim/OdometryDrift.h>
+#include <mrpt/math/wrap2pi.h>
 
 #include <cmath>
 
@@ -73,6 +74,13 @@ void OdometryDrift::reset(const mrpt::poses::CPose3D& truePose)
   m_yawErr = 0;
   m_bias = m_o.gyro_bias_deg_s * kD2R;
   m_rollErr = m_pitchErr = 0;
+}
+
+void OdometryDrift::carry(const mrpt::poses::CPose3D& truePose)
+{
+  // the odometry's yaw is the true yaw plus its error: the error takes the carried turn
+  m_yawErr = mrpt::math::wrapToPi(m_yawErr - (truePose.yaw() - m_prevTrue.yaw()));
+  m_prevTrue = truePose;
 }
 
 const mrpt::poses::CPose3D& OdometryDrift::step(const mrpt::poses::CPose3D& truePose, double dt,

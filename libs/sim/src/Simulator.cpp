@@ -34,18 +34,23 @@ constexpr double kT0 = 1.6e9;  // fixed epoch of simulated runs [s]
 struct PlanarPose
 {
   double x, y, yaw;
+  std::size_t seg = 0;  ///< heading for waypoint seg + 1
 };
 
-/** Follows the closed waypoint loop: turn in place at corners, then walk straight. */
+/** Follows the closed waypoint loop: turn in place at corners, then walk straight; from
+ *  `start` (heading for waypoint start->seg + 1) when given, else from waypoint 0. */
 std::vector<PlanarPose> planWalk(const std::vector<mrpt::math::TPoint2D>& wp, double distance,
-                                 double stepLength, double turnPerStep)
+                                 double stepLength, double turnPerStep,
+                                 const PlanarPose* start = nullptr)
 {
   std::vector<PlanarPose> out;
   const std::size_t n = wp.size();
-  PlanarPose p{wp[0].x, wp[0].y, std::atan2(wp[1].y - wp[0].y, wp[1].x - wp[0].x)};
+  PlanarPose p =
+      start ? *start
+            : PlanarPose{wp[0].x, wp[0].y, std::atan2(wp[1].y - wp[0].y, wp[1].x - wp[0].x), 0};
   out.push_back(p);
   double walked = 0;
-  std::size_t seg = 0;
+  std::size_t seg = p.seg;
   while (walked < distance - 1e-9)
   {
     const auto& b = wp[(seg + 1) % n];
@@ -74,6 +79,7 @@ std::vector<PlanarPose> planWalk(const std::vector<mrpt::math::TPoint2D>& wp, do
         seg = (seg + 1) % n;
       }
     }
+    p.seg = seg;
     out.push_back(p);
   }
   return out;
@@ -313,8 +319,30 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
   mrpt::random::CRandomGenerator sigRng(base + 3u);
   mrpt::random::CRandomGenerator slipRng(base + 4u);
 
-  const auto walk =
+  auto walk =
       planWalk(m_o.waypoints, m_o.trial.distance, R.step_length, R.turn_per_step_deg * kD2R);
+  // A kidnapping: at step kidnap_at the robot is carried from where it stood (step
+  // kidnap_at - 1) by (dx, dy) in the world and dyaw about its base, set down on four feet,
+  // and walks on from there to the waypoint it was heading for, the rest of the distance.
+  const std::size_t kidnapAt = m_o.kidnap ? m_o.kidnap->step : 0;
+  if (m_o.kidnap)
+  {
+    if (kidnapAt < 1 || kidnapAt >= walk.size())
+      throw std::runtime_error("--kidnap-at " + std::to_string(kidnapAt) + ": the run has " +
+                               std::to_string(walk.size()) + " steps (1 .. " +
+                               std::to_string(walk.size() - 1) + " allowed)");
+    double walkedBefore = 0;
+    for (std::size_t k = 1; k < kidnapAt; ++k)
+      walkedBefore += std::hypot(walk[k].x - walk[k - 1].x, walk[k].y - walk[k - 1].y);
+    PlanarPose carried = walk[kidnapAt - 1];
+    carried.x += m_o.kidnap->dx;
+    carried.y += m_o.kidnap->dy;
+    carried.yaw = mrpt::math::wrapToPi(carried.yaw + m_o.kidnap->dyaw_deg * kD2R);
+    const auto rest = planWalk(m_o.waypoints, m_o.trial.distance - walkedBefore, R.step_length,
+                               R.turn_per_step_deg * kD2R, &carried);
+    walk.resize(kidnapAt);
+    walk.insert(walk.end(), rest.begin(), rest.end());
+  }
   const std::size_t K = walk.size();
   const double dt = m_o.trial.duration / double(K - 1);
 
@@ -382,10 +410,21 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
   {
     double slipX = 0, slipY = 0;
     int landing = -1;
-    if (k > 0)
+    const bool carried = m_o.kidnap && k == kidnapAt;
+    if (carried)
+      // set down on four feet at their nominal footholds
+      for (int f = 0; f < 4; ++f)
+      {
+        feet[f] = worldFoothold(walk[k], f, R);
+        feet[f].z = course.height(feet[f].x, feet[f].y) - sinkageAt(feet[f].x, feet[f].y);
+      }
+    else if (k > 0)
     {
       landing = kCrawl[(k - 1) % 4];
-      const auto& target = walk[std::min(k + 2, K - 1)];
+      // the foothold of the pose two steps ahead (not past a kidnapping: the robot does not
+      // know it will be carried)
+      const std::size_t ahead = std::min(k + 2, K - 1);
+      const auto& target = walk[m_o.kidnap && k < kidnapAt ? std::min(ahead, kidnapAt - 1) : ahead];
       const auto nominal = worldFoothold(target, landing, R);
       // Foothold choice: the flattest spot near the nominal one (a careful planner).
       double best = 1e9;
@@ -443,7 +482,10 @@ TSimulationSummary Simulator::run(const std::string& outDir, std::ostream* progr
     if (k == 0)
       odo.reset(truth);
     else
+    {
+      if (carried) odo.carry(truth);  // the legs did not move: the odometry sees no motion
       odo.step(truth, dt, slipX, slipY);
+    }
     const mrpt::poses::CPose3D& odom = odo.pose();
     const double t = kT0 + double(k) * dt;
     const auto stamp = mrpt::Clock::fromDouble(t);

@@ -5,6 +5,7 @@
 #include <hmcl/sim/TerrainCourse.h>
 #include <hmcl/sim/TouchdownSynthesizer.h>
 #include <mrpt/config/CConfigFile.h>
+#include <mrpt/math/wrap2pi.h>
 #include <mrpt/system/filesystem.h>
 
 #include <cmath>
@@ -98,6 +99,55 @@ TEST(Simulator, SameSeedSameRawlog)
   EXPECT_FALSE(a.empty());
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
+}
+
+TEST(Simulator, KidnappingCarriesTheRobotUnseenByTheOdometry)
+{
+  mrpt::config::CConfigFile ini(std::string(HMCL_SOURCE_DIR) + "/config_ini/exp3_sim.ini");
+  hmcl::sim::TSimulationOptions o;
+  o.loadFromConfigFile(ini, 1);
+  o.trial.duration *= 6.0 / o.trial.distance;
+  o.trial.distance = 6.0;
+  o.materials_file.clear();  // no touchdown signals: faster, the same walk
+  o.kidnap = hmcl::sim::TSimulationOptions::TKidnap{40, 1.0, 0.5, 30};
+  const std::string d = mrpt::system::getTempFileName() + "_kidnap";
+  const auto sum = hmcl::sim::Simulator(o, 3).run(d, nullptr);
+  const auto read = [](const std::string& f)
+  {
+    std::vector<mrpt::poses::CPose3D> v;
+    std::ifstream in(f);
+    std::string line;
+    while (std::getline(in, line))
+    {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream l(line);
+      double t, x, y, z, qx, qy, qz, qw;
+      l >> t >> x >> y >> z >> qx >> qy >> qz >> qw;
+      v.emplace_back(mrpt::math::CQuaternionDouble(qw, qx, qy, qz), x, y, z);
+    }
+    return v;
+  };
+  const auto gt = read(d + "/ground_truth.tum"), odo = read(d + "/odometry.tum");
+  ASSERT_GT(gt.size(), 60u);
+  // the truth jumps by (1.0, 0.5) m and 30 degrees at step 40, and only there
+  // (the recorded truth has the motion capture's millimetres of noise)
+  EXPECT_NEAR(gt[40].x() - gt[39].x(), 1.0, 0.01);
+  EXPECT_NEAR(gt[40].y() - gt[39].y(), 0.5, 0.01);
+  EXPECT_NEAR(mrpt::math::wrapToPi(gt[40].yaw() - gt[39].yaw()) * 180 / M_PI, 30, 0.5);
+  for (std::size_t k = 1; k < gt.size(); ++k)
+    if (k != 40)
+    {
+      ASSERT_LT(gt[k].distanceTo(gt[k - 1]), 0.1) << "step " << k;
+    }
+  // the odometry does not see it: no jump, and the distance walked leaves the carry out
+  EXPECT_LT(std::hypot(odo[40].x() - odo[39].x(), odo[40].y() - odo[39].y()), 0.02);
+  EXPECT_NEAR(mrpt::math::wrapToPi(odo[40].yaw() - odo[39].yaw()) * 180 / M_PI, 0, 1.0);
+  EXPECT_NEAR(sum.distance, 6.0, 0.07);
+  // before the carry the feet planned no foothold past it: the steps are a normal stride
+  EXPECT_LT(gt[39].distanceTo(gt[38]), 0.1);
+  // a step outside the run is an error naming it
+  o.kidnap->step = 100000;
+  EXPECT_THROW(hmcl::sim::Simulator(o, 3).run(d + "2", nullptr), std::runtime_error);
 }
 
 TEST(Simulator, MissingTrialSectionIsAnError)

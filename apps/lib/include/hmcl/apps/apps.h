@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <hmcl/sim/Simulator.h>
+
 #include <iosfwd>
 #include <memory>
 #include <string>
@@ -33,7 +35,9 @@ std::unique_ptr<hmcl::common::IniFile> simulation_ini(const std::string& config,
 
 /** haptic-simulate's run (Experiments 1-3, chosen by the ini): writes DIR/run.rawlog, the
  *  trajectories and the maps, and reports on `out`. `distance` > 0 overrides the trial's;
- *  `surveyPly`: also the laser scan of the course, DIR/survey.ply (Experiments 1 and 3). */
+ *  `surveyPly`: also the laser scan of the course, DIR/survey.ply (Experiments 1 and 3);
+ *  `kidnap`: the robot is carried once (Experiments 1 and 3). */
 void simulate_run(const hmcl::common::IniFile& ini, int trial, unsigned seed, double distance,
-                  const std::string& outDir, std::ostream& out, bool surveyPly = false);
+                  const std::string& outDir, std::ostream& out, bool surveyPly = false,
+                  const std::optional<hmcl::sim::TSimulationOptions::TKidnap>& kidnap = {});
 }  // namespace hmcl::apps

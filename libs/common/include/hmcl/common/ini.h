@@ -4,6 +4,8 @@
 #include <mrpt/config/CConfigFileBase.h>
 #include <mrpt/config/CConfigFileMemory.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <exception>
 #include <memory>
@@ -57,6 +59,24 @@ std::optional<long long> parseInteger(const std::string& s, long long lo, long l
 /** `s` as a number (strtod's syntax: decimal, hex float, inf, nan) when the whole of it is
  *  one, else nullopt. */
 std::optional<double> parseNumber(const std::string& s);
+/** `s` as `sep`-separated finite numbers (spaces around each allowed), else nullopt. */
+inline std::optional<std::vector<double>> parseNumberList(const std::string& s, char sep = ',')
+{
+  std::vector<double> out;
+  std::size_t a = 0;
+  while (true)
+  {
+    const std::size_t b = std::min(s.find(sep, a), s.size());
+    std::string item = s.substr(a, b - a);
+    const auto f = item.find_first_not_of(" \t"), l = item.find_last_not_of(" \t");
+    item = f == std::string::npos ? std::string() : item.substr(f, l - f + 1);
+    const auto v = parseNumber(item);
+    if (!v || !std::isfinite(*v)) return std::nullopt;
+    out.push_back(*v);
+    if (b == s.size()) return out;
+    a = b + 1;
+  }
+}
 
 /** An exception's message for a person: MRPT's exceptions (ours, once an MRPT call wraps
  *  them with MRPT_START / MRPT_END) carry call stacks and nest; this keeps any text before

@@ -4,6 +4,7 @@
 #include <hmcl/eval/trajectory.h>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace hmcl::eval
@@ -34,4 +35,11 @@ std::vector<std::string> plot_trajectories(const std::string& prefix,
 std::string plot_errors(const std::string& prefix, const std::vector<NamedTrajectory>& trajs,
                         const std::string& title);
 
+/** The particle filter over time from localizers' stats.csv files (name, path): the number
+ *  of modes of the particle set and the particle count (log scale) against the step, as
+ *  `<prefix>_modes.png`. Throws naming a file that lacks the `step`, `modes` or
+ *  `particles` column or has a malformed row. */
+std::string plot_filter_stats(const std::string& prefix,
+                              const std::vector<std::pair<std::string, std::string>>& stats,
+                              const std::string& title);
 }  // namespace hmcl::eval

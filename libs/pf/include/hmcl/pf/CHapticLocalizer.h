@@ -48,6 +48,10 @@ struct TEstimateOptions : public mrpt::config::CLoadableOptions
   /** When the particles' horizontal std sqrt((var_x + var_y)/2) exceeds this [m], only
    *  z of the reported pose is corrected; x, y and rotation follow the odometry. */
   double zonly_xy_std = 0.10;
+  /** Several modes (THypothesis): the heaviest one's mean is reported when it holds at
+   *  least this share of the weight and its own x-y spread is within zonly_xy_std; else
+   *  the z-only policy applies. */
+  double dominant_mode_weight = 0.9;
   /** X*_k older than this many steps follows the best particle's chain at the time it was
    *  frozen (fixed-lag ancestry; 0 = exact, memory particles x steps when no resampling). */
   int lineage_lag = 300;
@@ -87,7 +91,10 @@ struct TStepResult
   bool resampled = false;
   bool zonly = false;         ///< the z-only policy was applied
   std::size_t particles = 0;  ///< after the step (KLD changes it at resamplings)
-  TFitStats fit;              ///< lost detection and injection (TRecoveryOptions)
+  /** The particle set's modes after the step, heaviest first (hypotheses.csv). */
+  std::vector<THypothesis> hypotheses;
+  bool fromMode = false;  ///< the estimate is the dominant mode's mean (the cloud is wider)
+  TFitStats fit;          ///< lost detection and injection (TRecoveryOptions)
 };
 
 /** The haptic localizer: a CHapticPF run by mrpt::bayes::CParticleFilter, plus the

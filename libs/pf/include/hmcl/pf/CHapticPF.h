@@ -17,6 +17,7 @@
 #include <mrpt/slam/TKLDParams.h>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -61,22 +62,27 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
  *  l_k, the log of the mean observation likelihood of a step under the predicted cloud,
  *  is followed by a slow and a fast exponential average (in the log domain: a step's
  *  likelihood spans hundreds of nats between terrains, so its linear mean would follow the
- *  best step only). When the fast average falls more than `margin` below the slow one, a
- *  share 1 - exp(fast - slow + margin) of the particles (at most `max_share`) is replaced,
- *  at once, by new ones drawn from the maps' proposals for the step's observations (a class
- *  map: where the touchdown foot's class is; an elevation map: where the floor is known),
- *  and `uniform_share` of them uniformly over the region; each proposal's candidates are
- *  importance-resampled by L / q. */
+ *  best step only). When the fast average falls more than `margin` below the slow one, the
+ *  filter is lost: a share s = 1 - exp(fast - slow + margin) (at most `max_share`) of the
+ *  cloud is dropped and the rest (weight 1 - s) joined by a burst of new particles
+ *  (weight s), `particles` in all,
+ *  drawn from the maps' proposals for the step's observations (a class map: where the
+ *  touchdown foot's class is; an elevation map: where the floor is known), `uniform_share`
+ *  of them uniformly over the region; each proposal's candidates are importance-resampled
+ *  by L / q. KLD-sampling (the configured one, else MRPT's defaults) then shrinks the burst
+ *  back to the count before it as the particles agree; no new burst starts before. A burst
+ *  is one step's global localization, over the steps that follow. */
 struct TRecoveryOptions : public mrpt::config::CLoadableOptions
 {
   bool enabled = false;
-  double alpha_slow = 0.01;    ///< per step
-  double alpha_fast = 0.2;     ///< per step
-  double margin = 1.0;         ///< [nats] of fast below slow before anything is injected
-  double max_share = 0.2;      ///< of the particles, per step
-  double uniform_share = 0.2;  ///< of the injected
-  int candidates = 8;          ///< drawn per injected particle
-  int warmup = 10;             ///< steps after a reset before injecting
+  double alpha_slow = 0.01;        ///< per step
+  double alpha_fast = 0.2;         ///< per step
+  double margin = 1.0;             ///< [nats] of fast below slow before anything is injected
+  double max_share = 0.2;          ///< of the particles, per step
+  double uniform_share = 0.2;      ///< of the injected
+  int candidates = 4;              ///< drawn per injected particle
+  std::size_t particles = 100000;  ///< in the cloud after a burst
+  int warmup = 10;                 ///< steps after a reset before injecting
   /** Where new particles go (and a uniform start): [x0, x1] x [y0, y1] [m]; when not
    *  given, the maps' extent. */
   std::optional<hmcl::maps::TPoseRegion> region;
@@ -113,6 +119,24 @@ struct TParticleStats
   double var_x = 0, var_y = 0, var_z = 0;
   double std_yaw = 0;    ///< circular std. dev. of the yaw [rad]
   std::size_t best = 0;  ///< index of the most likely particle
+};
+
+/** One mode of the particle set: a connected group of occupied (x, y, yaw) cells. */
+struct THypothesis
+{
+  double weight = 0;  ///< share of the total weight, in (0, 1]
+  std::size_t particles = 0;
+  double x = 0, y = 0, yaw = 0;                   ///< weighted mean [m, rad]
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();  ///< of (x, y, yaw) [m, rad]
+  double stdXY() const { return std::sqrt(0.5 * (cov(0, 0) + cov(1, 1))); }
+};
+/** Options of the modes' search: cells of `cell_xy` [m] and `cell_yaw_deg`, neighbours
+ *  (26-connected, the yaw wrapping) joined; modes under `min_weight` dropped. */
+struct THypothesisOptions
+{
+  double cell_xy = 0.25;
+  double cell_yaw_deg = 30;
+  double min_weight = 0.01;
 };
 
 /** The haptic particle filter's particle set, run by mrpt::bayes::CParticleFilter
@@ -201,6 +225,9 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   /** Whether the last executeOn() resampled. */
   bool resampledLastStep() const { return m_resampled; }
 
+  /** The modes of the current particle set, heaviest first. */
+  std::vector<THypothesis> hypotheses(const THypothesisOptions& o = {}) const;
+
   /** Trajectory X_k of particle i: its pose at every step since the reset (with a lag,
    *  steps older than the lag follow the trunk). */
   std::vector<mrpt::math::TPose3D> trajectory(std::size_t i) const;
@@ -268,7 +295,10 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   /** Systematic resampling of the current weights to n draws (sorted indices). */
   std::vector<std::size_t> systematic(std::size_t n, double u0) const;
   /** KLD bins occupied by the particles at `idx`. */
-  std::size_t kldBins(const std::vector<std::size_t>& idx) const;
+  std::size_t kldBins(const std::vector<std::size_t>& idx, const mrpt::slam::TKLDParams& k) const;
+  /** A recovery burst is shrinking (no new one starts); the count it shrinks back to. */
+  bool m_burst = false;
+  std::size_t m_baseCount = 0;
   /** Draws `n` new particles from the maps' proposals (and uniformly), importance-resampled
    *  by the step's likelihood, into the arrays from index `at`. */
   void inject(const StepModel& sm, std::size_t at, std::size_t n);

@@ -53,6 +53,9 @@ class OdometryDrift
    *  spurious world-frame displacement the leg odometry picked up (foot slip). */
   const mrpt::poses::CPose3D& step(const mrpt::poses::CPose3D& truePose, double dt,
                                    double slipX = 0, double slipY = 0);
+  /** The robot is carried to `truePose` (a kidnapping): the odometry does not see it; its
+   *  pose stays, and later steps are integrated in its own, now wrong, frame. */
+  void carry(const mrpt::poses::CPose3D& truePose);
   const mrpt::poses::CPose3D& pose() const { return m_odo; }
 
  private:

@@ -7,6 +7,7 @@
 #include <mrpt/math/TPoint2D.h>
 
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -68,6 +69,14 @@ struct TSimulationOptions
   std::string materials_file;
   double signal_rate_hz = 400;
   TTrialOptions trial;
+  /** A kidnapping (haptic-simulate --kidnap-at, --kidnap): at `step` the robot is carried
+   *  by (dx, dy) [m, world] and dyaw_deg about its base; the odometry does not see it. */
+  struct TKidnap
+  {
+    std::size_t step = 0;
+    double dx = 0, dy = 0, dyaw_deg = 0;
+  };
+  std::optional<TKidnap> kidnap;
 
   /** Loads [Experiment], [Robot], [Odometry], [ReportedCovariance], [Survey] and the
    *  [Trial<N>] section (which may override [Odometry] keys). Throws naming file/key. */
