@@ -4,6 +4,7 @@ add_library(hmcl_obs SHARED
   src/CObservationTerrainClass.cpp
   src/increment_cov.cpp
   src/robot_pose.cpp
+  src/rawlog_entry.cpp
   src/registration.cpp)
 add_library(hmcl::obs ALIAS hmcl_obs)
 target_include_directories(hmcl_obs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

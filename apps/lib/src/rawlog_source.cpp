@@ -3,6 +3,7 @@
 #include <hmcl/common/ini.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/obs/CObservationTerrainClass.h>
+#include <hmcl/obs/rawlog_entry.h>
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/serialization/CArchive.h>
@@ -18,9 +19,9 @@ namespace hmcl::apps
 std::vector<RawlogStep> read_rawlog(const std::string& file, std::ostream* log)
 {
   if (!mrpt::system::fileExists(file)) throw std::runtime_error("rawlog '" + file + "' not found");
-  mrpt::io::CFileGZInputStream in;
-  if (!in.open(file)) throw std::runtime_error("cannot open rawlog '" + file + "'");
-  auto arch = mrpt::serialization::archiveFrom(in);
+  mrpt::io::CFileGZInputStream file_in;
+  if (!file_in.open(file)) throw std::runtime_error("cannot open rawlog '" + file + "'");
+  hmcl::obs::CPeekableStream in(file_in);
   std::vector<RawlogStep> steps;
   mrpt::obs::CActionCollection::Ptr pending;
   std::size_t entry = 0;
@@ -30,15 +31,12 @@ std::vector<RawlogStep> read_rawlog(const std::string& file, std::ostream* log)
   for (;;)
   {
     mrpt::serialization::CSerializable::Ptr obj;
-    const auto posBefore = in.getPosition();
     try
     {
-      obj = arch.ReadObject();
+      if (!hmcl::obs::readRawlogEntry(in, obj)) break;  // a clean end of file
     }
     catch (const std::exception& e)
     {
-      // A clean end of file: nothing of a new object could be read.
-      if (in.getPosition() == posBefore && in.checkEOF()) break;
       const std::string why = hmcl::common::errorMessage(e);
       const bool unregistered = why.find("not registered") != std::string::npos;
       throw std::runtime_error("rawlog '" + file + "': cannot read entry " + std::to_string(entry) +

@@ -21,7 +21,14 @@ IniFile::IniFile(const std::string& path, const std::vector<std::string>& overri
   std::ifstream f(path);
   std::stringstream ss;
   ss << f.rdbuf();
-  setContent(ss.str());
+  try
+  {
+    setContent(ss.str());  // MRPT's parser and its preprocessor (@define, ${var}, $eval{})
+  }
+  catch (const std::exception& e)
+  {
+    throw std::runtime_error("config file '" + path + "': " + errorMessage(e));
+  }
   for (const auto& o : overrides)
   {
     const auto dot = o.find('.'), eq = o.find('=');

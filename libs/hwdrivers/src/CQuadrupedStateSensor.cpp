@@ -198,6 +198,7 @@ void CQuadrupedStateSensor::writeJson(std::ostream& o, const std::string& in) co
     << ", \"cov_model\": " << s.cov_model << ", \"cov_repaired\": " << s.cov_repaired
     << ", \"steps_with_ground_truth\": " << s.steps_with_ground_truth
     << ", \"timeline_resets\": " << s.timeline_resets
-    << ", \"signals_dropped\": " << s.signals_dropped << "}";
+    << ", \"signals_dropped\": " << s.signals_dropped
+    << ", \"invalid_increments\": " << s.invalid_increments << "}";
 }
 }  // namespace hmcl::hwdrivers

@@ -351,7 +351,12 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
   m_zeroNext = false;
   const mrpt::poses::CPose3D inc = zero ? mrpt::poses::CPose3D() : odo - m_prevOdo;
   std::optional<mrpt::math::CMatrixDouble66> cov;
-  if (s.has_cov) cov = unpackCov(s.cov);
+  if (s.has_cov)
+  {
+    cov = unpackCov(s.cov);
+    for (int i = 0; i < 6; ++i)
+      if (!((*cov)(i, i) >= 0)) cov.reset();  // a negative variance: no covariance
+  }
 
   auto mv = mrpt::obs::CActionRobotMovement3D::Create();
   mv->timestamp = stamp;
@@ -387,6 +392,32 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
   {
     ++m_count.cov_model;
     mv->poseChange.cov = m_o.cov_model.covariance(inc.norm());
+  }
+  // a robot's pose or covariance far out of range (finite, so the decoder passed it) makes
+  // the increment or its covariance overflow or lose its sign: the model's covariance, and no
+  // motion if the increment itself is not finite
+  const auto valid = [](const mrpt::poses::CPose3DPDFGaussian& g)
+  {
+    bool ok = true;
+    for (double v :
+         {g.mean.x(), g.mean.y(), g.mean.z(), g.mean.yaw(), g.mean.pitch(), g.mean.roll()})
+      ok = ok && std::isfinite(v);
+    for (int i = 0; i < 6; ++i)
+    {
+      ok = ok && g.cov(i, i) >= 0;
+      for (int j = 0; j < 6; ++j) ok = ok && std::isfinite(g.cov(i, j));
+    }
+    return ok;
+  };
+  if (!valid(mv->poseChange))
+  {
+    ++m_count.invalid_increments;
+    mv->poseChange.cov = m_o.cov_model.covariance(inc.norm());
+    if (!valid(mv->poseChange))
+    {
+      mv->poseChange.mean = mrpt::poses::CPose3D();
+      mv->poseChange.cov = m_o.cov_model.covariance(0);
+    }
   }
   m_prevOdo = odo;
   m_prevCov = cov;

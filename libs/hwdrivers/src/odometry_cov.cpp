@@ -4,13 +4,20 @@
 #include <mrpt/poses/CPose3DQuat.h>
 
 #include <Eigen/Eigenvalues>
+#include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace hmcl::hwdrivers
 {
 mrpt::poses::CPose3D toPose(const protocol::Pose7& p)
 {
-  mrpt::math::CQuaternionDouble q(p.qw, p.qx, p.qy, p.qz);
-  q.normalize();
+  // normalized first: the protocol takes a norm within 1e-3 of 1, MRPT's constructor only a
+  // squared norm within 1e-3 (it throws on the rest)
+  const double n = std::sqrt(p.qw * p.qw + p.qx * p.qx + p.qy * p.qy + p.qz * p.qz);
+  if (!(n > 0) || !std::isfinite(n))
+    throw std::invalid_argument("toPose: quaternion of norm " + std::to_string(n));
+  mrpt::math::CQuaternionDouble q(p.qw / n, p.qx / n, p.qy / n, p.qz / n);
   return mrpt::poses::CPose3D(mrpt::poses::CPose3DQuat(p.x, p.y, p.z, q));
 }
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/common/ini.h>
 #include <hmcl/maps/CElevationGridMap.h>
+#include <hmcl/obs/archive_read.h>
 #include <mrpt/config/CConfigFileBase.h>
 #include <mrpt/img/color_maps.h>
 #include <mrpt/io/CFileInputStream.h>
@@ -791,8 +792,7 @@ void CElevationGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint8_t
         throw std::runtime_error("CElevationGridMap: corrupt grid size");
       m_nx = nx;
       m_ny = ny;
-      m_z.resize(n);
-      if (n) in.ReadBufferFixEndianness(m_z.data(), n);
+      hmcl::obs::readGrowing(in, m_z, n);
     }
     break;
     default:

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/common/ini.h>
 #include <hmcl/maps/CTerrainClassGridMap.h>
+#include <hmcl/obs/archive_read.h>
 #include <mrpt/config/CConfigFileBase.h>
 #include <mrpt/opengl/CPointCloudColoured.h>
 #include <mrpt/opengl/CSetOfObjects.h>
@@ -1064,7 +1065,11 @@ void CTerrainClassGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint
       m_classes.resize(n);
       m_colors.resize(n);
       for (std::size_t i = 0; i < n; ++i)
-        in >> m_classes[i] >> m_colors[i][0] >> m_colors[i][1] >> m_colors[i][2];
+      {
+        m_classes[i] =
+            hmcl::obs::readString(in, hmcl::obs::kMaxLabel, "CTerrainClassGridMap: class name");
+        in >> m_colors[i][0] >> m_colors[i][1] >> m_colors[i][2];
+      }
       const auto nc = in.ReadAs<uint64_t>();
       m_cls = {};
       m_dist = {};
@@ -1075,8 +1080,7 @@ void CTerrainClassGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint
         constexpr int T = GridTiles::kTile;
         if (nc != tiles()->storedTiles() * T * T)
           throw std::runtime_error("CTerrainClassGridMap: corrupt class layer size");
-        m_pal.pending.resize(nc);
-        if (nc) in.ReadBuffer(m_pal.pending.data(), nc);
+        hmcl::obs::readGrowing(in, m_pal.pending, nc);
         for (const uint8_t c : m_pal.pending)
           if (c != kNoClass && c >= n)
             throw std::runtime_error("CTerrainClassGridMap: corrupt class index");
@@ -1085,8 +1089,8 @@ void CTerrainClassGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint
       }
       if (nc != sizeX() * sizeY())
         throw std::runtime_error("CTerrainClassGridMap: corrupt class layer size");
-      std::vector<uint8_t> cls(nc);
-      if (nc) in.ReadBuffer(cls.data(), nc);
+      std::vector<uint8_t> cls;
+      hmcl::obs::readGrowing(in, cls, nc);
       setClassLayer(cls);
     }
     break;

@@ -3,6 +3,7 @@
 #include <hmcl/maps/mapgen.h>
 #include <hmcl/maps/ply_check.h>
 #include <mrpt/io/CFileGZInputStream.h>
+#include <mrpt/io/CMemoryStream.h>
 #include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 #include <mrpt/system/string_utils.h>
@@ -18,6 +19,33 @@
 
 namespace hmcl::maps
 {
+namespace
+{
+/** The object header of a serialized CSimplePointsMap and its point count (the first field of
+ *  every version: a u32, then the x, y and z floats) against the bytes that follow; throws
+ *  naming `file`. */
+void checkPointsArchive(const std::string& b, const std::string& file)
+{
+  const auto fail = [&](const std::string& why)
+  { throw std::runtime_error("'" + file + "' is not a serialized MRPT CSimplePointsMap: " + why); };
+  if (b.empty()) fail("empty file");
+  const auto lenByte = uint8_t(b[0]);
+  // MRPT's object header: a name length (bit 7 set: the current format, a 1-byte version
+  // after the name; else a 4-byte one), the class name, the version
+  const std::size_t nameLen = lenByte & 0x7f, versionBytes = (lenByte & 0x80) ? 1 : 4;
+  const std::size_t start = 1 + nameLen + versionBytes;
+  if (b.size() < start + 4) fail("truncated header");
+  const std::string name = b.substr(1, nameLen);
+  if (name != "CSimplePointsMap" && name != "mrpt::maps::CSimplePointsMap")
+    fail("it holds a '" + name + "'");
+  uint32_t n = 0;
+  for (int i = 3; i >= 0; --i) n = (n << 8) | uint8_t(b[start + std::size_t(i)]);
+  if (12 * uint64_t(n) > b.size() - start - 4)
+    fail(std::to_string(n) + " points declared, " + std::to_string(b.size()) +
+         " bytes in the file");
+}
+}  // namespace
+
 mrpt::maps::CSimplePointsMap loadCloud(const std::string& file)
 {
   if (!mrpt::system::fileExists(file))
@@ -50,9 +78,20 @@ mrpt::maps::CSimplePointsMap loadCloud(const std::string& file)
   }
   else if (ext == "bin")
   {
+    // read whole (plain or gzip) and its point count checked against its size first: MRPT
+    // sizes the cloud from the count, up to 48 GB
+    std::string bytes;
+    {
+      mrpt::io::CFileGZInputStream in;
+      if (!in.open(file)) throw std::runtime_error("cannot read '" + file + "'");
+      char buf[1 << 16];
+      for (std::size_t n; (n = in.Read(buf, sizeof buf)) > 0;) bytes.append(buf, n);
+    }
+    checkPointsArchive(bytes, file);
     try
     {
-      mrpt::io::CFileGZInputStream in(file);
+      mrpt::io::CMemoryStream in;
+      in.assignMemoryNotOwn(bytes.data(), bytes.size());
       mrpt::serialization::archiveFrom(in) >> pts;
     }
     catch (const std::exception& e)

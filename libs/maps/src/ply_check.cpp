@@ -2,9 +2,11 @@
 #include <hmcl/maps/ply_check.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -37,6 +39,48 @@ struct Element
   std::vector<Property> props;
 };
 
+/** MRPT's reader takes lines of at most 4094 characters (longer ones it splits). */
+constexpr std::size_t kMaxLine = 4000;
+
+/** The words of a line (without its '\r') as MRPT's reader has them: separated by spaces
+ *  and tabs; a NUL ends the line. */
+void splitWords(const std::string& line, std::vector<std::string>& words)
+{
+  words.clear();
+  std::string cur;
+  for (std::size_t i = 0; i < line.size() && line[i] != '\0'; ++i)
+  {
+    const char c = line[i];
+    if (c == '\r' && i + 1 == line.size()) break;
+    if (c == ' ' || c == '\t')
+    {
+      if (!cur.empty()) words.push_back(cur), cur.clear();
+    }
+    else
+      cur.push_back(c);
+  }
+  if (!cur.empty()) words.push_back(cur);
+}
+
+/** A whole word that is a decimal number (strtod's syntax, no hex, inf or nan). */
+bool isNumber(const std::string& w)
+{
+  if (w.empty() || w.find_first_not_of("0123456789+-.eE") != std::string::npos) return false;
+  char* end = nullptr;
+  std::strtod(w.c_str(), &end);
+  return end == w.c_str() + w.size();
+}
+
+/** A list's count: a whole non-negative integer word below 2^31. */
+std::optional<uint64_t> listCount(const std::string& w)
+{
+  if (w.empty() || w.size() > 10 || w.find_first_not_of("0123456789") != std::string::npos)
+    return std::nullopt;
+  const uint64_t v = std::stoull(w);
+  if (v >= (uint64_t(1) << 31)) return std::nullopt;
+  return v;
+}
+
 uint64_t readCount(const char* p, std::size_t n, bool bigEndian)
 {
   uint64_t v = 0;
@@ -64,6 +108,8 @@ std::size_t checkPLY(const std::string& file)
     std::string kw;
     s >> kw;
     const std::string at = "header line " + std::to_string(n) + ": ";
+    if (line.size() > kMaxLine || line.find('\0') != std::string::npos)
+      fail(at + "a line longer than " + std::to_string(kMaxLine) + " or holding a NUL");
     if (kw == "end_header") break;
     if (kw == "comment" || kw == "obj_info" || kw.empty()) continue;
     if (kw == "format")
@@ -93,6 +139,8 @@ std::size_t checkPLY(const std::string& file)
         s >> ct >> it >> p.name;
         p.countSize = typeSize(ct), p.size = typeSize(it);
         if (!p.countSize || !p.size || p.name.empty()) fail(at + "malformed 'property list'");
+        if (ct.find("float") != std::string::npos || ct == "double")
+          fail(at + "the count of a 'property list' must be of an integer type, not '" + ct + "'");
       }
       else
       {
@@ -119,27 +167,35 @@ std::size_t checkPLY(const std::string& file)
 
   if (format == "ascii")
   {
+    // row by row as MRPT's reader splits them: words between spaces and tabs, one per scalar
+    // and per list count and item (it reads missing words from beyond its word list)
+    std::vector<std::string> words;
     for (const auto& e : elems)
       for (uint64_t r = 0; r < e.count; ++r)
       {
+        const std::string row = "element '" + e.name + "' row " + std::to_string(r);
         do
           if (!std::getline(in, line))
-            fail("truncated: element '" + e.name + "' row " + std::to_string(r) + " of " +
-                 std::to_string(e.count) + " is missing");
+            fail("truncated: " + row + " of " + std::to_string(e.count) + " is missing");
         while (line.find_first_not_of(" \t\r") == std::string::npos);
-        std::istringstream s(line);
+        if (line.size() > kMaxLine) fail(row + ": a line longer than " + std::to_string(kMaxLine));
+        splitWords(line, words);
+        std::size_t w = 0;
         for (const auto& p : e.props)
         {
-          double v;
-          if (!(s >> v))
-            fail("element '" + e.name + "' row " + std::to_string(r) + ": property '" + p.name +
-                 "' is not a number");
-          if (p.countSize)
-            for (uint64_t k = 0, nk = uint64_t(v); k < nk; ++k)
-              if (!(s >> v))
-                fail("element '" + e.name + "' row " + std::to_string(r) + ": list '" + p.name +
-                     "' is short");
+          if (w >= words.size()) fail(row + ": property '" + p.name + "' is missing");
+          if (!p.countSize)
+          {
+            if (!isNumber(words[w++])) fail(row + ": property '" + p.name + "' is not a number");
+            continue;
+          }
+          const auto count = listCount(words[w++]);
+          if (!count) fail(row + ": the count of list '" + p.name + "' is not a count");
+          for (uint64_t k = 0; k < *count; ++k)
+            if (w >= words.size() || !isNumber(words[w++]))
+              fail(row + ": list '" + p.name + "' is short or not numbers");
         }
+        if (w != words.size()) fail(row + ": more numbers than its properties");
       }
     return std::size_t(vertex->count);
   }

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/obs/CObservationFootContacts.h>
+#include <hmcl/obs/archive_read.h>
 #include <mrpt/serialization/CArchive.h>
 
 #include <cmath>
@@ -99,12 +100,22 @@ void CObservationFootContacts::serializeFrom(mrpt::serialization::CArchive& in, 
     case 0:
     case 1:
     {
-      in >> timestamp >> sensorLabel >> sensorPose;
-      for (auto& f : feet)
+      in >> timestamp;
+      sensorLabel = readString(in, kMaxLabel, "CObservationFootContacts: sensor label");
+      in >> sensorPose;
+      for (std::size_t i = 0; i < kNumFeet; ++i)
       {
+        auto& f = feet[i];
         in >> f.position.x >> f.position.y >> f.position.z;
         in >> f.force.x >> f.force.y >> f.force.z;
-        in >> f.contact >> f.probe;
+        // written as one byte each; read as bytes, as any other value is no bool
+        const auto contact = in.ReadAs<uint8_t>(), probe = in.ReadAs<uint8_t>();
+        if (contact > 1 || probe > 1)
+          throw std::runtime_error(std::string("CObservationFootContacts: corrupt contact flags "
+                                               "of foot ") +
+                                   footName(i));
+        f.contact = contact == 1;
+        f.probe = probe == 1;
       }
       in >> touchdownFoot >> signalRateHz;
       const auto n = in.ReadAs<uint32_t>();

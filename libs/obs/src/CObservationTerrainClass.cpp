@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/obs/CObservationTerrainClass.h>
+#include <hmcl/obs/archive_read.h>
 #include <mrpt/serialization/CArchive.h>
 
 #include <cmath>
@@ -69,11 +70,14 @@ void CObservationTerrainClass::serializeFrom(mrpt::serialization::CArchive& in, 
     case 0:
     case 1:
     {
-      in >> timestamp >> sensorLabel >> sensorPose;
+      in >> timestamp;
+      sensorLabel = readString(in, kMaxLabel, "CObservationTerrainClass: sensor label");
+      in >> sensorPose;
       const auto n = in.ReadAs<uint32_t>();
       if (n > 4096) throw std::runtime_error("CObservationTerrainClass: corrupt class count");
       classNames.resize(n);
-      for (auto& s : classNames) in >> s;
+      for (auto& s : classNames)
+        s = readString(in, kMaxLabel, "CObservationTerrainClass: class name");
       for (auto& p : probabilities)
       {
         const auto m = in.ReadAs<uint32_t>();

@@ -74,6 +74,10 @@ struct TSegmenterCounters
   std::size_t steps_with_ground_truth = 0;
   std::size_t timeline_resets = 0;  ///< the robot's clock jumped ahead or went back
   std::size_t signals_dropped = 0;  ///< completed signals lost to a timeline reset
+  /** Increments whose mean or covariance came out non-finite or with a negative variance
+   *  (odometry poses or covariances far out of range): given the model's covariance, and no
+   *  motion if the mean itself is not finite. */
+  std::size_t invalid_increments = 0;
 };
 
 /** Turns the robot's STATE stream into steps: per foot, contact onset with debouncing
