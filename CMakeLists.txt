@@ -20,6 +20,24 @@ if(HMCL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+option(HMCL_FUZZ "Build the libFuzzer targets of fuzz/ (clang; scripts/fuzz.sh)" OFF)
+if(HMCL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR HMCL_SANITIZE)
+    message(FATAL_ERROR "HMCL_FUZZ needs clang++ (CMAKE_CXX_COMPILER) and HMCL_SANITIZE=OFF")
+  endif()
+  # the libraries get coverage instrumentation and both sanitizers; the fuzz targets add
+  # libFuzzer's main (fuzz/CMakeLists.txt)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer)
+  # GCC's warning options and clang's vectorizer remarks on the kernels are noise here
+  add_compile_options(-Wno-unknown-warning-option -Wno-pass-failed)
+  # the sanitizer runtime as a shared library, so fuzz/alloc_limit.cpp can pass allocations on
+  # to it (scripts/fuzz.sh preloads it, ahead of libstdc++)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libclang_rt.asan-x86_64.so
+    OUTPUT_VARIABLE HMCL_ASAN_RUNTIME OUTPUT_STRIP_TRAILING_WHITESPACE)
+  get_filename_component(HMCL_ASAN_RUNTIME_DIR ${HMCL_ASAN_RUNTIME} DIRECTORY)
+  add_link_options(-fsanitize=address,undefined -shared-libsan -Wl,-rpath,${HMCL_ASAN_RUNTIME_DIR})
+endif()
 
 find_package(MRPT 2.5 REQUIRED COMPONENTS slam maps obs bayes poses opengl img
   serialization io config rtti system math random containers hwdrivers)
@@ -57,6 +75,7 @@ add_subdirectory(apps)
 if(HMCL_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+add_subdirectory(fuzz)
 if(HMCL_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)

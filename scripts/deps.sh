@@ -11,6 +11,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox python3 zlib1g-dev
   libtorch-dev libopenblas0-openmp
+  clang libfuzzer-14-dev
 )
 
 missing=()
