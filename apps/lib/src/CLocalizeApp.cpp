@@ -329,7 +329,17 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
         << r.ess << "," << r.weights_variance << "," << int(r.resampled) << "," << int(r.zonly)
         << "," << r.std_x << "," << r.std_y << "," << r.std_z << "," << r.std_yaw_deg << ","
         << r.std_xy << "," << contacts << "," << probes << "," << r.particles << "," << r.fit.logLik
-        << "," << r.fit.fast << "," << r.fit.slow << "," << r.fit.injected << "\n";
+        << "," << r.fit.fast << "," << r.fit.slow << "," << r.fit.injected << ","
+        << r.hypotheses.size() << "," << int(r.fromMode) << "\n";
+  for (std::size_t m = 0; m < r.hypotheses.size(); ++m)
+  {
+    const auto& h = r.hypotheses[m];
+    hypotheses << k << "," << std::setprecision(3) << t << "," << m << "," << std::setprecision(6)
+               << h.weight << "," << h.particles << "," << h.x << "," << h.y << ","
+               << h.yaw * 180 / M_PI << "," << std::sqrt(h.cov(0, 0)) << ","
+               << std::sqrt(h.cov(1, 1)) << "," << std::sqrt(h.cov(2, 2)) * 180 / M_PI << ","
+               << h.cov(0, 1) << "," << h.cov(0, 2) << "," << h.cov(1, 2) << "\n";
+  }
   if (probes > 0)
   {
     if (!probesCsv.is_open())
