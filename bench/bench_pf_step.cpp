@@ -8,7 +8,8 @@
 //   pf_step/HLGC/<ours|ours_2threads|ours_resample_always|ours_kld|stock>/N
 //                                                           Experiment 3 class map, 4 feet
 //                                                           + one terrain-class estimate
-//                                                           (ours_kld: KLD-sampling, 2 threads)
+//                                                           (ours_kld: a global start's first
+//                                                           step, KLD-sampling, 2 threads)
 //   pf_step/<HLG|HLGC>/ours_1v2threads/100000                1 and 2 threads in turn
 //   build/bin/hmcl-bench --benchmark_filter=pf_step
 #include <benchmark/benchmark.h>
@@ -50,19 +51,13 @@ mrpt::bayes::CParticleFilter::TParticleFilterOptions pfOptions(std::size_t n)
 }
 
 void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOptions::VerticalModel vm,
-              int threads, double beta = 0.5, bool kld = false)
+              int threads, double beta = 0.5)
 {
   const auto& s = scene(withClass);
   hmcl::pf::TLocalizerOptions o;
   o.pf = pfOptions(std::size_t(st.range(0)));
   o.pf.BETA = beta;
-  if (kld)
-  {
-    // KLD-sampling's work every step (the resampling draw, the bins, the bound), its count
-    // held at N (min = max) so that every timed step has N particles
-    o.kld = mrpt::slam::TKLDParams();
-    o.kld->KLD_minSampleSize = o.kld->KLD_maxSampleSize = unsigned(st.range(0));
-  }
+
   o.motion.vertical = vm;
   o.threads = threads;
   hmcl::pf::CHapticLocalizer loc(o, s.map, 1);
@@ -74,6 +69,47 @@ void oursStep(benchmark::State& st, bool withClass, hmcl::pf::TMotionModelOption
   // the share of timed steps that resampled (ESS / N < BETA)
   st.counters["resampled"] = double(resampled) / double(st.iterations());
   st.SetComplexityN(st.range(0));
+  st.SetItemsProcessed(st.iterations() * st.range(0));
+}
+
+/** The first step of a global start: N particles uniform over the Experiment 3 map (not
+ *  timed), then one step on 2 threads with KLD-sampling (exp3_global.ini's [KLD_options]:
+ *  down to 2000), which resamples the spread cloud to its KLD count. Counters: the count
+ *  after the step, and the time of the modes' search over it (CHapticPF::hypotheses, which
+ *  haptic-localize runs on a cloud that wide). */
+void kldGlobalStep(benchmark::State& st)
+{
+  const auto& s = scene(true);
+  const std::size_t n = std::size_t(st.range(0));
+  mrpt::config::CConfigFile ini(std::string(HMCL_SOURCE_DIR) + "/config_ini/exp3_global.ini");
+  hmcl::pf::TLocalizerOptions o;
+  o.loadFromConfigFile(ini);
+  hmcl::pf::CHapticPF pf;
+  pf.map = s.map.get();
+  pf.motion = o.motion;
+  pf.kld = o.kld;
+  pf.threads = 2;
+  pf.lineageLag = uint32_t(o.estimate.lineage_lag);
+  pf.seed(1);
+  mrpt::bayes::CParticleFilter filter;
+  filter.m_options = pfOptions(n);
+  double after = 0, modes = 0;
+  int k = 0;
+  for (auto _ : st)
+  {
+    st.PauseTiming();
+    pf.resetUniform(n, &s.sf, o.init.covTangent());
+    st.ResumeTiming();
+    filter.executeOn(pf, &s.acts[k++ & 1], &s.sf);
+    st.PauseTiming();
+    after += double(pf.size());
+    const auto a = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(pf.hypotheses());
+    modes += std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+    st.ResumeTiming();
+  }
+  st.counters["particles_after"] = after / double(st.iterations());
+  st.counters["modes_ms"] = 1e3 * modes / double(st.iterations());
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }
 
@@ -187,8 +223,12 @@ HMCL_PF_BENCH("HLGC/ours_2threads", oursStep, HLGC_ours_2threads, true, VM::Marg
 HMCL_PF_BENCH("HLGC/ours_resample_always", oursStep, HLGC_ours_resample_always, true,
               VM::Marginalized, 1, 1.0);
 HMCL_PF_BENCH("HLGC/stock", stockStep, HLGC_stock, true);
-// KLD-sampling on 2 threads (beside HLGC/ours_2threads)
-HMCL_PF_BENCH("HLGC/ours_kld", oursStep, HLGC_ours_kld, true, VM::Marginalized, 2, 0.5, true);
+// a global start's first step, KLD-sampling on 2 threads (beside HLGC/ours_2threads)
+BENCHMARK(kldGlobalStep)
+    ->Name("pf_step/HLGC/ours_kld")
+    ->RangeMultiplier(10)
+    ->Range(10000, 1000000)
+    ->Unit(benchmark::kMillisecond);
 // 1 against 2 threads, stepped in turn (100k particles: the case)
 BENCHMARK_CAPTURE(threadsStep, HLG_threads, false)
     ->Name("pf_step/HLG/ours_1v2threads")

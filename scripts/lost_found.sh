@@ -9,16 +9,18 @@
 #          without recovery: the step from which the error stays under 20 cm again;
 #  normal: Experiments 1 and 3, trial 1, recovery on against off: mean ATE of each.
 #   scripts/lost_found.sh [--seeds "1 2 3 4 5"] [--only global|kidnap|normal] [--out DIR] [--jobs N]
+#   --tables: print the tables again from the runs already in --out (nothing is run)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-seeds="1 2 3 4 5"; out="$root/out/lost_found"; jobs="$(nproc)"; only=""
+seeds="1 2 3 4 5"; out="$root/out/lost_found"; jobs="$(nproc)"; only=""; tables=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --seeds) seeds="$2"; shift 2 ;;
     --only) only="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    --tables) tables=1; shift ;;
+    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
     *) echo "lost_found.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -52,9 +54,9 @@ export -f sim loc; export out bin root model
 
 # track DIR VARIANT FROM [REFERENCE]: from step FROM on, the x-y error of estimate.tum against
 # the ground truth: "under": the first step from which it stays under 0.2 m for 50 steps;
-# "stays": the first from which it stays under 0.2 m to the end; "joins": the first from
-# which the estimate stays within 5 cm of REFERENCE's (the run started at the true pose);
-# then the mean error from "under" on, the particle counts at a few steps (from FROM) and
+# "stays": the first from which it stays under 0.2 m to the end; "excursions": the steps
+# at or over 0.2 m from "under" on, and REFERENCE's (the same run started at the true pose)
+# over the same steps; then the mean error from "under" on, the particle counts at a few steps (from FROM) and
 # the number of steps that injected particles ("-": never)
 track() {
   python3 - "$1" "$2" "$3" "${4:-}" <<'EOF'
@@ -70,18 +72,18 @@ def first(ok, hold):
     return None
 under = first(lambda j: err[j] < 0.2, 50)
 stays = first(lambda j: err[j] < 0.2, len(err))
-joins = None
-if ref:
+exc = 'n/a'
+if ref and under is not None:
     r = tum(d + '/' + ref + '/estimate.tum')
-    near = [math.hypot(a[1] - b[1], a[2] - b[2]) < 0.05 for a, b in zip(est, r)]
-    joins = first(lambda j: near[j], len(err))
+    eref = [math.hypot(e[1] - g[1], e[2] - g[2]) for e, g in zip(r, gt)]
+    exc = '%d/%d' % (sum(e >= 0.2 for e in err[under:]), sum(e >= 0.2 for e in eref[under:]))
 rows = list(csv.DictReader(open(d + '/' + v + '/stats.csv')))
 n = [int(r['particles']) for r in rows]
 inj = sum(int(r['injected']) > 0 for r in rows)
 at = [start + s for s in (0, 1, 2, 5, 10, 20, 40, 80) if start + s < len(n)]
 f = lambda k: '-' if k is None else str(k - start)
 after = err[under:] if under is not None else []
-print('%s %s %s %s %s %s %d' % (f(under), f(stays), f(joins) if ref else 'n/a',
+print('%s %s %s %s %s %s %d' % (f(under), f(stays), exc,
       '%.3f' % (sum(after) / len(after)) if after else '-',
       ','.join(str(n[s]) for s in at), min(n[under:]) if under is not None else '-', inj))
 EOF
@@ -89,15 +91,15 @@ EOF
 
 if want global; then
   echo "== global localization: Experiment 3 trial 1, 60 m, uniform start (seeds: $seeds)"
-  printf '%s\n' $seeds | xargs -P "$jobs" -I{} bash -c 'sim global 3 {} --distance 60'
-  for s in $seeds; do
+  [ "$tables" = 1 ] || printf '%s\n' $seeds | xargs -P "$jobs" -I{} bash -c 'sim global 3 {} --distance 60'
+  [ "$tables" = 1 ] || for s in $seeds; do
     d="$out/global/seed$s"
     loc "$d" exp3_global.ini hlgc
     loc "$d" exp3_global.ini hlg --set MAPS_terrainClassGridMap_00_classLikelihoodOpts.mode=HL-G
     loc "$d" exp3_hlgc.ini known  # the same runs started at the true pose, for reference
     loc "$d" exp3_hlgc.ini known_hlg --set MAPS_terrainClassGridMap_00_classLikelihoodOpts.mode=HL-G
   done
-  echo "seed filter under stays joins mean_err_after particles@0,1,2,5,10,20,40,80 min_after injecting_steps"
+  echo "seed filter under stays excursions/known mean_err_after particles@0,1,2,5,10,20,40,80 min_after injecting_steps"
   for s in $seeds; do
     echo "$s hlgc $(track "$out/global/seed$s" hlgc 0 known)"
     echo "$s hlg $(track "$out/global/seed$s" hlg 0 known_hlg)"
@@ -106,13 +108,13 @@ fi
 
 if want kidnap; then
   echo "== kidnapping: Experiment 3 trial 1, carried at step 400 by (1.0, 0.5, 30 deg) (seeds: $seeds)"
-  printf '%s\n' $seeds | xargs -P "$jobs" -I{} bash -c 'sim kidnap 3 {} --kidnap-at 400 --kidnap 1.0,0.5,30'
-  for s in $seeds; do
+  [ "$tables" = 1 ] || printf '%s\n' $seeds | xargs -P "$jobs" -I{} bash -c 'sim kidnap 3 {} --kidnap-at 400 --kidnap 1.0,0.5,30'
+  [ "$tables" = 1 ] || for s in $seeds; do
     d="$out/kidnap/seed$s"
     loc "$d" exp3_hlgc.ini recovery --set Recovery.enabled=true
     loc "$d" exp3_hlgc.ini norecovery --set Recovery.enabled=false
   done
-  echo "seed filter under stays joins mean_err_after particles@400+0,1,2,5,10,20,40,80 min_after injecting_steps"
+  echo "seed filter under stays excursions mean_err_after particles@400+0,1,2,5,10,20,40,80 min_after injecting_steps"
   for s in $seeds; do
     for v in recovery norecovery; do echo "$s $v $(track "$out/kidnap/seed$s" $v 400)"; done
   done | tee "$out/kidnap.txt"
@@ -121,9 +123,9 @@ fi
 if want normal; then
   echo "== recovery on normal runs: Experiments 1 and 3, trial 1 (seeds: $seeds)"
   for e in 1 3; do
-    printf '%s\n' $seeds | xargs -P "$jobs" -I{} bash -c "sim normal$e $e {}"
+    [ "$tables" = 1 ] || printf '%s\n' $seeds | xargs -P "$jobs" -I{} bash -c "sim normal$e $e {}"
     ini=exp1_hlg.ini; [ "$e" = 3 ] && ini=exp3_hlgc.ini
-    for s in $seeds; do
+    [ "$tables" = 1 ] || for s in $seeds; do
       d="$out/normal$e/seed$s"
       loc "$d" "$ini" on --set Recovery.enabled=true
       loc "$d" "$ini" off --set Recovery.enabled=false

@@ -663,20 +663,42 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
 // --- KLD-sampling and injection ------------------------------------------------------------
 std::vector<std::size_t> CHapticPF::systematic(std::size_t n, double u0) const
 {
-  // the linear weights' running sum, then n evenly spaced draws (u0 in [0, 1))
+  // the linear weights' running sum (chunks on the threads, then their offsets), then n
+  // evenly spaced draws (u0 in [0, 1)), each thread sweeping its share of the draws from
+  // the particle its first one falls in
   const std::size_t N = m_logw.size();
   std::vector<double> cum(N);
   const double mx = *std::max_element(m_logw.begin(), m_logw.end());
-  double s = 0;
-  for (std::size_t i = 0; i < N; ++i) cum[i] = (s += std::exp(m_logw[i] - mx));
-  std::vector<std::size_t> idx(n);
-  const double step = s / double(n);
-  std::size_t j = 0;
-  for (std::size_t k = 0; k < n; ++k)
+  const long nc = long((N + kChunk - 1) / kChunk);
+  std::vector<double> part(std::size_t(nc) + 1, 0.0);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (long c = 0; c < nc; ++c)
   {
-    const double u = (double(k) + u0) * step;
-    while (j + 1 < N && cum[j] <= u) ++j;
-    idx[k] = j;
+    double acc = 0;
+    for (std::size_t i = std::size_t(c) * kChunk, e = std::min(N, i + kChunk); i < e; ++i)
+      cum[i] = (acc += std::exp(m_logw[i] - mx));
+    part[std::size_t(c) + 1] = acc;
+  }
+  for (long c = 0; c < nc; ++c) part[std::size_t(c) + 1] += part[std::size_t(c)];
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (long c = 1; c < nc; ++c)
+    for (std::size_t i = std::size_t(c) * kChunk, e = std::min(N, i + kChunk); i < e; ++i)
+      cum[i] += part[std::size_t(c)];
+  std::vector<std::size_t> idx(n);
+  const double step = cum.back() / double(n);
+  const long nd = long((n + kChunk - 1) / kChunk);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (long c = 0; c < nd; ++c)
+  {
+    const std::size_t k0 = std::size_t(c) * kChunk, k1 = std::min(n, k0 + kChunk);
+    std::size_t j = std::size_t(std::upper_bound(cum.begin(), cum.end(), (double(k0) + u0) * step) -
+                                cum.begin());
+    for (std::size_t k = k0; k < k1; ++k)
+    {
+      const double u = (double(k) + u0) * step;
+      while (j + 1 < N && cum[j] <= u) ++j;
+      idx[k] = std::min(j, N - 1);
+    }
   }
   return idx;
 }
@@ -693,18 +715,25 @@ std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx,
   const long n = long(u.size());
   std::vector<int64_t> key(3 * u.size());
   int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
-  for (long a = 0; a < n; ++a)
+#pragma omp parallel num_threads(threads)
   {
-    const std::size_t i = u[std::size_t(a)];
-    const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
-    const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
-    const int64_t k3[3] = {int64_t(std::floor(m_f[0][i] / bxy)),
-                           int64_t(std::floor(m_f[1][i] / bxy)), int64_t(std::floor(yaw / bphi))};
-    for (int d = 0; d < 3; ++d)
+    int64_t l[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, h[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
+#pragma omp for schedule(static)
+    for (long a = 0; a < n; ++a)
     {
-      key[3 * std::size_t(a) + std::size_t(d)] = k3[d];
-      lo[d] = std::min(lo[d], k3[d]), hi[d] = std::max(hi[d], k3[d]);
+      const std::size_t i = u[std::size_t(a)];
+      const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
+      const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
+      const int64_t k3[3] = {int64_t(std::floor(m_f[0][i] / bxy)),
+                             int64_t(std::floor(m_f[1][i] / bxy)), int64_t(std::floor(yaw / bphi))};
+      for (int d = 0; d < 3; ++d)
+      {
+        key[3 * std::size_t(a) + std::size_t(d)] = k3[d];
+        l[d] = std::min(l[d], k3[d]), h[d] = std::max(h[d], k3[d]);
+      }
     }
+#pragma omp critical
+    for (int d = 0; d < 3; ++d) lo[d] = std::min(lo[d], l[d]), hi[d] = std::max(hi[d], h[d]);
   }
   if (n == 0) return 0;
   const uint64_t nx = uint64_t(hi[0] - lo[0] + 1), ny = uint64_t(hi[1] - lo[1] + 1),
