@@ -12,6 +12,7 @@ PACKAGES=(
   gnuplot-nox python3 zlib1g-dev
   libtorch-dev libopenblas0-openmp
   clang libfuzzer-14-dev
+  xvfb xauth x11-apps netpbm
 )
 
 missing=()

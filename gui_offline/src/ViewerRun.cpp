@@ -1,0 +1,340 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <hmcl/apps/rawlog_source.h>
+#include <hmcl/common/ini.h>
+#include <hmcl/common/progress.h>
+#include <hmcl/eval/trajectory.h>
+#include <hmcl/maps/load_maps.h>
+#include <hmcl/obs/CObservationTerrainClass.h>
+#include <hmcl/pf/CHapticLocalizer.h>
+#include <hmcl/terrain/TerrainClassifier.h>
+#include <hmcl/viewer/ViewerRun.h>
+#include <mrpt/obs/CActionRobotMovement3D.h>
+#include <mrpt/system/datetime.h>
+#include <mrpt/system/filesystem.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+namespace hmcl::viewer
+{
+namespace
+{
+/** The rows of a CSV file with a header, as name -> value maps; throws naming the file and
+ *  line on a malformed row. */
+std::vector<std::map<std::string, double>> readCsv(const std::string& file)
+{
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error("cannot read '" + file + "'");
+  std::string line;
+  std::vector<std::string> names;
+  if (!std::getline(in, line)) throw std::runtime_error("'" + file + "' is empty");
+  {
+    std::istringstream h(line);
+    std::string f;
+    while (std::getline(h, f, ',')) names.push_back(f);
+  }
+  std::vector<std::map<std::string, double>> rows;
+  for (std::size_t n = 2; std::getline(in, line); ++n)
+  {
+    if (line.empty()) continue;
+    std::istringstream r(line);
+    std::string f;
+    std::map<std::string, double> row;
+    std::size_t i = 0;
+    for (; std::getline(r, f, ','); ++i)
+    {
+      const auto v = hmcl::common::parseNumber(f);
+      if (i >= names.size() || !v)
+        throw std::runtime_error("'" + file + "', line " + std::to_string(n) + ": field " +
+                                 std::to_string(i + 1) + " '" + f + "' is not a number of column " +
+                                 (i < names.size() ? names[i] : std::string("(none)")));
+      row[names[i]] = *v;
+    }
+    if (i != names.size())
+      throw std::runtime_error("'" + file + "', line " + std::to_string(n) + ": " +
+                               std::to_string(i) + " fields, the header has " +
+                               std::to_string(names.size()));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+double field(const std::map<std::string, double>& row, const std::string& name,
+             const std::string& file)
+{
+  const auto it = row.find(name);
+  if (it == row.end()) throw std::runtime_error("'" + file + "' has no column '" + name + "'");
+  return it->second;
+}
+
+/** The step's particles, subsampled, with their colour values (TParticleCloud). */
+TParticleCloud cloudOf(const hmcl::pf::CHapticPF& pdf, const mrpt::obs::CSensoryFrame& sf,
+                       std::size_t maxN)
+{
+  TParticleCloud c;
+  c.total = pdf.size();
+  if (pdf.size() == 0) return c;
+  const std::size_t stride = std::max<std::size_t>(1, (pdf.size() + maxN - 1) / maxN);
+  std::vector<std::size_t> idx;
+  for (std::size_t i = 0; i < pdf.size(); i += stride) idx.push_back(i);
+  std::vector<double> l(idx.size());
+  c.fromLikelihood = pdf.resampledLastStep();
+  for (std::size_t j = 0; j < idx.size(); ++j)
+  {
+    const auto p = pdf.pose(idx[j]);
+    c.x.push_back(float(p.x()));
+    c.y.push_back(float(p.y()));
+    c.z.push_back(float(p.z()));
+    l[j] = c.fromLikelihood ? pdf.observationLogLikelihood(sf, p) : pdf.logWeight(idx[j]);
+  }
+  const auto [lo0, hi] = std::minmax_element(l.begin(), l.end());
+  const double lo = std::max(*lo0, *hi - TParticleCloud::kWeightSpanNats);
+  const double span = std::max(1e-9, *hi - lo);
+  for (double v : l) c.value.push_back(float(std::clamp((v - lo) / span, 0.0, 1.0)));
+  return c;
+}
+}  // namespace
+
+void ViewerRun::load(const TRunOptions& o, std::ostream& log)
+{
+  m_o = o;
+  if (o.localize && !o.run_dir.empty())
+    throw std::runtime_error("give --run DIR (a localizer's outputs) or --localize, not both");
+  const hmcl::common::IniFile ini(o.config);
+  std::unique_ptr<hmcl::common::IniFile> mapsIni;
+  if (!o.maps_ini.empty()) mapsIni = std::make_unique<hmcl::common::IniFile>(o.maps_ini);
+  maps = hmcl::maps::load_maps(mapsIni ? *mapsIni : ini, "MAPS", o.quiet ? nullptr : &log);
+  auto raw = hmcl::apps::read_rawlog(o.rawlog, &log);
+  if (raw.empty()) throw std::runtime_error("rawlog '" + o.rawlog + "' holds no steps");
+  for (std::size_t k = 0; k < raw.size(); ++k) hmcl::apps::validate_step(raw[k], o.rawlog, k);
+
+  // the classifier of the ini, when there is one: the class bars of every touchdown
+  std::unique_ptr<hmcl::terrain::TerrainClassifier> classifier;
+  if (ini.sectionExists("TerrainClassifier") &&
+      ini.read_string("TerrainClassifier", "model", "none") != "none")
+  {
+    const std::string model = hmcl::common::resolvePath(
+        hmcl::common::configBaseDir(ini), ini.read_string("TerrainClassifier", "model", ""));
+    try
+    {
+      classifier = std::make_unique<hmcl::terrain::TerrainClassifier>(model);
+    }
+    catch (const std::exception& e)
+    {
+      throw std::runtime_error("file " + o.config +
+                               ", section [TerrainClassifier], key 'model': " + e.what());
+    }
+  }
+
+  std::unique_ptr<hmcl::pf::CHapticLocalizer> loc;
+  hmcl::pf::TLocalizerOptions lopts;
+  if (o.localize)
+  {
+    lopts.loadFromConfigFile(ini);
+    loc = std::make_unique<hmcl::pf::CHapticLocalizer>(lopts, maps, o.seed);
+  }
+
+  steps.assign(raw.size(), {});
+  std::optional<mrpt::poses::CPose3D> odo;
+  hmcl::common::ProgressLine prog("localize", raw.size(), std::cerr, o.quiet ? 1e9 : 1.0);
+  static const mrpt::obs::CActionCollection kNoMotion;
+  for (std::size_t k = 0; k < raw.size(); ++k)
+  {
+    auto& s = raw[k];
+    auto& v = steps[k];
+    v.t = double(k);
+    if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
+    {
+      v.t = mrpt::Clock::toDouble(fc->timestamp);
+      v.feet = fc->feet;
+      v.hasFeet = true;
+      v.touchdownFoot = fc->touchdownFoot;
+      if (classifier)
+        if (auto tc = classifier->classify(*fc))
+        {
+          while (auto old = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
+            s.sf->eraseByLabel(old->sensorLabel);
+          s.sf->insert(tc);
+        }
+    }
+    if (auto tc = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
+      for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
+        if (!tc->probabilities[f].empty())
+        {
+          v.classFoot = int(f);
+          v.classNames = tc->classNames;
+          v.classProb = tc->probabilities[f];
+          hasClasses = true;
+          break;
+        }
+    const auto truth = hmcl::apps::find_pose(*s.sf, "ground_truth");
+    if (truth)
+    {
+      v.truth = truth->pose.mean;
+      hasTruth = true;
+      // the ground truth never reaches the filter's update
+      s.sf->eraseByLabel("ground_truth");
+    }
+    const auto& acts = s.acts ? *s.acts : kNoMotion;
+    if (loc && k == 0)
+    {
+      if (lopts.init.mode == hmcl::pf::TInitOptions::Mode::Uniform)
+        loc->initializeUniform(*s.sf);
+      else
+      {
+        mrpt::poses::CPose3D x0 = lopts.init.pose();
+        if (lopts.init.from_ground_truth)
+        {
+          if (!v.truth)
+            throw std::runtime_error("file " + o.config +
+                                     ", section [Initialization]: from_ground_truth=true but step "
+                                     "0 of '" +
+                                     o.rawlog + "' has no ground_truth pose");
+          x0 = *v.truth;
+        }
+        loc->initialize(lopts.init.withOffset(x0));
+      }
+    }
+    // the odometry integrated from the first true pose (the origin without one)
+    if (!odo) odo = v.truth ? *v.truth : mrpt::poses::CPose3D();
+    if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
+      *odo = *odo + a->poseChange.mean;
+    v.odometry = *odo;
+    if (loc)
+    {
+      const auto r = loc->step(acts, *s.sf);
+      v.estimate = r.estimate;
+      v.ess = r.ess;
+      v.std_x = r.std_x;
+      v.std_y = r.std_y;
+      v.particles = double(r.particles);
+      v.resampled = r.resampled;
+      for (const auto& h : r.hypotheses)
+        v.modes.push_back({h.weight, h.x, h.y, h.cov.topLeftCorner<2, 2>()});
+      v.cloud = cloudOf(loc->particles(), *s.sf, std::max<std::size_t>(1, o.max_particles));
+      if (!o.quiet)
+      {
+        std::ostringstream ex;
+        ex.setf(std::ios::fixed);
+        ex.precision(3);
+        ex << "ESS " << r.ess << ", std_xy " << r.std_xy << " m";
+        prog.update(k + 1, ex.str());
+      }
+    }
+  }
+  if (loc)
+  {
+    if (!o.quiet) prog.finish();
+    hasEstimate = hasStats = hasParticles = true;
+    const auto best = loc->bestTrajectory();
+    for (std::size_t k = 0; k < steps.size() && k < best.size(); ++k)
+      steps[k].best = best[best.size() - steps.size() + k];
+    hasBest = best.size() >= steps.size();
+  }
+  if (!o.run_dir.empty()) loadRunDir(log);
+  computeErrors();
+
+  std::ostringstream t;
+  t << mrpt::system::extractFileName(o.rawlog) << " (" << o.rawlog << "), " << steps.size()
+    << " steps";
+  if (o.localize) t << ", localized in process";
+  if (!o.run_dir.empty()) t << ", run " << o.run_dir;
+  title = t.str();
+}
+
+void ViewerRun::loadRunDir(std::ostream& log)
+{
+  const std::string& d = m_o.run_dir;
+  if (!mrpt::system::directoryExists(d))
+    throw std::runtime_error("run directory '" + d + "' does not exist");
+  const std::string est = d + "/estimate.tum";
+  if (!mrpt::system::fileExists(est))
+    throw std::runtime_error("run directory '" + d +
+                             "' has no estimate.tum (not a haptic-localize output directory)");
+  auto attach = [&](const std::string& file, auto set)
+  {
+    hmcl::eval::Trajectory tr;
+    try
+    {
+      tr = hmcl::eval::load_tum(file);
+    }
+    catch (const std::exception& e)
+    {
+      throw std::runtime_error(std::string(e.what()).find(file) == std::string::npos
+                                   ? "'" + file + "': " + e.what()
+                                   : std::string(e.what()));
+    }
+    if (tr.size() != steps.size())
+      throw std::runtime_error("'" + file + "' has " + std::to_string(tr.size()) +
+                               " poses, the rawlog '" + m_o.rawlog + "' " +
+                               std::to_string(steps.size()) + " steps: not this rawlog's run");
+    for (std::size_t k = 0; k < tr.size(); ++k) set(steps[k], tr[k].pose);
+  };
+  attach(est, [](TStepView& v, const mrpt::poses::CPose3D& p) { v.estimate = p; });
+  hasEstimate = true;
+  const std::string best = d + "/best_trajectory.tum";
+  if (mrpt::system::fileExists(best))
+  {
+    attach(best, [](TStepView& v, const mrpt::poses::CPose3D& p) { v.best = p; });
+    hasBest = true;
+  }
+  const std::string stats = d + "/stats.csv";
+  if (mrpt::system::fileExists(stats))
+  {
+    const auto rows = readCsv(stats);
+    for (const auto& r : rows)
+    {
+      const double k = field(r, "step", stats);
+      if (!(k >= 0 && k < double(steps.size())) || k != std::floor(k))
+        throw std::runtime_error("'" + stats + "': step " + std::to_string(k) +
+                                 " is not a step of the rawlog '" + m_o.rawlog + "'");
+      auto& v = steps[std::size_t(k)];
+      v.ess = field(r, "ess", stats);
+      v.std_x = field(r, "std_x", stats);
+      v.std_y = field(r, "std_y", stats);
+      v.particles = field(r, "particles", stats);
+      v.resampled = field(r, "resampled", stats) != 0;
+    }
+    hasStats = !rows.empty();
+  }
+  const std::string hyp = d + "/hypotheses.csv";
+  if (mrpt::system::fileExists(hyp))
+    for (const auto& r : readCsv(hyp))
+    {
+      const double k = field(r, "step", hyp);
+      if (!(k >= 0 && k < double(steps.size())) || k != std::floor(k))
+        throw std::runtime_error("'" + hyp + "': step " + std::to_string(k) +
+                                 " is not a step of the rawlog '" + m_o.rawlog + "'");
+      TMode m;
+      m.weight = field(r, "weight", hyp);
+      m.x = field(r, "x", hyp);
+      m.y = field(r, "y", hyp);
+      const double sx = field(r, "std_x", hyp), sy = field(r, "std_y", hyp);
+      m.cov_xy << sx * sx, field(r, "cov_xy", hyp), field(r, "cov_xy", hyp), sy * sy;
+      steps[std::size_t(k)].modes.push_back(m);
+    }
+  log << "Run " << d << ": estimate.tum" << (hasBest ? ", best_trajectory.tum" : "")
+      << (hasStats ? ", stats.csv" : "")
+      << (mrpt::system::fileExists(hyp) ? ", hypotheses.csv" : "") << "\n";
+}
+
+void ViewerRun::computeErrors()
+{
+  errEstimate.assign(steps.size(), std::numeric_limits<double>::quiet_NaN());
+  errOdometry = errEstimate;
+  for (std::size_t k = 0; k < steps.size(); ++k)
+  {
+    const auto& v = steps[k];
+    if (!v.truth) continue;
+    if (v.estimate) errEstimate[k] = v.estimate->distanceTo(*v.truth);
+    if (v.odometry) errOdometry[k] = v.odometry->distanceTo(*v.truth);
+  }
+}
+
+}  // namespace hmcl::viewer

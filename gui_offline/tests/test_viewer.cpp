@@ -1,0 +1,232 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// haptic-viewer end to end: headless screenshots checked pixel by pixel (the trajectories'
+// and the particles' colours, two steps differ), the window under Xvfb grabbed with xwd,
+// bad input.
+#include <gtest/gtest.h>
+#include <mrpt/img/CImage.h>
+#include <mrpt/img/color_maps.h>
+#include <mrpt/system/filesystem.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include "e2e_util.h"
+
+namespace
+{
+using hmcl::e2e::kBin;
+using hmcl::e2e::kSrc;
+using hmcl::e2e::run;
+using hmcl::e2e::tmpDir;
+const std::string kViewer = kBin + "/haptic-viewer";
+const std::string kExp3 = " --config " + kSrc + "/config_ini/exp3_hlgc.ini --rawlog " + kSrc +
+                          "/rawlogs/exp3_short/run.rawlog";
+const std::string kExp1 = " --config " + kSrc + "/config_ini/exp1_hlg.ini --rawlog " + kSrc +
+                          "/rawlogs/exp1_short/run.rawlog";
+const std::string kExp2 = " --config " + kSrc + "/config_ini/exp2_probing3d.ini --rawlog " + kSrc +
+                          "/rawlogs/exp2/run.rawlog";
+
+struct Rgb
+{
+  int r, g, b;
+};
+Rgb at(const mrpt::img::CImage& img, int x, int y)
+{
+  const uint8_t* p = img(x, y);  // CImage stores BGR
+  return {p[2], p[1], p[0]};
+}
+bool near(const Rgb& a, const Rgb& b, int tol)
+{
+  return std::abs(a.r - b.r) <= tol && std::abs(a.g - b.g) <= tol && std::abs(a.b - b.b) <= tol;
+}
+/** A saturated colour of the jet colormap (the particles'), within `tol`. */
+bool isJet(const Rgb& c, int tol = 24)
+{
+  if (std::max({c.r, c.g, c.b}) - std::min({c.r, c.g, c.b}) < 120) return false;
+  for (int i = 0; i <= 64; ++i)
+  {
+    float r, g, b;
+    mrpt::img::colormap(mrpt::img::cmJET, float(i) / 64.f, r, g, b);
+    if (near(c, {int(255 * r), int(255 * g), int(255 * b)}, tol)) return true;
+  }
+  return false;
+}
+
+/** What the 3D view of a screenshot holds: its left 70 % (the plots are beside it), below
+ *  the status line and outside the class bars' inset (the bottom-left 21 % x 22 %). */
+struct Counts
+{
+  std::size_t estimate = 0, truth = 0, jet = 0, white = 0, colours = 0;
+};
+bool in3D(const mrpt::img::CImage& img, int x, int y)
+{
+  const int w = int(img.getWidth()), h = int(img.getHeight());
+  if (x >= int(0.69 * w) || y < 30) return false;
+  return !(x < int(0.21 * w) && y > int(0.78 * h));
+}
+Counts count(const mrpt::img::CImage& img)
+{
+  Counts c;
+  std::vector<int> seen;
+  for (int y = 0; y < int(img.getHeight()); ++y)
+    for (int x = 0; x < int(img.getWidth()); ++x)
+    {
+      if (!in3D(img, x, y)) continue;
+      const Rgb p = at(img, x, y);
+      seen.push_back((p.r >> 3) << 10 | (p.g >> 3) << 5 | (p.b >> 3));
+      if (near(p, {255, 0, 255}, 40)) ++c.estimate;
+      if (near(p, {0, 255, 0}, 40) || near(p, {0, 200, 0}, 40)) ++c.truth;
+      if (near(p, {255, 255, 255}, 20)) ++c.white;
+      if (isJet(p)) ++c.jet;
+    }
+  std::sort(seen.begin(), seen.end());
+  c.colours = std::size_t(std::unique(seen.begin(), seen.end()) - seen.begin());
+  return c;
+}
+/** Share of the 3D view's pixels that differ by more than 30 in a channel. */
+double differing(const mrpt::img::CImage& a, const mrpt::img::CImage& b)
+{
+  std::size_t n = 0, d = 0;
+  for (int y = 0; y < int(a.getHeight()); ++y)
+    for (int x = 0; x < int(a.getWidth()); ++x)
+      if (in3D(a, x, y)) ++n, d += !near(at(a, x, y), at(b, x, y), 30);
+  return double(d) / double(std::max<std::size_t>(1, n));
+}
+mrpt::img::CImage load(const std::string& f)
+{
+  mrpt::img::CImage img;
+  EXPECT_TRUE(img.loadFromFile(f)) << f;
+  return img;
+}
+bool haveXvfb()
+{
+  return run("command -v xvfb-run && command -v xwd && command -v xwdtopnm && command -v pnmtopng")
+             .code == 0;
+}
+}  // namespace
+
+TEST(HapticViewer, HelpListsTheKeys)
+{
+  const auto r = run(kViewer + " --help");
+  EXPECT_EQ(r.code, 0) << r.out;
+  for (const char* k : {"--screenshot", "--localize", "--run", "space", "play / pause", "quit"})
+    EXPECT_NE(r.out.find(k), std::string::npos) << k << "\n" << r.out;
+}
+
+TEST(HapticViewer, ScreenshotsShowTrajectoriesAndParticlesAndMove)
+{
+  const auto d = tmpDir("viewer_seq");
+  const auto r =
+      run(kViewer + kExp3 + " --localize -q --screenshots " + d + " --every 50 --size 640x360");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("8 screenshots"), std::string::npos) << r.out;
+  const auto s0 = load(d + "/step_00000.png"), s50 = load(d + "/step_00050.png");
+  ASSERT_EQ(s0.getWidth(), 640u);
+  ASSERT_EQ(s0.getHeight(), 360u);
+  const Counts c0 = count(s0), c50 = count(s50);
+  // step 0: the particles' spread of 20 cm around the start; step 50: 50 steps of
+  // trajectories behind the robot
+  EXPECT_GT(c0.jet, 100u);
+  EXPECT_GT(c50.jet, 30u);
+  EXPECT_GT(c50.estimate, 40u);
+  EXPECT_GT(c50.truth, 40u);
+  EXPECT_GT(c50.colours, 200u);
+  EXPECT_GT(differing(s0, s50), 0.05);
+}
+
+TEST(HapticViewer, RunDirectoryWithoutParticlesAndThePointCloud)
+{
+  // a localizer's outputs: the estimate drawn, no particle cloud (none in the files)
+  const auto d = tmpDir("viewer_run");
+  ASSERT_EQ(run(kBin + "/haptic-localize" + kExp1 + " -q --out-dir " + d + "/loc").code, 0);
+  auto r =
+      run(kViewer + kExp1 + " --run " + d + "/loc --screenshot " + d + "/e1.png --size 640x360");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Counts c = count(load(d + "/e1.png"));
+  EXPECT_GT(c.estimate, 40u);
+  EXPECT_GT(c.truth, 20u);
+  EXPECT_LT(c.jet, 10u);
+
+  // Experiment 2: the room's point cloud (white points) beside the particles
+  r = run(kViewer + kExp2 + " --localize -q --screenshot " + d +
+          "/e2.png --step 39 --size 640x360");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Counts c2 = count(load(d + "/e2.png"));
+  EXPECT_GT(c2.white, 200u);
+  EXPECT_GT(c2.jet, 5u);
+}
+
+TEST(HapticViewer, WindowUnderXvfbIsNotBlank)
+{
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run, xwd or netpbm missing (scripts/deps.sh)";
+  const auto d = tmpDir("viewer_xvfb");
+  // the grab, 3 s after the window opens (localizing takes a few seconds before), while it
+  // plays
+  const std::string cmd = "xvfb-run -a -s '-screen 0 1280x720x24' sh -c '" + kViewer + kExp3 +
+                          " --localize --play --quit-after 10 -q > " + d +
+                          "/log & p=$!; for i in $(seq 120); do "
+                          "grep -q \"window open\" " +
+                          d +
+                          "/log && break; sleep 0.5; done; sleep 3; "
+                          "xwd -root -silent | xwdtopnm 2>/dev/null | pnmtopng > " +
+                          d + "/grab.png; wait $p'";
+  const auto r = run(cmd);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(hmcl::e2e::readFile(d + "/log").find("window open"), std::string::npos) << r.out;
+  const auto img = load(d + "/grab.png");
+  ASSERT_EQ(img.getWidth(), 1280u) << r.out;
+  const Counts c = count(img);
+  EXPECT_GT(c.colours, 200u);
+  EXPECT_GT(c.jet, 30u);
+  EXPECT_GT(c.estimate, 20u);
+}
+
+TEST(HapticViewer, BadInputIsAnErrorNamingTheFile)
+{
+  const auto d = tmpDir("viewer_bad");
+  {
+    std::ofstream(d + "/bad.rawlog") << "not a rawlog";
+  }
+  auto r = run(kViewer + " --config " + kSrc + "/config_ini/exp1_hlg.ini --rawlog " + d +
+               "/bad.rawlog --screenshot " + d + "/x.png");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find(d + "/bad.rawlog"), std::string::npos) << r.out;
+
+  r = run(kViewer + kExp1 + " --run " + d + "/nowhere --screenshot " + d + "/x.png");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find(d + "/nowhere"), std::string::npos) << r.out;
+
+  // a run of another rawlog
+  mrpt::system::createDirectory(d + "/other");
+  {
+    std::ofstream(d + "/other/estimate.tum") << "1 0 0 0 0 0 0 1\n";
+  }
+  r = run(kViewer + kExp1 + " --run " + d + "/other --screenshot " + d + "/x.png");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("estimate.tum"), std::string::npos) << r.out;
+
+  // a map file that is not there
+  {
+    std::ofstream ini(d + "/nomap.ini");
+    ini << "[MAPS]\nelevationGridMap_count=1\n[MAPS_elevationGridMap_00_creationOpts]\n"
+           "file=missing_map.png\nresolution=0.02\nx_min=0\ny_min=0\n";
+  }
+  r = run(kViewer + " --config " + d + "/nomap.ini --rawlog " + kSrc +
+          "/rawlogs/exp1_short/run.rawlog --screenshot " + d + "/x.png");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("missing_map.png"), std::string::npos) << r.out;
+
+  EXPECT_EQ(run(kViewer + kExp1 + " --step 5000 --screenshot " + d + "/x.png").code, 1);
+  EXPECT_FALSE(mrpt::system::fileExists(d + "/x.png"));
+
+  // in a window: the message shown until --quit-after, the same exit code
+  if (haveXvfb())
+  {
+    r = run("xvfb-run -a " + kViewer + " --config " + kSrc + "/config_ini/exp1_hlg.ini --rawlog " +
+            d + "/bad.rawlog --quit-after 2");
+    EXPECT_EQ(r.code, 1) << r.out;
+    EXPECT_NE(r.out.find(d + "/bad.rawlog"), std::string::npos) << r.out;
+  }
+}
