@@ -115,7 +115,7 @@ const std::vector<std::pair<std::string, std::string>>& keyHelp()
       {"p", "particles on / off"},
       {"h", "this help on / off"},
       {"q, escape", "quit"},
-      {"mouse", "drag: orbit, right drag / wheel: zoom, shift drag: pan (free camera)"}};
+      {"mouse", "left drag: orbit, right drag: pan, wheel: zoom"}};
   return k;
 }
 
@@ -342,20 +342,24 @@ void ViewerScene::texts(const TViewState& s)
   fp.vfont_scale = 14;
   fp.draw_shadow = true;
   std::ostringstream l;
-  l << "step " << k << " / " << n - 1 << "   t " << fixed(v.t - m_run.steps.front().t, 2) << " s   "
-    << (s.playing ? "playing x" + fixed(s.speed, s.speed < 1 ? 2 : 0) : "paused") << "   camera "
-    << (s.follow ? "follows" : "free") << "   h: help";
-  // right of the window's list of control panels (top left)
-  vp->addTextMessage(250, -22, l.str(), 0, fp);
+  l << "step " << k << " / " << n - 1 << "   t " << fixed(v.t - m_run.steps.front().t, 2) << " s";
+  if (s.windowed)
+    l << "   " << (s.playing ? "playing x" + fixed(s.speed, s.speed < 1 ? 2 : 0) : "paused");
+  l << "   camera " << (s.follow ? "follows" : "free");
+  if (s.windowed) l << "   h: help";
+  // in the window: right of its list of control panels (top left)
+  vp->addTextMessage(s.windowed ? 250 : 8, -22, l.str(), 0, fp);
   if (!s.help) return;
   mrpt::opengl::TFontParams hp = fp;
+  hp.vfont_scale = 11;
   hp.color = mrpt::img::TColorf(1.0f, 1.0f, 0.6f);
   std::size_t id = 1;
-  double y = -190;
+  // in the window: below the controls' panel
+  double y = s.windowed ? -190 : -50;
   vp->addTextMessage(20, y, "keys", id++, hp);
   for (const auto& [key, what] : keyHelp())
   {
-    y -= 20;
+    y -= 15;
     std::string pad(std::max<std::size_t>(1, 20 - key.size()), ' ');
     vp->addTextMessage(20, y, key + pad + what, id++, hp);
   }

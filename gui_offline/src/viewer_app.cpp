@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/run_program.h>
+#include <hmcl/common/ini.h>
 #include <hmcl/viewer/ViewerRun.h>
 #include <hmcl/viewer/ViewerScene.h>
 #include <hmcl/viewer/viewer_app.h>
@@ -25,7 +26,9 @@ struct TAppParams
   std::string screenshot, screenshots;
   int step = -1, every = 1;
   int width = 1280, height = 720;
-  bool play = false, classColours = false, follow = true;
+  bool play = false, classColours = false, follow = true, help = false;
+  double azimuth_deg = TCamera().azimuth_deg, elevation_deg = TCamera().elevation_deg;
+  double distance = 0;   ///< [m], 0: the camera's own
   double quitAfter = 0;  ///< [s], 0 = until closed
 };
 
@@ -48,6 +51,15 @@ void parseSize(const std::string& s, int& w, int& h)
                              "': expected WxH, 64..8192 pixels each, e.g. 1280x720");
 }
 
+TCamera cameraFor(const ViewerScene& vs, const TAppParams& p, std::size_t k)
+{
+  TCamera c = vs.camera(k, p.follow);
+  c.azimuth_deg = p.azimuth_deg;
+  c.elevation_deg = p.elevation_deg;
+  if (p.distance > 0) c.distance = p.distance;
+  return c;
+}
+
 /** Renders step k of the scene into a PNG with a CFBORender of the scene's size. */
 void writePng(ViewerScene& vs, mrpt::opengl::CFBORender& fbo, const TAppParams& p, std::size_t k,
               const std::string& file)
@@ -56,8 +68,9 @@ void writePng(ViewerScene& vs, mrpt::opengl::CFBORender& fbo, const TAppParams& 
   s.step = k;
   s.classColours = p.classColours;
   s.follow = p.follow;
+  s.help = p.help;
   vs.update(s, p.width, p.height);
-  ViewerScene::toCamera(vs.camera(k, p.follow), fbo.getCamera(*vs.scene()));
+  ViewerScene::toCamera(cameraFor(vs, p, k), fbo.getCamera(*vs.scene()));
   mrpt::img::CImage img;
   fbo.render_RGB(*vs.scene(), img);
   if (!img.saveToFile(file)) throw std::runtime_error("cannot write '" + file + "'");
@@ -108,8 +121,10 @@ class ViewerWindow
     m_s.playing = p.play;
     m_s.classColours = p.classColours;
     m_s.follow = p.follow;
+    m_s.help = p.help;
+    m_s.windowed = true;
     m_win.background_scene = m_vs.scene();
-    const TCamera c = m_vs.camera(0, m_s.follow);
+    const TCamera c = cameraFor(m_vs, p, 0);
     m_win.camera().setCameraPointing(float(c.x), float(c.y), float(c.z));
     m_win.camera().setAzimuthDegrees(float(c.azimuth_deg));
     m_win.camera().setElevationDegrees(float(c.elevation_deg));
@@ -420,6 +435,13 @@ int viewer_main(int argc, char** argv)
                                  "start with the camera over the whole run, not following the "
                                  "robot (key f)",
                                  cmd);
+        TCLAP::ValueArg<std::string> angles(
+            "", "camera",
+            "the camera's azimuth and elevation [deg] and optionally its distance "
+            "[m] (default -115,50; distance 3.5 following, else the run's extent)",
+            false, "", "AZ,EL[,DIST]", cmd);
+        TCLAP::SwitchArg helpOverlay("", "keys", "start with the keys' help overlay shown (key h)",
+                                     cmd);
         TCLAP::SwitchArg quiet("q", "quiet", "no progress line", cmd);
         if (!cmd.parse(argc, argv))
         {
@@ -449,6 +471,17 @@ int viewer_main(int argc, char** argv)
         if (p.every < 1) throw std::runtime_error("--every must be >= 1");
         p.classColours = classes.getValue();
         p.follow = !freeCam.getValue();
+        p.help = helpOverlay.getValue();
+        if (!angles.getValue().empty())
+        {
+          const auto v = hmcl::common::parseNumberList(angles.getValue());
+          if (!v || v->size() < 2 || v->size() > 3 || (v->size() == 3 && !((*v)[2] > 0)))
+            throw std::runtime_error("--camera '" + angles.getValue() +
+                                     "': expected AZ,EL[,DIST] [deg, deg, m > 0]");
+          p.azimuth_deg = (*v)[0];
+          p.elevation_deg = (*v)[1];
+          if (v->size() == 3) p.distance = (*v)[2];
+        }
         parseSize(size.getValue(), p.width, p.height);
         windowed = p.screenshot.empty() && p.screenshots.empty();
 

@@ -23,7 +23,8 @@ struct TViewState
   bool particles = true;
   bool help = false;  ///< the help overlay (keys)
   bool playing = false;
-  double speed = 1;  ///< x kBaseRate steps per second
+  double speed = 1;       ///< x kBaseRate steps per second
+  bool windowed = false;  ///< in the window (play state, the controls' corner), not headless
   static constexpr double kBaseRate = 5;
 };
 
