@@ -93,9 +93,13 @@ TParticleCloud cloudOf(const hmcl::pf::CHapticPF& pdf, const mrpt::obs::CSensory
     c.z.push_back(float(p.z()));
     l[j] = c.fromLikelihood ? pdf.observationLogLikelihood(sf, p) : pdf.logWeight(idx[j]);
   }
-  const auto [lo0, hi] = std::minmax_element(l.begin(), l.end());
-  const double lo = std::max(*lo0, *hi - TParticleCloud::kWeightSpanNats);
-  const double span = std::max(1e-9, *hi - lo);
+  // jet from the 2 % quantile (a few strays do not squeeze the rest into one colour) to the
+  // largest, over at most kWeightSpanNats
+  std::vector<double> sorted = l;
+  std::sort(sorted.begin(), sorted.end());
+  const double hi = sorted.back();
+  const double lo = std::max(sorted[sorted.size() / 50], hi - TParticleCloud::kWeightSpanNats);
+  const double span = std::max(1e-9, hi - lo);
   for (double v : l) c.value.push_back(float(std::clamp((v - lo) / span, 0.0, 1.0)));
   return c;
 }

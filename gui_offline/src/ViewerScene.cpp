@@ -345,8 +345,10 @@ void ViewerScene::texts(const TViewState& s)
   l << "step " << k << " / " << n - 1 << "   t " << fixed(v.t - m_run.steps.front().t, 2) << " s";
   if (s.windowed)
     l << "   " << (s.playing ? "playing x" + fixed(s.speed, s.speed < 1 ? 2 : 0) : "paused");
-  l << "   camera " << (s.follow ? "follows" : "free");
-  if (s.windowed) l << "   h: help";
+  if (s.windowed)
+    l << "   h: help";  // the controls' panel shows the camera's mode
+  else
+    l << "   camera " << (s.follow ? "follows" : "free");
   // in the window: right of its list of control panels (top left)
   vp->addTextMessage(s.windowed ? 250 : 8, -22, l.str(), 0, fp);
   if (!s.help) return;
@@ -355,7 +357,7 @@ void ViewerScene::texts(const TViewState& s)
   hp.color = mrpt::img::TColorf(1.0f, 1.0f, 0.6f);
   std::size_t id = 1;
   // in the window: below the controls' panel
-  double y = s.windowed ? -190 : -50;
+  double y = s.windowed ? -205 : -50;
   vp->addTextMessage(20, y, "keys", id++, hp);
   for (const auto& [key, what] : keyHelp())
   {

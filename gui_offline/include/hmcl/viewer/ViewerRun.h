@@ -25,9 +25,10 @@ struct TMode
 };
 
 /** The particles of a step (at most TRunOptions::max_particles of them, an evenly strided
- *  subset) and each one's colour value in [0, 1]: its log-weight over the top
- *  kWeightSpanNats of the set, or, when the step resampled (all weights equal), the
- *  log-likelihood its pose earned from the step's observations. */
+ *  subset) and each one's colour value in [0, 1]: its log-weight, or, when the step
+ *  resampled (all weights equal), the log-likelihood its pose earned from the step's
+ *  observations; 0 at the set's 2 % quantile (or kWeightSpanNats below the largest, if
+ *  higher), 1 at the largest. */
 struct TParticleCloud
 {
   std::vector<float> x, y, z, value;
