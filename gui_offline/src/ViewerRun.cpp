@@ -111,9 +111,7 @@ void ViewerRun::load(const TRunOptions& o, std::ostream& log)
   if (o.localize && !o.run_dir.empty())
     throw std::runtime_error("give --run DIR (a localizer's outputs) or --localize, not both");
   const hmcl::common::IniFile ini(o.config);
-  std::unique_ptr<hmcl::common::IniFile> mapsIni;
-  if (!o.maps_ini.empty()) mapsIni = std::make_unique<hmcl::common::IniFile>(o.maps_ini);
-  maps = hmcl::maps::load_maps(mapsIni ? *mapsIni : ini, "MAPS", o.quiet ? nullptr : &log);
+  loadMaps(log);
   auto raw = hmcl::apps::read_rawlog(o.rawlog, &log);
   if (raw.empty()) throw std::runtime_error("rawlog '" + o.rawlog + "' holds no steps");
   for (std::size_t k = 0; k < raw.size(); ++k) hmcl::apps::validate_step(raw[k], o.rawlog, k);
@@ -157,7 +155,7 @@ void ViewerRun::load(const TRunOptions& o, std::ostream& log)
     {
       v.t = mrpt::Clock::toDouble(fc->timestamp);
       v.feet = fc->feet;
-      v.hasFeet = true;
+      v.hasFeet = hasFeet = true;
       v.touchdownFoot = fc->touchdownFoot;
       if (classifier)
         if (auto tc = classifier->classify(*fc))
@@ -210,6 +208,7 @@ void ViewerRun::load(const TRunOptions& o, std::ostream& log)
     if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
       *odo = *odo + a->poseChange.mean;
     v.odometry = *odo;
+    hasOdometry = true;
     if (loc)
     {
       const auto r = loc->step(acts, *s.sf);
@@ -250,6 +249,40 @@ void ViewerRun::load(const TRunOptions& o, std::ostream& log)
   if (o.localize) t << ", localized in process";
   if (!o.run_dir.empty()) t << ", run " << o.run_dir;
   title = t.str();
+}
+
+void ViewerRun::loadMaps(std::ostream& log)
+{
+  const hmcl::common::IniFile ini(m_o.maps_ini.empty() ? m_o.config : m_o.maps_ini);
+  maps = hmcl::maps::load_maps(ini, "MAPS", m_o.quiet ? nullptr : &log);
+}
+
+void ViewerRun::loadLive(const TRunOptions& o, std::ostream& log)
+{
+  m_o = o;
+  loadMaps(log);
+  hasEstimate = hasStats = true;
+  title = "live POSE stream on " + o.listen;
+}
+
+void ViewerRun::addLive(double t, const mrpt::poses::CPose3D& estimate, double var_x, double var_y,
+                        double ess, bool resampled)
+{
+  TStepView v;
+  v.t = t;
+  v.estimate = estimate;
+  v.std_x = std::sqrt(std::max(0.0, var_x));
+  v.std_y = std::sqrt(std::max(0.0, var_y));
+  v.ess = ess;
+  v.resampled = resampled;
+  TMode m;
+  m.weight = 1;
+  m.x = estimate.x(), m.y = estimate.y();
+  m.cov_xy << std::max(0.0, var_x), 0, 0, std::max(0.0, var_y);
+  v.modes.push_back(m);
+  steps.push_back(std::move(v));
+  errEstimate.push_back(std::numeric_limits<double>::quiet_NaN());
+  errOdometry.push_back(std::numeric_limits<double>::quiet_NaN());
 }
 
 void ViewerRun::loadRunDir(std::ostream& log)

@@ -141,6 +141,10 @@ ViewerScene::ViewerScene(const ViewerRun& run) : m_run(run)
         b[0] = std::min(b[0], (*p)->x()), b[1] = std::max(b[1], (*p)->x());
         b[2] = std::min(b[2], (*p)->y()), b[3] = std::max(b[3], (*p)->y());
       }
+  for (const auto& mp : m_run.maps->maps)
+    if (const auto* em = dynamic_cast<const hmcl::maps::CElevationGridMap*>(mp.get());
+        em && !em->isEmpty() && b[0] > b[1])
+      b[0] = em->xMin(), b[1] = em->xMax(), b[2] = em->yMin(), b[3] = em->yMax();
   if (b[0] > b[1]) b[0] = b[1] = b[2] = b[3] = 0;
   std::copy(b, b + 4, m_box);
 }
@@ -201,7 +205,7 @@ void ViewerScene::update(const TViewState& s, int w, int h)
   buildDynamic(s);
   const int pw = std::max(64, int(std::lround(kPlotsShare * w)));
   m_scene->getViewport("plots")->setImageView(plots(s, pw, std::max(64, h)));
-  if (m_run.hasClasses)
+  if (m_run.hasClasses && !m_run.steps.empty())
   {
     const auto& v = m_run.steps[std::min(s.step, m_run.steps.size() - 1)];
     m_scene->getViewport("bars")->setImageView(
@@ -308,8 +312,9 @@ void ViewerScene::buildDynamic(const TViewState& s)
 TCamera ViewerScene::camera(std::size_t step, bool follow) const
 {
   TCamera c;
-  const auto& v = m_run.steps[std::min(step, m_run.steps.size() - 1)];
-  const auto robot = robotPose(v);
+  const auto robot = m_run.steps.empty()
+                         ? std::nullopt
+                         : robotPose(m_run.steps[std::min(step, m_run.steps.size() - 1)]);
   if (follow && robot)
   {
     c.x = robot->x(), c.y = robot->y(), c.z = robot->z();
@@ -335,12 +340,18 @@ void ViewerScene::texts(const TViewState& s)
 {
   auto vp = m_scene->getViewport("main");
   vp->clearTextMessages();
-  const std::size_t n = m_run.steps.size();
-  const std::size_t k = std::min(s.step, n - 1);
-  const auto& v = m_run.steps[k];
   mrpt::opengl::TFontParams fp;
   fp.vfont_scale = 14;
   fp.draw_shadow = true;
+  const std::size_t n = m_run.steps.size();
+  if (n == 0)
+  {
+    vp->addTextMessage(s.windowed ? 250 : 8, -22,
+                       "waiting for POSE datagrams on " + m_run.options().listen, 0, fp);
+    return;
+  }
+  const std::size_t k = std::min(s.step, n - 1);
+  const auto& v = m_run.steps[k];
   std::ostringstream l;
   l << "step " << k << " / " << n - 1 << "   t " << fixed(v.t - m_run.steps.front().t, 2) << " s";
   if (s.windowed)
@@ -374,6 +385,7 @@ mrpt::img::CImage ViewerScene::plots(const TViewState& s, int w, int h) const
   img.filledRectangle(0, 0, w - 1, h - 1, TColor(18, 18, 22));
   img.selectTextFont("6x13");
   const std::size_t n = m_run.steps.size();
+  if (n == 0) return img;
   const std::size_t k = std::min(s.step, n - 1);
   // the legend
   int y = 8;
@@ -383,8 +395,8 @@ mrpt::img::CImage ViewerScene::plots(const TViewState& s, int w, int h) const
     img.textOut(42, y, name, TColor(230, 230, 230));
     y += 16;
   };
-  legendLine(colours::kTruth, "ground truth");
-  legendLine(colours::kOdometry, "odometry");
+  if (m_run.hasTruth) legendLine(colours::kTruth, "ground truth");
+  if (m_run.hasOdometry) legendLine(colours::kOdometry, "odometry");
   if (m_run.hasEstimate) legendLine(colours::kEstimate, "estimate (ellipses: modes, 2 sigma)");
   if (m_run.hasBest) legendLine(colours::kBest, "best particle's trajectory");
   if (m_run.hasParticles)
@@ -407,10 +419,14 @@ mrpt::img::CImage ViewerScene::plots(const TViewState& s, int w, int h) const
               "map: heights " + fixed(m_hLo, 2) + " (dark) .. " + fixed(m_hHi, 2) + " m (light)",
               TColor(190, 190, 200));
   y += 16;
-  img.textOut(10, y, "feet: black contact, white touchdown,", TColor(190, 190, 200));
-  y += 14;
-  img.textOut(10, y, "      grey swing, pink probing", TColor(190, 190, 200));
-  y += 20;
+  if (m_run.hasFeet)
+  {
+    img.textOut(10, y, "feet: black contact, white touchdown,", TColor(190, 190, 200));
+    y += 14;
+    img.textOut(10, y, "      grey swing, pink probing", TColor(190, 190, 200));
+    y += 14;
+  }
+  y += 6;
 
   struct Series
   {
@@ -447,6 +463,16 @@ mrpt::img::CImage ViewerScene::plots(const TViewState& s, int w, int h) const
     panels.push_back(
         {"particle count", {{column(&TStepView::particles), TColor(230, 230, 120), "N"}}});
   }
+  // a live stream has no particle count, a run without ground truth no error
+  panels.erase(std::remove_if(panels.begin(), panels.end(),
+                              [](const Panel& p)
+                              {
+                                for (const auto& se : p.series)
+                                  for (double x : se.v)
+                                    if (std::isfinite(x)) return false;
+                                return true;
+                              }),
+               panels.end());
   const int top = y, bottom = h - 6;
   if (panels.empty())
   {

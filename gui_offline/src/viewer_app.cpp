@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/run_program.h>
 #include <hmcl/common/ini.h>
+#include <hmcl/hwdrivers/UdpSocket.h>
+#include <hmcl/hwdrivers/protocol.h>
 #include <hmcl/viewer/ViewerRun.h>
 #include <hmcl/viewer/ViewerScene.h>
 #include <hmcl/viewer/viewer_app.h>
@@ -9,17 +11,28 @@
 #include <mrpt/opengl/CFBORender.h>
 #include <mrpt/system/filesystem.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
+#include <variant>
 
 namespace hmcl::viewer
 {
 namespace
 {
+/** Set by SIGINT / SIGTERM while the window is open: it closes as `q` closes it. */
+std::atomic<bool> g_stop{false};
+extern "C" void onStopSignal(int)
+{
+  g_stop = true;
+}
+
 struct TAppParams
 {
   TRunOptions run;
@@ -112,7 +125,7 @@ int headless(const ViewerRun& run, const TAppParams& p)
 class ViewerWindow
 {
  public:
-  ViewerWindow(const ViewerRun& run, const TAppParams& p)
+  ViewerWindow(ViewerRun& run, const TAppParams& p)
       : m_run(run),
         m_p(p),
         m_vs(run),
@@ -145,12 +158,20 @@ class ViewerWindow
     m_win.setVisible(true);
     std::cout << "haptic-viewer: window open (" << m_p.width << "x" << m_p.height << ")"
               << std::endl;
+    struct sigaction sa
+    {
+    }, oldInt{}, oldTerm{};
+    sa.sa_handler = onStopSignal;
+    sigaction(SIGINT, &sa, &oldInt);
+    sigaction(SIGTERM, &sa, &oldTerm);
     nanogui::mainloop(20, 40);
+    sigaction(SIGINT, &oldInt, nullptr);
+    sigaction(SIGTERM, &oldTerm, nullptr);
   }
 
  private:
   using Clock = std::chrono::steady_clock;
-  const ViewerRun& m_run;
+  ViewerRun& m_run;
   TAppParams m_p;
   ViewerScene m_vs;
   mrpt::gui::CDisplayWindowGUI m_win;
@@ -164,7 +185,55 @@ class ViewerWindow
                     *m_helpBox = nullptr;
   int m_lastW = 0, m_lastH = 0;
 
-  std::size_t last() const { return m_run.steps.size() - 1; }
+  std::size_t last() const { return m_run.steps.empty() ? 0 : m_run.steps.size() - 1; }
+
+  /** Live: every POSE datagram waiting on the socket into the run; the view stays on the
+   *  newest step when it was there. */
+  void receive()
+  {
+    if (!m_live.isOpen()) return;
+    uint8_t buf[512];
+    const bool atEnd = m_run.steps.empty() || m_s.step == last();
+    bool any = false;
+    for (int i = 0; i < 256; ++i)
+    {
+      const long n = m_live.receive(buf, sizeof(buf), 0);
+      if (n < 0) break;
+      namespace pr = hmcl::hwdrivers::protocol;
+      pr::Message m;
+      if (n > long(sizeof(buf)) || pr::decode(buf, std::size_t(n), m) != pr::DecodeError::None ||
+          m.header.type != pr::MsgType::Pose)
+      {
+        ++m_refused;
+        continue;
+      }
+      const auto& pm = std::get<pr::PoseMsg>(m.body);
+      const auto& q = pm.pose;
+      const mrpt::poses::CPose3D pose(mrpt::math::CQuaternionDouble(q.qw, q.qx, q.qy, q.qz), q.x,
+                                      q.y, q.z);
+      m_run.addLive(double(pm.touchdown_stamp_ns) * 1e-9, pose, pm.cov[0], pm.cov[6], pm.ess,
+                    (pm.flags & 2u) != 0);
+      ++m_received;
+      any = true;
+    }
+    if (!any) return;
+    m_slider->setRange({0.f, float(std::max<std::size_t>(1, last()))});
+    if (atEnd) m_s.step = last();
+    m_dirty = true;
+  }
+
+ public:
+  /** Live: listens on `ep` for POSE datagrams. */
+  void listen(const hmcl::hwdrivers::Endpoint& ep)
+  {
+    m_live = hmcl::hwdrivers::UdpSocket::bind(ep);
+  }
+  std::size_t received() const { return m_received; }
+  std::size_t refused() const { return m_refused; }
+
+ private:
+  hmcl::hwdrivers::UdpSocket m_live;
+  std::size_t m_received = 0, m_refused = 0;
 
   void goTo(long k)
   {
@@ -281,13 +350,19 @@ class ViewerWindow
 
   void onLoop()
   {
+    if (g_stop)
+    {
+      nanogui::leave();
+      return;
+    }
+    receive();
     const auto now = Clock::now();
     if (m_p.quitAfter > 0 && std::chrono::duration<double>(now - m_start).count() >= m_p.quitAfter)
     {
       nanogui::leave();
       return;
     }
-    if (m_s.playing)
+    if (m_s.playing && !m_run.steps.empty())
     {
       const double period = 1.0 / (TViewState::kBaseRate * m_s.speed);
       const double dt = std::chrono::duration<double>(now - m_lastAdvance).count();
@@ -387,8 +462,13 @@ int viewer_main(int argc, char** argv)
                                          "ini file with [MAPS] (and the filter's "
                                          "sections for --localize)",
                                          true, "", "INI", cmd);
-        TCLAP::ValueArg<std::string> rawlog("r", "rawlog", "the run's rawlog", true, "", "FILE",
-                                            cmd);
+        TCLAP::ValueArg<std::string> rawlog("r", "rawlog", "the run's rawlog (or --listen)", false,
+                                            "", "FILE", cmd);
+        TCLAP::ValueArg<std::string> listen(
+            "", "listen",
+            "show a live localizer's POSE stream received on HOST:PORT (haptic-localize --listen "
+            "... --reply-to HOST:PORT; doc/protocol.md) over the maps of --config, in the window",
+            false, "", "HOST:PORT", cmd);
         TCLAP::ValueArg<std::string> runDir(
             "", "run",
             "a haptic-localize output directory: estimate.tum, best_trajectory.tum, "
@@ -454,6 +534,9 @@ int viewer_main(int argc, char** argv)
         }
         p.run.config = cfg.getValue();
         p.run.rawlog = rawlog.getValue();
+        p.run.listen = listen.getValue();
+        if (p.run.rawlog.empty() == p.run.listen.empty())
+          throw std::runtime_error("give either --rawlog FILE or --listen HOST:PORT");
         p.run.run_dir = runDir.getValue();
         p.run.localize = localize.getValue();
         p.run.maps_ini = mapsIni.getValue();
@@ -485,22 +568,45 @@ int viewer_main(int argc, char** argv)
         parseSize(size.getValue(), p.width, p.height);
         windowed = p.screenshot.empty() && p.screenshots.empty();
 
+        const bool live = !p.run.listen.empty();
+        if (live && (!windowed || p.run.localize || !p.run.run_dir.empty()))
+          throw std::runtime_error(
+              "--listen shows a live stream in the window: not with --screenshot(s), --localize "
+              "or --run");
+        std::optional<hmcl::hwdrivers::Endpoint> ep;
+        if (live) ep = hmcl::hwdrivers::Endpoint::parse(p.run.listen, "--listen");
         ViewerRun run;
         try
         {
-          run.load(p.run, std::cout);
+          if (live)
+            run.loadLive(p.run, std::cout);
+          else
+            run.load(p.run, std::cout);
         }
         catch (const std::exception& e)
         {
           loadError = e.what();
           throw;
         }
-        if (p.step < -1 || p.step >= int(run.steps.size()))
+        if (!live && (p.step < -1 || p.step >= int(run.steps.size())))
           throw std::runtime_error("--step " + std::to_string(p.step) + ": the rawlog '" +
                                    p.run.rawlog + "' has steps 0.." +
                                    std::to_string(run.steps.size() - 1) + " (-1: the last)");
         if (!windowed) return headless(run, p);
 
+        if (live)
+        {
+          nanogui::init();
+          {
+            ViewerWindow w(run, p);
+            w.listen(*ep);
+            w.run();
+            std::cout << "haptic-viewer: " << w.received() << " POSE datagrams on " << ep->str()
+                      << " (" << w.refused() << " refused)\n";
+          }
+          nanogui::shutdown();
+          return 0;
+        }
         nanogui::init();
         {
           ViewerWindow w(run, p);

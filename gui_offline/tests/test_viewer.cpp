@@ -3,14 +3,18 @@
 // and the particles' colours, two steps differ), the window under Xvfb grabbed with xwd,
 // bad input.
 #include <gtest/gtest.h>
+#include <hmcl/hwdrivers/UdpSocket.h>
+#include <hmcl/hwdrivers/protocol.h>
 #include <mrpt/img/CImage.h>
 #include <mrpt/img/color_maps.h>
 #include <mrpt/system/filesystem.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include "e2e_util.h"
 
@@ -229,4 +233,63 @@ TEST(HapticViewer, BadInputIsAnErrorNamingTheFile)
     EXPECT_EQ(r.code, 1) << r.out;
     EXPECT_NE(r.out.find(d + "/bad.rawlog"), std::string::npos) << r.out;
   }
+}
+
+TEST(HapticViewer, LiveStreamOfPoses)
+{
+  if (!haveXvfb()) GTEST_SKIP() << "xvfb-run, xwd or netpbm missing (scripts/deps.sh)";
+  const auto d = tmpDir("viewer_live");
+  const std::string ep = "127.0.0.1:" + std::to_string(41000 + ::getpid() % 9000);
+  // the grab once the test has sent its poses (it creates d/sent)
+  const std::string cmd =
+      "xvfb-run -a -s '-screen 0 1280x720x24' sh -c '" + kViewer + " --config " + kSrc +
+      "/config_ini/exp3_hlgc.ini --listen " + ep + " --quit-after 20 -q > " + d +
+      "/log & p=$!; for i in $(seq 120); do [ -f " + d +
+      "/sent ] && break; sleep 0.25; done; sleep 1.5; xwd -root -silent | xwdtopnm 2>/dev/null | "
+      "pnmtopng > " +
+      d + "/grab.png; kill $p; wait $p'";
+  hmcl::e2e::RunResult r;
+  std::thread viewer([&]() { r = run(cmd); });
+  for (int i = 0;
+       i < 240 && hmcl::e2e::readFile(d + "/log").find("window open") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  // 40 steps along the course, 1 cm apart in y per step, as haptic-localize --reply-to sends them
+  namespace pr = hmcl::hwdrivers::protocol;
+  auto sock = hmcl::hwdrivers::UdpSocket::sender();
+  const auto to = hmcl::hwdrivers::Endpoint::parse(ep, "test");
+  for (uint32_t k = 0; k < 40; ++k)
+  {
+    pr::Message m;
+    m.header.type = pr::MsgType::Pose;
+    m.header.seq = k;
+    m.header.stamp_ns = int64_t(k) * 300000000;
+    pr::PoseMsg p;
+    p.step = k;
+    p.touchdown_stamp_ns = m.header.stamp_ns;
+    p.pose.x = 0.5 + 0.06 * k;
+    p.pose.y = 1.5 + 0.01 * k;
+    p.pose.z = 0.45;
+    p.cov[0] = p.cov[6] = 0.05 * 0.05;
+    p.std_xy = 0.05f;
+    p.ess = 0.5f;
+    m.body = p;
+    const auto bytes = pr::encode(m);
+    sock.sendTo(to, bytes.data(), bytes.size());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  {
+    std::ofstream(d + "/sent") << "1";
+  }
+  viewer.join();
+  EXPECT_NE(hmcl::e2e::readFile(d + "/log").find("window open"), std::string::npos) << r.out;
+  const auto img = load(d + "/grab.png");
+  ASSERT_EQ(img.getWidth(), 1280u) << r.out;
+  // SIGTERM closes the window as q does: the count of datagrams, exit code 0
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(hmcl::e2e::readFile(d + "/log").find("40 POSE datagrams on " + ep + " (0 refused)"),
+            std::string::npos)
+      << hmcl::e2e::readFile(d + "/log");
+  const Counts c = count(img);
+  EXPECT_GT(c.estimate, 100u);  // the trajectory and the ellipse
+  EXPECT_LT(c.jet, 10u);        // no particles in a POSE stream
 }

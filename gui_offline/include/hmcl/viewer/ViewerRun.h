@@ -65,8 +65,9 @@ struct TRunOptions
 {
   std::string config;    ///< ini with [MAPS] (and the filter's sections for localize)
   std::string maps_ini;  ///< read [MAPS] from this ini instead (optional)
-  std::string rawlog;
-  std::string run_dir;  ///< a haptic-localize output directory (optional)
+  std::string rawlog;    ///< empty with `listen`
+  std::string run_dir;   ///< a haptic-localize output directory (optional)
+  std::string listen;    ///< HOST:PORT of a live localizer's POSE stream (instead of a rawlog)
   bool localize = false;
   uint32_t seed = 1;
   std::size_t max_particles = 4000;  ///< drawn per step (--localize)
@@ -80,13 +81,19 @@ class ViewerRun
 {
  public:
   void load(const TRunOptions& o, std::ostream& log);
+  /** A live run: the maps only; its steps come from addLive(). */
+  void loadLive(const TRunOptions& o, std::ostream& log);
+  /** Appends a live localizer's step (a POSE datagram, doc/protocol.md): the estimate, the
+   *  particles' variances in x and y [m^2] (an axis-aligned mode), the normalized ESS. */
+  void addLive(double t, const mrpt::poses::CPose3D& estimate, double var_x, double var_y,
+               double ess, bool resampled);
 
   const TRunOptions& options() const { return m_o; }
   mrpt::maps::CMultiMetricMap::Ptr maps;
   std::vector<TStepView> steps;
   /** What the steps hold for the whole run. */
-  bool hasTruth = false, hasEstimate = false, hasBest = false, hasStats = false,
-       hasParticles = false, hasClasses = false;
+  bool hasTruth = false, hasOdometry = false, hasFeet = false, hasEstimate = false, hasBest = false,
+       hasStats = false, hasParticles = false, hasClasses = false;
   /** Per step: the estimate's translation error against the truth [m] (NaN: unknown),
    *  and the odometry's. */
   std::vector<double> errEstimate, errOdometry;
@@ -95,6 +102,7 @@ class ViewerRun
 
  private:
   TRunOptions m_o;
+  void loadMaps(std::ostream& log);
   void loadRunDir(std::ostream& log);
   void computeErrors();
 };
