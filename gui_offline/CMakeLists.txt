@@ -16,7 +16,7 @@ add_executable(haptic-viewer haptic-viewer/main.cpp)
 target_link_libraries(haptic-viewer PRIVATE hmcl_viewer hmcl_warnings)
 
 if(HMCL_BUILD_TESTS)
-  hmcl_add_test(NAME test_viewer SOURCES tests/test_viewer.cpp LIBS hmcl_hwdrivers mrpt::img mrpt::system)
+  hmcl_add_test(NAME test_viewer SOURCES tests/test_viewer.cpp LIBS hmcl_viewer hmcl_hwdrivers mrpt::img mrpt::system)
   add_dependencies(test_viewer haptic-viewer)
   target_include_directories(test_viewer PRIVATE ${HMCL_SOURCE_DIR}/tests)
 endif()

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <hmcl/hwdrivers/UdpSocket.h>
 #include <hmcl/hwdrivers/protocol.h>
+#include <hmcl/viewer/ViewerRun.h>
 #include <mrpt/img/CImage.h>
 #include <mrpt/img/color_maps.h>
 #include <mrpt/system/filesystem.h>
@@ -13,6 +14,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -292,4 +294,39 @@ TEST(HapticViewer, LiveStreamOfPoses)
   const Counts c = count(img);
   EXPECT_GT(c.estimate, 100u);  // the trajectory and the ellipse
   EXPECT_LT(c.jet, 10u);        // no particles in a POSE stream
+}
+
+TEST(ViewerRun, LocalizeReplaysHapticLocalizesRun)
+{
+  // --localize runs the filter as haptic-localize does: the same estimate and statistics at
+  // every step as the program's files, which --run reads back
+  const auto d = tmpDir("viewer_replay");
+  ASSERT_EQ(run(kBin + "/haptic-localize" + kExp1 + " -q --out-dir " + d).code, 0);
+  hmcl::viewer::TRunOptions o;
+  o.config = kSrc + "/config_ini/exp1_hlg.ini";
+  o.rawlog = kSrc + "/rawlogs/exp1_short/run.rawlog";
+  o.quiet = true;
+  std::ostringstream log;
+  hmcl::viewer::ViewerRun inProcess, fromFiles;
+  o.localize = true;
+  inProcess.load(o, log);
+  o.localize = false;
+  o.run_dir = d;
+  fromFiles.load(o, log);
+  ASSERT_EQ(inProcess.steps.size(), 209u);
+  ASSERT_EQ(fromFiles.steps.size(), 209u);
+  EXPECT_TRUE(inProcess.hasParticles && !fromFiles.hasParticles);
+  for (std::size_t k = 0; k < inProcess.steps.size(); ++k)
+  {
+    const auto& a = inProcess.steps[k];
+    const auto& b = fromFiles.steps[k];
+    ASSERT_TRUE(a.estimate && b.estimate && a.best && b.best);
+    EXPECT_LT(a.estimate->distanceTo(*b.estimate), 2e-6) << k;  // TUM: 6 decimals
+    EXPECT_LT(a.best->distanceTo(*b.best), 2e-6) << k;
+    EXPECT_NEAR(a.ess, b.ess, 1e-6) << k;  // stats.csv: 6 decimals
+    EXPECT_NEAR(a.std_x, b.std_x, 1e-6) << k;
+    EXPECT_EQ(a.modes.size(), b.modes.size()) << k;
+    EXPECT_EQ(a.cloud.x.size(), a.cloud.total < 4000 ? a.cloud.total : 4000u) << k;
+  }
+  EXPECT_NEAR(inProcess.errEstimate.back(), fromFiles.errEstimate.back(), 1e-5);
 }
