@@ -173,8 +173,13 @@ TEST(RawlogEdit, MrptToolReadsEveryObjectWithOurPlugin)
   if (run("command -v rawlog-edit").code != 0)
     GTEST_SKIP() << "rawlog-edit (mrpt-apps) not installed";
   const auto steps = hmcl::apps::read_rawlog(kRawlog);
-  const auto r =
-      run("rawlog-edit -p " + std::string(HMCL_LIB_DIR) + "/libhmcl_obs.so --info -i " + kRawlog);
+#ifdef HMCL_SANITIZER_PRELOAD
+  const std::string preload = "LD_PRELOAD=" HMCL_SANITIZER_PRELOAD " ";
+#else
+  const std::string preload;
+#endif
+  const auto r = run(preload + "rawlog-edit -p " + std::string(HMCL_LIB_DIR) +
+                     "/libhmcl_obs.so --info -i " + kRawlog);
   ASSERT_EQ(r.code, 0) << r.out;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex("Overall number of objects\\s*:\\s*([0-9]+)")))

@@ -411,3 +411,39 @@ TEST(Segmenter, AClockThatGoesBackOrJumpsAheadRestartsTheTimeline)
   EXPECT_LE(std::abs((a - b).count()), 3);
   EXPECT_NEAR(mrpt::Clock::toDouble(a), 1600000000.1234567, 1e-6);
 }
+
+TEST(Segmenter, IncrementsOutOfRangeGetTheModelsCovarianceNotNaN)
+{
+  // finite poses and covariances the decoder passes, too large to difference: the steps stay
+  // valid (finite, non-negative variances) and are counted
+  H::TouchdownSegmenter seg(H::TSegmenterOptions{});
+  std::vector<H::TLiveStep> steps;
+  P::StateMsg s;
+  for (auto& f : s.feet) f.contact = P::Contact::Standing;
+  s.has_cov = true;
+  for (std::size_t i = 0, r = 0; r < 6; ++r)
+    for (std::size_t c = r; c < 6; ++c, ++i) s.cov[i] = r == c ? 1e-6 : 0;
+  for (int k = 0; k < 3; ++k)  // three touchdowns of foot 0
+    for (int i = 0; i < 80; ++i)
+    {
+      const double t = 10.0 * k + i / kRate;
+      s.feet[0].contact = i < 40 ? P::Contact::None : P::Contact::Standing;
+      s.pose.x = k == 1 ? -6.9e274 : 0.1 * k;  // the second touchdown's odometry far out
+      s.cov[0] = k == 2 ? -1.7e44 : 1e-6;      // the third's covariance has a negative variance
+      seg.addState(ns(t), s, steps);
+    }
+  ASSERT_EQ(steps.size(), 4u);  // start and three touchdowns
+  EXPECT_GE(seg.counters().invalid_increments, 2u);
+  for (const auto& st : steps)
+  {
+    const auto mv = st.acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>();
+    const auto& m = mv->poseChange.mean;
+    for (double v : {m.x(), m.y(), m.z(), m.yaw(), m.pitch(), m.roll()})
+      EXPECT_TRUE(std::isfinite(v));
+    for (int i = 0; i < 6; ++i)
+    {
+      EXPECT_GE(mv->poseChange.cov(i, i), 0.0);
+      for (int j = 0; j < 6; ++j) EXPECT_TRUE(std::isfinite(mv->poseChange.cov(i, j)));
+    }
+  }
+}

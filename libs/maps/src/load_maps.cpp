@@ -53,7 +53,7 @@ mrpt::maps::CMultiMetricMap::Ptr load_maps(const mrpt::config::CConfigFileBase& 
     {
       mrpt::maps::TMetricMapInitializer::Ptr def(registry.factoryMapDefinition(kv.first));
       if (!def) throw std::runtime_error(where + ": map type '" + kv.first + "' has no definition");
-      char prefix[16];
+      char prefix[24];
       std::snprintf(prefix, sizeof prefix, "_%02lld", i);
       try
       {
