@@ -113,6 +113,24 @@ void kldGlobalStep(benchmark::State& st)
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }
 
+/** The modes' search (CHapticPF::hypotheses) over the cloud of `oursStep` after its warm-up
+ *  steps (the default initial spread, 0.2 m and 2 degrees: wide enough that haptic-localize
+ *  runs the search every step), on `threads` threads. */
+void modesSearch(benchmark::State& st, int threads)
+{
+  const auto& s = scene(true);
+  hmcl::pf::TLocalizerOptions o;
+  o.pf = pfOptions(std::size_t(st.range(0)));
+  o.threads = threads;
+  hmcl::pf::CHapticLocalizer loc(o, s.map, 1);
+  loc.initialize(s.x0);
+  for (int k = 0; k < kWarmUp; ++k) loc.step(s.acts[k & 1], s.sf);
+  std::size_t modes = 0;
+  for (auto _ : st) modes += loc.particles().hypotheses().size();
+  st.counters["modes"] = double(modes) / double(st.iterations());
+  st.SetItemsProcessed(st.iterations() * st.range(0));
+}
+
 /** A job with nothing shared, timed on `threads` threads: 256 blocks of 16k normals, each
  *  thread drawing its share into its own 64 KB buffer (compute only, in L2). Its 1- over
  *  2-thread time says how much of a second core the machine is giving at that moment. */
@@ -226,6 +244,17 @@ HMCL_PF_BENCH("HLGC/stock", stockStep, HLGC_stock, true);
 // a global start's first step, KLD-sampling on 2 threads (beside HLGC/ours_2threads)
 BENCHMARK(kldGlobalStep)
     ->Name("pf_step/HLGC/ours_kld")
+    ->RangeMultiplier(10)
+    ->Range(10000, 1000000)
+    ->Unit(benchmark::kMillisecond);
+// the modes' search alone, over the cloud of HLGC/ours
+BENCHMARK_CAPTURE(modesSearch, one, 1)
+    ->Name("pf_modes/HLGC/1thread")
+    ->RangeMultiplier(10)
+    ->Range(10000, 1000000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(modesSearch, two, 2)
+    ->Name("pf_modes/HLGC/2threads")
     ->RangeMultiplier(10)
     ->Range(10000, 1000000)
     ->Unit(benchmark::kMillisecond);

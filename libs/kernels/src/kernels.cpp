@@ -756,6 +756,65 @@ void TMoments::mergeSums(const TMoments& o)
   *this = a;
 }
 
+namespace
+{
+/** floor(v) clamped to [0, m] (m a whole number below 2^52), in arithmetic the vectorizer
+ *  takes (std::floor and conversions to integers it does not, without -ffast-math). */
+inline double floorIn(double v, double m)
+{
+  const double c = std::min(m, std::max(0.0, v));
+  const double r = (c + 4503599627370496.0) - 4503599627370496.0;  // c rounded to nearest
+  return r > c ? r - 1 : r;
+}
+}  // namespace
+
+void modeCells(const TModeGrid& g, std::size_t n, const double* logw, double maxLogW, double wMin,
+               const TPoseSoA& s, double* w, double* key, double* dx, double* dy, double* dt)
+{
+  if (n == 0) return;
+  ArrD W(w, Eigen::Index(n));
+  W = (Eigen::Map<const Eigen::ArrayXd>(logw, Eigen::Index(n)) - maxLogW).exp();
+  const double *X = s.x, *Y = s.y, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;
+  const double x0 = g.x0, y0 = g.y0, cxy = g.cxy, icxy = 1 / g.cxy;
+  const double cyaw = 2 * M_PI / double(g.nt), icyaw = 1 / cyaw;
+  const double mx = double(g.nx - 1), my = double(g.ny - 1), mt = double(g.nt - 1);
+  const double nx = double(g.nx), nt = double(g.nt);
+  double* __restrict DX = dx;
+  double* __restrict DY = dy;
+  double* __restrict DT = dt;
+  double* __restrict K = key;
+  const double* __restrict Wc = w;
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double qw = QW[i], qx = QX[i], qy = QY[i], qz = QZ[i];
+    // atan2(sy, cy): Abramowitz & Stegun 4.4.49 on the first octant (|error| <= 2e-8 rad),
+    // then its symmetries
+    const double sy = 2 * (qw * qz + qx * qy), cy = 1 - 2 * (qy * qy + qz * qz);
+    const double ax = std::fabs(cy), ay = std::fabs(sy);
+    const double hi = std::max(ax, ay), lo = std::min(ax, ay);
+    const double a = lo / std::max(hi, 1e-300), a2 = a * a;
+    const double r0 =
+        a * (1 + a2 * (-0.3333314528 +
+                       a2 * (0.1999355085 +
+                             a2 * (-0.1420889944 +
+                                   a2 * (0.1065626393 +
+                                         a2 * (-0.0752896400 +
+                                               a2 * (0.0429096138 + a2 * (-0.0161657367 +
+                                                                          a2 * 0.0028662257))))))));
+    const double r1 = ay > ax ? M_PI_2 - r0 : r0;
+    const double r2 = cy < 0 ? M_PI - r1 : r1;
+    const double yaw = std::copysign(r2, sy);
+    const double fx = floorIn((X[i] - x0) * icxy, mx);
+    const double fy = floorIn((Y[i] - y0) * icxy, my);
+    const double ft = floorIn((yaw + M_PI) * icyaw, mt);
+    DX[i] = X[i] - (x0 + (fx + 0.5) * cxy);
+    DY[i] = Y[i] - (y0 + (fy + 0.5) * cxy);
+    DT[i] = yaw - (-M_PI + (ft + 0.5) * cyaw);
+    K[i] = Wc[i] > wMin ? (fy * nx + fx) * nt + ft : -1.0;
+  }
+}
+
 TMoments moments(std::size_t n, const double* logw, const TPoseSoA& s, const double ref[3],
                  double* w)
 {

@@ -18,7 +18,12 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-#include <unordered_map>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "OccupiedCells.h"
 
 namespace hmcl::pf
 {
@@ -706,60 +711,48 @@ std::vector<std::size_t> CHapticPF::systematic(std::size_t n, double u0) const
 std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx,
                                const mrpt::slam::TKLDParams& k) const
 {
-  // (x, y, yaw) bins of the distinct particles drawn, counted in a bitmap over their box
-  const double bxy = k.KLD_binSize_XY, bphi = k.KLD_binSize_PHI;
-  std::vector<std::size_t> u;
-  u.reserve(idx.size());
-  for (std::size_t k = 0; k < idx.size(); ++k)
-    if (k == 0 || idx[k] != idx[k - 1]) u.push_back(idx[k]);
-  const long n = long(u.size());
-  std::vector<int64_t> key(3 * u.size());
-  int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
-#pragma omp parallel num_threads(threads)
-  {
-    int64_t l[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, h[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
-#pragma omp for schedule(static)
-    for (long a = 0; a < n; ++a)
-    {
-      const std::size_t i = u[std::size_t(a)];
-      const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
-      const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
-      const int64_t k3[3] = {int64_t(std::floor(m_f[0][i] / bxy)),
-                             int64_t(std::floor(m_f[1][i] / bxy)), int64_t(std::floor(yaw / bphi))};
-      for (int d = 0; d < 3; ++d)
-      {
-        key[3 * std::size_t(a) + std::size_t(d)] = k3[d];
-        l[d] = std::min(l[d], k3[d]), h[d] = std::max(h[d], k3[d]);
-      }
-    }
-#pragma omp critical
-    for (int d = 0; d < 3; ++d) lo[d] = std::min(lo[d], l[d]), hi[d] = std::max(hi[d], h[d]);
-  }
+  // the (x, y, yaw) bins of the particles drawn, counted over the cloud's box
+  const std::size_t n = idx.size();
   if (n == 0) return 0;
-  const uint64_t nx = uint64_t(hi[0] - lo[0] + 1), ny = uint64_t(hi[1] - lo[1] + 1),
-                 nz = uint64_t(hi[2] - lo[2] + 1);
-  std::vector<uint64_t> cells(u.size());
-  for (long a = 0; a < n; ++a)
+  const double bxy = k.KLD_binSize_XY, bphi = k.KLD_binSize_PHI;
+  double xr[2], yr[2];
+  cloudBox(xr, yr);
+  const int64_t lo[3] = {int64_t(std::floor(xr[0] / bxy)), int64_t(std::floor(yr[0] / bxy)),
+                         int64_t(std::floor(-M_PI / bphi))};
+  const uint64_t nx = uint64_t(int64_t(std::floor(xr[1] / bxy)) - lo[0] + 1),
+                 ny = uint64_t(int64_t(std::floor(yr[1] / bxy)) - lo[1] + 1),
+                 nz = uint64_t(int64_t(std::floor(M_PI / bphi)) - lo[2] + 1);
+  std::vector<uint64_t> key(n);
+  const long nl = long(n);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (long a = 0; a < nl; ++a)
   {
-    const int64_t* k3 = &key[3 * std::size_t(a)];
-    cells[std::size_t(a)] =
-        (uint64_t(k3[2] - lo[2]) * ny + uint64_t(k3[1] - lo[1])) * nx + uint64_t(k3[0] - lo[0]);
-  }
-  if (nx * ny * nz <= (uint64_t(1) << 30))
-  {
-    std::vector<uint64_t> bits((nx * ny * nz + 63) / 64, 0);
-    std::size_t k = 0;
-    for (const uint64_t c : cells)
+    const std::size_t i = idx[std::size_t(a)];
+    if (a > 0 && i == idx[std::size_t(a) - 1])
     {
-      uint64_t& w = bits[c >> 6];
-      const uint64_t b = uint64_t(1) << (c & 63);
-      k += (w & b) == 0;
-      w |= b;
+      key[std::size_t(a)] = detail::OccupiedCells::kNone;  // a copy: the same bin
+      continue;
     }
-    return k;
+    const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
+    const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
+    const uint64_t kx = uint64_t(int64_t(std::floor(m_f[0][i] / bxy)) - lo[0]),
+                   ky = uint64_t(int64_t(std::floor(m_f[1][i] / bxy)) - lo[1]),
+                   kz = uint64_t(int64_t(std::floor(yaw / bphi)) - lo[2]);
+    key[std::size_t(a)] =
+        (std::min(kz, nz - 1) * ny + std::min(ky, ny - 1)) * nx + std::min(kx, nx - 1);
   }
-  std::sort(cells.begin(), cells.end());
-  return std::size_t(std::unique(cells.begin(), cells.end()) - cells.begin());
+  return detail::OccupiedCells(key.data(), n, nx * ny * nz, threads).size();
+}
+
+void CHapticPF::cloudBox(double x[2], double y[2]) const
+{
+  if (m_boxValid)
+  {
+    x[0] = m_box[0], x[1] = m_box[1], y[0] = m_box[2], y[1] = m_box[3];
+    return;
+  }
+  hmcl::kernels::range(m_f[0].size(), m_f[0].data(), x[0], x[1]);
+  hmcl::kernels::range(m_f[1].size(), m_f[1].data(), y[0], y[1]);
 }
 
 bool CHapticPF::adaptAndInject(const StepModel& sm, double beta)
@@ -985,102 +978,153 @@ std::vector<THypothesis> CHapticPF::hypotheses(const THypothesisOptions& o) cons
   const double cxy = o.cell_xy;
   const long nyaw = std::max(1L, long(std::lround(360 / o.cell_yaw_deg)));
   const double cyaw = 2 * M_PI / double(nyaw);
-  // per occupied cell: weighted sums relative to the cell's centre
+  // the cells: cxy x cxy from the cloud's lowest x and y, nyaw sectors of yaw from -pi
+  double xr[2], yr[2];
+  cloudBox(xr, yr);
+  const double x0 = xr[0], y0 = yr[0];
+  const uint64_t nx = uint64_t((xr[1] - x0) / cxy) + 1, ny = uint64_t((yr[1] - y0) / cxy) + 1,
+                 nt = uint64_t(nyaw);
+  double mn = 0, mx = m_maxLogW;
+  if (!m_extremaValid) hmcl::kernels::range(N, m_logw.data(), mn, mx);
+  (void)mn;
+  // the particles searched: every stride-th
+  const std::size_t stride =
+      o.max_particles > 0 ? std::max<std::size_t>(1, (N + o.max_particles - 1) / o.max_particles)
+                          : 1;
+  const std::size_t S = (N + stride - 1) / stride;
+  // pass 1, by chunks on the threads: each particle's weight, cell (none when its weight is
+  // negligible) and offsets from the cell's centre (scratch that pass 1 writes whole: not
+  // value-initialized)
+  const std::unique_ptr<double[]> w(new double[S]), key(new double[S]), dx(new double[S]),
+      dy(new double[S]), dt(new double[S]);
+  hmcl::kernels::TModeGrid g;
+  g.x0 = x0, g.y0 = y0, g.cxy = cxy, g.nx = nx, g.ny = ny, g.nt = nt;
+  const long nc = long((S + kChunk - 1) / kChunk);
+#pragma omp parallel num_threads(threads)
+  {
+    // a strided chunk's particles, gathered
+    std::vector<hmcl::kernels::AlignedVector<double>> buf(
+        stride > 1 ? kFields + 1 : 0, hmcl::kernels::AlignedVector<double>(kChunk));
+#pragma omp for schedule(static)
+    for (long c = 0; c < nc; ++c)
+    {
+      const std::size_t off = std::size_t(c) * kChunk, n = std::min(S - off, kChunk);
+      double* f[kFields + 1];
+      if (stride == 1)
+      {
+        // read only (TPoseSoA's pointers are the prediction's, to write)
+        for (int k = 0; k < kFields; ++k) f[k] = const_cast<double*>(m_f[k].data()) + off;
+        f[kFields] = const_cast<double*>(m_logw.data()) + off;
+      }
+      else
+        for (int k = 0; k <= kFields; ++k)
+        {
+          f[k] = buf[std::size_t(k)].data();
+          const double* src = k < kFields ? m_f[k].data() : m_logw.data();
+          for (std::size_t j = 0; j < n; ++j) f[k][j] = src[(off + j) * stride];
+        }
+      const hmcl::kernels::TPoseSoA ps{f[0], f[1], f[2], f[3], f[4], f[5], f[6]};
+      hmcl::kernels::modeCells(g, n, f[kFields], mx, 1e-12, ps, w.get() + off, key.get() + off,
+                               dx.get() + off, dy.get() + off, dt.get() + off);
+    }
+  }
+  const detail::OccupiedCells occ(key.get(), S, nx * ny * nt, threads);
+  const std::size_t M = occ.size();
+  // pass 2: per occupied cell, the weighted sums about its centre, accumulated in particle
+  // order (each thread its share of the cells, so the sums do not depend on the thread count)
   struct Cell
   {
     double w = 0, dx = 0, dy = 0, dt = 0, dxx = 0, dyy = 0, dtt = 0, dxy = 0, dxt = 0, dyt = 0;
     std::size_t n = 0;
     long comp = -1;
   };
-  double x0 = m_f[0][0], y0 = m_f[1][0];
-  for (std::size_t i = 0; i < N; ++i) x0 = std::min(x0, m_f[0][i]), y0 = std::min(y0, m_f[1][i]);
-  const double mx = *std::max_element(m_logw.begin(), m_logw.end());
-  std::unordered_map<uint64_t, Cell> cells;
-  const auto key = [&](long ix, long iy, long it)
+  std::vector<Cell> cells(M);
+  const std::unique_ptr<uint32_t[]> cid(new uint32_t[S]);
+  const long sl = long(S);
+#pragma omp parallel num_threads(threads)
   {
-    return (uint64_t(uint32_t(ix)) << 40) | (uint64_t(uint32_t(iy) & 0xffffff) << 16) |
-           uint64_t(it);
-  };
-  for (std::size_t i = 0; i < N; ++i)
-  {
-    const double w = std::exp(m_logw[i] - mx);
-    if (!(w > 1e-12)) continue;
-    const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
-    const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
-    const long ix = long((m_f[0][i] - x0) / cxy), iy = long((m_f[1][i] - y0) / cxy);
-    const long it =
-        (long(std::floor((yaw + M_PI) / (2 * M_PI) * double(nyaw))) % nyaw + nyaw) % nyaw;
-    const double dx = m_f[0][i] - (x0 + (double(ix) + 0.5) * cxy);
-    const double dy = m_f[1][i] - (y0 + (double(iy) + 0.5) * cxy);
-    const double dt = mrpt::math::wrapToPi(yaw - (-M_PI + (double(it) + 0.5) * cyaw));
-    Cell& c = cells[key(ix, iy, it)];
-    c.w += w, c.n++;
-    c.dx += w * dx, c.dy += w * dy, c.dt += w * dt;
-    c.dxx += w * dx * dx, c.dyy += w * dy * dy, c.dtt += w * dt * dt;
-    c.dxy += w * dx * dy, c.dxt += w * dx * dt, c.dyt += w * dy * dt;
+#pragma omp for schedule(static)
+    for (long j = 0; j < sl; ++j)
+      cid[j] = key[j] < 0 ? detail::OccupiedCells::kAbsent : occ.find(uint64_t(key[j]));
+#ifdef _OPENMP
+    const std::size_t T = std::size_t(omp_get_num_threads()), t = std::size_t(omp_get_thread_num());
+#else
+    const std::size_t T = 1, t = 0;
+#endif
+    const uint32_t c0 = uint32_t(M * t / T), c1 = uint32_t(M * (t + 1) / T);
+    for (std::size_t i = 0; i < S; ++i)
+    {
+      const uint32_t c = cid[i];
+      if (c < c0 || c >= c1) continue;
+      const double wi = w[i], a = dx[i], b = dy[i], d = dt[i];
+      Cell& e = cells[c];
+      e.w += wi, e.n++;
+      e.dx += wi * a, e.dy += wi * b, e.dt += wi * d;
+      e.dxx += wi * a * a, e.dyy += wi * b * b, e.dtt += wi * d * d;
+      e.dxy += wi * a * b, e.dxt += wi * a * d, e.dyt += wi * b * d;
+    }
   }
+  const std::vector<uint64_t> keys = occ.keys();
   double total = 0;
-  for (const auto& kv : cells) total += kv.second.w;
-  // connected components, each accumulated about its first cell's centre (yaw unwrapped
-  // along the search)
+  for (const auto& c : cells) total += c.w;
+  // pass 3: connected components (26 neighbours, the yaw wrapping), in cell order, each
+  // accumulated about its first cell's centre (the yaw unwrapped along the search)
   long nComp = 0;
-  for (auto& kv : cells)
+  std::vector<std::pair<uint32_t, std::array<double, 3>>> stack;
+  for (std::size_t first = 0; first < M; ++first)
   {
-    if (kv.second.comp >= 0) continue;
+    if (cells[first].comp >= 0) continue;
     THypothesis h;
     double sw = 0, s[3] = {0, 0, 0}, ss[3][3] = {};
-    const long c0 = nComp++;
-    std::vector<std::pair<uint64_t, std::array<double, 3>>> stack;
-    const auto cellIndex = [](uint64_t k) {
-      return std::array<long, 3>{long(k >> 40), long((k >> 16) & 0xffffff), long(k & 0xffff)};
-    };
-    const auto i0 = cellIndex(kv.first);
-    stack.push_back({kv.first, {0, 0, 0}});
-    kv.second.comp = c0;
+    const long comp = nComp++;
+    const uint64_t k0 = keys[first];
+    stack.assign(1, {uint32_t(first), {0, 0, 0}});
+    cells[first].comp = comp;
     while (!stack.empty())
     {
-      const auto [k, off] = stack.back();
+      const auto [ci, off] = stack.back();
       stack.pop_back();
-      const Cell& c = cells[k];
+      const Cell& c = cells[ci];
       // the cell's sums about the component's reference: offsets off (its centre) + d
       const double m1[3] = {c.dx + c.w * off[0], c.dy + c.w * off[1], c.dt + c.w * off[2]};
       const double d[3] = {c.dx, c.dy, c.dt};
       const double dd[3][3] = {{c.dxx, c.dxy, c.dxt}, {c.dxy, c.dyy, c.dyt}, {c.dxt, c.dyt, c.dtt}};
       sw += c.w;
-      h.particles += c.n;
+      h.particles += c.n * stride;
       for (int a = 0; a < 3; ++a)
       {
         s[a] += m1[a];
         for (int b = 0; b < 3; ++b)
           ss[a][b] += dd[a][b] + off[a] * d[b] + off[b] * d[a] + c.w * off[a] * off[b];
       }
-      const auto ci = cellIndex(k);
+      const uint64_t k = keys[ci];
+      const long it = long(k % nt), ix = long((k / nt) % nx), iy = long(k / nt / nx);
       for (int ax = -1; ax <= 1; ++ax)
         for (int ay = -1; ay <= 1; ++ay)
           for (int at = -1; at <= 1; ++at)
           {
             if (!ax && !ay && !at) continue;
-            const long nt = ((ci[2] + at) % nyaw + nyaw) % nyaw;
-            const uint64_t nk = key(ci[0] + ax, ci[1] + ay, nt);
-            auto it = cells.find(nk);
-            if (it == cells.end() || it->second.comp >= 0) continue;
-            it->second.comp = c0;
-            stack.push_back({nk, {off[0] + ax * cxy, off[1] + ay * cxy, off[2] + at * cyaw}});
+            const long jx = ix + ax, jy = iy + ay, jt = ((it + at) % nyaw + nyaw) % nyaw;
+            if (jx < 0 || jy < 0 || jx >= long(nx) || jy >= long(ny)) continue;
+            const uint32_t j = occ.find((uint64_t(jy) * nx + uint64_t(jx)) * nt + uint64_t(jt));
+            if (j == detail::OccupiedCells::kAbsent || cells[j].comp >= 0) continue;
+            cells[j].comp = comp;
+            stack.push_back({j, {off[0] + ax * cxy, off[1] + ay * cxy, off[2] + at * cyaw}});
           }
     }
-    (void)i0;
     if (sw <= 0 || sw / total < o.min_weight) continue;
     const double m[3] = {s[0] / sw, s[1] / sw, s[2] / sw};
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) h.cov(a, b) = ss[a][b] / sw - m[a] * m[b];
     h.weight = sw / total;
-    h.x = x0 + (double(i0[0]) + 0.5) * cxy + m[0];
-    h.y = y0 + (double(i0[1]) + 0.5) * cxy + m[1];
-    h.yaw = mrpt::math::wrapToPi(-M_PI + (double(i0[2]) + 0.5) * cyaw + m[2]);
+    const uint64_t t0 = k0 % nt, x0i = (k0 / nt) % nx, y0i = k0 / nt / nx;
+    h.x = x0 + (double(x0i) + 0.5) * cxy + m[0];
+    h.y = y0 + (double(y0i) + 0.5) * cxy + m[1];
+    h.yaw = mrpt::math::wrapToPi(-M_PI + (double(t0) + 0.5) * cyaw + m[2]);
     out.push_back(h);
   }
-  std::sort(out.begin(), out.end(),
-            [](const THypothesis& a, const THypothesis& b) { return a.weight > b.weight; });
+  std::stable_sort(out.begin(), out.end(),
+                   [](const THypothesis& a, const THypothesis& b) { return a.weight > b.weight; });
   return out;
 }
 

@@ -40,8 +40,8 @@ std::shared_ptr<mrpt::maps::CMultiMetricMap> tiledCourse(
   std::vector<uint8_t> cls(161 * 121);
   for (std::size_t iy = 0; iy < 121; ++iy)
     for (std::size_t ix = 0; ix < 161; ++ix)
-      cls[iy * 161 + ix] = tileClass[std::min<std::size_t>(11, iy / 10) * 16 +
-                                     std::min<std::size_t>(15, ix / 10)];
+      cls[iy * 161 + ix] =
+          tileClass[std::min<std::size_t>(11, iy / 10) * 16 + std::min<std::size_t>(15, ix / 10)];
   m->setClassLayer(cls);
   m->classOptions.mode = mode;
   auto mm = std::make_shared<mrpt::maps::CMultiMetricMap>();
@@ -63,7 +63,8 @@ mrpt::obs::CSensoryFrame observe(const CTerrainClassGridMap& map, const mrpt::po
   auto tc = CObservationTerrainClass::Create();
   tc->classNames = map.classes();
   for (int f = 0; f < 4; ++f) tc->footPositions[f] = fc->feet[f].position;
-  const auto w = truth.composePoint(mrpt::math::TPoint3D(0.34 * kSx[foot], 0.25 * kSy[foot], -0.45));
+  const auto w =
+      truth.composePoint(mrpt::math::TPoint3D(0.34 * kSx[foot], 0.25 * kSy[foot], -0.45));
   const int c = map.classAt(w.x, w.y);
   tc->probabilities[std::size_t(foot)].assign(map.classes().size(), 0.0f);
   tc->probabilities[std::size_t(foot)][std::size_t(std::max(c, 0))] = 1.0f;
@@ -99,8 +100,8 @@ hmcl::pf::TLocalizerOptions options(int n)
 /** The robot walks about the course (6.5 cm a step, turning where it would leave it); at step
  *  `kidnapAt` (if > 0) it is carried by (1.0, 0.5) m and 30 degrees, which the odometry does
  *  not see. Returns the x-y error of the estimate at each step. */
-std::vector<double> walk(hmcl::pf::CHapticLocalizer& loc, const CTerrainClassGridMap& map, int steps,
-                         int kidnapAt, bool globalStart = false)
+std::vector<double> walk(hmcl::pf::CHapticLocalizer& loc, const CTerrainClassGridMap& map,
+                         int steps, int kidnapAt, bool globalStart = false)
 {
   mrpt::poses::CPose3D truth(2.0, 2.0, 0.45, 0, 0, 0);
   const mrpt::poses::CPose3D d(0.065, 0, 0, 0, 0, 0);
@@ -200,10 +201,11 @@ TEST(Hypotheses, TwoClustersAreTwoModesWithTheirWeightsAndMoments)
   {
     const bool a = i < 700;
     const double cx = a ? 1.0 : 4.0, cy = a ? 1.0 : 2.0, cyaw = a ? 0.0 : M_PI / 2;
-    pf.setParticle(i,
-                   mrpt::poses::CPose3D(cx + rng.drawGaussian1D(0, 0.03), cy + rng.drawGaussian1D(0, 0.03),
-                                        0, cyaw + rng.drawGaussian1D(0, 0.02), 0, 0),
-                   0.0);
+    pf.setParticle(
+        i,
+        mrpt::poses::CPose3D(cx + rng.drawGaussian1D(0, 0.03), cy + rng.drawGaussian1D(0, 0.03), 0,
+                             cyaw + rng.drawGaussian1D(0, 0.02), 0, 0),
+        0.0);
   }
   const auto h = pf.hypotheses();
   ASSERT_EQ(h.size(), 2u);
@@ -231,6 +233,55 @@ TEST(Hypotheses, TwoClustersAreTwoModesWithTheirWeightsAndMoments)
   EXPECT_LT(std::sqrt(w[0].cov(2, 2)), 0.07);
 }
 
+TEST(Hypotheses, AStridedSearchOfALargeCloudKeepsTheModesAndIgnoresTheThreadCount)
+{
+  // 200k particles, three clusters of 50 %, 30 % and 20 % of the weight (the last over
+  // +-180 degrees): the search looks at every 7th (max_particles 32768), and its modes are
+  // those of the whole cloud; 1 and 2 threads give the same numbers
+  constexpr std::size_t N = 200000;
+  std::vector<hmcl::pf::THypothesis> h[2];
+  for (int threads = 1; threads <= 2; ++threads)
+  {
+    hmcl::pf::CHapticPF pf;
+    pf.threads = threads;
+    mrpt::math::CMatrixDouble66 cov;
+    cov.setIdentity();
+    cov *= 1e-6;
+    pf.resetGaussian(mrpt::poses::CPose3D(), cov, N);
+    mrpt::random::CRandomGenerator rng(5);
+    for (std::size_t i = 0; i < N; ++i)
+    {
+      const int k = int(i % 10) < 5 ? 0 : (int(i % 10) < 8 ? 1 : 2);
+      const double cx[3] = {1.0, 6.0, 3.0}, cy[3] = {1.0, 1.0, 5.0}, cyaw[3] = {0.3, -1.2, M_PI};
+      pf.setParticle(i,
+                     mrpt::poses::CPose3D(cx[k] + rng.drawGaussian1D(0, 0.05),
+                                          cy[k] + rng.drawGaussian1D(0, 0.05), 0,
+                                          cyaw[k] + rng.drawGaussian1D(0, 0.03), 0, 0),
+                     0.0);
+    }
+    h[threads - 1] = pf.hypotheses();
+  }
+  ASSERT_EQ(h[0].size(), 3u);
+  const double weight[3] = {0.5, 0.3, 0.2}, x[3] = {1.0, 6.0, 3.0}, yaw[3] = {0.3, -1.2, M_PI};
+  for (int k = 0; k < 3; ++k)
+  {
+    EXPECT_NEAR(h[0][std::size_t(k)].weight, weight[k], 0.01) << k;
+    EXPECT_NEAR(double(h[0][std::size_t(k)].particles), weight[k] * double(N), 0.01 * double(N));
+    EXPECT_NEAR(h[0][std::size_t(k)].x, x[k], 0.005) << k;
+    EXPECT_NEAR(std::abs(mrpt::math::wrapToPi(h[0][std::size_t(k)].yaw - yaw[k])), 0.0, 0.005);
+    EXPECT_NEAR(std::sqrt(h[0][std::size_t(k)].cov(0, 0)), 0.05, 0.003) << k;
+    EXPECT_NEAR(std::sqrt(h[0][std::size_t(k)].cov(2, 2)), 0.03, 0.002) << k;
+  }
+  ASSERT_EQ(h[1].size(), h[0].size());
+  for (std::size_t k = 0; k < h[0].size(); ++k)
+  {
+    EXPECT_EQ(h[1][k].weight, h[0][k].weight);
+    EXPECT_EQ(h[1][k].x, h[0][k].x);
+    EXPECT_EQ(h[1][k].yaw, h[0][k].yaw);
+    EXPECT_EQ(h[1][k].cov, h[0][k].cov);
+  }
+}
+
 TEST(KldSampling, CountFollowsTheOccupiedBins)
 {
   mrpt::slam::TKLDParams k;
@@ -238,8 +289,9 @@ TEST(KldSampling, CountFollowsTheOccupiedBins)
   k.KLD_maxSampleSize = 1000000;
   const auto bound = [&](std::size_t bins)
   {
-    return std::clamp(std::round(0.5 / k.KLD_epsilon * mrpt::math::chi2inv(1 - k.KLD_delta, unsigned(bins - 1))),
-                      double(k.KLD_minSampleSize), double(k.KLD_maxSampleSize));
+    return std::clamp(
+        std::round(0.5 / k.KLD_epsilon * mrpt::math::chi2inv(1 - k.KLD_delta, unsigned(bins - 1))),
+        double(k.KLD_minSampleSize), double(k.KLD_maxSampleSize));
   };
   const mrpt::obs::CActionCollection still = odometry(mrpt::poses::CPose3D());
   mrpt::bayes::CParticleFilter filter;
@@ -270,7 +322,8 @@ TEST(KldSampling, CountFollowsTheOccupiedBins)
     const mrpt::poses::CPose3D p(rng.drawUniform(0, 6), rng.drawUniform(0, 4), 0,
                                  rng.drawUniform(-M_PI, M_PI), 0, 0);
     pf.setParticle(i, p, rng.drawUniform(-1e-3, 0.0));
-    bins.insert({long(std::floor(p.x() / k.KLD_binSize_XY)), long(std::floor(p.y() / k.KLD_binSize_XY)),
+    bins.insert({long(std::floor(p.x() / k.KLD_binSize_XY)),
+                 long(std::floor(p.y() / k.KLD_binSize_XY)),
                  long(std::floor(p.yaw() / k.KLD_binSize_PHI))});
   }
   filter.executeOn(pf, &still, nullptr);
@@ -329,10 +382,10 @@ TEST(LocalizerOptions, GlobalKldAndRecoveryKeysAreCheckedWithTheirNames)
   const auto load = [](const std::string& extra)
   {
     const bool kld = extra.find("KLD_") != std::string::npos;
-    mrpt::config::CConfigFileMemory c(std::string("[PF_options]\nPF_algorithm = pfStandardProposal\n"
-                                                  "resamplingMethod = prSystematic\nadaptiveSampleSize = ") +
-                                      (kld ? "true" : "false") +
-                                      "\nBETA = 0.5\nsampleSize = 100\n" + extra);
+    mrpt::config::CConfigFileMemory c(
+        std::string("[PF_options]\nPF_algorithm = pfStandardProposal\n"
+                    "resamplingMethod = prSystematic\nadaptiveSampleSize = ") +
+        (kld ? "true" : "false") + "\nBETA = 0.5\nsampleSize = 100\n" + extra);
     hmcl::pf::TLocalizerOptions o;
     o.loadFromConfigFile(c);
     return o;

@@ -205,6 +205,59 @@ TEST(NormalDraws, AreStandardNormalIndependentAndReproducible)
   EXPECT_NEAR(corr(0, 16, len), 0.0, 4 / std::sqrt(double(len)));
 }
 
+TEST(ModeCells, YawWithin1e7RadAndCellsAsTheirDefinition)
+{
+  // the modes' search kernel against atan2 and floor, over every yaw and both sides of the
+  // grid's edges; weights under wMin mark no cell
+  constexpr std::size_t n = 20001;
+  hmcl::kernels::AlignedVector<double> f[7], logw(n), w(n), key(n), dx(n), dy(n), dt(n);
+  for (auto& v : f) v.resize(n);
+  hmcl::kernels::TModeGrid g;
+  g.x0 = -1.0, g.y0 = 2.0, g.cxy = 0.25, g.nx = 8, g.ny = 5, g.nt = 12;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double yaw = -M_PI + 2 * M_PI * double(i) / double(n - 1);
+    const mrpt::poses::CPose3D p(-1.3 + 2.6 * double(i % 97) / 96, 1.8 + 1.6 * double(i % 89) / 88,
+                                 0, yaw, 0.01 * double(i % 7), -0.02 * double(i % 5));
+    mrpt::math::CQuaternionDouble q;
+    p.getAsQuaternion(q);
+    const double v[7] = {p.x(), p.y(), p.z(), q.r(), q.x(), q.y(), q.z()};
+    for (int k = 0; k < 7; ++k) f[k][i] = v[k];
+    logw[i] = i % 11 == 0 ? -40.0 : -double(i % 3);
+  }
+  const hmcl::kernels::TPoseSoA s{f[0].data(), f[1].data(), f[2].data(), f[3].data(),
+                                  f[4].data(), f[5].data(), f[6].data()};
+  hmcl::kernels::modeCells(g, n, logw.data(), 0.0, 1e-12, s, w.data(), key.data(), dx.data(),
+                           dy.data(), dt.data());
+  const double cyaw = 2 * M_PI / 12;
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    EXPECT_DOUBLE_EQ(w[i], std::exp(logw[i]));
+    if (i % 11 == 0)
+    {
+      EXPECT_LT(key[i], 0) << i;
+      continue;
+    }
+    const double q0 = f[3][i], q1 = f[4][i], q2 = f[5][i], q3 = f[6][i];
+    const double yaw = std::atan2(2 * (q0 * q3 + q1 * q2), 1 - 2 * (q2 * q2 + q3 * q3));
+    const auto clampIdx = [](double v, uint64_t m)
+    { return double(std::clamp<long>(long(std::floor(v)), 0, long(m) - 1)); };
+    const double ix = clampIdx((f[0][i] - g.x0) / g.cxy, g.nx),
+                 iy = clampIdx((f[1][i] - g.y0) / g.cxy, g.ny);
+    const double it = double(long(key[i]) % 12);
+    // the sector: atan2's, or its neighbour within 1e-7 rad of the border
+    const double yawCentre = -M_PI + (it + 0.5) * cyaw;
+    EXPECT_LE(std::abs(yaw - yawCentre), 0.5 * cyaw + 1e-7) << i;
+    EXPECT_NEAR(dt[i], yaw - yawCentre, 1e-7) << i;
+    EXPECT_EQ(double(long(key[i]) / 12), iy * 8 + ix) << i;
+    EXPECT_NEAR(dx[i], f[0][i] - (g.x0 + (ix + 0.5) * g.cxy), 1e-12);
+    EXPECT_NEAR(dy[i], f[1][i] - (g.y0 + (iy + 0.5) * g.cxy), 1e-12);
+    ++checked;
+  }
+  EXPECT_GT(checked, n * 9 / 10);
+}
+
 TEST(HapticPF, MotionModelSampleMeanAndCovariance)
 {
   // No map: prediction only. 20k particles from the origin, one increment.

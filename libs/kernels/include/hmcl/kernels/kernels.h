@@ -235,6 +235,20 @@ HMCL_KERNEL_API double normalizeLogWeights(std::size_t n, double* logw, double* 
 HMCL_KERNEL_API void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first,
                                void* out);
 
+/** The cells of the modes' search: x0 + [0, nx) * cxy, y0 + [0, ny) * cxy, and nt sectors of
+ *  yaw from -pi. */
+struct TModeGrid
+{
+  double x0 = 0, y0 = 0, cxy = 0.25;
+  uint64_t nx = 1, ny = 1, nt = 12;
+};
+/** Per particle: w = exp(logw - maxLogW); with w > wMin its cell (iy * nx + ix) * nt + it
+ *  in key (an integer, as a double; indices clamped to the grid) and its offsets from the cell's
+ * centre (dx, dy [m], dt [rad]; the yaw from the quaternion within 2e-8 rad), else key = -1. */
+HMCL_KERNEL_API void modeCells(const TModeGrid& g, std::size_t n, const double* logw,
+                               double maxLogW, double wMin, const TPoseSoA& pose, double* w,
+                               double* key, double* dx, double* dy, double* dt);
+
 /** Weighted sums of one chunk, relative to its largest log-weight `maxLogW`: with
  *  w_i = exp(logw_i - maxLogW): sw = sum w, sw2 = sum w^2, and sum w * (x - ref, y - ref,
  *  z - ref, their squares, R[0..8], cos yaw, sin yaw). The filter combines chunks exactly

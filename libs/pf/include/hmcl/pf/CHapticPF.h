@@ -124,19 +124,22 @@ struct TParticleStats
 /** One mode of the particle set: a connected group of occupied (x, y, yaw) cells. */
 struct THypothesis
 {
-  double weight = 0;  ///< share of the total weight, in (0, 1]
-  std::size_t particles = 0;
-  double x = 0, y = 0, yaw = 0;                   ///< weighted mean [m, rad]
+  double weight = 0;             ///< share of the total weight, in (0, 1]
+  std::size_t particles = 0;     ///< in the mode (with a strided search: estimated)
+  double x = 0, y = 0, yaw = 0;  ///< weighted mean [m, rad]
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();  ///< of (x, y, yaw) [m, rad]
   double stdXY() const { return std::sqrt(0.5 * (cov(0, 0) + cov(1, 1))); }
 };
 /** Options of the modes' search: cells of `cell_xy` [m] and `cell_yaw_deg`, neighbours
- *  (26-connected, the yaw wrapping) joined; modes under `min_weight` dropped. */
+ *  (26-connected, the yaw wrapping) joined; modes under `min_weight` dropped. The search
+ *  looks at every k-th particle, k the smallest that leaves at most `max_particles` of them
+ *  (0: all): its cost is bounded whatever the particle count. */
 struct THypothesisOptions
 {
   double cell_xy = 0.25;
   double cell_yaw_deg = 30;
   double min_weight = 0.01;
+  std::size_t max_particles = 32768;
 };
 
 /** The haptic particle filter's particle set, run by mrpt::bayes::CParticleFilter
@@ -296,6 +299,8 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   std::vector<std::size_t> systematic(std::size_t n, double u0) const;
   /** KLD bins occupied by the particles at `idx`. */
   std::size_t kldBins(const std::vector<std::size_t>& idx, const mrpt::slam::TKLDParams& k) const;
+  /** The particles' x and y ranges (the step's box when still valid). */
+  void cloudBox(double x[2], double y[2]) const;
   /** A recovery burst is shrinking (no new one starts); the count it shrinks back to. */
   bool m_burst = false;
   std::size_t m_baseCount = 0;
