@@ -106,6 +106,13 @@ mrpt::img::CImage load(const std::string& f)
   EXPECT_TRUE(img.loadFromFile(f)) << f;
   return img;
 }
+/** xvfb-run on a 1280x720 screen; the search for a free display starts at a number of this
+ *  process's own, so tests started together do not race for the same one. */
+std::string xvfbRun()
+{
+  return "xvfb-run -a -n " + std::to_string(100 + ::getpid() % 5000) +
+         " -s '-screen 0 1280x720x24' ";
+}
 bool haveXvfb()
 {
   return run("command -v xvfb-run && command -v xwd && command -v xwdtopnm && command -v pnmtopng")
@@ -170,7 +177,7 @@ TEST(HapticViewer, WindowUnderXvfbIsNotBlank)
   const auto d = tmpDir("viewer_xvfb");
   // the grab, 3 s after the window opens (localizing takes a few seconds before), while it
   // plays
-  const std::string cmd = "xvfb-run -a -s '-screen 0 1280x720x24' sh -c '" + kViewer + kExp3 +
+  const std::string cmd = xvfbRun() + "sh -c '" + kViewer + kExp3 +
                           " --localize --play --quit-after 10 -q > " + d +
                           "/log & p=$!; for i in $(seq 120); do "
                           "grep -q \"window open\" " +
@@ -230,8 +237,8 @@ TEST(HapticViewer, BadInputIsAnErrorNamingTheFile)
   // in a window: the message shown until --quit-after, the same exit code
   if (haveXvfb())
   {
-    r = run("xvfb-run -a " + kViewer + " --config " + kSrc + "/config_ini/exp1_hlg.ini --rawlog " +
-            d + "/bad.rawlog --quit-after 2");
+    r = run(xvfbRun() + kViewer + " --config " + kSrc + "/config_ini/exp1_hlg.ini --rawlog " + d +
+            "/bad.rawlog --quit-after 2");
     EXPECT_EQ(r.code, 1) << r.out;
     EXPECT_NE(r.out.find(d + "/bad.rawlog"), std::string::npos) << r.out;
   }
@@ -244,7 +251,7 @@ TEST(HapticViewer, LiveStreamOfPoses)
   const std::string ep = "127.0.0.1:" + std::to_string(41000 + ::getpid() % 9000);
   // the grab once the test has sent its poses (it creates d/sent)
   const std::string cmd =
-      "xvfb-run -a -s '-screen 0 1280x720x24' sh -c '" + kViewer + " --config " + kSrc +
+      xvfbRun() + "sh -c '" + kViewer + " --config " + kSrc +
       "/config_ini/exp3_hlgc.ini --listen " + ep + " --quit-after 20 -q > " + d +
       "/log & p=$!; for i in $(seq 120); do [ -f " + d +
       "/sent ] && break; sleep 0.25; done; sleep 1.5; xwd -root -silent | xwdtopnm 2>/dev/null | "
