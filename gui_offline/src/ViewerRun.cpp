@@ -103,6 +103,95 @@ TParticleCloud cloudOf(const hmcl::pf::CHapticPF& pdf, const mrpt::obs::CSensory
   for (double v : l) c.value.push_back(float(std::clamp((v - lo) / span, 0.0, 1.0)));
   return c;
 }
+/** The classifier of the ini's [TerrainClassifier], or none (no section, model = none). */
+std::unique_ptr<hmcl::terrain::TerrainClassifier> classifierOf(const hmcl::common::IniFile& ini)
+{
+  if (!ini.sectionExists("TerrainClassifier") ||
+      ini.read_string("TerrainClassifier", "model", "none") == "none")
+    return nullptr;
+  const std::string model = hmcl::common::resolvePath(
+      hmcl::common::configBaseDir(ini), ini.read_string("TerrainClassifier", "model", ""));
+  try
+  {
+    return std::make_unique<hmcl::terrain::TerrainClassifier>(model);
+  }
+  catch (const std::exception& e)
+  {
+    throw std::runtime_error("file " + ini.path() +
+                             ", section [TerrainClassifier], key 'model': " + e.what());
+  }
+}
+
+/** What the rawlog says of step k: its time, the feet, the touchdown's class estimate (the
+ *  classifier's, which replaces the rawlog's, when there is one) and the truth, which leaves
+ *  the frame: it never reaches the filter's update. */
+void observe(hmcl::apps::RawlogStep& s, std::size_t k, hmcl::terrain::TerrainClassifier* classifier,
+             TStepView& v)
+{
+  v.t = double(k);
+  if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
+  {
+    v.t = mrpt::Clock::toDouble(fc->timestamp);
+    v.feet = fc->feet;
+    v.hasFeet = true;
+    v.touchdownFoot = fc->touchdownFoot;
+    if (classifier)
+      if (auto tc = classifier->classify(*fc))
+      {
+        while (auto old = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
+          s.sf->eraseByLabel(old->sensorLabel);
+        s.sf->insert(tc);
+      }
+  }
+  if (auto tc = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
+    for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
+      if (!tc->probabilities[f].empty())
+      {
+        v.classFoot = int(f);
+        v.classNames = tc->classNames;
+        v.classProb = tc->probabilities[f];
+        break;
+      }
+  if (const auto truth = hmcl::apps::find_pose(*s.sf, "ground_truth"))
+  {
+    v.truth = truth->pose.mean;
+    s.sf->eraseByLabel("ground_truth");
+  }
+}
+
+/** The filter's first belief, as haptic-localize forms it from [Initialization]. */
+void startFilter(hmcl::pf::CHapticLocalizer& loc, const hmcl::pf::TLocalizerOptions& lopts,
+                 const mrpt::obs::CSensoryFrame& first,
+                 const std::optional<mrpt::poses::CPose3D>& truth, const TRunOptions& o)
+{
+  if (lopts.init.mode == hmcl::pf::TInitOptions::Mode::Uniform) return loc.initializeUniform(first);
+  mrpt::poses::CPose3D x0 = lopts.init.pose();
+  if (lopts.init.from_ground_truth)
+  {
+    if (!truth)
+      throw std::runtime_error(
+          "file " + o.config +
+          ", section [Initialization]: from_ground_truth=true but step 0 of '" + o.rawlog +
+          "' has no ground_truth pose");
+    x0 = *truth;
+  }
+  loc.initialize(lopts.init.withOffset(x0));
+}
+
+/** What the filter's step gives to draw. */
+void filterStep(const hmcl::pf::TStepResult& r, const hmcl::pf::CHapticPF& pdf,
+                const mrpt::obs::CSensoryFrame& sf, std::size_t maxParticles, TStepView& v)
+{
+  v.estimate = r.estimate;
+  v.ess = r.ess;
+  v.std_x = r.std_x;
+  v.std_y = r.std_y;
+  v.particles = double(r.particles);
+  v.resampled = r.resampled;
+  for (const auto& h : r.hypotheses)
+    v.modes.push_back({h.weight, h.x, h.y, h.cov.topLeftCorner<2, 2>()});
+  v.cloud = cloudOf(pdf, sf, std::max<std::size_t>(1, maxParticles));
+}
 }  // namespace
 
 void ViewerRun::load(const TRunOptions& o, std::ostream& log)
@@ -115,24 +204,7 @@ void ViewerRun::load(const TRunOptions& o, std::ostream& log)
   auto raw = hmcl::apps::read_rawlog(o.rawlog, &log);
   if (raw.empty()) throw std::runtime_error("rawlog '" + o.rawlog + "' holds no steps");
   for (std::size_t k = 0; k < raw.size(); ++k) hmcl::apps::validate_step(raw[k], o.rawlog, k);
-
-  // the classifier of the ini, when there is one: the class bars of every touchdown
-  std::unique_ptr<hmcl::terrain::TerrainClassifier> classifier;
-  if (ini.sectionExists("TerrainClassifier") &&
-      ini.read_string("TerrainClassifier", "model", "none") != "none")
-  {
-    const std::string model = hmcl::common::resolvePath(
-        hmcl::common::configBaseDir(ini), ini.read_string("TerrainClassifier", "model", ""));
-    try
-    {
-      classifier = std::make_unique<hmcl::terrain::TerrainClassifier>(model);
-    }
-    catch (const std::exception& e)
-    {
-      throw std::runtime_error("file " + o.config +
-                               ", section [TerrainClassifier], key 'model': " + e.what());
-    }
-  }
+  const auto classifier = classifierOf(ini);
 
   std::unique_ptr<hmcl::pf::CHapticLocalizer> loc;
   hmcl::pf::TLocalizerOptions lopts;
@@ -150,85 +222,28 @@ void ViewerRun::load(const TRunOptions& o, std::ostream& log)
   {
     auto& s = raw[k];
     auto& v = steps[k];
-    v.t = double(k);
-    if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
-    {
-      v.t = mrpt::Clock::toDouble(fc->timestamp);
-      v.feet = fc->feet;
-      v.hasFeet = hasFeet = true;
-      v.touchdownFoot = fc->touchdownFoot;
-      if (classifier)
-        if (auto tc = classifier->classify(*fc))
-        {
-          while (auto old = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
-            s.sf->eraseByLabel(old->sensorLabel);
-          s.sf->insert(tc);
-        }
-    }
-    if (auto tc = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
-      for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
-        if (!tc->probabilities[f].empty())
-        {
-          v.classFoot = int(f);
-          v.classNames = tc->classNames;
-          v.classProb = tc->probabilities[f];
-          hasClasses = true;
-          break;
-        }
-    const auto truth = hmcl::apps::find_pose(*s.sf, "ground_truth");
-    if (truth)
-    {
-      v.truth = truth->pose.mean;
-      hasTruth = true;
-      // the ground truth never reaches the filter's update
-      s.sf->eraseByLabel("ground_truth");
-    }
+    observe(s, k, classifier.get(), v);
+    hasFeet |= v.hasFeet;
+    hasClasses |= v.classFoot >= 0;
+    hasTruth |= v.truth.has_value();
     const auto& acts = s.acts ? *s.acts : kNoMotion;
-    if (loc && k == 0)
-    {
-      if (lopts.init.mode == hmcl::pf::TInitOptions::Mode::Uniform)
-        loc->initializeUniform(*s.sf);
-      else
-      {
-        mrpt::poses::CPose3D x0 = lopts.init.pose();
-        if (lopts.init.from_ground_truth)
-        {
-          if (!v.truth)
-            throw std::runtime_error("file " + o.config +
-                                     ", section [Initialization]: from_ground_truth=true but step "
-                                     "0 of '" +
-                                     o.rawlog + "' has no ground_truth pose");
-          x0 = *v.truth;
-        }
-        loc->initialize(lopts.init.withOffset(x0));
-      }
-    }
     // the odometry integrated from the first true pose (the origin without one)
     if (!odo) odo = v.truth ? *v.truth : mrpt::poses::CPose3D();
     if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
       *odo = *odo + a->poseChange.mean;
     v.odometry = *odo;
     hasOdometry = true;
-    if (loc)
+    if (!loc) continue;
+    if (k == 0) startFilter(*loc, lopts, *s.sf, v.truth, o);
+    const auto r = loc->step(acts, *s.sf);
+    filterStep(r, loc->particles(), *s.sf, o.max_particles, v);
+    if (!o.quiet)
     {
-      const auto r = loc->step(acts, *s.sf);
-      v.estimate = r.estimate;
-      v.ess = r.ess;
-      v.std_x = r.std_x;
-      v.std_y = r.std_y;
-      v.particles = double(r.particles);
-      v.resampled = r.resampled;
-      for (const auto& h : r.hypotheses)
-        v.modes.push_back({h.weight, h.x, h.y, h.cov.topLeftCorner<2, 2>()});
-      v.cloud = cloudOf(loc->particles(), *s.sf, std::max<std::size_t>(1, o.max_particles));
-      if (!o.quiet)
-      {
-        std::ostringstream ex;
-        ex.setf(std::ios::fixed);
-        ex.precision(3);
-        ex << "ESS " << r.ess << ", std_xy " << r.std_xy << " m";
-        prog.update(k + 1, ex.str());
-      }
+      std::ostringstream ex;
+      ex.setf(std::ios::fixed);
+      ex.precision(3);
+      ex << "ESS " << r.ess << ", std_xy " << r.std_xy << " m";
+      prog.update(k + 1, ex.str());
     }
   }
   if (loc)

@@ -407,6 +407,21 @@ class ViewerWindow
   }
 };
 
+/** nanogui::init(), or an error saying what to do without a display. */
+void initWindowing()
+{
+  try
+  {
+    nanogui::init();
+  }
+  catch (const std::exception& e)
+  {
+    throw std::runtime_error(std::string("cannot open a window (") + e.what() +
+                             "): no display? Without one, render with --screenshot or "
+                             "--screenshots, or run under xvfb-run");
+  }
+}
+
 /** The error in a window (when one can open) until it is closed or quit_after passes. */
 void errorWindow(const std::string& msg, const TAppParams& p)
 {
@@ -596,7 +611,7 @@ int viewer_main(int argc, char** argv)
 
         if (live)
         {
-          nanogui::init();
+          initWindowing();
           {
             ViewerWindow w(run, p);
             w.listen(*ep);
@@ -607,7 +622,7 @@ int viewer_main(int argc, char** argv)
           nanogui::shutdown();
           return 0;
         }
-        nanogui::init();
+        initWindowing();
         {
           ViewerWindow w(run, p);
           w.run();
