@@ -211,7 +211,7 @@ void ViewerScene::update(const TViewState& s, int w, int h)
     m_scene->getViewport("bars")->setImageView(
         classBars(v, std::max(64, int(kBars[2] * w)), std::max(48, int(kBars[3] * h))));
   }
-  texts(s);
+  texts(s, (1 - kPlotsShare) * w);
 }
 
 void ViewerScene::buildDynamic(const TViewState& s)
@@ -336,12 +336,12 @@ void ViewerScene::toCamera(const TCamera& c, mrpt::opengl::CCamera& cam)
   cam.setZoomDistance(float(c.distance));
 }
 
-void ViewerScene::texts(const TViewState& s)
+void ViewerScene::texts(const TViewState& s, double width3d)
 {
   auto vp = m_scene->getViewport("main");
   vp->clearTextMessages();
   mrpt::opengl::TFontParams fp;
-  fp.vfont_scale = 14;
+  fp.vfont_scale = float(std::clamp(width3d / 48, 9.0, 14.0));  // the status line fits
   fp.draw_shadow = true;
   const std::size_t n = m_run.steps.size();
   if (n == 0)

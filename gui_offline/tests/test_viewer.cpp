@@ -17,6 +17,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "e2e_util.h"
 
@@ -147,6 +148,35 @@ TEST(HapticViewer, ScreenshotsShowTrajectoriesAndParticlesAndMove)
   EXPECT_GT(c50.truth, 40u);
   EXPECT_GT(c50.colours, 200u);
   EXPECT_GT(differing(s0, s50), 0.05);
+}
+
+TEST(HapticViewer, ClassColoursToggle)
+{
+  // the class map's colours (the saturated ones of config_ini/exp3_hlgc.ini) replace the
+  // heights' grey-blue
+  const auto d = tmpDir("viewer_classes");
+  const std::vector<Rgb> classes = {{0xd6, 0x27, 0x28},
+                                    {0x2c, 0xa0, 0x2c},
+                                    {0xff, 0xe0, 0x00},
+                                    {0x1f, 0x3a, 0x93},
+                                    {0xe3, 0x77, 0xc2}};
+  auto classPixels = [&](const std::string& extra)
+  {
+    const auto r =
+        run(kViewer + kExp3 + " --free-camera --screenshot " + d + "/c.png --size 640x360" + extra);
+    EXPECT_EQ(r.code, 0) << r.out;
+    const auto img = load(d + "/c.png");
+    std::size_t n = 0;
+    for (int y = 0; y < int(img.getHeight()); ++y)
+      for (int x = 0; x < int(img.getWidth()); ++x)
+        if (in3D(img, x, y))
+          for (const auto& c : classes) n += near(at(img, x, y), c, 60);
+    return n;
+  };
+  const std::size_t heights = classPixels(""), cls = classPixels(" --classes");
+  // (in heights, the green trajectories' blended edges come near the class green)
+  EXPECT_GT(cls, 20000u);
+  EXPECT_GT(cls, 5 * heights);
 }
 
 TEST(HapticViewer, RunDirectoryWithoutParticlesAndThePointCloud)

@@ -82,7 +82,7 @@ class ViewerScene
   void buildDynamic(const TViewState& s);
   mrpt::img::CImage plots(const TViewState& s, int w, int h) const;
   mrpt::img::CImage classBars(const TStepView& v, int w, int h) const;
-  void texts(const TViewState& s);
+  void texts(const TViewState& s, double width3d);
 };
 
 }  // namespace hmcl::viewer
