@@ -56,7 +56,9 @@ export -f sim loc; export out bin root model
 # the ground truth: "under": the first step from which it stays under 0.2 m for 50 steps;
 # "stays": the first from which it stays under 0.2 m to the end; "excursions": the steps
 # at or over 0.2 m from "under" on, and REFERENCE's (the same run started at the true pose)
-# over the same steps; then the mean error from "under" on, the particle counts at a few steps (from FROM) and
+# over the same steps; "joins": the first step from which the estimate stays within 0.2 m of
+# REFERENCE's to the end (the filter has become the tracker started at the truth), and the
+# largest distance between them from there; then the mean error from "under" on, the particle counts at a few steps (from FROM) and
 # the number of steps that injected particles ("-": never)
 track() {
   python3 - "$1" "$2" "$3" "${4:-}" <<'EOF'
@@ -72,18 +74,22 @@ def first(ok, hold):
     return None
 under = first(lambda j: err[j] < 0.2, 50)
 stays = first(lambda j: err[j] < 0.2, len(err))
-exc = 'n/a'
-if ref and under is not None:
+exc, joins = 'n/a', ''
+if ref:
     r = tum(d + '/' + ref + '/estimate.tum')
-    eref = [math.hypot(e[1] - g[1], e[2] - g[2]) for e, g in zip(r, gt)]
-    exc = '%d/%d' % (sum(e >= 0.2 for e in err[under:]), sum(e >= 0.2 for e in eref[under:]))
+    if under is not None:
+        eref = [math.hypot(e[1] - g[1], e[2] - g[2]) for e, g in zip(r, gt)]
+        exc = '%d/%d' % (sum(e >= 0.2 for e in err[under:]), sum(e >= 0.2 for e in eref[under:]))
+    dref = [math.hypot(e[1] - q[1], e[2] - q[2]) for e, q in zip(est, r)]
+    j = next((i for i in range(start, len(dref)) if max(dref[i:]) < 0.2), None)
+    joins = ' -' if j is None else ' %d(%.2f)' % (j - start, max(dref[j:]))
 rows = list(csv.DictReader(open(d + '/' + v + '/stats.csv')))
 n = [int(r['particles']) for r in rows]
 inj = sum(int(r['injected']) > 0 for r in rows)
 at = [start + s for s in (0, 1, 2, 5, 10, 20, 40, 80) if start + s < len(n)]
 f = lambda k: '-' if k is None else str(k - start)
 after = err[under:] if under is not None else []
-print('%s %s %s %s %s %s %d' % (f(under), f(stays), exc,
+print('%s %s %s%s %s %s %s %d' % (f(under), f(stays), exc, joins,
       '%.3f' % (sum(after) / len(after)) if after else '-',
       ','.join(str(n[s]) for s in at), min(n[under:]) if under is not None else '-', inj))
 EOF
@@ -99,7 +105,7 @@ if want global; then
     loc "$d" exp3_hlgc.ini known  # the same runs started at the true pose, for reference
     loc "$d" exp3_hlgc.ini known_hlg --set MAPS_terrainClassGridMap_00_classLikelihoodOpts.mode=HL-G
   done
-  echo "seed filter under stays excursions/known mean_err_after particles@0,1,2,5,10,20,40,80 min_after injecting_steps"
+  echo "seed filter under stays excursions/known joins(max_dist) mean_err_after particles@0,1,2,5,10,20,40,80 min_after injecting_steps"
   for s in $seeds; do
     echo "$s hlgc $(track "$out/global/seed$s" hlgc 0 known)"
     echo "$s hlg $(track "$out/global/seed$s" hlg 0 known_hlg)"
