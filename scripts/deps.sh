@@ -12,7 +12,7 @@ PACKAGES=(
   gnuplot-nox python3 zlib1g-dev
   libtorch-dev libopenblas0-openmp
   clang libfuzzer-14-dev
-  xvfb xauth x11-apps netpbm
+  xvfb xauth x11-apps netpbm xdotool
 )
 
 missing=()

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -224,6 +225,62 @@ TEST(HapticViewer, WindowUnderXvfbIsNotBlank)
   EXPECT_GT(c.colours, 200u);
   EXPECT_GT(c.jet, 30u);
   EXPECT_GT(c.estimate, 20u);
+}
+
+/** Mean column of the plots' current-step marker (red, right 30 % of the image), or -1. */
+double markerColumn(const mrpt::img::CImage& img)
+{
+  double sum = 0;
+  std::size_t n = 0;
+  const int w = int(img.getWidth()), h = int(img.getHeight());
+  for (int y = h / 5; y < h - 20; ++y)
+    for (int x = int(0.71 * w); x < w; ++x)
+      if (near(at(img, x, y), {255, 60, 60}, 35)) sum += x, ++n;
+  return n ? sum / double(n) : -1;
+}
+
+TEST(HapticViewer, KeysMoveTheStepAndToggleTheView)
+{
+  if (!haveXvfb() || run("command -v xdotool").code != 0)
+    GTEST_SKIP() << "xvfb-run, xwd, netpbm or xdotool missing (scripts/deps.sh)";
+  const auto d = tmpDir("viewer_keys");
+  // End, 3 x Left: step 368 of 0..371; c: class colours; q: quit (long before --quit-after)
+  const std::string cmd =
+      xvfbRun() + "sh -c '" + kViewer + kExp3 + " --localize --quit-after 60 -q > " + d +
+      "/log & p=$!; for i in $(seq 120); do grep -q \"window open\" " + d +
+      "/log && break; sleep 0.5; done; sleep 1; w=$(xdotool search --name haptic-viewer | head "
+      "-1); xdotool windowfocus --sync $w; xdotool mousemove 600 400; xdotool key End; sleep 0.3; "
+      "xdotool key Left Left Left c; sleep 1.5; xwd -root -silent | xwdtopnm 2>/dev/null | "
+      "pnmtopng > " +
+      d + "/grab.png; xdotool key q; wait $p'";
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = run(cmd);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_LT(secs, 50) << "q did not close the window";
+  const auto grab = load(d + "/grab.png");
+  ASSERT_EQ(grab.getWidth(), 1280u) << r.out;
+  // the plots' marker where a headless render of step 368 (same size) has it, not 371's
+  ASSERT_EQ(run(kViewer + kExp3 + " --localize -q --step 368 --screenshot " + d + "/368.png").code,
+            0);
+  ASSERT_EQ(run(kViewer + kExp3 + " --localize -q --screenshot " + d + "/371.png").code, 0);
+  const double m = markerColumn(grab), m368 = markerColumn(load(d + "/368.png")),
+               m371 = markerColumn(load(d + "/371.png"));
+  EXPECT_GT(m, 0);
+  EXPECT_NEAR(m, m368, 0.75);
+  EXPECT_GT(std::abs(m371 - m368), 2);
+  // c: the class map's colours
+  std::size_t cls = 0;
+  const std::vector<Rgb> classes = {{0xd6, 0x27, 0x28},
+                                    {0x2c, 0xa0, 0x2c},
+                                    {0xff, 0xe0, 0x00},
+                                    {0x1f, 0x3a, 0x93},
+                                    {0xe3, 0x77, 0xc2}};
+  for (int y = 0; y < int(grab.getHeight()); ++y)
+    for (int x = 0; x < int(grab.getWidth()); ++x)
+      if (in3D(grab, x, y))
+        for (const auto& c : classes) cls += near(at(grab, x, y), c, 60);
+  EXPECT_GT(cls, 20000u);
 }
 
 TEST(HapticViewer, BadInputIsAnErrorNamingTheFile)
