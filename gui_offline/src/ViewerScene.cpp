@@ -115,7 +115,7 @@ const std::vector<std::pair<std::string, std::string>>& keyHelp()
       {"p", "particles on / off"},
       {"h", "this help on / off"},
       {"q, escape", "quit"},
-      {"mouse", "left drag: orbit, right drag: pan, wheel: zoom"}};
+      {"mouse", "left drag: orbit, right drag: pan, wheel or shift + left drag: zoom"}};
   return k;
 }
 
