@@ -95,18 +95,19 @@ void kldGlobalStep(benchmark::State& st)
   filter.m_options = pfOptions(n);
   double after = 0, modes = 0;
   int k = 0;
+  using clock = std::chrono::steady_clock;
   for (auto _ : st)
   {
-    st.PauseTiming();
+    // timed by hand: the step alone (Pause/ResumeTiming around a set-up this large cost
+    // milliseconds of their own)
     pf.resetUniform(n, &s.sf, o.init.covTangent());
-    st.ResumeTiming();
+    const auto a = clock::now();
     filter.executeOn(pf, &s.acts[k++ & 1], &s.sf);
-    st.PauseTiming();
+    const auto b = clock::now();
+    st.SetIterationTime(std::chrono::duration<double>(b - a).count());
     after += double(pf.size());
-    const auto a = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(pf.hypotheses());
-    modes += std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
-    st.ResumeTiming();
+    modes += std::chrono::duration<double>(clock::now() - b).count();
   }
   st.counters["particles_after"] = after / double(st.iterations());
   st.counters["modes_ms"] = 1e3 * modes / double(st.iterations());
@@ -246,6 +247,7 @@ BENCHMARK(kldGlobalStep)
     ->Name("pf_step/HLGC/ours_kld")
     ->RangeMultiplier(10)
     ->Range(10000, 1000000)
+    ->UseManualTime()
     ->Unit(benchmark::kMillisecond);
 // the modes' search alone, over the cloud of HLGC/ours
 BENCHMARK_CAPTURE(modesSearch, one, 1)

@@ -530,7 +530,8 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
   const int nf = p.nfeet, K = p.K;
   if (nf == 0 || n == 0) return;
   double* l = scratch().doubles(n);
-  int* cell = reinterpret_cast<int*>(scratch().floats(n));
+  int* cell = reinterpret_cast<int*>(scratch().floats(2 * n));
+  int* const mcell = cell + n;  // the memo's entry (-1: none) where it is not the cell's
   const double floor = std::max(p.rho, 1e-300), inv = 1.0 / p.res;
   const double ux = double(p.nx) - 0.5, uy = double(p.ny) - 0.5;
   const int nx = int(p.nx), ny = int(p.ny);
@@ -587,14 +588,18 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
     }
     else
     {
+      const int mx0 = int(p.memoX0), my0 = int(p.memoY0), mnx = int(p.memoNx), mny = int(p.memoNy);
 #pragma omp simd
       for (std::size_t i = 0; i < n; ++i)
       {
         int cx, cy;
         const bool in = nearest(i, cx, cy);
         cell[i] = in ? cy * nx + cx : -1;
+        const int mx = cx - mx0, my = cy - my0;
+        mcell[i] = (mx >= 0) & (my >= 0) & (mx < mnx) & (my < mny) ? my * mnx + mx : -1;
       }
     }
+    const bool dense = !p.tiles && !p.window;
     // log l per cell, from the memo or computed (once per cell and estimate)
     for (std::size_t i = 0; i < n; ++i)
     {
@@ -604,11 +609,16 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
         l[i] = logOutside;
         continue;
       }
-      const uint64_t e = __atomic_load_n(p.memo + k, __ATOMIC_RELAXED);
-      if ((e & 0xffffffff00000000ull) == tag)
+      const int m = dense ? mcell[i] : k;
+      uint64_t* const slot = m >= 0 ? p.memo + m : nullptr;
+      if (slot)
       {
-        l[i] = double(floatBits(e, 0));
-        continue;
+        const uint64_t e = __atomic_load_n(slot, __ATOMIC_RELAXED);
+        if ((e & 0xffffffff00000000ull) == tag)
+        {
+          l[i] = double(floatBits(e, 0));
+          continue;
+        }
       }
       double v = p.outsideLik;
       if (p.cls[k] != 255)
@@ -620,7 +630,7 @@ void classLogLikelihood(const TClassParams& p, const TPoseBatch& b, double* out)
       const float lv = float(std::log(std::max(floor, v)));
       uint32_t bits;
       std::memcpy(&bits, &lv, 4);
-      __atomic_store_n(p.memo + k, tag | bits, __ATOMIC_RELAXED);
+      if (slot) __atomic_store_n(slot, tag | bits, __ATOMIC_RELAXED);
       l[i] = double(lv);
     }
 #pragma omp simd
@@ -767,6 +777,13 @@ inline double floorIn(double v, double m)
   return r > c ? r - 1 : r;
 }
 }  // namespace
+
+void expWeights(std::size_t n, const double* logw, double maxLogW, double* w)
+{
+  if (n == 0) return;
+  ArrD W(w, Eigen::Index(n));
+  W = (Eigen::Map<const Eigen::ArrayXd>(logw, Eigen::Index(n)) - maxLogW).exp();
+}
 
 void modeCells(const TModeGrid& g, std::size_t n, const double* logw, double maxLogW, double wMin,
                const TPoseSoA& s, double* w, double* key, double* dx, double* dy, double* dt)

@@ -380,7 +380,7 @@ std::size_t CTerrainClassGridMap::gridBytes() const
   std::size_t b = CElevationGridMap::gridBytes();
   if (isTiled())
     return b + m_pal.cls.size() + (m_pal.dist.size() + m_pal.lik.size()) * sizeof(float);
-  b += m_cls.size() + m_lik.v.size() * sizeof(float) + m_lik.memo.size() * sizeof(uint64_t);
+  b += m_cls.size() + m_lik.v.size() * sizeof(float);
   for (const auto& d : m_dist) b += d.size() * sizeof(float);
   return b;
 }
@@ -572,8 +572,6 @@ void CTerrainClassGridMap::buildPalette(const std::function<uint8_t(long, long)>
   m_pal.cls = std::move(P.cls);
   m_pal.dist = std::move(P.dist);
   m_pal.lik = std::move(lik);
-  m_pal.memo.clear();
-  m_pal.epoch = 0;
   m_pal.sigma = classOptions.sigma_c;
   m_pal.rho = classOptions.rho_c;
 }
@@ -737,8 +735,7 @@ double CTerrainClassGridMap::terrainClassLogLikelihood(const hmcl::obs::CObserva
   return logLik;
 }
 
-const std::vector<float>& CTerrainClassGridMap::likelihoodTable(int n, uint32_t* epochs,
-                                                                uint64_t*& memo) const
+const std::vector<float>& CTerrainClassGridMap::likelihoodTable() const
 {
   std::lock_guard<std::mutex> lock(m_lik.m);
   const std::size_t K = m_classes.size(), cells = m_cls.size();
@@ -751,35 +748,38 @@ const std::vector<float>& CTerrainClassGridMap::likelihoodTable(int n, uint32_t*
         m_lik.v[cell * K + c] = float(classOptions.classLikelihood(m_dist[c][cell]));
     m_lik.sigma = classOptions.sigma_c;
     m_lik.rho = classOptions.rho_c;
-    m_lik.memo.clear();  // its values came from the old table
   }
-  takeEpochs(m_lik.memo, m_lik.epoch, cells, n, epochs);
-  memo = m_lik.memo.data();
   return m_lik.v;
-}
-
-void CTerrainClassGridMap::takeEpochs(std::vector<uint64_t>& memo, uint32_t& epoch,
-                                      std::size_t size, int n, uint32_t* epochs)
-{
-  if (memo.size() != size || uint64_t(epoch) + uint64_t(n) > 0xffffffffull)
-  {
-    // fresh memo (first use, new table, or the epochs wrapped around): all entries stale
-    memo.assign(size, 0);
-    epoch = 0;
-  }
-  for (int i = 0; i < n; ++i) epochs[i] = ++epoch;
 }
 
 namespace
 {
-/** The class likelihood of one prepared estimate: the kernel's parameters and the class
- *  weights they point to. */
+/** The farthest a foot of `k` is from the base [m]. */
+double footReach(const hmcl::kernels::TClassParams& k)
+{
+  double reach = 0;
+  for (int j = 0; j < k.nfeet; ++j)
+    reach = std::max(
+        reach, std::sqrt(k.p[j][0] * k.p[j][0] + k.p[j][1] * k.p[j][1] + k.p[j][2] * k.p[j][2]));
+  return reach;
+}
+
+/** The class likelihood of one prepared estimate: the kernel's parameters, the class
+ *  weights they point to, and the step's memo. */
 class ClassBatch : public IBatchLikelihood::Batch
 {
  public:
   hmcl::kernels::TClassParams k;
   double w[hmcl::obs::kNumFeet][256];  ///< per foot: the first K entries are used
   std::shared_ptr<const void> hold;    ///< a tiled map's window of palette entries
+  /** The step's memo (k.memo): log l per entry and foot estimate, shared by the threads
+   *  weighing the step's chunks; zeroed, so that nothing in it is taken as computed. */
+  std::unique_ptr<uint64_t[]> memo;
+  void makeMemo(std::size_t n)
+  {
+    memo.reset(new uint64_t[std::max<std::size_t>(1, n)]());
+    k.memo = memo.get();
+  }
 
   void addLogLikelihood(const TPoseBatch& P, double* out) const override
   {
@@ -817,6 +817,7 @@ std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareClas
   k.rho = classOptions.rho_c;
   k.outsideLik = classOptions.outside_likelihood;
   // per foot with an estimate: its position in the robot frame and the class weights
+  // (k.epoch: the tags of its memo entries)
   for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
   {
     const auto& p = o.probabilities[f];
@@ -832,18 +833,14 @@ std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareClas
     // per palette entry what the dense layout has per cell: classes, likelihoods, memo
     ensurePalette();
     std::lock_guard<std::mutex> lock(m_pal.m);
-    takeEpochs(m_pal.memo, m_pal.epoch, m_pal.cls.size(), k.nfeet, k.epoch);
     k.tiles = &tiles()->view();
     k.lik = m_pal.lik.data();
     k.cls = m_pal.cls.data();
-    k.memo = m_pal.memo.data();
+    b->makeMemo(m_pal.cls.size());
     if (r)
     {
       // a dense window of the palette entries where the feet can reach
-      double reach = 0;
-      for (int j = 0; j < k.nfeet; ++j)
-        reach = std::max(reach, std::sqrt(k.p[j][0] * k.p[j][0] + k.p[j][1] * k.p[j][1] +
-                                          k.p[j][2] * k.p[j][2]));
+      const double reach = footReach(k);
       const GridTiles& t = *tiles();
       auto w = windowOver(m_entryWindow, r->x0 - reach, r->x1 + reach, r->y0 - reach, r->y1 + reach,
                           [&](long ix, long iy) { return t.paletteEntry(ix, iy); });
@@ -859,9 +856,22 @@ std::unique_ptr<const IBatchLikelihood::Batch> CTerrainClassGridMap::prepareClas
     }
     return b;
   }
-  k.lik = likelihoodTable(k.nfeet, k.epoch, k.memo).data();
+  k.lik = likelihoodTable().data();
   static_assert(kNoClass == 255, "hmcl::kernels::TClassParams::cls marks no class by 255");
   k.cls = m_cls.data();
+  // the memo over the cells the feet can reach from the region (the whole grid without one)
+  k.memoX0 = 0, k.memoY0 = 0, k.memoNx = k.nx, k.memoNy = k.ny;
+  if (r)
+  {
+    const double reach = footReach(k), res = resolution();
+    const auto cellOf = [&](double v, double v0, long n)
+    { return std::clamp(long(std::floor((v - v0) / res + 0.5)), 0L, n - 1); };
+    k.memoX0 = cellOf(r->x0 - reach, k.xMin, k.nx);
+    k.memoY0 = cellOf(r->y0 - reach, k.yMin, k.ny);
+    k.memoNx = cellOf(r->x1 + reach, k.xMin, k.nx) - k.memoX0 + 1;
+    k.memoNy = cellOf(r->y1 + reach, k.yMin, k.ny) - k.memoY0 + 1;
+  }
+  b->makeMemo(std::size_t(k.memoNx) * std::size_t(k.memoNy));
   return b;
 }
 

@@ -356,7 +356,10 @@ TEST(GridTiles, HmapFilesRoundTripAndLoadThroughIni)
     {
       const float a = ref.cell(ix, iy), b = d->cell(ix, iy);
       ASSERT_EQ(a != a, b != b);
-      if (a == a) ASSERT_NEAR(a, b, 1.0 / 8192) << ix << "," << iy;
+      if (a == a)
+      {
+        ASSERT_NEAR(a, b, 1.0 / 8192) << ix << "," << iy;
+      }
     }
 }
 

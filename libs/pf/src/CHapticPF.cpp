@@ -310,7 +310,7 @@ void CHapticPF::applyShift()
 
 double CHapticPF::ESS() const
 {
-  if (m_essValid) return m_stats.ess;
+  if (m_essValid) return m_ess;
   if (m_logw.empty()) return 0;
   const double mx = *std::max_element(m_logw.begin(), m_logw.end());
   double s = 0, s2 = 0;
@@ -353,8 +353,11 @@ void CHapticPF::performSubstitution(const std::vector<size_t>& indx)
   m_logw.assign(n, 0.0);
   m_logMass = std::log(double(n));
   m_shift = 0;
-  m_extremaValid = false;
-  m_essValid = false;
+  // equal weights: their extrema and ESS are known
+  m_maxLogW = m_minLogW = 0;
+  m_extremaValid = n > 0;
+  m_ess = 1;
+  m_essValid = true;
   m_resampled = true;
 }
 
@@ -418,6 +421,43 @@ struct CHapticPF::StepModel
       for (std::size_t i = 0; i < n; ++i) logw[i] += pw * lik[i];
   }
   bool weighsAnything() const { return vertical || !pairs.empty(); }
+
+  /** Prepares the weighing of poses in `region` (everywhere without one) by the frame's
+   *  observations: the vertical update by the first observation the floor map weighs in
+   *  closed form (with the vertical noise Q), and the (map, observation) pairs the maps can
+   *  weigh (the others add exactly 0), minus the one the vertical update weighs. Needs maps,
+   *  sf, marginal and pw set. */
+  void prepare(const double Q[3])
+  {
+    const hmcl::maps::TPoseRegion* const r = region ? &*region : nullptr;
+    const mrpt::obs::CObservation* verticalObs = nullptr;
+    vertical = false;
+    hold.reset();
+    pairs.clear();
+    if (marginal && sf)
+      for (const auto& o : *sf)
+        if (o)
+          if (auto v = maps.vertical->prepareVertical(*o, r))
+          {
+            vp = v->params;
+            hold = std::move(v->hold);
+            verticalObs = o.get();
+            break;
+          }
+    vertical = verticalObs != nullptr;
+    for (int k = 0; k < 3; ++k) vp.Q[k] = Q[k];
+    vp.pw = pw;
+    if (sf)
+      for (const auto& e : maps.maps)
+        for (const auto& o : *sf)
+          if (o && e.map->canComputeObservationLikelihood(*o) &&
+              !(e.map == maps.verticalMap && o.get() == verticalObs))
+            pairs.push_back({e.map,
+                             e.batch
+                                 ? (r ? e.batch->prepareBatchIn(*o, *r) : e.batch->prepareBatch(*o))
+                                 : nullptr,
+                             o.get()});
+  }
 };
 
 bool CHapticPF::marginalizes(const hmcl::maps::TMapSet& maps) const
@@ -513,34 +553,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     sm.region =
         hmcl::maps::TPoseRegion{m_box[0] - grow, m_box[1] + grow, m_box[2] - grow, m_box[3] + grow};
   }
-  const hmcl::maps::TPoseRegion* const region = sm.region ? &*sm.region : nullptr;
-  // the vertical update: the first observation the floor map weighs in closed form
-  const mrpt::obs::CObservation* verticalObs = nullptr;
-  if (sm.marginal && observation)
-    for (const auto& o : *observation)
-      if (o)
-        if (auto v = sm.maps.vertical->prepareVertical(*o, region))
-        {
-          sm.vp = v->params;
-          sm.hold = std::move(v->hold);
-          verticalObs = o.get();
-          break;
-        }
-  sm.vertical = verticalObs != nullptr;
-  for (int k = 0; k < 3; ++k) sm.vp.Q[k] = Q[k];
-  sm.vp.pw = sm.pw;
-  // The (map, observation) pairs weighed per chunk: those the map can weigh (the others add
-  // exactly 0), minus the one the vertical update weighs.
-  if (observation)
-    for (const auto& e : sm.maps.maps)
-      for (const auto& o : *observation)
-        if (o && e.map->canComputeObservationLikelihood(*o) &&
-            !(e.map == sm.maps.verticalMap && o.get() == verticalObs))
-          sm.pairs.push_back(
-              {e.map,
-               e.batch ? (region ? e.batch->prepareBatchIn(*o, *region) : e.batch->prepareBatch(*o))
-                       : nullptr,
-               o.get()});
+  sm.prepare(Q);
 
   // --- the per-particle work, in chunks of kChunk particles: each chunk draws from its own
   // stream, seeded by (seed, step, chunk), and its statistics are merged in chunk order, so
@@ -631,6 +644,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     st.std_yaw = rbar > 0 ? std::sqrt(-2.0 * std::log(rbar)) : M_PI;
     m_ref[0] = t[0], m_ref[1] = t[1], m_ref[2] = t[2];
   }
+  m_ess = st.ess;
   m_essValid = true;
   m_maxLogW = m.maxLogW, m_minLogW = m.minLogW;
   m_extremaValid = N > 0;
@@ -666,22 +680,25 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
 }
 
 // --- KLD-sampling and injection ------------------------------------------------------------
-std::vector<std::size_t> CHapticPF::systematic(std::size_t n, double u0) const
+const std::vector<std::size_t>& CHapticPF::systematic(std::size_t n, double u0)
 {
   // the linear weights' running sum (chunks on the threads, then their offsets), then n
   // evenly spaced draws (u0 in [0, 1)), each thread sweeping its share of the draws from
   // the particle its first one falls in
   const std::size_t N = m_logw.size();
-  std::vector<double> cum(N);
-  const double mx = *std::max_element(m_logw.begin(), m_logw.end());
+  m_cum.resize(N);
+  double* const cum = m_cum.data();
+  double mx = m_maxLogW, mn = 0;
+  if (!m_extremaValid) hmcl::kernels::range(N, m_logw.data(), mn, mx);
   const long nc = long((N + kChunk - 1) / kChunk);
   std::vector<double> part(std::size_t(nc) + 1, 0.0);
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (long c = 0; c < nc; ++c)
   {
+    const std::size_t i0 = std::size_t(c) * kChunk, e = std::min(N, i0 + kChunk);
+    hmcl::kernels::expWeights(e - i0, m_logw.data() + i0, mx, cum + i0);
     double acc = 0;
-    for (std::size_t i = std::size_t(c) * kChunk, e = std::min(N, i + kChunk); i < e; ++i)
-      cum[i] = (acc += std::exp(m_logw[i] - mx));
+    for (std::size_t i = i0; i < e; ++i) cum[i] = (acc += cum[i]);
     part[std::size_t(c) + 1] = acc;
   }
   for (long c = 0; c < nc; ++c) part[std::size_t(c) + 1] += part[std::size_t(c)];
@@ -689,15 +706,15 @@ std::vector<std::size_t> CHapticPF::systematic(std::size_t n, double u0) const
   for (long c = 1; c < nc; ++c)
     for (std::size_t i = std::size_t(c) * kChunk, e = std::min(N, i + kChunk); i < e; ++i)
       cum[i] += part[std::size_t(c)];
-  std::vector<std::size_t> idx(n);
-  const double step = cum.back() / double(n);
+  std::vector<std::size_t>& idx = m_idx;
+  idx.resize(n);
+  const double step = cum[N - 1] / double(n);
   const long nd = long((n + kChunk - 1) / kChunk);
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (long c = 0; c < nd; ++c)
   {
     const std::size_t k0 = std::size_t(c) * kChunk, k1 = std::min(n, k0 + kChunk);
-    std::size_t j = std::size_t(std::upper_bound(cum.begin(), cum.end(), (double(k0) + u0) * step) -
-                                cum.begin());
+    std::size_t j = std::size_t(std::upper_bound(cum, cum + N, (double(k0) + u0) * step) - cum);
     for (std::size_t k = k0; k < k1; ++k)
     {
       const double u = (double(k) + u0) * step;
@@ -708,10 +725,12 @@ std::vector<std::size_t> CHapticPF::systematic(std::size_t n, double u0) const
   return idx;
 }
 
-std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx,
-                               const mrpt::slam::TKLDParams& k) const
+std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx, const mrpt::slam::TKLDParams& k,
+                               std::size_t enough)
 {
-  // the (x, y, yaw) bins of the particles drawn, counted over the cloud's box
+  // the (x, y, yaw) bins of the distinct particles drawn, over the cloud's box, counted in
+  // blocks of draws (their bins computed on the threads, then marked in a bitmap) until all
+  // are counted or there are `enough`
   const std::size_t n = idx.size();
   if (n == 0) return 0;
   const double bxy = k.KLD_binSize_XY, bphi = k.KLD_binSize_PHI;
@@ -722,26 +741,77 @@ std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx,
   const uint64_t nx = uint64_t(int64_t(std::floor(xr[1] / bxy)) - lo[0] + 1),
                  ny = uint64_t(int64_t(std::floor(yr[1] / bxy)) - lo[1] + 1),
                  nz = uint64_t(int64_t(std::floor(M_PI / bphi)) - lo[2] + 1);
-  std::vector<uint64_t> key(n);
-  const long nl = long(n);
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (long a = 0; a < nl; ++a)
+  const uint64_t ncell = nx * ny * nz;
+  const bool bitmap = ncell <= (uint64_t(1) << 30);
+  std::vector<uint64_t> bits(bitmap ? std::size_t((ncell + 63) / 64) : 0, 0), sorted;
+  constexpr std::size_t kBlock = 65536;
+  m_binKey.resize(std::min(n, kBlock));
+  uint64_t* const key = reinterpret_cast<uint64_t*>(m_binKey.data());
+  static_assert(sizeof(double) == sizeof(uint64_t));
+  std::size_t count = 0;
+  for (std::size_t b0 = 0; b0 < n && count < enough; b0 += kBlock)
   {
-    const std::size_t i = idx[std::size_t(a)];
-    if (a > 0 && i == idx[std::size_t(a) - 1])
+    const long m = long(std::min(n - b0, kBlock));
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (long a = 0; a < m; ++a)
     {
-      key[std::size_t(a)] = detail::OccupiedCells::kNone;  // a copy: the same bin
-      continue;
+      const std::size_t j = b0 + std::size_t(a), i = idx[j];
+      if (j > 0 && i == idx[j - 1])
+      {
+        key[a] = ~uint64_t(0);  // a copy: the same bin
+        continue;
+      }
+      const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
+      const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
+      const uint64_t kx = uint64_t(int64_t(std::floor(m_f[0][i] / bxy)) - lo[0]),
+                     ky = uint64_t(int64_t(std::floor(m_f[1][i] / bxy)) - lo[1]),
+                     kz = uint64_t(int64_t(std::floor(yaw / bphi)) - lo[2]);
+      key[a] = (std::min(kz, nz - 1) * ny + std::min(ky, ny - 1)) * nx + std::min(kx, nx - 1);
     }
-    const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
-    const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
-    const uint64_t kx = uint64_t(int64_t(std::floor(m_f[0][i] / bxy)) - lo[0]),
-                   ky = uint64_t(int64_t(std::floor(m_f[1][i] / bxy)) - lo[1]),
-                   kz = uint64_t(int64_t(std::floor(yaw / bphi)) - lo[2]);
-    key[std::size_t(a)] =
-        (std::min(kz, nz - 1) * ny + std::min(ky, ny - 1)) * nx + std::min(kx, nx - 1);
+    for (long a = 0; a < m; ++a)
+    {
+      const uint64_t c = key[a];
+      if (c == ~uint64_t(0)) continue;
+      if (bitmap)
+      {
+        uint64_t& w = bits[c >> 6];
+        const uint64_t bit = uint64_t(1) << (c & 63);
+        count += (w & bit) == 0;
+        w |= bit;
+      }
+      else
+        sorted.push_back(c);
+    }
+    if (!bitmap)
+    {
+      std::sort(sorted.begin(), sorted.end());
+      sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+      count = sorted.size();
+    }
   }
-  return detail::OccupiedCells(key.data(), n, nx * ny * nz, threads).size();
+  return count;
+}
+
+std::size_t CHapticPF::kldBinsEnough(const mrpt::slam::TKLDParams& k)
+{
+  // the fewest bins whose KLD count reaches KLD_maxSampleSize (more change nothing), by
+  // doubling then bisection over MRPT's bound
+  const auto count = [&](std::size_t bins)
+  {
+    return bins > 1 ? std::round(0.5 / k.KLD_epsilon *
+                                 mrpt::math::chi2inv(1 - k.KLD_delta, unsigned(bins - 1)))
+                    : 0.0;
+  };
+  const double cap = double(std::max<unsigned>(1, k.KLD_maxSampleSize));
+  std::size_t hi = 2;
+  while (count(hi) < cap && hi < (std::size_t(1) << 40)) hi *= 2;
+  std::size_t lo = hi / 2;
+  while (lo + 1 < hi)
+  {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    (count(mid) >= cap ? hi : lo) = mid;
+  }
+  return hi;
 }
 
 void CHapticPF::cloudBox(double x[2], double y[2]) const
@@ -769,11 +839,11 @@ bool CHapticPF::adaptAndInject(const StepModel& sm, double beta)
   burstKld.KLD_maxSampleSize = unsigned(std::max<std::size_t>(m_baseCount, recovery.particles));
   const mrpt::slam::TKLDParams* k = kld ? &*kld : (m_burst ? &burstKld : nullptr);
   std::size_t target = N;
-  std::vector<std::size_t> idx;
+  const std::vector<std::size_t>* idx = nullptr;
   if (k)
   {
-    idx = systematic(N, u0);
-    const std::size_t bins = kldBins(idx, *k);
+    idx = &systematic(N, u0);
+    const std::size_t bins = kldBins(*idx, *k, kldBinsEnough(*k));
     double nx = double(k->KLD_minSampleSize);
     if (bins > 1)
       nx = std::round(0.5 / k->KLD_epsilon *
@@ -794,10 +864,10 @@ bool CHapticPF::adaptAndInject(const StepModel& sm, double beta)
     m_burst = true;
   }
   if (!resample) return false;
-  if (idx.size() != keep) idx = systematic(keep, u0);
+  if (!idx || idx->size() != keep) idx = &systematic(keep, u0);
   // an injected particle's past is the most likely particle's
   const LineageStore::Id bestLin = m_lin[m_stats.best];
-  performSubstitution(idx);
+  performSubstitution(*idx);
   if (nInject > 0)
   {
     const std::size_t total = keep + nInject;
@@ -809,7 +879,11 @@ bool CHapticPF::adaptAndInject(const StepModel& sm, double beta)
     const double s = m_fit.injectShare;
     const double ls = std::log((1 - s) / double(keep)), li = std::log(s / double(nInject));
     for (std::size_t i = 0; i < total; ++i) m_logw[i] = i < keep ? ls : li;
-    m_essValid = false;
+    m_maxLogW = std::max(ls, li), m_minLogW = std::min(ls, li);
+    m_extremaValid = true;
+    // ESS = (sum w)^2 / (N sum w^2) with sum w = 1
+    m_ess = 1 / (double(total) * ((1 - s) * (1 - s) / double(keep) + s * s / double(nInject)));
+    m_essValid = true;
     m_fit.injected = nInject;
     m_boxValid = false;
     m_logMass = 0;
@@ -863,8 +937,13 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
             props.push_back({e.sampler, o.get()});
   const std::size_t nUniform =
       props.empty() ? n : std::size_t(std::llround(recovery.uniform_share * double(n)));
+  // the candidates are weighed by the step's observations over R, not over the cloud's region
+  StepModel im;
+  im.maps = sm.maps, im.sf = sm.sf, im.marginal = sm.marginal, im.pw = sm.pw;
+  im.region = R;
+  im.prepare(sm.vp.Q);
   const double rollPitch[2] = {m_stats.mean.pitch(), m_stats.mean.roll()};
-  const hmcl::kernels::TFeet* feet = sm.vertical ? &sm.vp.feet : nullptr;
+  const hmcl::kernels::TFeet* feet = im.vertical ? &im.vp.feet : nullptr;
   const double zFallback = m_stats.mean.z();
   std::size_t written = at;
   const std::size_t nProps = props.size() + 1;
@@ -900,7 +979,7 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
     {
       const mrpt::poses::CPose3D pose(
           x[i], y[i],
-          baseHeight(sm.marginal ? sm.maps.vertical : nullptr, feet, x[i], y[i], yaw[i], zFallback),
+          baseHeight(im.marginal ? im.maps.vertical : nullptr, feet, x[i], y[i], yaw[i], zFallback),
           yaw[i], rollPitch[0], rollPitch[1]);
       const Eigen::Quaterniond q(pose.getRotationMatrix().asEigen());
       const double v[kFields] = {pose.x(), pose.y(), pose.z(), q.w(), q.x(), q.y(), q.z()};
@@ -913,7 +992,7 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
                                     f[4].data(), f[5].data(), f[6].data()};
     float* const Pp[6] = {P[0].data(), P[1].data(), P[2].data(),
                           P[3].data(), P[4].data(), P[5].data()};
-    sm.weigh(s, Pp, lw.data(), nc, scratch.data());
+    im.weigh(s, Pp, lw.data(), nc, scratch.data());
     // importance weights L / q, then `want` systematic draws
     double mx = -HUGE_VAL;
     for (std::size_t i = 0; i < nc; ++i) mx = std::max(mx, lw[i] -= logq[i]);

@@ -208,15 +208,20 @@ struct TClassParams
   const uint32_t* window = nullptr;
   const float* lik = nullptr;
   const uint8_t* cls = nullptr;  ///< per cell: class index, 255 unclassified
-  uint64_t* memo = nullptr;      ///< nx * ny entries
+  /** The step's memo of log l per cell and foot estimate (epoch << 32 | float bits, 0 for
+   *  none), owned by the caller's batch and zeroed by it: per palette entry for tiled maps;
+   *  for a dense map per cell of the memoNx x memoNy cells from (memoX0, memoY0), the
+   *  cells the feet can reach (outside it, log l is computed without the memo). */
+  uint64_t* memo = nullptr;
+  long memoX0 = 0, memoY0 = 0, memoNx = 0, memoNy = 0;
   int K = 0;
   long nx = 0, ny = 0;
   double xMin = 0, yMin = 0, res = 1;
   int nfeet = 0;
-  double p[4][3] = {};      ///< feet in the base frame
-  const double* w[4] = {};  ///< per foot: K class weights
-  double w0[4] = {};        ///< per foot: constant term
-  uint32_t epoch[4] = {};   ///< per foot: this estimate's memo epoch (> 0)
+  double p[4][3] = {};               ///< feet in the base frame
+  const double* w[4] = {};           ///< per foot: K class weights
+  double w0[4] = {};                 ///< per foot: constant term
+  uint32_t epoch[4] = {1, 2, 3, 4};  ///< per foot: its memo entries' tag (> 0, distinct)
   double rho = 0.08864, outsideLik = 0.08864;
 };
 HMCL_KERNEL_API void classLogLikelihood(const TClassParams& p, const TPoseBatch& poses,
@@ -234,6 +239,9 @@ HMCL_KERNEL_API double normalizeLogWeights(std::size_t n, double* logw, double* 
  *  a step and read rarely, so it bypasses the cache. Then lin[i] = first + i. */
 HMCL_KERNEL_API void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, uint32_t first,
                                void* out);
+
+/** w[i] = exp(logw[i] - maxLogW), vectorized. */
+HMCL_KERNEL_API void expWeights(std::size_t n, const double* logw, double maxLogW, double* w);
 
 /** The cells of the modes' search: x0 + [0, nx) * cxy, y0 + [0, ny) * cxy, and nt sectors of
  *  yaw from -pi. */

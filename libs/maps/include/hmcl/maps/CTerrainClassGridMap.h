@@ -202,22 +202,18 @@ class CTerrainClassGridMap : public CElevationGridMap
   std::vector<std::vector<float>> m_dist;
   void computeDistanceTransforms();
   /** Per cell, per class: classLikelihood(distance) as float, for the batch path; built on
-   *  first use and again when sigma_c or the class layer changes (thread-safe). And the
-   *  batch path's per-cell memo of one foot estimate's log-likelihood (see
-   *  hmcl::kernels::TClassParams), each prepared estimate taking the next epoch. */
+   *  first use and again when sigma_c or the class layer changes (thread-safe). (The step's
+   *  memo of log-likelihoods per cell belongs to the prepared batch.) */
   struct TLikTable
   {
     std::vector<float> v;
     double sigma = -1, rho = -1;
-    std::vector<uint64_t> memo;  ///< per cell: epoch << 32 | float bits of log l
-    uint32_t epoch = 0;          ///< the last epoch given out
     std::mutex m;
     TLikTable() = default;
     TLikTable(const TLikTable& o) : v(o.v), sigma(o.sigma), rho(o.rho) {}
     TLikTable& operator=(const TLikTable& o)
     {
       v = o.v, sigma = o.sigma, rho = o.rho;
-      memo.clear(), epoch = 0;
       return *this;
     }
   };
@@ -232,8 +228,6 @@ class CTerrainClassGridMap : public CElevationGridMap
     std::vector<float> lik;    ///< per entry, per class: classLikelihood(dist)
     double sigma = -1, rho = -1;
     std::vector<uint8_t> pending;
-    std::vector<uint64_t> memo;  ///< per entry, as TLikTable::memo per cell
-    uint32_t epoch = 0;
     std::mutex m;
     TPalette() = default;
     TPalette(const TPalette& o)
@@ -243,7 +237,6 @@ class CTerrainClassGridMap : public CElevationGridMap
     TPalette& operator=(const TPalette& o)
     {
       cls = o.cls, dist = o.dist, lik = o.lik, sigma = o.sigma, rho = o.rho, pending = o.pending;
-      memo.clear(), epoch = 0;
       return *this;
     }
   };
@@ -255,14 +248,10 @@ class CTerrainClassGridMap : public CElevationGridMap
   /** Builds the palette and the tiles' entries from the class of each cell of the stored
    *  tiles. */
   void buildPalette(const std::function<uint8_t(long ix, long iy)>& cls) const;
-  /** `n` fresh epochs of a memo of `size` entries (renewed when it has another size or the
-   *  epochs would wrap around). */
-  static void takeEpochs(std::vector<uint64_t>& memo, uint32_t& epoch, std::size_t size, int n,
-                         uint32_t* epochs);
   /** Builds the palette if it is missing or stale (class options changed). */
   void ensurePalette() const;
-  /** The likelihood table (built if needed) and `n` fresh memo epochs. */
-  const std::vector<float>& likelihoodTable(int n, uint32_t* epochs, uint64_t*& memo) const;
+  /** The likelihood table (built if needed). */
+  const std::vector<float>& likelihoodTable() const;
   /** The observation's class indices mapped to this map's (-1: unknown), by name; empty
    *  when the observation lists exactly this map's classes (the identity, the usual case:
    *  no mapping is built per particle). */

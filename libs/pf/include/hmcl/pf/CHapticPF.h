@@ -202,8 +202,9 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   /** KLD-sampling (Fox 2003), with MRPT's parameters and bound: when set, every resampling
    *  draws N = round(chi2inv(1 - delta, k - 1) / (2 epsilon)) particles, clamped to
    *  [KLD_minSampleSize, KLD_maxSampleSize], k being the bins (KLD_binSize_XY in x and y,
-   *  KLD_binSize_PHI in yaw) that a systematic resampling of the current size occupies; a
-   *  step also resamples (whatever the ESS) when N falls below half the count. */
+   *  KLD_binSize_PHI in yaw) that a systematic resampling of the current size occupies
+   *  (counted until there are enough for KLD_maxSampleSize); a step also resamples
+   *  (whatever the ESS) when N falls below half the count. */
   std::optional<mrpt::slam::TKLDParams> kld;
   TRecoveryOptions recovery;
   const TFitStats& fit() const { return m_fit; }
@@ -295,10 +296,18 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   /** Resamples to a KLD count and/or injects new particles (the step's end when either
    *  is on); returns whether it resampled. */
   bool adaptAndInject(const StepModel& sm, double beta);
-  /** Systematic resampling of the current weights to n draws (sorted indices). */
-  std::vector<std::size_t> systematic(std::size_t n, double u0) const;
-  /** KLD bins occupied by the particles at `idx`. */
-  std::size_t kldBins(const std::vector<std::size_t>& idx, const mrpt::slam::TKLDParams& k) const;
+  /** Systematic resampling of the current weights to n draws (sorted indices, in m_idx). */
+  const std::vector<std::size_t>& systematic(std::size_t n, double u0);
+  /** Scratch of the resampling steps, kept from step to step (fresh pages are what a large
+   *  allocation costs most): systematic()'s running sums and draws, kldBins()' cells. */
+  hmcl::kernels::AlignedVector<double> m_cum, m_binKey;
+  std::vector<std::size_t> m_idx;
+  /** KLD bins occupied by the particles at `idx`, counted up to at least `enough` (all when
+   *  fewer). */
+  std::size_t kldBins(const std::vector<std::size_t>& idx, const mrpt::slam::TKLDParams& k,
+                      std::size_t enough = ~std::size_t(0));
+  /** The fewest bins whose KLD count reaches KLD_maxSampleSize. */
+  static std::size_t kldBinsEnough(const mrpt::slam::TKLDParams& k);
   /** The particles' x and y ranges (the step's box when still valid). */
   void cloudBox(double x[2], double y[2]) const;
   /** A recovery burst is shrinking (no new one starts); the count it shrinks back to. */
@@ -327,6 +336,9 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   void applyShift();
   std::vector<LineageStore::Id> m_lin, m_linSwap;
   TParticleStats m_stats;
+  /** The ESS of the current weights, while m_essValid (m_stats.ess stays the step's, before
+   *  it resampled). */
+  double m_ess = 0;
   bool m_essValid = false, m_resampled = false;
   double m_ref[3] = {0, 0, 0};  ///< moments' reference point (the last mean)
   void resize(std::size_t n);
