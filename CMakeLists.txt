@@ -17,7 +17,11 @@ option(HMCL_BUILD_TESTS "Build unit and end-to-end tests" ON)
 option(HMCL_BUILD_BENCH "Build Google Benchmark programs" ON)
 option(HMCL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test.sh --sanitize)" OFF)
 if(HMCL_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # every UB report is fatal; alignment reports only go through the runtime's suppressions
+  # first (scripts/ubsan.supp: MRPT's opengl classes, over-aligned in its headers, come from
+  # its own allocations at 16 bytes)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined -fsanitize-recover=alignment)
   add_link_options(-fsanitize=address,undefined)
 endif()
 option(HMCL_FUZZ "Build the libFuzzer targets of fuzz/ (clang; scripts/fuzz.sh)" OFF)

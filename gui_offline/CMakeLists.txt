@@ -16,7 +16,14 @@ add_executable(haptic-viewer haptic-viewer/main.cpp)
 target_link_libraries(haptic-viewer PRIVATE hmcl_viewer hmcl_warnings)
 
 if(HMCL_BUILD_TESTS)
-  hmcl_add_test(NAME test_viewer SOURCES tests/test_viewer.cpp LIBS hmcl_viewer hmcl_hwdrivers mrpt::img mrpt::system)
+  set(viewer_env)
+  if(HMCL_SANITIZE)
+    # MRPT's nanogui frees its widgets with Eigen's aligned delete (free) where C++17 code
+    # allocates them with operator new: ASan's new/free check is off for the viewer's runs
+    set(viewer_env "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:alloc_dealloc_mismatch=0")
+  endif()
+  hmcl_add_test(NAME test_viewer SOURCES tests/test_viewer.cpp
+    LIBS hmcl_viewer hmcl_hwdrivers mrpt::img mrpt::system ENV ${viewer_env})
   add_dependencies(test_viewer haptic-viewer)
   target_include_directories(test_viewer PRIVATE ${HMCL_SOURCE_DIR}/tests)
 endif()

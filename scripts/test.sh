@@ -18,7 +18,8 @@ if [ "${1:-}" = "--sanitize" ]; then
     -DHMCL_SANITIZE=ON -DHMCL_BUILD_BENCH=OFF
   cmake --build "$root/build-sanitize" -j "${HMCL_JOBS:-$(nproc)}"
   cd "$root/build-sanitize"
-  export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1" UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+  export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
+  export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$root/scripts/ubsan.supp"
   flock "$lock" ctest --output-on-failure -j "${HMCL_JOBS:-$(nproc)}" "$@"
   exit
 fi

@@ -12,4 +12,8 @@ if(HMCL_SANITIZE)
     HMCL_SANITIZER_PRELOAD="${HMCL_LIBASAN}:${HMCL_LIBUBSAN}")
 endif()
 hmcl_add_test(NAME test_live SOURCES test_live.cpp LIBS mrpt::system SERIAL)
+if(HMCL_SANITIZE)
+  target_compile_definitions(test_live PRIVATE
+    HMCL_SANITIZER_PRELOAD="${HMCL_LIBASAN}:${HMCL_LIBUBSAN}")
+endif()
 add_dependencies(test_live haptic-localize robot-emulator hmcl_obs hmcl_hwdrivers)

@@ -18,6 +18,17 @@ namespace hmcl::e2e
 const std::string kSrc = HMCL_SOURCE_DIR;
 const std::string kBin = HMCL_BIN_DIR;
 const std::string kLib = HMCL_LIB_DIR;
+/** Prefix of a command running one of MRPT's programs with our plugins: in a sanitizer
+ *  build (MRPT's programs are not) the sanitizers' runtimes, preloaded. */
+#ifdef HMCL_SANITIZER_PRELOAD
+const std::string kMrptTool = "LD_PRELOAD=" HMCL_SANITIZER_PRELOAD " ";
+/** Streams replayed live run this many times slower than in a plain build: the localizer
+ *  under the sanitizers is several times slower, and a live test must not drop datagrams. */
+constexpr int kLiveSlowdown = 5;
+#else
+const std::string kMrptTool;
+constexpr int kLiveSlowdown = 1;
+#endif
 
 struct RunResult
 {

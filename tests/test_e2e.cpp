@@ -173,12 +173,7 @@ TEST(RawlogEdit, MrptToolReadsEveryObjectWithOurPlugin)
   if (run("command -v rawlog-edit").code != 0)
     GTEST_SKIP() << "rawlog-edit (mrpt-apps) not installed";
   const auto steps = hmcl::apps::read_rawlog(kRawlog);
-#ifdef HMCL_SANITIZER_PRELOAD
-  const std::string preload = "LD_PRELOAD=" HMCL_SANITIZER_PRELOAD " ";
-#else
-  const std::string preload;
-#endif
-  const auto r = run(preload + "rawlog-edit -p " + std::string(HMCL_LIB_DIR) +
+  const auto r = run(hmcl::e2e::kMrptTool + "rawlog-edit -p " + std::string(HMCL_LIB_DIR) +
                      "/libhmcl_obs.so --info -i " + kRawlog);
   ASSERT_EQ(r.code, 0) << r.out;
   std::smatch m;

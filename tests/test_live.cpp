@@ -10,6 +10,11 @@ namespace
 using namespace hmcl::e2e;
 const std::string kShort = kSrc + "/rawlogs/exp3_short/run.rawlog";
 const std::string kHlgc = kSrc + "/config_ini/exp3_hlgc.ini";
+/** The emulator's rate factor: `plain` in a plain build, slower under the sanitizers. */
+std::string rate(int plain)
+{
+  return std::to_string(std::max(1, plain / kLiveSlowdown));
+}
 
 /** Lines of a TUM file that are poses. */
 std::size_t poses(const std::string& tum)
@@ -34,13 +39,14 @@ TEST(Live, EmulatorWithFaultsIntoLocalizerCountsEveryFaultAndReplaysIdentically)
       << "try:\n  while True:\n    m = P.decode(s.recv(2048))\n"
       << "    out.write('%d %d %d\\n' % (m['type'] == 'POSE', m['step'], m['td_stamp']))\n"
       << "except socket.timeout:\n  pass\n";
-  const auto r = run("(python3 " + d + "/pose_listener.py " + d + "/poses.txt & py=$!; " + kBin +
-                     "/haptic-localize --config " + kHlgc + " -n 1000 --listen 127.0.0.1:" + port +
-                     " --reply-to 127.0.0.1:47529 --out-dir " + d + "/OUT --idle-exit 2 -q > " + d +
-                     "/loc.log 2>&1 & pid=$!; sleep 2; " + kBin + "/robot-emulator --rawlog " +
-                     kShort + " --rate-factor 20 --to 127.0.0.1:" + port + " --out-dir " + d +
-                     "/EMU -q --seed 3 --loss 0.05 --reorder 0.02 --duplicate 0.01 --garbage 0.01 "
-                     "--truncate 0.01 --restart-at 30; wait $pid; wait $py)");
+  const auto r =
+      run("(python3 " + d + "/pose_listener.py " + d + "/poses.txt & py=$!; " + kBin +
+          "/haptic-localize --config " + kHlgc + " -n 1000 --listen 127.0.0.1:" + port +
+          " --reply-to 127.0.0.1:47529 --out-dir " + d + "/OUT --idle-exit 2 -q > " + d +
+          "/loc.log 2>&1 & pid=$!; sleep 2; " + kBin + "/robot-emulator --rawlog " + kShort +
+          " --rate-factor " + rate(20) + " --to 127.0.0.1:" + port + " --out-dir " + d +
+          "/EMU -q --seed 3 --loss 0.05 --reorder 0.02 --duplicate 0.01 --garbage 0.01 "
+          "--truncate 0.01 --restart-at 30; wait $pid; wait $py)");
   ASSERT_EQ(r.code, 0) << r.out << readFile(d + "/loc.log");
   const std::string live = readFile(d + "/OUT/live_stats.json");
   const std::string emu = readFile(d + "/EMU/emulator_stats.json");
@@ -88,7 +94,7 @@ TEST(Live, SigintMidRunClosesEveryFileValidAndComplete)
   const auto r = run("(" + kBin + "/haptic-localize --config " + kHlgc +
                      " -n 1000 --listen 127.0.0.1:" + port + " --out-dir " + d + "/OUT -q > " + d +
                      "/loc.log 2>&1 & pid=$!; " + kBin + "/robot-emulator --rawlog " + kShort +
-                     " --rate-factor 10 --to 127.0.0.1:" + port +
+                     " --rate-factor " + rate(10) + " --to 127.0.0.1:" + port +
                      " -q > /dev/null 2>&1 & emu=$!; sleep 6; kill -INT $pid; wait $pid; "
                      "echo rc=$?; kill $emu 2>/dev/null; wait $emu 2>/dev/null; true)");
   ASSERT_EQ(r.code, 0) << r.out;
@@ -99,8 +105,8 @@ TEST(Live, SigintMidRunClosesEveryFileValidAndComplete)
   EXPECT_GT(steps, 20);
   EXPECT_LT(steps, 360);  // stopped mid-run
   // every step whose pose was sent is in received.rawlog, which MRPT's tool reads whole
-  const auto info =
-      run("rawlog-edit -p " + kLib + "/libhmcl_obs.so --info -i " + d + "/OUT/received.rawlog");
+  const auto info = run(kMrptTool + "rawlog-edit -p " + kLib + "/libhmcl_obs.so --info -i " + d +
+                        "/OUT/received.rawlog");
   EXPECT_EQ(info.code, 0) << info.out;
   std::smatch m;
   ASSERT_TRUE(
@@ -124,13 +130,14 @@ TEST(Live, RawlogGrabberRecordsWithOurDriverAndHapticLocalizeLocalizesIt)
   ini = std::regex_replace(ini, std::regex("127\\.0\\.0\\.1:47400"), "127.0.0.1:47523");
   std::ofstream(d + "/grabber.ini") << ini;
   // rawlog-grabber stops when its stdin closes (a key press): `sleep` holds it open
-  const auto r = run("cd " + d + " && ((sleep 10) | rawlog-grabber grabber.ini -p " + kLib +
-                     "/libhmcl_obs.so," + kLib +
-                     "/libhmcl_hwdrivers.so > grab.log 2>&1 & gp=$!; "
-                     "sleep 2; " +
-                     kBin + "/robot-emulator --rawlog " + kShort +
-                     " --rate-factor 20 --to 127.0.0.1:47523 -q > emu.log 2>&1; wait $gp); "
-                     "ls robot_*.rawlog");
+  const auto r =
+      run("cd " + d + " && ((sleep " + std::to_string(10 * kLiveSlowdown) + ") | " + kMrptTool +
+          "rawlog-grabber grabber.ini -p " + kLib + "/libhmcl_obs.so," + kLib +
+          "/libhmcl_hwdrivers.so > grab.log 2>&1 & gp=$!; "
+          "sleep 2; " +
+          kBin + "/robot-emulator --rawlog " + kShort + " --rate-factor " + rate(20) +
+          " --to 127.0.0.1:47523 -q > emu.log 2>&1; wait $gp); "
+          "ls robot_*.rawlog");
   ASSERT_EQ(r.code, 0) << r.out << readFile(d + "/grab.log");
   const std::string file = d + "/" + r.out.substr(0, r.out.find('\n'));
   const auto loc = run(kBin + "/haptic-localize --config " + kHlgc + " -n 1000 --rawlog " + file +

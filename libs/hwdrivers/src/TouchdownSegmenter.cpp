@@ -438,6 +438,17 @@ TLiveStep TouchdownSegmenter::makeStep(int64_t t, const protocol::StateMsg& s,
     o.contact = foot.phase == Phase::Stance || foot.phase == Phase::LiftPending;
     o.probe = o.contact && foot.probe;
   }
+  // a completed signal whose foothold, in this step's base frame, is out of a float's range
+  // (odometry far out) is dropped: the step stays valid
+  while (!m_completed.empty())
+  {
+    mrpt::math::TPoint3D local;
+    odo.inverseComposePoint(m_completed.front().footholdOdo, local);
+    const auto ok = [](double v) { return std::isfinite(float(v)); };
+    if (ok(local.x) && ok(local.y) && ok(local.z)) break;
+    m_completed.pop_front();
+    ++m_count.signals_dropped;
+  }
   if (!m_completed.empty())
   {
     auto& c = m_completed.front();

@@ -2,6 +2,7 @@
 #include <hmcl/obs/rawlog_entry.h>
 #include <mrpt/obs/CActionCollection.h>
 #include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/rtti/CObject.h>
 #include <mrpt/serialization/CArchive.h>
 
 #include <algorithm>
@@ -111,7 +112,11 @@ bool readRawlogEntry(CPeekableStream& in, mrpt::serialization::CSerializable::Pt
   if (in.peek(1).empty()) return false;
   auto a = mrpt::serialization::archiveFrom(in);
   const std::string cls = nextClass(in);
-  if (cls == "mrpt::obs::CActionCollection")
+  // the class MRPT will take the name for (it also finds a class by its last component:
+  // a damaged namespace still names it)
+  const mrpt::rtti::TRuntimeClassId* id =
+      cls.empty() ? nullptr : mrpt::rtti::findRegisteredClass(cls);
+  if (id == CLASS_ID(mrpt::obs::CActionCollection))
   {
     const std::string what = "CActionCollection";
     const uint8_t v = readHeader(a, cls);
@@ -123,7 +128,7 @@ bool readRawlogEntry(CPeekableStream& in, mrpt::serialization::CSerializable::Pt
     out = c;
     return true;
   }
-  if (cls == "mrpt::obs::CSensoryFrame")
+  if (id == CLASS_ID(mrpt::obs::CSensoryFrame))
   {
     const std::string what = "CSensoryFrame";
     const uint8_t v = readHeader(a, cls);

@@ -73,7 +73,9 @@ struct TSegmenterCounters
   std::size_t cov_repaired = 0;    ///< increment covariances made positive semi-definite
   std::size_t steps_with_ground_truth = 0;
   std::size_t timeline_resets = 0;  ///< the robot's clock jumped ahead or went back
-  std::size_t signals_dropped = 0;  ///< completed signals lost to a timeline reset
+  /** Completed signals lost to a timeline reset, or whose foothold is out of a float's range
+   *  in the step's base frame (odometry far out). */
+  std::size_t signals_dropped = 0;
   /** Increments whose mean or covariance came out non-finite or with a negative variance
    *  (odometry poses or covariances far out of range): given the model's covariance, and no
    *  motion if the mean itself is not finite. */
