@@ -65,7 +65,7 @@ for t in "${targets[@]}"; do
   log="$out/logs/$name.log"
   echo "[fuzz] $name: ${seconds} s, max_len $maxlen"
   rc=0
-  LD_PRELOAD="$preload" "$bin" -max_total_time="$seconds" -max_len="$maxlen" -timeout=10 -rss_limit_mb=2048 \
+  LD_PRELOAD="$preload" "$bin" -max_total_time="$seconds" -max_len="$maxlen" -timeout=10 -rss_limit_mb=4096 \
     -print_final_stats=1 -artifact_prefix="$out/artifacts/$name/" "${dirs[@]}" >"$log" 2>&1 || rc=$?
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | cut -d' ' -f2)
