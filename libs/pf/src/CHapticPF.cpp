@@ -688,8 +688,7 @@ const std::vector<std::size_t>& CHapticPF::systematic(std::size_t n, double u0)
   const std::size_t N = m_logw.size();
   m_cum.resize(N);
   double* const cum = m_cum.data();
-  double mx = m_maxLogW, mn = 0;
-  if (!m_extremaValid) hmcl::kernels::range(N, m_logw.data(), mn, mx);
+  const double mx = largestLogW();
   const long nc = long((N + kChunk - 1) / kChunk);
   std::vector<double> part(std::size_t(nc) + 1, 0.0);
 #pragma omp parallel for schedule(static) num_threads(threads)
@@ -812,6 +811,14 @@ std::size_t CHapticPF::kldBinsEnough(const mrpt::slam::TKLDParams& k)
     (count(mid) >= cap ? hi : lo) = mid;
   }
   return hi;
+}
+
+double CHapticPF::largestLogW() const
+{
+  if (m_extremaValid) return m_maxLogW;
+  double mn = 0, mx = 0;
+  hmcl::kernels::range(m_logw.size(), m_logw.data(), mn, mx);
+  return mx;
 }
 
 void CHapticPF::cloudBox(double x[2], double y[2]) const
@@ -1063,9 +1070,7 @@ std::vector<THypothesis> CHapticPF::hypotheses(const THypothesisOptions& o) cons
   const double x0 = xr[0], y0 = yr[0];
   const uint64_t nx = uint64_t((xr[1] - x0) / cxy) + 1, ny = uint64_t((yr[1] - y0) / cxy) + 1,
                  nt = uint64_t(nyaw);
-  double mn = 0, mx = m_maxLogW;
-  if (!m_extremaValid) hmcl::kernels::range(N, m_logw.data(), mn, mx);
-  (void)mn;
+  const double mx = largestLogW();
   // the particles searched: every stride-th
   const std::size_t stride =
       o.max_particles > 0 ? std::max<std::size_t>(1, (N + o.max_particles - 1) / o.max_particles)

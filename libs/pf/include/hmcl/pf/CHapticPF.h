@@ -308,6 +308,8 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
                       std::size_t enough = ~std::size_t(0));
   /** The fewest bins whose KLD count reaches KLD_maxSampleSize. */
   static std::size_t kldBinsEnough(const mrpt::slam::TKLDParams& k);
+  /** The largest of m_logw (the step's when still valid; m_logw not empty). */
+  double largestLogW() const;
   /** The particles' x and y ranges (the step's box when still valid). */
   void cloudBox(double x[2], double y[2]) const;
   /** A recovery burst is shrinking (no new one starts); the count it shrinks back to. */
