@@ -138,14 +138,14 @@ if want normal; then
     done
   done
   python3 - "$out" $seeds <<'EOF' | tee "$out/normal.txt"
-import json, statistics as st, sys
+import csv, json, statistics as st, sys
 out, seeds = sys.argv[1], sys.argv[2:]
 for e in (1, 3):
     r = {v: [json.load(open('%s/normal%d/seed%s/%s/ate.json' % (out, e, s, v)))['estimate']['ate']
              for s in seeds] for v in ('on', 'off')}
     m = {v: st.mean(x) for v, x in r.items()}
     sd = {v: st.stdev(x) if len(x) > 1 else 0 for v, x in r.items()}
-    inj = sum(sum(int(l.split(',')[-1]) > 0 for l in list(open('%s/normal%d/seed%s/on/stats.csv' % (out, e, s)))[1:]) for s in seeds)
+    inj = sum(sum(int(r['injected']) > 0 for r in csv.DictReader(open('%s/normal%d/seed%s/on/stats.csv' % (out, e, s)))) for s in seeds)
     print('Exp %d: ATE recovery on %.4f +- %.4f (worst %.4f), off %.4f +- %.4f (worst %.4f): %+.1f %%; %d injecting steps in %d runs'
           % (e, m['on'], sd['on'], max(r['on']), m['off'], sd['off'], max(r['off']),
              100 * (m['on'] / m['off'] - 1), inj, len(seeds)))

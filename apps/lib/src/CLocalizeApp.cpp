@@ -221,8 +221,10 @@ void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
     startGaussian(first, live);
   estimateTum = std::make_unique<hmcl::eval::TumWriter>(p.out_dir + "/estimate.tum", live);
   stats.open(p.out_dir + "/stats.csv");
-  stats << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,"
-           "contacts,probes,particles,log_lik,fit_fast,fit_slow,injected,modes,from_mode\n";
+  stats
+      << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,"
+         "contacts,probes,particles,log_lik,fit_mean,fit_sd,surprising,fit_fast,fit_slow,injected,"
+         "modes,from_mode\n";
   hypotheses.open(p.out_dir + "/hypotheses.csv");
   hypotheses << "step,t,mode,weight,particles,x,y,yaw_deg,std_x,std_y,std_yaw_deg,cov_xy,"
                 "cov_x_yaw,cov_y_yaw\n";
@@ -329,8 +331,9 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
         << r.ess << "," << r.weights_variance << "," << int(r.resampled) << "," << int(r.zonly)
         << "," << r.std_x << "," << r.std_y << "," << r.std_z << "," << r.std_yaw_deg << ","
         << r.std_xy << "," << contacts << "," << probes << "," << r.particles << "," << r.fit.logLik
-        << "," << r.fit.fast << "," << r.fit.slow << "," << r.fit.injected << ","
-        << r.hypotheses.size() << "," << int(r.fromMode) << "\n";
+        << "," << r.fit.mean << "," << r.fit.sd << "," << int(r.fit.surprising) << "," << r.fit.fast
+        << "," << r.fit.slow << "," << r.fit.injected << "," << r.hypotheses.size() << ","
+        << int(r.fromMode) << "\n";
   for (std::size_t m = 0; m < r.hypotheses.size(); ++m)
   {
     const auto& h = r.hypotheses[m];

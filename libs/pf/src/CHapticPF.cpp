@@ -66,16 +66,18 @@ void TRecoveryOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c
                                           const std::string& s)
 {
   using hmcl::common::readDoubleInRange;
-  hmcl::common::checkKnownKeys(c, s,
-                               {"enabled", "alpha_slow", "alpha_fast", "margin", "max_share",
-                                "uniform_share", "candidates", "warmup", "region", "particles"});
+  hmcl::common::checkKnownKeys(
+      c, s,
+      {"enabled", "alpha_slow", "alpha_fast", "surprise", "margin", "max_share", "uniform_share",
+       "candidates", "warmup", "region", "particles"});
   const std::string where = "file " + hmcl::common::configFileName(c) + ", section [" + s + "]";
   enabled = c.read_bool(s, "enabled", enabled);
   alpha_slow = readDoubleInRange(c, s, "alpha_slow", alpha_slow, 0.0, 1.0);
   alpha_fast = readDoubleInRange(c, s, "alpha_fast", alpha_fast, 0.0, 1.0);
   if (alpha_fast < alpha_slow)
     throw std::runtime_error(where + ": alpha_fast must be >= alpha_slow");
-  margin = readDoubleInRange(c, s, "margin", margin, 0.0, 1e6);
+  surprise = readDoubleInRange(c, s, "surprise", surprise, 0.0, 1e3);
+  margin = readDoubleInRange(c, s, "margin", margin, 0.0, 1.0);
   max_share = readDoubleInRange(c, s, "max_share", max_share, 0.0, 1.0);
   uniform_share = readDoubleInRange(c, s, "uniform_share", uniform_share, 0.0, 1.0);
   candidates = int(readDoubleInRange(c, s, "candidates", candidates, 1, 1000));
@@ -89,7 +91,8 @@ void TRecoveryOptions::dumpToTextStream(std::ostream& o) const
   o << "  enabled       = " << (enabled ? "true" : "false") << "\n";
   if (!enabled) return;
   o << "  alpha_slow    = " << alpha_slow << ", alpha_fast = " << alpha_fast << " per step\n"
-    << "  margin        = " << margin << " nats\n"
+    << "  surprise      = " << surprise << " spreads of l_k below its mean\n"
+    << "  margin        = " << margin << " of the short-term share over the long-term one\n"
     << "  max_share     = " << max_share
     << " of the particles per step, uniform_share = " << uniform_share
     << "\n  candidates    = " << candidates << " per injected particle, warmup = " << warmup
@@ -118,6 +121,14 @@ std::optional<hmcl::maps::TPoseRegion> readRegion(const mrpt::config::CConfigFil
 
 namespace
 {
+/** w[0] + w[1] + ... in index order (the same sum wherever it is taken). */
+double sumInOrder(std::size_t n, const double* w)
+{
+  double acc = 0;
+  for (std::size_t i = 0; i < n; ++i) acc += w[i];
+  return acc;
+}
+
 /** The seed of chunk c's stream at step k (splitmix64 of the three). */
 uint32_t streamSeed(uint32_t seed, uint32_t step, uint32_t chunk)
 {
@@ -564,6 +575,9 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   m_shift = 0;  // folded into m_logw by the chunks below
   std::vector<hmcl::kernels::TMoments> chunkMoments(nChunks);
   std::vector<std::array<double, 4>> chunkBox(nChunks);
+  // the chunks' masses, for a resampling at the step's end (KLD, a burst)
+  const bool wantMass = kld || m_burst || recovery.enabled;
+  std::vector<TChunkMass> mass(wantMass ? nChunks : 0);
   // the ring's slot for this step: each chunk writes its poses and parents there once done
   // with them (still in cache), and the slot is committed after the statistics
   LineageWindow::Node* const ring = lineageLag > 0 ? m_window.open(N) : nullptr;
@@ -603,6 +617,8 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
                            m_P[3].data() + off, m_P[4].data() + off, m_P[5].data() + off};
       sm.weigh(s, P, logw, n, lik.data());
       chunkMoments[c] = hmcl::kernels::moments(n, logw, s, m_ref, w.data());
+      // (w: exp(logw - the chunk's largest), as chunkSum computes it)
+      if (wantMass) mass[c] = {chunkMoments[c].maxLogW, sumInOrder(n, w.data())};
       if (ring) hmcl::kernels::packPoses(n, s, m_lin.data() + off, uint32_t(off), ring + off);
     }
   }
@@ -657,16 +673,30 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   {
     m_fit.logLik = logMass - m_logMass;
     const double l = std::max(m_fit.logLik, -1e6);  // a cloud off every map: finite
-    if (m_fitSteps++ == 0)
-      m_fit.slow = m_fit.fast = l;
+    // the averages start as running means (1/k) until 1/k falls below their alpha
+    const double k = double(++m_fitSteps);
+    const double as = std::max(recovery.alpha_slow, 1 / k),
+                 af = std::max(recovery.alpha_fast, 1 / k);
+    m_fit.mean = m_fitMean, m_fit.sd = std::sqrt(m_fitVar);
+    m_fit.surprising = k > 1 && l < m_fitMean - recovery.surprise * m_fit.sd;
+    if (k == 1)
+      m_fitMean = l, m_fitVar = 0, m_fit.slow = m_fit.fast = 0;
     else
     {
-      m_fit.slow += recovery.alpha_slow * (l - m_fit.slow);
-      m_fit.fast += recovery.alpha_fast * (l - m_fit.fast);
+      const double bad = m_fit.surprising ? 1 : 0, d = l - m_fitMean;
+      m_fit.slow += as * (bad - m_fit.slow);
+      m_fit.fast += af * (bad - m_fit.fast);
+      m_fitMean += as * d;
+      m_fitVar = (1 - as) * (m_fitVar + as * d * d);
     }
-    const double d = m_fit.fast - m_fit.slow + recovery.margin;
-    if (recovery.enabled && !m_burst && m_fitSteps > uint32_t(recovery.warmup) && d < 0)
-      m_fit.injectShare = std::min(recovery.max_share, 1 - std::exp(d));
+    if (recovery.enabled && !m_burst && m_fitSteps > uint32_t(recovery.warmup) &&
+        m_fit.fast - m_fit.slow > recovery.margin)
+    {
+      // a burst, and the short-term share back to the long-term one (as nav2 AMCL resets
+      // its averages after injecting): another burst waits for new surprising steps
+      m_fit.injectShare = recovery.max_share;
+      m_fit.fast = m_fit.slow;
+    }
   }
   else
     m_fit.logLik = std::numeric_limits<double>::quiet_NaN();
@@ -675,53 +705,99 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     m_window.commit(best, ownParents);
   else
     extendLineage();
-  if (kld || m_burst || m_fit.injectShare > 0) adaptAndInject(sm, PF_options.BETA);
+  if (kld || m_burst || m_fit.injectShare > 0)
+    adaptAndInject(sm, PF_options.BETA, wantMass ? &mass : nullptr);
   if (m_burst && m_logw.size() <= m_baseCount) m_burst = false;
 }
 
 // --- KLD-sampling and injection ------------------------------------------------------------
-const std::vector<std::size_t>& CHapticPF::systematic(std::size_t n, double u0)
+const std::vector<std::size_t>& CHapticPF::systematic(std::size_t n, double u0,
+                                                      const std::vector<TChunkMass>* mass)
 {
-  // the linear weights' running sum (chunks on the threads, then their offsets), then n
-  // evenly spaced draws (u0 in [0, 1)), each thread sweeping its share of the draws from
-  // the particle its first one falls in
+  // n evenly spaced draws (u0 in [0, 1)) over the linear weights' running sum, one pass over
+  // the weights: each chunk's mass (its largest log-weight and the sum of exp(logw - that),
+  // from the step's weighting pass when given) places its draws, then each chunk sums its
+  // weights again in cache and sweeps its own draws
   const std::size_t N = m_logw.size();
-  m_cum.resize(N);
-  double* const cum = m_cum.data();
-  const double mx = largestLogW();
-  const long nc = long((N + kChunk - 1) / kChunk);
-  std::vector<double> part(std::size_t(nc) + 1, 0.0);
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (long c = 0; c < nc; ++c)
+  const std::size_t nc = (N + kChunk - 1) / kChunk;
+  const long ncl = long(nc);
+  if (!mass || mass->size() != nc)
   {
-    const std::size_t i0 = std::size_t(c) * kChunk, e = std::min(N, i0 + kChunk);
-    hmcl::kernels::expWeights(e - i0, m_logw.data() + i0, mx, cum + i0);
-    double acc = 0;
-    for (std::size_t i = i0; i < e; ++i) cum[i] = (acc += cum[i]);
-    part[std::size_t(c) + 1] = acc;
+    m_mass.resize(nc);
+#pragma omp parallel num_threads(threads)
+    {
+      hmcl::kernels::AlignedVector<double> w(kChunk);
+#pragma omp for schedule(static)
+      for (long c = 0; c < ncl; ++c)
+      {
+        const std::size_t i0 = std::size_t(c) * kChunk, e = std::min(N, i0 + kChunk);
+        double mn, mx;
+        hmcl::kernels::range(e - i0, m_logw.data() + i0, mn, mx);
+        m_mass[std::size_t(c)] = {mx, chunkSum(e - i0, m_logw.data() + i0, mx, w.data())};
+      }
+    }
+    mass = &m_mass;
   }
-  for (long c = 0; c < nc; ++c) part[std::size_t(c) + 1] += part[std::size_t(c)];
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (long c = 1; c < nc; ++c)
-    for (std::size_t i = std::size_t(c) * kChunk, e = std::min(N, i + kChunk); i < e; ++i)
-      cum[i] += part[std::size_t(c)];
+  const std::vector<TChunkMass>& cm = *mass;
+  double G = -HUGE_VAL;
+  for (const auto& c : cm) G = std::max(G, c.maxLogW);
+  std::vector<double> part(nc + 1, 0.0), scale(nc);
+  for (std::size_t c = 0; c < nc; ++c)
+  {
+    // a chunk without mass (every log-weight -inf) draws nothing
+    const bool some = cm[c].maxLogW > -HUGE_VAL && std::isfinite(cm[c].sum);
+    scale[c] = some ? std::exp(cm[c].maxLogW - G) : 0.0;
+    part[c + 1] = part[c] + (some ? cm[c].sum * scale[c] : 0.0);
+  }
   std::vector<std::size_t>& idx = m_idx;
   idx.resize(n);
-  const double step = cum[N - 1] / double(n);
-  const long nd = long((n + kChunk - 1) / kChunk);
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (long c = 0; c < nd; ++c)
+  if (!(part[nc] > 0) || !std::isfinite(part[nc]))
   {
-    const std::size_t k0 = std::size_t(c) * kChunk, k1 = std::min(n, k0 + kChunk);
-    std::size_t j = std::size_t(std::upper_bound(cum, cum + N, (double(k0) + u0) * step) - cum);
-    for (std::size_t k = k0; k < k1; ++k)
+    // no particle has weight: evenly over all
+    for (std::size_t k = 0; k < n; ++k)
+      idx[k] = std::min(N - 1, std::size_t((double(k) + u0) * double(N) / double(n)));
+    return idx;
+  }
+  const double step = part[nc] / double(n);
+  // the first draw at or after P: draw k is at (k + u0) * step
+  const auto firstDraw = [&](double P)
+  {
+    if (!(P > 0)) return std::size_t(0);
+    double g = std::ceil(P / step - u0);
+    std::size_t k = std::size_t(std::clamp(g, 0.0, double(n)));
+    while (k > 0 && (double(k - 1) + u0) * step >= P) --k;
+    while (k < n && (double(k) + u0) * step < P) ++k;
+    return k;
+  };
+#pragma omp parallel num_threads(threads)
+  {
+    hmcl::kernels::AlignedVector<double> w(kChunk);
+#pragma omp for schedule(static)
+    for (long cl = 0; cl < ncl; ++cl)
     {
-      const double u = (double(k) + u0) * step;
-      while (j + 1 < N && cum[j] <= u) ++j;
-      idx[k] = std::min(j, N - 1);
+      const std::size_t c = std::size_t(cl);
+      const std::size_t k0 = firstDraw(part[c]), k1 = c + 1 == nc ? n : firstDraw(part[c + 1]);
+      if (k0 >= k1) continue;
+      const std::size_t i0 = c * kChunk, e = std::min(N, i0 + kChunk);
+      hmcl::kernels::expWeights(e - i0, m_logw.data() + i0, cm[c].maxLogW, w.data());
+      const double sc = scale[c];
+      std::size_t j = i0;
+      double cum = part[c] + sc * w[0];
+      for (std::size_t k = k0; k < k1; ++k)
+      {
+        const double u = (double(k) + u0) * step;
+        while (j + 1 < e && cum <= u) cum += sc * w[++j - i0];
+        idx[k] = j;
+      }
     }
   }
   return idx;
+}
+
+double CHapticPF::chunkSum(std::size_t n, const double* logw, double maxLogW, double* w)
+{
+  hmcl::kernels::expWeights(n, logw, maxLogW, w);
+  return sumInOrder(n, w);
 }
 
 std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx, const mrpt::slam::TKLDParams& k,
@@ -832,7 +908,8 @@ void CHapticPF::cloudBox(double x[2], double y[2]) const
   hmcl::kernels::range(m_f[1].size(), m_f[1].data(), y[0], y[1]);
 }
 
-bool CHapticPF::adaptAndInject(const StepModel& sm, double beta)
+bool CHapticPF::adaptAndInject(const StepModel& sm, double beta,
+                               const std::vector<TChunkMass>* mass)
 {
   const std::size_t N = m_logw.size();
   if (N == 0) return false;
@@ -849,7 +926,7 @@ bool CHapticPF::adaptAndInject(const StepModel& sm, double beta)
   const std::vector<std::size_t>* idx = nullptr;
   if (k)
   {
-    idx = &systematic(N, u0);
+    idx = &systematic(N, u0, mass);
     const std::size_t bins = kldBins(*idx, *k, kldBinsEnough(*k));
     double nx = double(k->KLD_minSampleSize);
     if (bins > 1)
@@ -871,7 +948,7 @@ bool CHapticPF::adaptAndInject(const StepModel& sm, double beta)
     m_burst = true;
   }
   if (!resample) return false;
-  if (!idx || idx->size() != keep) idx = &systematic(keep, u0);
+  if (!idx || idx->size() != keep) idx = &systematic(keep, u0, mass);
   // an injected particle's past is the most likely particle's
   const LineageStore::Id bestLin = m_lin[m_stats.best];
   performSubstitution(*idx);

@@ -108,10 +108,16 @@ std::vector<double> walk(hmcl::pf::CHapticLocalizer& loc, const CTerrainClassGri
   std::vector<double> err;
   for (int k = 0; k < steps; ++k)
   {
-    // forward, or turning in place where a step would leave the course's inner box
+    // forward, or turning in place where a step would leave the course's inner box or,
+    // carried out of it, take the robot farther from it
+    const auto outside = [](const mrpt::poses::CPose3D& p)
+    {
+      return std::hypot(std::max({1.5 - p.x(), p.x() - 6.5, 0.0}),
+                        std::max({1.5 - p.y(), p.y() - 4.5, 0.0}));
+    };
     mrpt::poses::CPose3D step = d;
     const auto next = truth + d;
-    if (next.x() < 1.5 || next.x() > 6.5 || next.y() < 1.5 || next.y() > 4.5)
+    if (outside(next) > 0 && outside(next) >= outside(truth))
       step = mrpt::poses::CPose3D(0, 0, 0, 0.3, 0, 0);
     truth = truth + step;
     if (k == kidnapAt && kidnapAt > 0)
@@ -124,6 +130,12 @@ std::vector<double> walk(hmcl::pf::CHapticLocalizer& loc, const CTerrainClassGri
       loc.initialize(truth);
     const auto r = loc.step(odometry(step), sf);
     err.push_back(std::hypot(r.estimate.x() - truth.x(), r.estimate.y() - truth.y()));
+    if (getenv("HMCL_TEST_VERBOSE"))
+      printf(
+          "%d err %.2f std %.2f modes %zu l %.2f mean %.2f sd %.2f fast %.3f slow %.3f injected "
+          "%zu n %zu\n",
+          k, err.back(), r.std_xy, r.hypotheses.size(), r.fit.logLik, r.fit.mean, r.fit.sd,
+          r.fit.fast, r.fit.slow, r.fit.injected, r.particles);
   }
   return err;
 }
@@ -280,6 +292,59 @@ TEST(Hypotheses, AStridedSearchOfALargeCloudKeepsTheModesAndIgnoresTheThreadCoun
     EXPECT_EQ(h[1][k].yaw, h[0][k].yaw);
     EXPECT_EQ(h[1][k].cov, h[0][k].cov);
   }
+}
+
+TEST(KldSampling, SystematicDrawGivesEachParticleItsShareOnAnyThreadCount)
+{
+  // 5000 particles (the last chunk partial), log-weights over 30 nats, the second chunk of
+  // 1024 with no weight at all
+  constexpr std::size_t N = 5000;
+  mrpt::random::CRandomGenerator rng(5);
+  std::vector<double> logw(N);
+  for (std::size_t i = 0; i < N; ++i)
+    logw[i] = i >= 1024 && i < 2048 ? -HUGE_VAL : rng.drawUniform(-30.0, 0.0);
+  std::vector<long double> w(N);
+  const double mx = *std::max_element(logw.begin(), logw.end());
+  long double total = 0;
+  for (std::size_t i = 0; i < N; ++i) total += (w[i] = std::exp((long double)(logw[i] - mx)));
+  for (const std::size_t n : {std::size_t(3000), std::size_t(12345)})
+  {
+    std::vector<std::vector<std::size_t>> draws;
+    for (int threads : {1, 2})
+    {
+      hmcl::pf::CHapticPF pf;
+      pf.threads = threads;
+      mrpt::math::CMatrixDouble66 cov;
+      cov.setZero();
+      pf.resetGaussian(mrpt::poses::CPose3D(), cov, N);
+      for (std::size_t i = 0; i < N; ++i) pf.setParticle(i, pf.pose(i), logw[i]);
+      draws.push_back(pf.systematicDraw(n, 0.37));
+    }
+    EXPECT_EQ(draws[0], draws[1]) << "1 and 2 threads";
+    const auto& idx = draws[0];
+    ASSERT_EQ(idx.size(), n);
+    EXPECT_TRUE(std::is_sorted(idx.begin(), idx.end()));
+    std::vector<std::size_t> copies(N, 0);
+    for (std::size_t i : idx) ++copies[i];
+    for (std::size_t i = 0; i < N; ++i)
+    {
+      const long double share = (long double)n * w[i] / total;
+      EXPECT_GE(double(copies[i]), std::floor(double(share) - 1e-6)) << i;
+      EXPECT_LE(double(copies[i]), std::ceil(double(share) + 1e-6)) << i;
+    }
+    EXPECT_EQ(
+        std::count_if(idx.begin(), idx.end(), [](std::size_t i) { return i >= 1024 && i < 2048; }),
+        0);
+  }
+  // no weight anywhere: evenly over all
+  hmcl::pf::CHapticPF pf;
+  mrpt::math::CMatrixDouble66 cov;
+  cov.setZero();
+  pf.resetGaussian(mrpt::poses::CPose3D(), cov, 100);
+  for (std::size_t i = 0; i < 100; ++i) pf.setParticle(i, pf.pose(i), -HUGE_VAL);
+  const auto& idx = pf.systematicDraw(50, 0.5);
+  ASSERT_EQ(idx.size(), 50u);
+  for (std::size_t k = 0; k < 50; ++k) EXPECT_EQ(idx[k], 2 * k + 1);
 }
 
 TEST(KldSampling, CountFollowsTheOccupiedBins)

@@ -58,15 +58,18 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
   void dumpToTextStream(std::ostream& out) const override;
 };
 
-/** Lost detection and recovery (augmented MCL, as nav2 AMCL's recovery_alpha_slow/fast):
- *  l_k, the log of the mean observation likelihood of a step under the predicted cloud,
- *  is followed by a slow and a fast exponential average (in the log domain: a step's
- *  likelihood spans hundreds of nats between terrains, so its linear mean would follow the
- *  best step only). When the fast average falls more than `margin` below the slow one, the
- *  filter is lost: a share s = 1 - exp(fast - slow + margin) (at most `max_share`) of the
- *  cloud is dropped and the rest (weight 1 - s) joined by a burst of new particles
- *  (weight s), `particles` in all,
- *  drawn from the maps' proposals for the step's observations (a class map: where the
+/** Lost detection and recovery. l_k, the log of the mean observation likelihood of a step
+ *  under the predicted cloud, has a long-term mean and spread (exponential averages with
+ *  `alpha_slow`). A step is surprising when l_k falls more than `surprise` spreads below
+ *  that mean. The filter is lost when the short-term share of surprising steps (an
+ *  exponential average with `alpha_fast`) exceeds their long-term share (`alpha_slow`) by
+ *  more than `margin`: augmented MCL's fast-against-slow test (nav2 AMCL's
+ *  recovery_alpha_slow/fast), on the rate of bad fits instead of the mean likelihood. l_k
+ *  is heavy-tailed (a foot on an edge costs a few nats once), so one bad step moves its
+ *  fast mean as much as a persistent misfit does; a persistent misfit raises the rate.
+ *  When lost, a share `max_share` of the cloud is dropped and the rest (weight
+ *  1 - max_share) joined by a burst of new particles (weight max_share), `particles` in
+ *  all, drawn from the maps' proposals for the step's observations (a class map: where the
  *  touchdown foot's class is; an elevation map: where the floor is known), `uniform_share`
  *  of them uniformly over the region; each proposal's candidates are importance-resampled
  *  by L / q. KLD-sampling (the configured one, else MRPT's defaults) then shrinks the burst
@@ -75,10 +78,11 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
 struct TRecoveryOptions : public mrpt::config::CLoadableOptions
 {
   bool enabled = false;
-  double alpha_slow = 0.01;        ///< per step
-  double alpha_fast = 0.2;         ///< per step
-  double margin = 1.0;             ///< [nats] of fast below slow before anything is injected
-  double max_share = 0.2;          ///< of the particles, per step
+  double alpha_slow = 0.01;        ///< per step: l_k's mean and spread, the long-term share
+  double alpha_fast = 0.05;        ///< per step: the short-term share of surprising steps
+  double surprise = 1.5;           ///< [spreads of l_k] below its mean: a surprising step
+  double margin = 0.15;            ///< short-term share over the long-term one when lost
+  double max_share = 0.2;          ///< of the particles, replaced at a burst
   double uniform_share = 0.2;      ///< of the injected
   int candidates = 4;              ///< drawn per injected particle
   std::size_t particles = 100000;  ///< in the cloud after a burst
@@ -100,9 +104,11 @@ std::optional<hmcl::maps::TPoseRegion> readRegion(
 /** How well the observations fit the cloud, per step (TRecoveryOptions). */
 struct TFitStats
 {
-  double logLik = 0;  ///< l_k: log mean observation likelihood (NaN: no observation)
-  double slow = 0, fast = 0;
-  double injectShare = 0;  ///< share asked for this step
+  double logLik = 0;          ///< l_k: log mean observation likelihood (NaN: no observation)
+  double mean = 0, sd = 0;    ///< l_k's long-term mean and spread (before this step)
+  bool surprising = false;    ///< l_k < mean - surprise * sd
+  double slow = 0, fast = 0;  ///< long- and short-term shares of surprising steps
+  double injectShare = 0;     ///< share asked for this step
   std::size_t injected = 0;
 };
 
@@ -229,6 +235,14 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   /** Whether the last executeOn() resampled. */
   bool resampledLastStep() const { return m_resampled; }
 
+  /** A systematic resampling of the current weights to n draws at offset u0 in [0, 1):
+   *  sorted particle indices, particle i drawn floor(n w_i) or ceil(n w_i) times. The draw
+   *  of KLD-sampling and of a burst; the same for any thread count. */
+  const std::vector<std::size_t>& systematicDraw(std::size_t n, double u0)
+  {
+    return systematic(n, u0, nullptr);
+  }
+
   /** The modes of the current particle set, heaviest first. */
   std::vector<THypothesis> hypotheses(const THypothesisOptions& o = {}) const;
 
@@ -291,16 +305,29 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   void restart(const mrpt::poses::CPose3D& mean);
   TFitStats m_fit;
   uint32_t m_fitSteps = 0;
+  double m_fitMean = 0, m_fitVar = 0;  ///< l_k's long-term mean and variance
   /** One step's weighing, as the chunk loop does it, for other poses (new particles). */
   struct StepModel;
   /** Resamples to a KLD count and/or injects new particles (the step's end when either
    *  is on); returns whether it resampled. */
-  bool adaptAndInject(const StepModel& sm, double beta);
-  /** Systematic resampling of the current weights to n draws (sorted indices, in m_idx). */
-  const std::vector<std::size_t>& systematic(std::size_t n, double u0);
+  /** A chunk's (kChunk particles') largest log-weight and the sum of exp(logw - that),
+   *  summed in index order. */
+  struct TChunkMass
+  {
+    double maxLogW = -HUGE_VAL, sum = 0;
+  };
+  /** `mass`: the current weights' chunk masses when known (the step's weighting pass). */
+  bool adaptAndInject(const StepModel& sm, double beta, const std::vector<TChunkMass>* mass);
+  /** Systematic resampling of the current weights to n draws (sorted indices, in m_idx);
+   *  `mass`: as adaptAndInject's, else computed. */
+  const std::vector<std::size_t>& systematic(std::size_t n, double u0,
+                                             const std::vector<TChunkMass>* mass);
+  /** w = exp(logw - maxLogW) (n of them) and their sum in index order. */
+  static double chunkSum(std::size_t n, const double* logw, double maxLogW, double* w);
   /** Scratch of the resampling steps, kept from step to step (fresh pages are what a large
-   *  allocation costs most): systematic()'s running sums and draws, kldBins()' cells. */
-  hmcl::kernels::AlignedVector<double> m_cum, m_binKey;
+   *  allocation costs most): systematic()'s chunk masses and draws, kldBins()' cells. */
+  std::vector<TChunkMass> m_mass;
+  hmcl::kernels::AlignedVector<double> m_binKey;
   std::vector<std::size_t> m_idx;
   /** KLD bins occupied by the particles at `idx`, counted up to at least `enough` (all when
    *  fewer). */
