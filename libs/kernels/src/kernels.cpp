@@ -776,7 +776,44 @@ inline double floorIn(double v, double m)
   const double r = (c + 4503599627370496.0) - 4503599627370496.0;  // c rounded to nearest
   return r > c ? r - 1 : r;
 }
+
+/** The yaw of a unit quaternion, atan2(2 (w z + x y), 1 - 2 (y^2 + z^2)): Abramowitz &
+ *  Stegun 4.4.49 on the first octant (|error| <= 2e-8 rad), then its symmetries. */
+inline double yawOf(double qw, double qx, double qy, double qz)
+{
+  const double sy = 2 * (qw * qz + qx * qy), cy = 1 - 2 * (qy * qy + qz * qz);
+  const double ax = std::fabs(cy), ay = std::fabs(sy);
+  const double hi = std::max(ax, ay), lo = std::min(ax, ay);
+  const double a = lo / std::max(hi, 1e-300), a2 = a * a;
+  const double r0 =
+      a * (1 + a2 * (-0.3333314528 +
+                     a2 * (0.1999355085 +
+                           a2 * (-0.1420889944 +
+                                 a2 * (0.1065626393 +
+                                       a2 * (-0.0752896400 +
+                                             a2 * (0.0429096138 +
+                                                   a2 * (-0.0161657367 + a2 * 0.0028662257))))))));
+  const double r1 = ay > ax ? M_PI_2 - r0 : r0;
+  const double r2 = cy < 0 ? M_PI - r1 : r1;
+  return std::copysign(r2, sy);
+}
 }  // namespace
+
+void binKeys(const TBinGrid& g, std::size_t n, const TPoseSoA& s, double* key)
+{
+  const double *X = s.x, *Y = s.y, *QW = s.qw, *QX = s.qx, *QY = s.qy, *QZ = s.qz;
+  const double x0 = g.x0, y0 = g.y0, z0 = g.z0, icxy = 1 / g.cxy, icyaw = 1 / g.cyaw;
+  const double mx = double(g.nx - 1), my = double(g.ny - 1), mz = double(g.nz - 1);
+  const double nx = double(g.nx), ny = double(g.ny);
+  double* __restrict K = key;
+#pragma omp simd
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double fx = floorIn((X[i] - x0) * icxy, mx), fy = floorIn((Y[i] - y0) * icxy, my);
+    const double fz = floorIn((yawOf(QW[i], QX[i], QY[i], QZ[i]) - z0) * icyaw, mz);
+    K[i] = (fz * ny + fy) * nx + fx;
+  }
+}
 
 void expWeights(std::size_t n, const double* logw, double maxLogW, double* w)
 {
@@ -804,24 +841,7 @@ void modeCells(const TModeGrid& g, std::size_t n, const double* logw, double max
 #pragma omp simd
   for (std::size_t i = 0; i < n; ++i)
   {
-    const double qw = QW[i], qx = QX[i], qy = QY[i], qz = QZ[i];
-    // atan2(sy, cy): Abramowitz & Stegun 4.4.49 on the first octant (|error| <= 2e-8 rad),
-    // then its symmetries
-    const double sy = 2 * (qw * qz + qx * qy), cy = 1 - 2 * (qy * qy + qz * qz);
-    const double ax = std::fabs(cy), ay = std::fabs(sy);
-    const double hi = std::max(ax, ay), lo = std::min(ax, ay);
-    const double a = lo / std::max(hi, 1e-300), a2 = a * a;
-    const double r0 =
-        a * (1 + a2 * (-0.3333314528 +
-                       a2 * (0.1999355085 +
-                             a2 * (-0.1420889944 +
-                                   a2 * (0.1065626393 +
-                                         a2 * (-0.0752896400 +
-                                               a2 * (0.0429096138 + a2 * (-0.0161657367 +
-                                                                          a2 * 0.0028662257))))))));
-    const double r1 = ay > ax ? M_PI_2 - r0 : r0;
-    const double r2 = cy < 0 ? M_PI - r1 : r1;
-    const double yaw = std::copysign(r2, sy);
+    const double yaw = yawOf(QW[i], QX[i], QY[i], QZ[i]);
     const double fx = floorIn((X[i] - x0) * icxy, mx);
     const double fy = floorIn((Y[i] - y0) * icxy, my);
     const double ft = floorIn((yaw + M_PI) * icyaw, mt);

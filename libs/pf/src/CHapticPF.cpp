@@ -769,26 +769,38 @@ const std::vector<std::size_t>& CHapticPF::systematic(std::size_t n, double u0,
     while (k < n && (double(k) + u0) * step < P) ++k;
     return k;
   };
+  const double istep = 1 / step;
 #pragma omp parallel num_threads(threads)
   {
-    hmcl::kernels::AlignedVector<double> w(kChunk);
+    hmcl::kernels::AlignedVector<double> w(kChunk), d(kChunk);
 #pragma omp for schedule(static)
     for (long cl = 0; cl < ncl; ++cl)
     {
       const std::size_t c = std::size_t(cl);
       const std::size_t k0 = firstDraw(part[c]), k1 = c + 1 == nc ? n : firstDraw(part[c + 1]);
       if (k0 >= k1) continue;
-      const std::size_t i0 = c * kChunk, e = std::min(N, i0 + kChunk);
-      hmcl::kernels::expWeights(e - i0, m_logw.data() + i0, cm[c].maxLogW, w.data());
+      const std::size_t i0 = c * kChunk, m = std::min(N, i0 + kChunk) - i0;
+      // the draws below each particle's running sum: D_i = ceil(cum_i / step - u0) within
+      // [k0, k1] (the chunk's last particle takes what rounding leaves)
+      hmcl::kernels::expWeights(m, m_logw.data() + i0, cm[c].maxLogW, w.data());
       const double sc = scale[c];
-      std::size_t j = i0;
-      double cum = part[c] + sc * w[0];
-      for (std::size_t k = k0; k < k1; ++k)
+      double cum = part[c];
+      for (std::size_t i = 0; i < m; ++i) d[i] = (cum += sc * w[i]);
+      const double lo = double(k0), hi = double(k1);
+      for (std::size_t i = 0; i < m; ++i) d[i] = std::clamp(std::ceil(d[i] * istep - u0), lo, hi);
+      d[m - 1] = hi;
+      // particle i takes draws [D_(i-1), D_i): stored without a branch per draw, each
+      // particle writing slot D_(i-1) (the last writer of a slot is the particle whose
+      // range starts there) and the further copies filled by a running maximum
+      std::size_t* const out = idx.data();
+      std::fill(out + k0, out + k1, i0);
+      std::size_t prev = k0;
+      for (std::size_t i = 0; i < m; ++i)
       {
-        const double u = (double(k) + u0) * step;
-        while (j + 1 < e && cum <= u) cum += sc * w[++j - i0];
-        idx[k] = j;
+        if (prev < k1) out[prev] = i0 + i;
+        prev = std::size_t(d[i]);
       }
+      for (std::size_t k = k0 + 1; k < k1; ++k) out[k] = std::max(out[k], out[k - 1]);
     }
   }
   return idx;
@@ -803,9 +815,9 @@ double CHapticPF::chunkSum(std::size_t n, const double* logw, double maxLogW, do
 std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx, const mrpt::slam::TKLDParams& k,
                                std::size_t enough)
 {
-  // the (x, y, yaw) bins of the distinct particles drawn, over the cloud's box, counted in
-  // blocks of draws (their bins computed on the threads, then marked in a bitmap) until all
-  // are counted or there are `enough`
+  // the (x, y, yaw) bins of the particles drawn, over the cloud's box, counted in blocks of
+  // draws until all are counted or there are `enough`: the bins of the particles a block
+  // spans (idx is sorted) computed on the threads, then the drawn ones marked in a bitmap
   const std::size_t n = idx.size();
   if (n == 0) return 0;
   const double bxy = k.KLD_binSize_XY, bphi = k.KLD_binSize_PHI;
@@ -813,40 +825,44 @@ std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx, const mrpt::
   cloudBox(xr, yr);
   const int64_t lo[3] = {int64_t(std::floor(xr[0] / bxy)), int64_t(std::floor(yr[0] / bxy)),
                          int64_t(std::floor(-M_PI / bphi))};
-  const uint64_t nx = uint64_t(int64_t(std::floor(xr[1] / bxy)) - lo[0] + 1),
-                 ny = uint64_t(int64_t(std::floor(yr[1] / bxy)) - lo[1] + 1),
-                 nz = uint64_t(int64_t(std::floor(M_PI / bphi)) - lo[2] + 1);
-  const uint64_t ncell = nx * ny * nz;
+  hmcl::kernels::TBinGrid g;
+  g.x0 = double(lo[0]) * bxy, g.y0 = double(lo[1]) * bxy, g.z0 = double(lo[2]) * bphi;
+  g.cxy = bxy, g.cyaw = bphi;
+  g.nx = uint64_t(int64_t(std::floor(xr[1] / bxy)) - lo[0] + 1);
+  g.ny = uint64_t(int64_t(std::floor(yr[1] / bxy)) - lo[1] + 1);
+  g.nz = uint64_t(int64_t(std::floor(M_PI / bphi)) - lo[2] + 1);
+  const uint64_t ncell = g.nx * g.ny * g.nz;
   const bool bitmap = ncell <= (uint64_t(1) << 30);
   std::vector<uint64_t> bits(bitmap ? std::size_t((ncell + 63) / 64) : 0, 0), sorted;
-  constexpr std::size_t kBlock = 65536;
-  m_binKey.resize(std::min(n, kBlock));
-  uint64_t* const key = reinterpret_cast<uint64_t*>(m_binKey.data());
-  static_assert(sizeof(double) == sizeof(uint64_t));
+  // a block: at most kBlock draws of particles at most kSpan apart
+  constexpr std::size_t kBlock = 65536, kSpan = 65536, kPart = 8192;
+  m_binKey.resize(kSpan);
+  double* const key = m_binKey.data();
   std::size_t count = 0;
-  for (std::size_t b0 = 0; b0 < n && count < enough; b0 += kBlock)
+  for (std::size_t b0 = 0, b1 = 0; b0 < n && count < enough; b0 = b1)
   {
-    const long m = long(std::min(n - b0, kBlock));
+    const std::size_t s0 = idx[b0];
+    b1 =
+        std::size_t(std::upper_bound(idx.begin() + long(b0),
+                                     idx.begin() + long(std::min(n, b0 + kBlock)), s0 + kSpan - 1) -
+                    idx.begin());
+    const std::size_t span = idx[b1 - 1] + 1 - s0;
+    // the span in parts of kPart, whatever the thread count
+    const long parts = long((span + kPart - 1) / kPart);
 #pragma omp parallel for schedule(static) num_threads(threads)
-    for (long a = 0; a < m; ++a)
+    for (long p = 0; p < parts; ++p)
     {
-      const std::size_t j = b0 + std::size_t(a), i = idx[j];
-      if (j > 0 && i == idx[j - 1])
-      {
-        key[a] = ~uint64_t(0);  // a copy: the same bin
-        continue;
-      }
-      const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
-      const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
-      const uint64_t kx = uint64_t(int64_t(std::floor(m_f[0][i] / bxy)) - lo[0]),
-                     ky = uint64_t(int64_t(std::floor(m_f[1][i] / bxy)) - lo[1]),
-                     kz = uint64_t(int64_t(std::floor(yaw / bphi)) - lo[2]);
-      key[a] = (std::min(kz, nz - 1) * ny + std::min(ky, ny - 1)) * nx + std::min(kx, nx - 1);
+      const std::size_t o = std::size_t(p) * kPart, m = std::min(span - o, kPart), i0 = s0 + o;
+      const hmcl::kernels::TPoseSoA ps{m_f[0].data() + i0, m_f[1].data() + i0, m_f[2].data() + i0,
+                                       m_f[3].data() + i0, m_f[4].data() + i0, m_f[5].data() + i0,
+                                       m_f[6].data() + i0};
+      hmcl::kernels::binKeys(g, m, ps, key + o);
     }
-    for (long a = 0; a < m; ++a)
+    for (std::size_t j = b0; j < b1; ++j)
     {
-      const uint64_t c = key[a];
-      if (c == ~uint64_t(0)) continue;
+      const std::size_t i = idx[j];
+      if (j > b0 && i == idx[j - 1]) continue;  // a copy: the same bin
+      const uint64_t c = uint64_t(key[i - s0]);
       if (bitmap)
       {
         uint64_t& w = bits[c >> 6];

@@ -243,6 +243,17 @@ HMCL_KERNEL_API void packPoses(std::size_t n, const TPoseSoA& s, uint32_t* lin, 
 /** w[i] = exp(logw[i] - maxLogW), vectorized. */
 HMCL_KERNEL_API void expWeights(std::size_t n, const double* logw, double maxLogW, double* w);
 
+/** KLD-sampling's bins: x0 + [0, nx) * cxy, y0 + [0, ny) * cxy, z0 + [0, nz) * cyaw. */
+struct TBinGrid
+{
+  double x0 = 0, y0 = 0, z0 = -M_PI, cxy = 1, cyaw = 1;
+  uint64_t nx = 1, ny = 1, nz = 1;
+};
+/** Per pose: its bin (iz * ny + iy) * nx + ix in key (a whole number, as a double), the
+ *  indices clamped to the grid; the yaw from the quaternion within 2e-8 rad (as
+ *  modeCells). The grid must have fewer than 2^52 cells. */
+HMCL_KERNEL_API void binKeys(const TBinGrid& g, std::size_t n, const TPoseSoA& pose, double* key);
+
 /** The cells of the modes' search: x0 + [0, nx) * cxy, y0 + [0, ny) * cxy, and nt sectors of
  *  yaw from -pi. */
 struct TModeGrid
