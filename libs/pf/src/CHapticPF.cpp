@@ -699,7 +699,10 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     }
   }
   else
+  {
     m_fit.logLik = std::numeric_limits<double>::quiet_NaN();
+    m_fit.surprising = false;
+  }
   m_logMass = logMass;
   if (ring)
     m_window.commit(best, ownParents);
