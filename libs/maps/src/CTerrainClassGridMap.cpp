@@ -1066,8 +1066,17 @@ void CTerrainClassGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint
       uint8_t mode, variant;
       in >> mode >> variant >> classOptions.sigma_c >> classOptions.rho_c >>
           classOptions.outside_likelihood;
-      if (mode > 2 || variant > 1)
+      // the ranges an ini file may give ([MAPS_..._classLikelihoodOpts]), and what a tiled
+      // map needs of them (its distances end at the floor)
+      const auto& o = classOptions;
+      if (mode > 2 || variant > 1 || !(o.sigma_c >= 1e-4 && o.sigma_c <= 100) ||
+          !(o.rho_c >= 0 && o.rho_c <= 1e9) ||
+          !(o.outside_likelihood >= 0 && o.outside_likelihood <= 1e9))
         throw std::runtime_error("CTerrainClassGridMap: corrupt likelihood options");
+      if (isTiled() && !(o.rho_c > 0 && o.floorRadius() / resolution() <= 1000))
+        throw std::runtime_error(
+            "CTerrainClassGridMap: corrupt likelihood options (a tiled class map needs a "
+            "class likelihood floor rho_c > 0 within 1000 cells)");
       classOptions.mode = HapticMode(mode);
       classOptions.variant = ClassVariant(variant);
       const auto n = in.ReadAs<uint32_t>();
