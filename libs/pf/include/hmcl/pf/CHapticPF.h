@@ -308,15 +308,15 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   double m_fitMean = 0, m_fitVar = 0;  ///< l_k's long-term mean and variance
   /** One step's weighing, as the chunk loop does it, for other poses (new particles). */
   struct StepModel;
-  /** Resamples to a KLD count and/or injects new particles (the step's end when either
-   *  is on); returns whether it resampled. */
   /** A chunk's (kChunk particles') largest log-weight and the sum of exp(logw - that),
    *  summed in index order. */
   struct TChunkMass
   {
     double maxLogW = -HUGE_VAL, sum = 0;
   };
-  /** `mass`: the current weights' chunk masses when known (the step's weighting pass). */
+  /** Resamples to a KLD count and/or injects new particles (the step's end when either
+   *  is on); returns whether it resampled. `mass`: the current weights' chunk masses when
+   *  known (the step's weighting pass). */
   bool adaptAndInject(const StepModel& sm, double beta, const std::vector<TChunkMass>* mass);
   /** Systematic resampling of the current weights to n draws (sorted indices, in m_idx);
    *  `mass`: as adaptAndInject's, else computed. */
