@@ -442,6 +442,26 @@ TEST(Recovery, AKidnappedRobotIsFoundAgainAndWithoutRecoveryItIsNot)
   EXPECT_GT(last[1], 0.5) << "without recovery: still lost";
 }
 
+TEST(Recovery, OnATiledMapTheInjectedParticlesAreWeighedOverTheirOwnRegion)
+{
+  // the same carry on the course stored in tiles: each step weighs the cloud in a window of
+  // the tiles around it, so a burst's new particles, all over the map, must be weighed in a
+  // window of their own
+  const auto mm = tiledCourse();
+  auto& map = static_cast<CTerrainClassGridMap&>(*mm->maps[0]);
+  map.makeTiled();
+  ASSERT_TRUE(map.isTiled());
+  auto o = options(1000);
+  o.recovery.enabled = true;
+  o.recovery.particles = 50000;
+  o.threads = 2;
+  hmcl::pf::CHapticLocalizer loc(o, mm, 7);
+  const auto err = walk(loc, map, 200, 60);
+  EXPECT_LT(err[59], 0.1) << "tracked before the kidnapping";
+  EXPECT_GT(err[60], 0.9) << "the estimate does not see the carry";
+  EXPECT_LT(*std::max_element(err.end() - 40, err.end()), 0.15) << "found again";
+}
+
 TEST(LocalizerOptions, GlobalKldAndRecoveryKeysAreCheckedWithTheirNames)
 {
   const auto load = [](const std::string& extra)
