@@ -110,6 +110,23 @@ double TClassLikelihoodOptions::floorRadius() const
   return sigma_c * std::sqrt(2.0 * std::log(peak / rho_c));
 }
 
+namespace
+{
+/** Throws unless `o` suits a tiled class map of `resolution`: its distances reach only as
+ *  far as the floor, so it needs a floor rho_c > 0, at most 1000 cells away. */
+void requireFloorForTiles(const TClassLikelihoodOptions& o, double resolution)
+{
+  const double R = o.floorRadius();
+  if (!std::isfinite(R))
+    throw std::runtime_error(
+        "CTerrainClassGridMap: a tiled class map needs a class likelihood floor rho_c > 0 (its "
+        "distances reach only as far as the floor)");
+  if (R / resolution > 1000)
+    throw std::runtime_error("CTerrainClassGridMap: a class floor radius of " + std::to_string(R) +
+                             " m is more than 1000 cells");
+}
+}  // namespace
+
 // ---------------------------------------------------------------------------------------
 CTerrainClassGridMap::TMapDefinition::TMapDefinition() = default;
 
@@ -317,10 +334,7 @@ double CTerrainClassGridMap::distanceToClass(double x, double y, std::size_t c) 
 void CTerrainClassGridMap::makeTiled()
 {
   if (isTiled()) return;
-  if (!std::isfinite(classOptions.floorRadius()))
-    throw std::runtime_error(
-        "CTerrainClassGridMap: a tiled class map needs a class likelihood floor rho_c > 0 (its "
-        "distances reach only as far as the floor)");
+  requireFloorForTiles(classOptions, resolution());
   const long nx = long(sizeX()), ny = long(sizeY());
   const std::vector<float>& z = data();
   const auto cls = std::move(m_cls);
@@ -424,14 +438,8 @@ void CTerrainClassGridMap::buildPalette(const std::function<uint8_t(long, long)>
 {
   constexpr int T = GridTiles::kTile;
   GridTiles& tiles = const_cast<GridTiles&>(*m_tiles);  // the palette is derived data
+  requireFloorForTiles(classOptions, resolution());
   const double R = classOptions.floorRadius();
-  if (!std::isfinite(R))
-    throw std::runtime_error(
-        "CTerrainClassGridMap: a tiled class map needs a class likelihood floor rho_c > 0 (its "
-        "distances reach only as far as the floor)");
-  if (R / resolution() > 1000)
-    throw std::runtime_error("CTerrainClassGridMap: a class floor radius of " + std::to_string(R) +
-                             " m is more than 1000 cells");
   const std::size_t K = m_classes.size();
   const long nx = long(sizeX()), ny = long(sizeY());
   const int m = int(std::ceil(R / resolution())) + 1;  // window margin [cells]
@@ -1067,16 +1075,13 @@ void CTerrainClassGridMap::serializeFrom(mrpt::serialization::CArchive& in, uint
       in >> mode >> variant >> classOptions.sigma_c >> classOptions.rho_c >>
           classOptions.outside_likelihood;
       // the ranges an ini file may give ([MAPS_..._classLikelihoodOpts]), and what a tiled
-      // map needs of them (its distances end at the floor)
+      // map needs of them
       const auto& o = classOptions;
       if (mode > 2 || variant > 1 || !(o.sigma_c >= 1e-4 && o.sigma_c <= 100) ||
           !(o.rho_c >= 0 && o.rho_c <= 1e9) ||
           !(o.outside_likelihood >= 0 && o.outside_likelihood <= 1e9))
         throw std::runtime_error("CTerrainClassGridMap: corrupt likelihood options");
-      if (isTiled() && !(o.rho_c > 0 && o.floorRadius() / resolution() <= 1000))
-        throw std::runtime_error(
-            "CTerrainClassGridMap: corrupt likelihood options (a tiled class map needs a "
-            "class likelihood floor rho_c > 0 within 1000 cells)");
+      if (isTiled()) requireFloorForTiles(o, resolution());
       classOptions.mode = HapticMode(mode);
       classOptions.variant = ClassVariant(variant);
       const auto n = in.ReadAs<uint32_t>();

@@ -129,6 +129,14 @@ double sumInOrder(std::size_t n, const double* w)
   return acc;
 }
 
+/** w = exp(logw - maxLogW) (n of them) and their sum in index order: a chunk's mass, as the
+ *  step's weighting pass computes it (its moments' weights, summed). */
+double chunkSum(std::size_t n, const double* logw, double maxLogW, double* w)
+{
+  hmcl::kernels::expWeights(n, logw, maxLogW, w);
+  return sumInOrder(n, w);
+}
+
 /** The seed of chunk c's stream at step k (splitmix64 of the three). */
 uint32_t streamSeed(uint32_t seed, uint32_t step, uint32_t chunk)
 {
@@ -807,12 +815,6 @@ const std::vector<std::size_t>& CHapticPF::systematic(std::size_t n, double u0,
     }
   }
   return idx;
-}
-
-double CHapticPF::chunkSum(std::size_t n, const double* logw, double maxLogW, double* w)
-{
-  hmcl::kernels::expWeights(n, logw, maxLogW, w);
-  return sumInOrder(n, w);
 }
 
 std::size_t CHapticPF::kldBins(const std::vector<std::size_t>& idx, const mrpt::slam::TKLDParams& k,

@@ -419,27 +419,39 @@ TEST(GlobalStart, ClassesFindTheRobotFromNowhereAndKldShrinksTheCloud)
   EXPECT_LT(found, 80u) << "the estimate stays within 20 cm only from step " << found;
 }
 
+namespace
+{
+/** The robot on `mm`'s course carried at step 60 of 200 (1000 particles, bursts of 50000
+ *  when `recover`); checks that it was tracked before and that the estimate did not see
+ *  the carry; returns the error of every step. */
+std::vector<double> kidnapped(const std::shared_ptr<mrpt::maps::CMultiMetricMap>& mm, bool recover)
+{
+  const auto& map = static_cast<const CTerrainClassGridMap&>(*mm->maps[0]);
+  auto o = options(1000);
+  o.recovery.enabled = recover;
+  o.recovery.particles = 50000;
+  o.threads = 2;
+  hmcl::pf::CHapticLocalizer loc(o, mm, 7);
+  const auto err = walk(loc, map, 200, 60);
+  if (getenv("HMCL_TEST_VERBOSE"))
+    for (std::size_t k = 55; k < err.size(); k += 3) printf("%zu:%.2f ", k, err[k]);
+  EXPECT_LT(err[59], 0.1) << "tracked before the kidnapping";
+  EXPECT_GT(err[60], 0.9) << "the estimate does not see the carry";
+  return err;
+}
+
+/** The largest error of the last 40 steps. */
+double lastError(const std::vector<double>& err)
+{
+  return *std::max_element(err.end() - 40, err.end());
+}
+}  // namespace
+
 TEST(Recovery, AKidnappedRobotIsFoundAgainAndWithoutRecoveryItIsNot)
 {
   const auto mm = tiledCourse();
-  const auto& map = static_cast<const CTerrainClassGridMap&>(*mm->maps[0]);
-  std::vector<double> last;
-  for (bool recover : {true, false})
-  {
-    auto o = options(1000);
-    o.recovery.enabled = recover;
-    o.recovery.particles = 50000;
-    o.threads = 2;
-    hmcl::pf::CHapticLocalizer loc(o, mm, 7);
-    const auto err = walk(loc, map, 200, 60);
-    if (getenv("HMCL_TEST_VERBOSE"))
-      for (std::size_t k = 55; k < err.size(); k += 3) printf("%zu:%.2f ", k, err[k]);
-    EXPECT_LT(err[59], 0.1) << "tracked before the kidnapping";
-    EXPECT_GT(err[60], 0.9) << "the estimate does not see the carry";
-    last.push_back(*std::max_element(err.end() - 40, err.end()));
-  }
-  EXPECT_LT(last[0], 0.15) << "with recovery: found again";
-  EXPECT_GT(last[1], 0.5) << "without recovery: still lost";
+  EXPECT_LT(lastError(kidnapped(mm, true)), 0.15) << "with recovery: found again";
+  EXPECT_GT(lastError(kidnapped(mm, false)), 0.5) << "without recovery: still lost";
 }
 
 TEST(Recovery, OnATiledMapTheInjectedParticlesAreWeighedOverTheirOwnRegion)
@@ -451,15 +463,7 @@ TEST(Recovery, OnATiledMapTheInjectedParticlesAreWeighedOverTheirOwnRegion)
   auto& map = static_cast<CTerrainClassGridMap&>(*mm->maps[0]);
   map.makeTiled();
   ASSERT_TRUE(map.isTiled());
-  auto o = options(1000);
-  o.recovery.enabled = true;
-  o.recovery.particles = 50000;
-  o.threads = 2;
-  hmcl::pf::CHapticLocalizer loc(o, mm, 7);
-  const auto err = walk(loc, map, 200, 60);
-  EXPECT_LT(err[59], 0.1) << "tracked before the kidnapping";
-  EXPECT_GT(err[60], 0.9) << "the estimate does not see the carry";
-  EXPECT_LT(*std::max_element(err.end() - 40, err.end()), 0.15) << "found again";
+  EXPECT_LT(lastError(kidnapped(mm, true)), 0.15) << "found again";
 }
 
 TEST(LocalizerOptions, GlobalKldAndRecoveryKeysAreCheckedWithTheirNames)

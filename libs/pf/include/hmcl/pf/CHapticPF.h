@@ -322,8 +322,6 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
    *  `mass`: as adaptAndInject's, else computed. */
   const std::vector<std::size_t>& systematic(std::size_t n, double u0,
                                              const std::vector<TChunkMass>* mass);
-  /** w = exp(logw - maxLogW) (n of them) and their sum in index order. */
-  static double chunkSum(std::size_t n, const double* logw, double maxLogW, double* w);
   /** Scratch of the resampling steps, kept from step to step (fresh pages are what a large
    *  allocation costs most): systematic()'s chunk masses and draws, kldBins()' cells. */
   std::vector<TChunkMass> m_mass;
