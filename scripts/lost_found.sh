@@ -124,6 +124,18 @@ if want kidnap; then
   for s in $seeds; do
     for v in recovery norecovery; do echo "$s $v $(track "$out/kidnap/seed$s" $v 400)"; done
   done | tee "$out/kidnap.txt"
+  # how often a step fits badly (stats.csv's `surprising`) without recovery, before and after
+  python3 - "$out" $seeds <<'EOF' | tee -a "$out/kidnap.txt"
+import csv, sys
+out, seeds = sys.argv[1], sys.argv[2:]
+def share(rows): return 100 * sum(int(r['surprising']) for r in rows) / len(rows)
+b, a = [], []
+for s in seeds:
+    rows = list(csv.DictReader(open('%s/kidnap/seed%s/norecovery/stats.csv' % (out, s))))
+    b.append(share(rows[30:400])), a.append(share(rows[400:480]))
+print('surprising steps without recovery: %.0f-%.0f %% of steps 30-399, %.0f-%.0f %% of the 80 after the carry'
+      % (min(b), max(b), min(a), max(a)))
+EOF
 fi
 
 if want normal; then
@@ -149,6 +161,16 @@ for e in (1, 3):
     print('Exp %d: ATE recovery on %.4f +- %.4f (worst %.4f), off %.4f +- %.4f (worst %.4f): %+.1f %%; %d injecting steps in %d runs'
           % (e, m['on'], sd['on'], max(r['on']), m['off'], sd['off'], max(r['off']),
              100 * (m['on'] / m['off'] - 1), inj, len(seeds)))
+    # recovery off, from step 30: l_k's spread (fit_sd), its deepest step below its mean, and
+    # how often a step is surprising
+    sds, deep, sur = [], [], []
+    for s in seeds:
+        rows = list(csv.DictReader(open('%s/normal%d/seed%s/off/stats.csv' % (out, e, s))))[30:]
+        sds += [float(x['fit_sd']) for x in rows]
+        deep.append(max(float(x['fit_mean']) - float(x['log_lik']) for x in rows))
+        sur.append(100 * sum(int(x['surprising']) for x in rows) / len(rows))
+    print('  recovery off: l_k spread %.2f nats (median), deepest step %.1f-%.1f nats below its mean, %.0f-%.0f %% of steps surprising'
+          % (st.median(sds), min(deep), max(deep), min(sur), max(sur)))
 EOF
 fi
 echo "lost_found.sh: $(( $(date +%s) - t0 )) s; outputs in $out"
