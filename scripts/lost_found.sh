@@ -125,6 +125,7 @@ if want kidnap; then
     for v in recovery norecovery; do echo "$s $v $(track "$out/kidnap/seed$s" $v 400)"; done
   done | tee "$out/kidnap.txt"
   # how often a step fits badly (stats.csv's `surprising`) without recovery, before and after
+  # the carry; and the steps after it at which recovery burst
   python3 - "$out" $seeds <<'EOF' | tee -a "$out/kidnap.txt"
 import csv, sys
 out, seeds = sys.argv[1], sys.argv[2:]
@@ -135,6 +136,10 @@ for s in seeds:
     b.append(share(rows[30:400])), a.append(share(rows[400:480]))
 print('surprising steps without recovery: %.0f-%.0f %% of steps 30-399, %.0f-%.0f %% of the 80 after the carry'
       % (min(b), max(b), min(a), max(a)))
+for s in seeds:
+    rows = csv.DictReader(open('%s/kidnap/seed%s/recovery/stats.csv' % (out, s)))
+    bursts = [int(r['step']) - 400 for r in rows if int(r['step']) >= 400 and int(r['injected']) > 0]
+    print('seed %s: bursts with recovery at %s steps after the carry' % (s, ', '.join(map(str, bursts)) or 'no'))
 EOF
 fi
 
