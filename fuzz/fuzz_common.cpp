@@ -82,7 +82,8 @@ std::string writeScratch(const std::string& name, const std::string& bytes)
   return p.string();
 }
 
-bool splitBundle(const uint8_t* data, std::size_t size, Bundle& out)
+bool splitBundle(const uint8_t* data, std::size_t size, Bundle& out,
+                 const std::vector<std::string>& own)
 {
   const std::string s(reinterpret_cast<const char*>(data), size);
   out = {};
@@ -101,7 +102,9 @@ bool splitBundle(const uint8_t* data, std::size_t size, Bundle& out)
         std::move(name),
         s.substr(eol + 1, pos == std::string::npos ? std::string::npos : pos - eol - 1));
   }
-  // a file and a folder of the same name cannot both be written
+  // a file and a folder of the same name cannot both be written, among the bundle's files
+  // and the harness's own (a bundle file of an own name is left to the harness)
+  names.insert(own.begin(), own.end());
   for (const auto& n : names)
     for (std::size_t k = n.find('/'); k != std::string::npos; k = n.find('/', k + 1))
       if (names.count(n.substr(0, k))) return false;

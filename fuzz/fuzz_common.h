@@ -45,8 +45,11 @@ struct Bundle
   std::string first;
   std::vector<std::pair<std::string, std::string>> files;
 };
-/** Splits an input; false if a file name is not allowed (the input is then skipped). */
-bool splitBundle(const uint8_t* data, std::size_t size, Bundle& out);
+/** Splits an input; false (the input is then skipped) if a file name is not allowed or the
+ *  files cannot all be laid out in one folder: a file named as another's folder, among the
+ *  bundle's files and `own`, the files the harness writes itself (e.g. "index.csv"). */
+bool splitBundle(const uint8_t* data, std::size_t size, Bundle& out,
+                 const std::vector<std::string>& own = {});
 /** The inverse of splitBundle. */
 std::string joinBundle(const Bundle& b);
 

@@ -53,7 +53,7 @@ std::vector<hmcl::fuzz::Seed> hmcl::fuzz::seeds()
 int hmcl::fuzz::testOneInput(const uint8_t* data, std::size_t size)
 {
   hmcl::fuzz::Bundle b;
-  if (!hmcl::fuzz::splitBundle(data, size, b) || !staysInBundle(b.first)) return 0;
+  if (!hmcl::fuzz::splitBundle(data, size, b, {"index.csv"}) || !staysInBundle(b.first)) return 0;
   hmcl::fuzz::clearScratch();
   hmcl::fuzz::writeScratch("index.csv", b.first);
   for (const auto& [name, bytes] : b.files)

@@ -54,7 +54,7 @@ std::vector<hmcl::fuzz::Seed> hmcl::fuzz::seeds()
 int hmcl::fuzz::testOneInput(const uint8_t* data, std::size_t size)
 {
   hmcl::fuzz::Bundle b;
-  if (!hmcl::fuzz::splitBundle(data, size, b)) return 0;
+  if (!hmcl::fuzz::splitBundle(data, size, b, {"in.ini"})) return 0;
   hmcl::fuzz::clearScratch();
   const std::string path = hmcl::fuzz::writeScratch("in.ini", b.first);
   std::vector<std::string> overrides;

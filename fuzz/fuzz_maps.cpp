@@ -128,7 +128,7 @@ int hmcl::fuzz::testOneInput(const uint8_t* data, std::size_t size)
 {
   hmcl::maps::registerAllClasses();
   Bundle b;
-  if (!hmcl::fuzz::splitBundle(data, size, b) || !staysInBundle(b.first))
+  if (!hmcl::fuzz::splitBundle(data, size, b, {"maps.ini"}) || !staysInBundle(b.first))
   {
     hmcl::fuzz::note("skipped: not a bundle or a path out of it");
     return 0;
