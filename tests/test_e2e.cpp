@@ -9,6 +9,7 @@
 #include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -532,4 +533,80 @@ TEST(TerrainTrain, FoldsInParallelProcessesGiveTheSameResult)
   r = run(train + " --jobs 2 --out-dir " + two + " --set Network.preset=huge");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("huge"), std::string::npos) << r.out;
+}
+
+TEST(HapticSimulate, EveryCourseOfMapsIsWalkedAlongItsOwnLoop)
+{
+  for (const char* c : {"channel", "sparse", "stairs", "mosaic"})
+  {
+    const auto out = tmpDir(std::string("course_") + c);
+    const auto r = run(kBin + "/haptic-simulate --config " + kSrc +
+                       "/config_ini/exp3_sim.ini --course " + kSrc + "/maps/" + c +
+                       "/course.txt --distance 4 --seed 2 --out-dir " + out);
+    ASSERT_EQ(r.code, 0) << c << ": " << r.out;
+    EXPECT_TRUE(mrpt::system::fileExists(out + "/map_class.ini")) << c;
+    EXPECT_NE(r.out.find("maps/" + std::string(c) + "/course.txt"), std::string::npos) << r.out;
+  }
+  const auto bad = tmpDir("course_nowalk");
+  writeBytes(bad + "/c.txt", "bounds 0 1 0 1\n");
+  const auto r = run(kBin + "/haptic-simulate --config " + kSrc + "/config_ini/exp3_sim.ini --course " +
+                     bad + "/c.txt --out-dir " + bad + "/o");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("no 'walk' line"), std::string::npos) << r.out;
+}
+
+TEST(HapticLocalize, ABurstForcedOnTheRepeatingChannelLeavesTheEstimateAsWithoutRecovery)
+{
+  // 25 m of maps/channel; at step 200 (x ~ 14 m) the robot walks among grates 2.5 m apart,
+  // between the gravel and the sand: the burst's rival holds places that fit the feet as
+  // well as the truth, and must not move the estimate
+  const auto sim = tmpDir("chsim");
+  const auto s = run(kBin + "/haptic-simulate --config " + kSrc + "/config_ini/exp3_sim.ini --course " +
+                     kSrc + "/maps/channel/course.txt --distance 25 --seed 4 --out-dir " + sim);
+  ASSERT_EQ(s.code, 0) << s.out;
+  std::smatch m;
+  const std::string mapsIni = fileBytes(sim + "/map_class.ini");
+  ASSERT_TRUE(std::regex_search(mapsIni, m, std::regex("y_min += ([-0-9.]+)"))) << mapsIni;
+  const std::string mo = " --set MAPS_terrainClassGridMap_00_creationOpts.";
+  const std::string maps = mo + "file=" + sim + "/map_class.png" + mo + "class_file=" + sim +
+                           "/map_class_classes.png" + mo + "y_min=" + m[1].str();
+  const std::string base = kBin + "/haptic-localize -q --config " + kSrc +
+                           "/config_ini/exp3_hlgc.ini --rawlog " + sim + "/run.rawlog" + maps;
+  const auto off = tmpDir("choff"), on = tmpDir("chon");
+  const auto a = run(base + " --set Recovery.enabled=false --out-dir " + off);
+  ASSERT_EQ(a.code, 0) << a.out;
+  const auto b = run(base + " --burst-at 200 --out-dir " + on);
+  ASSERT_EQ(b.code, 0) << b.out;
+  // the rival was drawn at step 200 and dropped later
+  std::istringstream stats(fileBytes(on + "/stats.csv"));
+  std::string line, header;
+  std::getline(stats, header);
+  ASSERT_NE(header.find(",injected,"), std::string::npos);
+  const auto fields = [](const std::string& l)
+  {
+    std::vector<std::string> f;
+    std::istringstream ls(l);
+    for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+    return f;
+  };
+  const auto h = fields(header);
+  int drawnAt = -1, verdict = 0;
+  while (std::getline(stats, line))
+  {
+    const auto f = fields(line);
+    ASSERT_EQ(f.size(), h.size());
+    const auto col = [&](const char* n)
+    { return f[std::size_t(std::find(h.begin(), h.end(), n) - h.begin())]; };
+    if (std::stoi(col("injected")) > 0) drawnAt = std::stoi(col("step"));
+    if (col("verdict") != "0") verdict = std::stoi(col("verdict"));
+  }
+  EXPECT_EQ(drawnAt, 200);
+  EXPECT_EQ(verdict, -1) << "the rival was dropped";
+  const auto e = fileBytes(on + "/estimate.tum");
+  EXPECT_FALSE(e.empty());
+  EXPECT_TRUE(e == fileBytes(off + "/estimate.tum")) << "the forced burst moved the estimate";
+  // without recovery the option is an error, not a silent no-op
+  const auto c = run(base + " --set Recovery.enabled=false --burst-at 200 --out-dir " + off);
+  EXPECT_NE(c.code, 0);
+  EXPECT_NE(c.out.find("--burst-at"), std::string::npos) << c.out;
 }

@@ -18,6 +18,7 @@
 #include <mrpt/system/datetime.h>
 #include <mrpt/system/filesystem.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -74,6 +75,21 @@ mrpt::poses::CPose3D parsePose(const std::string& s)
     if (!std::isfinite(x)) throw std::runtime_error("--initial-pose: '" + s + "' is not finite");
   const double d2r = M_PI / 180;
   return mrpt::poses::CPose3D(v[0], v[1], v[2], v[3] * d2r, v[4] * d2r, v[5] * d2r);
+}
+
+/** `v`, a comma list of step numbers given to option `opt` (empty: none). */
+std::vector<int> stepList(const std::string& opt, const std::string& v)
+{
+  std::vector<int> out;
+  std::istringstream ss(v);
+  std::string tok;
+  while (std::getline(ss, tok, ','))
+  {
+    const auto k = hmcl::common::parseInteger(tok, -1, 1 << 30);
+    if (!k) throw std::runtime_error(opt + ": '" + tok + "' is not a step number");
+    out.push_back(int(*k));
+  }
+  return out;
 }
 }  // namespace
 
@@ -224,7 +240,7 @@ void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
   stats
       << "step,t,ess,weights_variance,resampled,zonly,std_x,std_y,std_z,std_yaw_deg,std_xy,"
          "contacts,probes,particles,log_lik,fit_mean,fit_sd,surprising,fit_fast,fit_slow,injected,"
-         "modes,from_mode\n";
+         "modes,from_mode,rival,rival_log_odds,verdict\n";
   hypotheses.open(p.out_dir + "/hypotheses.csv");
   hypotheses << "step,t,mode,weight,particles,x,y,yaw_deg,std_x,std_y,std_yaw_deg,cov_xy,"
                 "cov_x_yaw,cov_y_yaw\n";
@@ -304,6 +320,7 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
           ++classChecked;
           classAgree += classMap->classes()[std::size_t(truth)] == tc->classNames[std::size_t(c)];
         }
+  if (std::find(p.bursts.begin(), p.bursts.end(), int(k)) != p.bursts.end()) loc->forceBurst();
   const auto r = loc->step(acts, *s.sf);
   if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
     odo = odo + a->poseChange.mean;
@@ -333,7 +350,8 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
         << r.std_xy << "," << contacts << "," << probes << "," << r.particles << "," << r.fit.logLik
         << "," << r.fit.mean << "," << r.fit.sd << "," << int(r.fit.surprising) << "," << r.fit.fast
         << "," << r.fit.slow << "," << r.fit.injected << "," << r.hypotheses.size() << ","
-        << int(r.fromMode) << "\n";
+        << int(r.fromMode) << "," << r.fit.rival << "," << r.fit.rivalLogOdds << ","
+        << (r.fit.adopted ? 1 : r.fit.dropped ? -1 : 0) << "\n";
   for (std::size_t m = 0; m < r.hypotheses.size(); ++m)
   {
     const auto& h = r.hypotheses[m];
@@ -448,6 +466,9 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
   if (!(m_p.idle_exit >= 0)) throw std::runtime_error("--idle-exit must be >= 0 seconds");
   Session s(m_p, log);
   s.setup();
+  if (!m_p.bursts.empty() && !s.opts.recovery.enabled)
+    throw std::runtime_error("--burst-at: recovery is off ([Recovery] enabled = false in " +
+                             m_p.config + ")");
 
   std::unique_ptr<IStepSource> source;
   LiveStepSource* liveSource = nullptr;
@@ -590,6 +611,11 @@ int localize_main(int argc, char** argv)
             "override an ini value, e.g. --set PF_options.sampleSize=5000 "
             "(repeatable; the file is not modified)",
             false, "Section.key=value", cmd);
+        TCLAP::ValueArg<std::string> burstAt(
+            "", "burst-at",
+            "steps (comma list) at which a recovery burst is forced, whatever the lost detector "
+            "says: what recovery would do there ([Recovery] enabled)",
+            false, "", "K1,K2,...", cmd);
         TCLAP::ValueArg<std::string> snaps("", "snapshots",
                                            "steps (comma list, -1 = last) at which to render the "
                                            "particle cloud to OUT/snapshot_<step>.png",
@@ -616,22 +642,8 @@ int localize_main(int argc, char** argv)
         p.quiet = quiet.getValue();
         p.threads = threads.getValue();
         p.overrides = set.getValue();
-        if (!snaps.getValue().empty())
-        {
-          std::istringstream ss(snaps.getValue());
-          std::string tok;
-          while (std::getline(ss, tok, ','))
-          {
-            try
-            {
-              p.snapshots.push_back(std::stoi(tok));
-            }
-            catch (const std::exception&)
-            {
-              throw std::runtime_error("--snapshots: '" + tok + "' is not a step number");
-            }
-          }
-        }
+        p.snapshots = stepList("--snapshots", snaps.getValue());
+        p.bursts = stepList("--burst-at", burstAt.getValue());
         CLocalizeApp app(p);
         app.run(std::cout);
         return 0;

@@ -4,6 +4,7 @@
 #include <hmcl/common/ini.h>
 #include <hmcl/sim/ProbingSimulator.h>
 #include <hmcl/sim/Simulator.h>
+#include <hmcl/sim/TerrainCourse.h>
 #include <hmcl/sim/TouchdownSynthesizer.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
 #include <mrpt/config/CConfigFile.h>
@@ -12,6 +13,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 
 namespace hmcl::apps
 {
@@ -34,6 +36,19 @@ std::vector<std::string> preset_overrides(const std::string& config, const std::
     for (const auto& k : keys) out.push_back(sec + "." + k + "=" + preset.read_string(sec, k, ""));
   }
   return out;
+}
+
+/** --course FILE: [Experiment] course_file and waypoints from the course file and its walk. */
+std::vector<std::string> course_overrides(const std::string& file)
+{
+  const auto c = hmcl::sim::TerrainCourse::load(file);
+  if (c.walk.empty())
+    throw std::runtime_error("--course " + file + ": the course has no 'walk' line");
+  std::ostringstream w;
+  w.precision(17);
+  for (const auto& g : c.walk) w << g.x << " " << g.y << " ";
+  return {"Experiment.course_file=" + mrpt::system::toAbsolutePath(file),
+          "Experiment.waypoints=" + w.str()};
 }
 }  // namespace
 
@@ -138,6 +153,11 @@ int simulate_main(int argc, char** argv)
             "ground-truth error) or realistic (the ini as it is, the default); --set applies "
             "after",
             false, "", "NAME", cmd);
+        TCLAP::ValueArg<std::string> course(
+            "", "course",
+            "walk this course file (maps/*/course.txt) instead of [Experiment] course_file, "
+            "along its 'walk' loop (the robot, odometry and survey stay the ini's)",
+            false, "", "FILE", cmd);
         TCLAP::SwitchArg surveyPly(
             "", "survey-ply",
             "also write survey.ply: the course as a laser scanner sees it from a few stations "
@@ -180,7 +200,13 @@ int simulate_main(int argc, char** argv)
         }
         if (cfg.getValue().empty())
           throw std::runtime_error("give --config FILE (a run) or --dataset N (a terrain dataset)");
-        const auto ini = simulation_ini(cfg.getValue(), preset.getValue(), set.getValue());
+        std::vector<std::string> sets = set.getValue();
+        if (course.isSet())
+        {
+          const auto c = course_overrides(course.getValue());
+          sets.insert(sets.begin(), c.begin(), c.end());
+        }
+        const auto ini = simulation_ini(cfg.getValue(), preset.getValue(), sets);
         simulate_run(*ini, trial.getValue(), seed.getValue(), dist.getValue(), out.getValue(),
                      std::cout, surveyPly.getValue(), kid);
         return 0;

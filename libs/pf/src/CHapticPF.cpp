@@ -69,7 +69,8 @@ void TRecoveryOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c
   hmcl::common::checkKnownKeys(
       c, s,
       {"enabled", "alpha_slow", "alpha_fast", "surprise", "margin", "max_share", "uniform_share",
-       "candidates", "warmup", "region", "particles"});
+       "candidates", "warmup", "region", "particles", "accept", "hold", "reject", "min_steps",
+       "max_steps"});
   const std::string where = "file " + hmcl::common::configFileName(c) + ", section [" + s + "]";
   enabled = c.read_bool(s, "enabled", enabled);
   alpha_slow = readDoubleInRange(c, s, "alpha_slow", alpha_slow, 0.0, 1.0);
@@ -78,11 +79,17 @@ void TRecoveryOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c
     throw std::runtime_error(where + ": alpha_fast must be >= alpha_slow");
   surprise = readDoubleInRange(c, s, "surprise", surprise, 0.0, 1e3);
   margin = readDoubleInRange(c, s, "margin", margin, 0.0, 1.0);
-  max_share = readDoubleInRange(c, s, "max_share", max_share, 0.0, 1.0);
+  max_share = readDoubleInRange(c, s, "max_share", max_share, 1e-6, 1 - 1e-6);
   uniform_share = readDoubleInRange(c, s, "uniform_share", uniform_share, 0.0, 1.0);
   candidates = int(readDoubleInRange(c, s, "candidates", candidates, 1, 1000));
   warmup = int(readDoubleInRange(c, s, "warmup", warmup, 0, 1e9));
   particles = std::size_t(readDoubleInRange(c, s, "particles", double(particles), 1, 1e8));
+  accept = readDoubleInRange(c, s, "accept", accept, 0.0, 1e6);
+  hold = int(readDoubleInRange(c, s, "hold", hold, 1, 1e9));
+  reject = readDoubleInRange(c, s, "reject", reject, 0.0, 1e6);
+  min_steps = int(readDoubleInRange(c, s, "min_steps", min_steps, 1, 1e9));
+  max_steps = int(readDoubleInRange(c, s, "max_steps", max_steps, 1, 1e9));
+  if (max_steps < min_steps) throw std::runtime_error(where + ": max_steps must be >= min_steps");
   region = readRegion(c, s, "region", region);
 }
 
@@ -94,9 +101,12 @@ void TRecoveryOptions::dumpToTextStream(std::ostream& o) const
     << "  surprise      = " << surprise << " spreads of l_k below its mean\n"
     << "  margin        = " << margin << " of the short-term share over the long-term one\n"
     << "  max_share     = " << max_share
-    << " of the particles per step, uniform_share = " << uniform_share
+    << " (the rival's prior), uniform_share = " << uniform_share
     << "\n  candidates    = " << candidates << " per injected particle, warmup = " << warmup
-    << " steps\n  region        = ";
+    << " steps\n  accept        = " << accept << " nats held " << hold
+    << " steps, reject = " << reject
+    << " nats, min_steps = " << min_steps << ", max_steps = " << max_steps
+    << " (the rival's sequential test)\n  region        = ";
   if (region)
     o << "[" << region->x0 << ", " << region->x1 << "] x [" << region->y0 << ", " << region->y1
       << "] m\n";
@@ -584,7 +594,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   std::vector<hmcl::kernels::TMoments> chunkMoments(nChunks);
   std::vector<std::array<double, 4>> chunkBox(nChunks);
   // the chunks' masses, for a resampling at the step's end (KLD, a burst)
-  const bool wantMass = kld || m_burst || recovery.enabled;
+  const bool wantMass = kld || m_burst || recovery.enabled || m_ownResampling;
   std::vector<TChunkMass> mass(wantMass ? nChunks : 0);
   // the ring's slot for this step: each chunk writes its poses and parents there once done
   // with them (still in cache), and the slot is committed after the statistics
@@ -675,7 +685,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   // --- how well the step's observations fit the cloud: l_k = log sum_i w_i p(z | x_i) over
   // the normalized prior weights ------------------------------------------------------------
   const double logMass = N > 0 && m.sw > 0 ? m.maxLogW + std::log(m.sw) : -HUGE_VAL;
-  m_fit.injectShare = 0;
+  m_fit.burst = m_fit.adopted = m_fit.dropped = false;
   m_fit.injected = 0;
   if (sm.weighsAnything() && N > 0)
   {
@@ -691,18 +701,25 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
       m_fitMean = l, m_fitVar = 0, m_fit.slow = m_fit.fast = 0;
     else
     {
-      const double bad = m_fit.surprising ? 1 : 0, d = l - m_fitMean;
+      // after the warm-up the mean and spread learn from each step's deviation winsorized at
+      // `surprise` spreads: a run of misfits (a lost cloud) cannot widen the spread until
+      // nothing is surprising any more
+      const double bad = m_fit.surprising ? 1 : 0, lim = recovery.surprise * m_fit.sd,
+                   d = m_fitSteps > uint32_t(recovery.warmup) && lim > 0
+                           ? std::clamp(l - m_fitMean, -lim, lim)
+                           : l - m_fitMean;
       m_fit.slow += as * (bad - m_fit.slow);
       m_fit.fast += af * (bad - m_fit.fast);
       m_fitMean += as * d;
       m_fitVar = (1 - as) * (m_fitVar + as * d * d);
     }
-    if (recovery.enabled && !m_burst && m_fitSteps > uint32_t(recovery.warmup) &&
-        m_fit.fast - m_fit.slow > recovery.margin)
+    const bool lost =
+        m_fitSteps > uint32_t(recovery.warmup) && m_fit.fast - m_fit.slow > recovery.margin;
+    if (recovery.enabled && !m_burst && !m_rival && (lost || m_forceBurst))
     {
       // a burst, and the short-term share back to the long-term one (as nav2 AMCL resets
       // its averages after injecting): another burst waits for new surprising steps
-      m_fit.injectShare = recovery.max_share;
+      m_fit.burst = true;
       m_fit.fast = m_fit.slow;
     }
   }
@@ -712,16 +729,22 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     m_fit.surprising = false;
   }
   m_logMass = logMass;
+  m_forceBurst = false;
   if (ring)
     m_window.commit(best, ownParents);
   else
     extendLineage();
-  if (kld || m_burst || m_fit.injectShare > 0)
-    adaptAndInject(sm, PF_options.BETA, wantMass ? &mass : nullptr);
+  const LineageStore::Id bestLin = N > 0 ? m_lin[best] : LineageStore::kNone;
+  if (kld || m_burst || m_ownResampling)
+    resampleAtEnd(PF_options.BETA, wantMass ? &mass : nullptr);
   if (m_burst && m_logw.size() <= m_baseCount) m_burst = false;
+  if (m_rival) testRival(action, observation, PF_options, bestLin);
+  if (m_fit.burst) spawnRival(sm);
+  m_fit.rival = m_rival ? m_rival->size() : 0;
+  m_fit.rivalLogOdds = m_rival ? m_rivalLogOdds : 0;
 }
 
-// --- KLD-sampling and injection ------------------------------------------------------------
+// --- KLD-sampling, the systematic draw and injection ------------------------------------------------------------
 const std::vector<std::size_t>& CHapticPF::systematic(std::size_t n, double u0,
                                                       const std::vector<TChunkMass>* mass)
 {
@@ -929,8 +952,7 @@ void CHapticPF::cloudBox(double x[2], double y[2]) const
   hmcl::kernels::range(m_f[1].size(), m_f[1].data(), y[0], y[1]);
 }
 
-bool CHapticPF::adaptAndInject(const StepModel& sm, double beta,
-                               const std::vector<TChunkMass>* mass)
+bool CHapticPF::resampleAtEnd(double beta, const std::vector<TChunkMass>* mass)
 {
   const std::size_t N = m_logw.size();
   if (N == 0) return false;
@@ -957,42 +979,9 @@ bool CHapticPF::adaptAndInject(const StepModel& sm, double beta,
                                     double(std::max<unsigned>(1, k->KLD_maxSampleSize))));
     if (target < N / 2) resample = true;
   }
-  // lost: a burst of new particles, of recovery.particles (at least the current count),
-  // beside the survivors of a share 1 - injectShare of the cloud
-  std::size_t keep = target, nInject = 0;
-  if (m_fit.injectShare > 0)
-  {
-    keep = std::max<std::size_t>(1, std::size_t(std::llround((1 - m_fit.injectShare) * double(N))));
-    const std::size_t total = std::max({N, recovery.particles, keep + 1});
-    nInject = total - keep;
-    resample = true;
-    m_burst = true;
-  }
   if (!resample) return false;
-  if (!idx || idx->size() != keep) idx = &systematic(keep, u0, mass);
-  // an injected particle's past is the most likely particle's
-  const LineageStore::Id bestLin = m_lin[m_stats.best];
+  if (!idx || idx->size() != target) idx = &systematic(target, u0, mass);
   performSubstitution(*idx);
-  if (nInject > 0)
-  {
-    const std::size_t total = keep + nInject;
-    resize(total);
-    for (std::size_t i = keep; i < total; ++i) m_lin[i] = bestLin;
-    inject(sm, keep, nInject);
-    // the mixture augmented MCL draws from, as weights: the survivors keep the mass 1 - s,
-    // the new particles share s (however many there are)
-    const double s = m_fit.injectShare;
-    const double ls = std::log((1 - s) / double(keep)), li = std::log(s / double(nInject));
-    for (std::size_t i = 0; i < total; ++i) m_logw[i] = i < keep ? ls : li;
-    m_maxLogW = std::max(ls, li), m_minLogW = std::min(ls, li);
-    m_extremaValid = true;
-    // ESS = (sum w)^2 / (N sum w^2) with sum w = 1
-    m_ess = 1 / (double(total) * ((1 - s) * (1 - s) / double(keep) + s * s / double(nInject)));
-    m_essValid = true;
-    m_fit.injected = nInject;
-    m_boxValid = false;
-    m_logMass = 0;
-  }
   return true;
 }
 
@@ -1084,7 +1073,8 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
     {
       const mrpt::poses::CPose3D pose(
           x[i], y[i],
-          baseHeight(im.marginal ? im.maps.vertical : nullptr, feet, x[i], y[i], yaw[i], zFallback),
+          baseHeight(im.marginal ? im.maps.vertical : nullptr, feet, x[i], y[i], yaw[i], zFallback) +
+              m_injectDz,
           yaw[i], rollPitch[0], rollPitch[1]);
       const Eigen::Quaterniond q(pose.getRotationMatrix().asEigen());
       const double v[kFields] = {pose.x(), pose.y(), pose.z(), q.w(), q.x(), q.y(), q.z()};
@@ -1118,6 +1108,114 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
       m_logw[written] = 0;
     }
   }
+}
+
+// --- the recovery burst's rival ----------------------------------------------------------
+void CHapticPF::spawnRival(const StepModel& sm)
+{
+  auto r = std::make_unique<CHapticPF>();
+  r->map = map;
+  r->motion = motion;
+  r->threads = threads;
+  r->lineageLag = 1;  // its past is not kept: an adopted rival's is the tracked set's best
+  r->recovery = recovery;
+  r->recovery.enabled = false;
+  r->m_ownResampling = true;
+  // The rival differs from the tracked set only in where it puts the robot (x, y, yaw): its
+  // particles start with the tracked set's attitude, height above the floor under the feet
+  // and vertical covariance, so the test compares places, not a fresh vertical state with
+  // a settled one.
+  r->m_V0 = meanVerticalCov();
+  r->m_stats = m_stats;
+  if (sm.marginal && sm.maps.vertical && sm.vertical)
+  {
+    const auto& t = m_stats.mean;
+    r->m_injectDz = t.z() - baseHeight(sm.maps.vertical, &sm.vp.feet, t.x(), t.y(), t.yaw(), t.z());
+  }
+  const std::size_t n = std::max(recovery.particles, size());
+  r->prepare(n);
+  r->m_seed = streamSeed(m_seed, m_step, 0xfffffffdu);
+  r->inject(sm, 0, n);
+  r->restart(m_stats.mean);
+  r->m_burst = true;  // KLD shrinks it to the tracked count as its particles agree
+  r->m_baseCount = std::max<std::size_t>(1, size());
+  m_rival = std::move(r);
+  m_rivalLogOdds = std::log(recovery.max_share / (1 - recovery.max_share));
+  m_rivalSteps = m_rivalAbove = 0;
+  m_fit.injected = n;
+}
+
+void CHapticPF::testRival(const mrpt::obs::CActionCollection* action,
+                          const mrpt::obs::CSensoryFrame* observation,
+                          const mrpt::bayes::CParticleFilter::TParticleFilterOptions& opts,
+                          LineageStore::Id bestLin)
+{
+  // the rival's step, as mrpt::bayes::CParticleFilter::executeOn runs the tracked set's
+  // (its resampling from its own stream: resampleAtEnd)
+  m_rival->prediction_and_update_pfStandardProposal(action, observation, opts);
+  m_rival->normalizeWeights();
+  ++m_rivalSteps;
+  // the log Bayes factor of this step's observations: l_k under each predicted set
+  const double lr = m_rival->m_fit.logLik, lt = m_fit.logLik;
+  if (std::isfinite(lr) || std::isfinite(lt))
+    m_rivalLogOdds += std::max(std::isnan(lr) ? 0.0 : lr, -1e6) -
+                      std::max(std::isnan(lt) ? 0.0 : lt, -1e6);
+  m_rivalAbove = m_rivalLogOdds >= recovery.accept ? m_rivalAbove + 1 : 0;
+  if (m_rivalSteps >= recovery.min_steps && m_rivalAbove >= recovery.hold)
+  {
+    m_fit.adopted = true;
+    adoptRival(bestLin);
+  }
+  else if (m_rivalLogOdds <= -recovery.reject || m_rivalSteps >= recovery.max_steps)
+  {
+    m_fit.dropped = true;
+    m_rival.reset();
+  }
+  if (m_fit.adopted || m_fit.dropped) m_fit.fast = m_fit.slow;
+}
+
+void CHapticPF::adoptRival(LineageStore::Id bestLin)
+{
+  CHapticPF& r = *m_rival;
+  r.applyShift();
+  const std::size_t n = r.size();
+  resize(n);
+  for (int k = 0; k < kFields; ++k) m_f[k].swap(r.m_f[k]);
+  for (int k = 0; k < 6; ++k) m_P[k].swap(r.m_P[k]);
+  m_logw.swap(r.m_logw);
+  m_shift = 0;
+  // the rival's past is the tracked set's most likely particle's (as injected particles')
+  std::fill(m_lin.begin(), m_lin.end(), bestLin);
+  m_resampled = true;
+  m_logMass = r.m_logMass;
+  m_maxLogW = r.m_maxLogW, m_minLogW = r.m_minLogW, m_extremaValid = r.m_extremaValid;
+  m_ess = r.m_ess, m_essValid = r.m_essValid;
+  std::copy(r.m_box, r.m_box + 4, m_box);
+  m_boxValid = r.m_boxValid;
+  std::copy(r.m_ref, r.m_ref + 3, m_ref);
+  m_stats = r.m_stats;
+  m_burst = r.m_burst;
+  m_baseCount = r.m_baseCount;
+  m_rival.reset();
+}
+
+Eigen::Matrix3d CHapticPF::meanVerticalCov() const
+{
+  Eigen::Matrix3d V = m_V0;
+  const std::size_t n = size();
+  if (n == 0) return V;
+  const double mx = largestLogW();
+  double P[6] = {0, 0, 0, 0, 0, 0}, sw = 0;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double w = std::exp(m_logw[i] - mx);
+    sw += w;
+    for (int k = 0; k < 6; ++k) P[k] += w * double(m_P[k][i]);
+  }
+  if (!(sw > 0)) return V;
+  for (double& v : P) v /= sw;
+  V << P[0], P[1], P[2], P[1], P[3], P[4], P[2], P[4], P[5];
+  return V;
 }
 
 void CHapticPF::resetUniform(std::size_t N, const mrpt::obs::CSensoryFrame* first,

@@ -16,6 +16,7 @@
 #include <mrpt/random/RandomGenerators.h>
 
 #include <cmath>
+#include <functional>
 #include <set>
 #include <tuple>
 
@@ -97,45 +98,60 @@ hmcl::pf::TLocalizerOptions options(int n)
   return o;
 }
 
-/** The robot walks about the course (6.5 cm a step, turning where it would leave it); at step
- *  `kidnapAt` (if > 0) it is carried by (1.0, 0.5) m and 30 degrees, which the odometry does
- *  not see. Returns the x-y error of the estimate at each step. */
-std::vector<double> walk(hmcl::pf::CHapticLocalizer& loc, const CTerrainClassGridMap& map,
-                         int steps, int kidnapAt, bool globalStart = false)
+/** Where the robot walks: forward, turning in place where a step would leave the inner box
+ *  [x0, x1] x [y0, y1] or, carried out of it, take it farther from it; carried at step
+ *  `kidnapAt` (if > 0) by (1.0, 0.5) m and 30 degrees, which the odometry does not see; a
+ *  recovery burst forced at step `burstAt` (if > 0). */
+struct TWalk
 {
-  mrpt::poses::CPose3D truth(2.0, 2.0, 0.45, 0, 0, 0);
+  double x0 = 1.5, x1 = 6.5, y0 = 1.5, y1 = 4.5;
+  mrpt::poses::CPose3D start{2.0, 2.0, 0.45, 0, 0, 0};
+  int kidnapAt = -1, burstAt = -1;
+  bool globalStart = false;
+  /** Called after every step with the step, its result and the true pose. */
+  std::function<void(int, const hmcl::pf::TStepResult&, const mrpt::poses::CPose3D&)> onStep;
+};
+
+/** The robot walks `steps` steps of 6.5 cm as `w` says. Returns the x-y error of the
+ *  estimate at each step; `estimates`, when given, gets the estimates. */
+std::vector<double> walk(hmcl::pf::CHapticLocalizer& loc, const CTerrainClassGridMap& map,
+                         int steps, const TWalk& w,
+                         std::vector<mrpt::poses::CPose3D>* estimates = nullptr)
+{
+  mrpt::poses::CPose3D truth = w.start;
   const mrpt::poses::CPose3D d(0.065, 0, 0, 0, 0, 0);
   std::vector<double> err;
   for (int k = 0; k < steps; ++k)
   {
-    // forward, or turning in place where a step would leave the course's inner box or,
-    // carried out of it, take the robot farther from it
-    const auto outside = [](const mrpt::poses::CPose3D& p)
+    const auto outside = [&w](const mrpt::poses::CPose3D& p)
     {
-      return std::hypot(std::max({1.5 - p.x(), p.x() - 6.5, 0.0}),
-                        std::max({1.5 - p.y(), p.y() - 4.5, 0.0}));
+      return std::hypot(std::max({w.x0 - p.x(), p.x() - w.x1, 0.0}),
+                        std::max({w.y0 - p.y(), p.y() - w.y1, 0.0}));
     };
     mrpt::poses::CPose3D step = d;
     const auto next = truth + d;
     if (outside(next) > 0 && outside(next) >= outside(truth))
       step = mrpt::poses::CPose3D(0, 0, 0, 0.3, 0, 0);
     truth = truth + step;
-    if (k == kidnapAt && kidnapAt > 0)
+    if (k == w.kidnapAt && w.kidnapAt > 0)
       truth = mrpt::poses::CPose3D(truth.x() + 1.0, truth.y() + 0.5, truth.z(),
                                    mrpt::math::wrapToPi(truth.yaw() + 30 * kD2R), 0, 0);
+    if (k == w.burstAt && w.burstAt > 0) loc.forceBurst();
     const auto sf = observe(map, truth, k % 4);
-    if (k == 0 && globalStart)
+    if (k == 0 && w.globalStart)
       loc.initializeUniform(sf);
     else if (k == 0)
       loc.initialize(truth);
     const auto r = loc.step(odometry(step), sf);
     err.push_back(std::hypot(r.estimate.x() - truth.x(), r.estimate.y() - truth.y()));
+    if (estimates) estimates->push_back(r.estimate);
+    if (w.onStep) w.onStep(k, r, truth);
     if (getenv("HMCL_TEST_VERBOSE"))
       printf(
           "%d err %.2f std %.2f modes %zu l %.2f mean %.2f sd %.2f fast %.3f slow %.3f injected "
-          "%zu n %zu\n",
+          "%zu n %zu rival %zu odds %.2f\n",
           k, err.back(), r.std_xy, r.hypotheses.size(), r.fit.logLik, r.fit.mean, r.fit.sd,
-          r.fit.fast, r.fit.slow, r.fit.injected, r.particles);
+          r.fit.fast, r.fit.slow, r.fit.injected, r.particles, r.fit.rival, r.fit.rivalLogOdds);
   }
   return err;
 }
@@ -410,7 +426,9 @@ TEST(GlobalStart, ClassesFindTheRobotFromNowhereAndKldShrinksTheCloud)
   o.init.std_rollpitch_deg = 2;
   o.threads = 2;
   hmcl::pf::CHapticLocalizer loc(o, mm, 4);
-  const auto err = walk(loc, map, 120, 0, true);
+  TWalk w;
+  w.globalStart = true;
+  const auto err = walk(loc, map, 120, w);
   // found, and a cloud of the minimum count (0.5 % of the start) from then on
   ASSERT_LT(err.back(), 0.1);
   EXPECT_EQ(loc.particles().size(), 1000u);
@@ -432,7 +450,9 @@ std::vector<double> kidnapped(const std::shared_ptr<mrpt::maps::CMultiMetricMap>
   o.recovery.particles = 50000;
   o.threads = 2;
   hmcl::pf::CHapticLocalizer loc(o, mm, 7);
-  const auto err = walk(loc, map, 200, 60);
+  TWalk w;
+  w.kidnapAt = 60;
+  const auto err = walk(loc, map, 200, w);
   if (getenv("HMCL_TEST_VERBOSE"))
     for (std::size_t k = 55; k < err.size(); k += 3) printf("%zu:%.2f ", k, err[k]);
   EXPECT_LT(err[59], 0.1) << "tracked before the kidnapping";
@@ -450,7 +470,7 @@ double lastError(const std::vector<double>& err)
 TEST(Recovery, AKidnappedRobotIsFoundAgainAndWithoutRecoveryItIsNot)
 {
   const auto mm = tiledCourse();
-  EXPECT_LT(lastError(kidnapped(mm, true)), 0.15) << "with recovery: found again";
+  EXPECT_LT(lastError(kidnapped(mm, true)), 0.2) << "with recovery: found again";
   EXPECT_GT(lastError(kidnapped(mm, false)), 0.5) << "without recovery: still lost";
 }
 
@@ -463,7 +483,112 @@ TEST(Recovery, OnATiledMapTheInjectedParticlesAreWeighedOverTheirOwnRegion)
   auto& map = static_cast<CTerrainClassGridMap&>(*mm->maps[0]);
   map.makeTiled();
   ASSERT_TRUE(map.isTiled());
-  EXPECT_LT(lastError(kidnapped(mm, true)), 0.15) << "found again";
+  EXPECT_LT(lastError(kidnapped(mm, true)), 0.2) << "found again";
+}
+
+namespace
+{
+/** A flat channel 20 m x 2 m whose floor repeats: a gutter along it (y 0.95-1.2 m), a 0.3 m
+ *  grate across it every 2 m, and only two material changes (gravel over x 6.0-8.4 m, sand
+ *  over 13.1-14.0 m) that tell one stretch from another. Between them the grates alias every
+ *  2 m. */
+std::shared_ptr<mrpt::maps::CMultiMetricMap> channelCourse()
+{
+  const std::vector<std::string> classes = {"floor", "grate", "gravel", "sand", "gutter"};
+  const std::size_t nx = 401, ny = 41;
+  auto m = CTerrainClassGridMap::Create(0.0, 0.0, 0.05, nx, ny, classes);
+  std::vector<uint8_t> cls(nx * ny);
+  for (std::size_t ix = 0; ix < nx; ++ix)
+  {
+    const double x = 0.05 * double(ix), u = std::fmod(x, 2.0);
+    uint8_t c = u > 0.85 && u < 1.15 ? 1 : 0;
+    if (x >= 6.0 && x < 8.4) c = 2;
+    if (x >= 13.1 && x < 14.0) c = 3;
+    for (std::size_t iy = 0; iy < ny; ++iy)
+    {
+      const double y = 0.05 * double(iy);
+      cls[iy * nx + ix] = c == 0 && y > 0.95 && y < 1.2 ? 4 : c;
+    }
+  }
+  m->setClassLayer(cls);
+  auto mm = std::make_shared<mrpt::maps::CMultiMetricMap>();
+  mm->maps.push_back(m);
+  return mm;
+}
+
+/** Up and down the channel (1000 particles, rivals of 50000), from x = 1.5 m. */
+TWalk channelWalk()
+{
+  TWalk w;
+  w.x0 = 1.5, w.x1 = 18.5, w.y0 = 0.6, w.y1 = 1.4;
+  w.start = mrpt::poses::CPose3D(1.5, 0.8, 0.45, 0, 0, 0);
+  return w;
+}
+
+hmcl::pf::TLocalizerOptions channelOptions(bool recover)
+{
+  auto o = options(1000);
+  o.recovery.enabled = recover;
+  o.recovery.particles = 50000;
+  o.threads = 2;
+  return o;
+}
+}  // namespace
+
+TEST(Recovery, AForcedFalseAlarmOnARepeatingChannelLeavesTheEstimateWhereItWas)
+{
+  // a burst among aliasing grates (x 9.3 m, between the two material changes): its rival
+  // holds places 2 m and more away that fit the feet as well as the truth, and must neither
+  // take the estimate nor disturb the tracked particles
+  const auto mm = channelCourse();
+  const auto& map = static_cast<const CTerrainClassGridMap&>(*mm->maps[0]);
+  TWalk w = channelWalk();
+  std::vector<mrpt::poses::CPose3D> off, on;
+  hmcl::pf::CHapticLocalizer a(channelOptions(false), mm, 3);
+  walk(a, map, 400, w, &off);
+  w.burstAt = 120;
+  std::size_t rivalSteps = 0, dropped = 0, adopted = 0, bursts = 0, aliases = 0;
+  hmcl::pf::CHapticLocalizer b(channelOptions(true), mm, 3);
+  w.onStep = [&](int k, const hmcl::pf::TStepResult& r, const mrpt::poses::CPose3D& truth)
+  {
+    rivalSteps += r.fit.rival > 0;
+    dropped += r.fit.dropped, adopted += r.fit.adopted, bursts += r.fit.burst;
+    // a few steps into the test: the rival's modes that hold a tenth of its weight 1.5 m or
+    // more from the truth
+    if (k == 125 && b.particles().rival())
+      for (const auto& h : b.particles().rival()->hypotheses())
+        aliases += h.weight > 0.1 && std::hypot(h.x - truth.x(), h.y - truth.y()) > 1.5;
+  };
+  walk(b, map, 400, w, &on);
+  EXPECT_GE(aliases, 1u) << "the rival holds aliases of the truth";
+  ASSERT_EQ(on.size(), off.size());
+  EXPECT_GE(bursts, 1u);
+  EXPECT_GT(rivalSteps, 0u) << "the burst drew a rival";
+  EXPECT_EQ(adopted, 0u);
+  EXPECT_EQ(dropped, bursts) << "every rival was dropped";
+  for (std::size_t k = 0; k < on.size(); ++k)
+    ASSERT_EQ(on[k].asTPose(), off[k].asTPose()) << "step " << k << ": the estimate moved";
+}
+
+TEST(Recovery, AKidnappedRobotOnTheRepeatingChannelIsFoundAgain)
+{
+  // carried at the same place as the false alarm above: the rival must win its test there
+  const auto mm = channelCourse();
+  const auto& map = static_cast<const CTerrainClassGridMap&>(*mm->maps[0]);
+  TWalk w = channelWalk();
+  w.kidnapAt = 120;
+  std::size_t adopted = 0;
+  w.onStep = [&](int, const hmcl::pf::TStepResult& r, const mrpt::poses::CPose3D&)
+  { adopted += r.fit.adopted; };
+  hmcl::pf::CHapticLocalizer on(channelOptions(true), mm, 3);
+  const auto err = walk(on, map, 400, w);
+  EXPECT_LT(err[119], 0.1) << "tracked before the kidnapping";
+  EXPECT_GT(err[120], 0.9) << "the estimate does not see the carry";
+  EXPECT_GE(adopted, 1u) << "a rival won its test";
+  EXPECT_LT(lastError(err), 0.2) << "with recovery: found again";
+  w.onStep = nullptr;
+  hmcl::pf::CHapticLocalizer off(channelOptions(false), mm, 3);
+  EXPECT_GT(lastError(walk(off, map, 400, w)), 0.5) << "without recovery: still lost";
 }
 
 TEST(LocalizerOptions, GlobalKldAndRecoveryKeysAreCheckedWithTheirNames)

@@ -132,6 +132,14 @@ TerrainCourse TerrainCourse::parse(const std::string& text, const std::string& o
       r.x_min = v[0], r.x_max = v[1], r.y_min = v[2], r.y_max = v[3];
       c.regions.push_back(r);
     }
+    else if (kw == "walk")
+    {
+      const auto v = nums(0);
+      if (v.size() < 4 || v.size() % 2)
+        throw std::runtime_error(where + "'walk' takes at least 2 x y pairs");
+      c.walk.clear();
+      for (std::size_t i = 0; i < v.size(); i += 2) c.walk.push_back({v[i], v[i + 1]});
+    }
     else if (kw == "ramp")
     {
       const auto v = nums(6);

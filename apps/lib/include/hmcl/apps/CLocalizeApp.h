@@ -40,6 +40,9 @@ class CLocalizeApp
     bool quiet = false;
     std::vector<std::string> overrides;  ///< "Section.key=value", applied over --config
     std::vector<int> snapshots;          ///< steps to render (-1 = last)
+    /** Steps at which a recovery burst is forced (a false alarm on purpose: what would
+     *  recovery do here?); needs [Recovery] enabled. */
+    std::vector<int> bursts;
     /** "x y z yaw pitch roll" [m, deg]: the initial pose, over the ini's [Initialization]. */
     std::string initial_pose;
     // live input (rawlog empty): listen on HOST:PORT, POSE to reply_to, end after idle_exit

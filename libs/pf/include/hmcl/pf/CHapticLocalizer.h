@@ -126,6 +126,8 @@ class CHapticLocalizer
   std::vector<mrpt::poses::CPose3D> bestTrajectory() const;
 
   const CHapticPF& particles() const { return m_pdf; }
+  /** A recovery burst at the next step, whatever the lost detector says (CHapticPF). */
+  void forceBurst() { m_pdf.forceBurst(); }
   const TLocalizerOptions& options() const { return m_opts; }
 
  private:

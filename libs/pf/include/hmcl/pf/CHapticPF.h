@@ -67,26 +67,39 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
  *  recovery_alpha_slow/fast), on the rate of bad fits instead of the mean likelihood. l_k
  *  is heavy-tailed (a foot on an edge costs a few nats once), so one bad step moves its
  *  fast mean as much as a persistent misfit does; a persistent misfit raises the rate.
- *  When lost, a share `max_share` of the cloud is dropped and the rest (weight
- *  1 - max_share) joined by a burst of new particles (weight max_share), `particles` in
- *  all, drawn from the maps' proposals for the step's observations (a class map: where the
- *  touchdown foot's class is; an elevation map: where the floor is known), `uniform_share`
- *  of them uniformly over the region; each proposal's candidates are importance-resampled
- *  by L / q. KLD-sampling (the configured one, else MRPT's defaults) then shrinks the burst
- *  back to the count before it as the particles agree; no new burst starts before. A burst
- *  is one step's global localization, over the steps that follow. */
+ *
+ *  When lost, a burst of `particles` new particles is drawn from the maps' proposals for the
+ *  step's observations (a class map: where the touchdown foot's class is; an elevation map:
+ *  where the floor is known), `uniform_share` of them uniformly over the region; each
+ *  proposal's candidates are importance-resampled by L / q. The burst is a rival
+ *  hypothesis ("the robot is elsewhere"), a particle set of its own run beside the tracked
+ *  one, which it never touches: the reported pose keeps following the tracked particles.
+ *  A sequential probability ratio test decides between them: the log-odds of the rival
+ *  start at log(max_share / (1 - max_share)) and add, at every later step, the rival's l_k
+ *  less the tracked set's (the log Bayes factor of the step's observations). When they have
+ *  stayed at `accept` nats or more for `hold` steps in a row (and the test has run at least
+ *  `min_steps` steps) the rival replaces the tracked particles; at
+ *  -`reject` nats, or after `max_steps` steps undecided, it is dropped, and the tracked
+ *  particles go on as if no burst had happened. KLD-sampling (the configured one, else
+ *  MRPT's defaults) shrinks the rival to the tracked count as its particles agree. No new
+ *  burst starts while a rival lives. */
 struct TRecoveryOptions : public mrpt::config::CLoadableOptions
 {
   bool enabled = false;
   double alpha_slow = 0.01;        ///< per step: l_k's mean and spread, the long-term share
   double alpha_fast = 0.05;        ///< per step: the short-term share of surprising steps
-  double surprise = 1.5;           ///< [spreads of l_k] below its mean: a surprising step
+  double surprise = 3.0;           ///< [spreads of l_k] below its mean: a surprising step
   double margin = 0.15;            ///< short-term share over the long-term one when lost
-  double max_share = 0.2;          ///< of the particles, replaced at a burst
+  double max_share = 0.2;          ///< the rival's prior probability (its log-odds' start)
   double uniform_share = 0.2;      ///< of the injected
   int candidates = 4;              ///< drawn per injected particle
   std::size_t particles = 100000;  ///< in the cloud after a burst
   int warmup = 10;                 ///< steps after a reset before injecting
+  double accept = 10.0;            ///< [nats] the rival's log-odds at which it is adopted ...
+  int hold = 10;                   ///< ... once they have stayed there this many steps
+  double reject = 8.0;             ///< [nats] ... at minus which it is dropped
+  int min_steps = 30;              ///< steps of the test before a rival can be adopted
+  int max_steps = 150;             ///< steps after which an undecided rival is dropped
   /** Where new particles go (and a uniform start): [x0, x1] x [y0, y1] [m]; when not
    *  given, the maps' extent. */
   std::optional<hmcl::maps::TPoseRegion> region;
@@ -108,8 +121,12 @@ struct TFitStats
   double mean = 0, sd = 0;    ///< l_k's long-term mean and spread (before this step)
   bool surprising = false;    ///< l_k < mean - surprise * sd
   double slow = 0, fast = 0;  ///< long- and short-term shares of surprising steps
-  double injectShare = 0;     ///< share asked for this step
-  std::size_t injected = 0;
+  bool burst = false;         ///< the detector fired at this step (a rival was drawn)
+  std::size_t injected = 0;   ///< the rival's particles drawn at this step
+  std::size_t rival = 0;      ///< the rival's particles after the step (0: none)
+  double rivalLogOdds = 0;    ///< the rival's log-odds after the step (with a rival)
+  bool adopted = false;       ///< the rival replaced the tracked particles at this step
+  bool dropped = false;       ///< the rival was dropped at this step
 };
 
 /** How the filter reads an odometry increment's covariance (hmcl/obs/increment_cov.h). */
@@ -214,6 +231,11 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   std::optional<mrpt::slam::TKLDParams> kld;
   TRecoveryOptions recovery;
   const TFitStats& fit() const { return m_fit; }
+  /** The detector fires at the next step whatever it measures (with recovery enabled and no
+   *  rival alive): a false alarm on purpose, for tests and tools. */
+  void forceBurst() { m_forceBurst = true; }
+  /** The recovery burst's rival particle set, while one lives (TRecoveryOptions). */
+  const CHapticPF* rival() const { return m_rival.get(); }
 
   /** Number of prediction/update steps done since the reset. */
   uint32_t stepCount() const { return m_step; }
@@ -314,12 +336,15 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   {
     double maxLogW = -HUGE_VAL, sum = 0;
   };
-  /** Resamples to a KLD count and/or injects new particles (the step's end when either
-   *  is on); returns whether it resampled. `mass`: the current weights' chunk masses when
-   *  known (the step's weighting pass). */
-  bool adaptAndInject(const StepModel& sm, double beta, const std::vector<TChunkMass>* mass);
+  /** Resamples at the step's end, from the filter's own stream: to a KLD count (the
+   *  configured KLD, or MRPT's defaults while a burst shrinks), or, for a rival, when the ESS
+   *  falls below `beta`; returns whether it resampled. `mass`: the current weights' chunk
+   *  masses when known (the step's weighting pass). */
+  bool resampleAtEnd(double beta, const std::vector<TChunkMass>* mass);
+  /** A rival resamples itself (the tracked set is resampled by MRPT's executeOn). */
+  bool m_ownResampling = false;
   /** Systematic resampling of the current weights to n draws (sorted indices, in m_idx);
-   *  `mass`: as adaptAndInject's, else computed. */
+   *  `mass`: as resampleAtEnd's, else computed. */
   const std::vector<std::size_t>& systematic(std::size_t n, double u0,
                                              const std::vector<TChunkMass>* mass);
   /** Scratch of the resampling steps, kept from step to step (fresh pages are what a large
@@ -343,6 +368,28 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   /** Draws `n` new particles from the maps' proposals (and uniformly), importance-resampled
    *  by the step's likelihood, into the arrays from index `at`. */
   void inject(const StepModel& sm, std::size_t at, std::size_t n);
+  /** The recovery burst's rival, its log-odds and the steps it has been tested. */
+  std::unique_ptr<CHapticPF> m_rival;
+  double m_rivalLogOdds = 0;
+  int m_rivalSteps = 0, m_rivalAbove = 0;  ///< steps tested, the last of them at `accept`
+  bool m_forceBurst = false;
+  /** Added to the height of injected particles over the floor under the feet (a rival: the
+   *  tracked set's). */
+  double m_injectDz = 0;
+  /** The weighted mean of the particles' vertical covariance (m_V0 when there are none). */
+  Eigen::Matrix3d meanVerticalCov() const;
+  /** A rival of max(recovery.particles, size()) particles drawn for this step's
+   *  observations, seeded by (seed, step). */
+  void spawnRival(const StepModel& sm);
+  /** The rival's step beside the tracked set's, the test, and its verdict. `action`,
+   *  `observation`, `opts`: the step's. `bestLin`: the lineage id of the tracked set's most
+   *  likely particle this step, the past of an adopted rival's particles. */
+  void testRival(const mrpt::obs::CActionCollection* action,
+                 const mrpt::obs::CSensoryFrame* observation,
+                 const mrpt::bayes::CParticleFilter::TParticleFilterOptions& opts,
+                 LineageStore::Id bestLin);
+  /** The rival's particles, weights and statistics become the tracked set's. */
+  void adoptRival(LineageStore::Id bestLin);
   uint32_t m_step = 0;
   LineageStore m_lineage;
   LineageWindow m_window;

@@ -73,6 +73,8 @@ struct TScanOptions
  *  bounds      xmin xmax ymin ymax        # extent of the surveyed map
  *  resolution  r                          # survey grid resolution
  *  region NAME xmin xmax ymin ymax        # a named evaluation region (e.g. course)
+ *  walk        x1 y1 x2 y2 ...            # optional: the course's own closed loop of goals
+ *                                         # (haptic-simulate --course walks it)
  *  ramp        x0 x1 ymin ymax z0 z1      # set: plane rising linearly from z0 at x0 to z1 at x1
  *  box         xmin xmax ymin ymax z      # set: height z
  *  addbox      xmin xmax ymin ymax dz     # add dz
@@ -131,6 +133,12 @@ class TerrainCourse
   double x_min = -1, x_max = 1, y_min = -1, y_max = 1, resolution = 0.02;
   std::vector<Region> regions;
   const Region* region(const std::string& name) const;
+  /** The course's own loop of goals (`walk`; empty: none). */
+  struct Goal
+  {
+    double x, y;
+  };
+  std::vector<Goal> walk;
 
  private:
   enum class Kind
