@@ -1142,6 +1142,7 @@ void CHapticPF::spawnRival(const StepModel& sm)
   m_rival = std::move(r);
   m_rivalLogOdds = std::log(recovery.max_share / (1 - recovery.max_share));
   m_rivalSteps = m_rivalAbove = 0;
+  m_rivalHistory.assign(std::size_t(recovery.hold) + 1, 0.0);
   m_fit.injected = n;
 }
 
@@ -1161,7 +1162,15 @@ void CHapticPF::testRival(const mrpt::obs::CActionCollection* action,
     m_rivalLogOdds += std::max(std::isnan(lr) ? 0.0 : lr, -1e6) -
                       std::max(std::isnan(lt) ? 0.0 : lt, -1e6);
   m_rivalAbove = m_rivalLogOdds >= recovery.accept ? m_rivalAbove + 1 : 0;
-  if (m_rivalSteps >= recovery.min_steps && m_rivalAbove >= recovery.hold)
+  // the log-odds of the last `hold` + 1 steps: adopted only while still gaining over them (a
+  // stretch where the truth fits badly gives a lead that its end takes back)
+  m_rivalHistory[std::size_t(m_rivalSteps) % m_rivalHistory.size()] = m_rivalLogOdds;
+  const double before =
+      m_rivalSteps > recovery.hold
+          ? m_rivalHistory[std::size_t(m_rivalSteps - recovery.hold) % m_rivalHistory.size()]
+          : -HUGE_VAL;
+  if (m_rivalSteps >= recovery.min_steps && m_rivalAbove >= recovery.hold &&
+      m_rivalLogOdds >= before)
   {
     m_fit.adopted = true;
     adoptRival(bestLin);

@@ -77,8 +77,9 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
  *  A sequential probability ratio test decides between them: the log-odds of the rival
  *  start at log(max_share / (1 - max_share)) and add, at every later step, the rival's l_k
  *  less the tracked set's (the log Bayes factor of the step's observations). When they have
- *  stayed at `accept` nats or more for `hold` steps in a row (and the test has run at least
- *  `min_steps` steps) the rival replaces the tracked particles; at
+ *  stayed at `accept` nats or more for `hold` steps in a row and are no lower than `hold`
+ *  steps before (and the test has run at least `min_steps` steps), the rival replaces the
+ *  tracked particles; at
  *  -`reject` nats, or after `max_steps` steps undecided, it is dropped, and the tracked
  *  particles go on as if no burst had happened. KLD-sampling (the configured one, else
  *  MRPT's defaults) shrinks the rival to the tracked count as its particles agree. No new
@@ -96,7 +97,8 @@ struct TRecoveryOptions : public mrpt::config::CLoadableOptions
   std::size_t particles = 100000;  ///< in the cloud after a burst
   int warmup = 10;                 ///< steps after a reset before injecting
   double accept = 10.0;            ///< [nats] the rival's log-odds at which it is adopted ...
-  int hold = 10;                   ///< ... once they have stayed there this many steps
+  int hold = 10;                   ///< ... once they have stayed there this many steps,
+                                   ///< ending no lower than they began
   double reject = 8.0;             ///< [nats] ... at minus which it is dropped
   int min_steps = 30;              ///< steps of the test before a rival can be adopted
   int max_steps = 150;             ///< steps after which an undecided rival is dropped
@@ -372,6 +374,7 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   std::unique_ptr<CHapticPF> m_rival;
   double m_rivalLogOdds = 0;
   int m_rivalSteps = 0, m_rivalAbove = 0;  ///< steps tested, the last of them at `accept`
+  std::vector<double> m_rivalHistory;      ///< its log-odds at the last `hold` + 1 steps
   bool m_forceBurst = false;
   /** Added to the height of injected particles over the floor under the feet (a rival: the
    *  tracked set's). */
