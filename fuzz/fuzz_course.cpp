@@ -11,7 +11,8 @@
 std::vector<hmcl::fuzz::Seed> hmcl::fuzz::seeds()
 {
   return {{"exp1_course.txt", sourceFile("maps/exp1/course.txt")},
-          {"exp3_course.txt", sourceFile("maps/exp3/course.txt")}};
+          {"exp3_course.txt", sourceFile("maps/exp3/course.txt")},
+          {"channel_course.txt", sourceFile("maps/channel/course.txt")}};
 }
 
 int hmcl::fuzz::testOneInput(const uint8_t* data, std::size_t size)
