@@ -67,6 +67,8 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
  *  recovery_alpha_slow/fast), on the rate of bad fits instead of the mean likelihood. l_k
  *  is heavy-tailed (a foot on an edge costs a few nats once), so one bad step moves its
  *  fast mean as much as a persistent misfit does; a persistent misfit raises the rate.
+ *  After `warmup` the mean and spread learn from deviations winsorized at `surprise`
+ *  spreads, so that a lost cloud's misfits do not widen the spread until none is surprising.
  *
  *  When lost, a burst of `particles` new particles is drawn from the maps' proposals for the
  *  step's observations (a class map: where the touchdown foot's class is; an elevation map:
@@ -79,9 +81,8 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
  *  less the tracked set's (the log Bayes factor of the step's observations). When they have
  *  stayed at `accept` nats or more for `hold` steps in a row and are no lower than `hold`
  *  steps before (and the test has run at least `min_steps` steps), the rival replaces the
- *  tracked particles; at
- *  -`reject` nats, or after `max_steps` steps undecided, it is dropped, and the tracked
- *  particles go on as if no burst had happened. KLD-sampling (the configured one, else
+ *  tracked particles; at -`reject` nats, or after `max_steps` steps undecided, it is
+ *  dropped, and the tracked particles go on as if no burst had happened. KLD-sampling (the configured one, else
  *  MRPT's defaults) shrinks the rival to the tracked count as its particles agree. No new
  *  burst starts while a rival lives. */
 struct TRecoveryOptions : public mrpt::config::CLoadableOptions
@@ -94,7 +95,7 @@ struct TRecoveryOptions : public mrpt::config::CLoadableOptions
   double max_share = 0.2;          ///< the rival's prior probability (its log-odds' start)
   double uniform_share = 0.2;      ///< of the injected
   int candidates = 4;              ///< drawn per injected particle
-  std::size_t particles = 100000;  ///< in the cloud after a burst
+  std::size_t particles = 100000;  ///< in the rival when drawn (at least the tracked count)
   int warmup = 10;                 ///< steps after a reset before injecting
   double accept = 10.0;            ///< [nats] the rival's log-odds at which it is adopted ...
   int hold = 10;                   ///< ... once they have stayed there this many steps,
