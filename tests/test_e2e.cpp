@@ -537,7 +537,7 @@ TEST(TerrainTrain, FoldsInParallelProcessesGiveTheSameResult)
 
 TEST(HapticSimulate, EveryCourseOfMapsIsWalkedAlongItsOwnLoop)
 {
-  for (const char* c : {"channel", "sparse", "stairs", "mosaic"})
+  for (const char* c : {"channel", "sparse", "stairs", "mosaic", "gallery"})
   {
     const auto out = tmpDir(std::string("course_") + c);
     const auto r = run(kBin + "/haptic-simulate --config " + kSrc +
@@ -549,8 +549,8 @@ TEST(HapticSimulate, EveryCourseOfMapsIsWalkedAlongItsOwnLoop)
   }
   const auto bad = tmpDir("course_nowalk");
   writeBytes(bad + "/c.txt", "bounds 0 1 0 1\n");
-  const auto r = run(kBin + "/haptic-simulate --config " + kSrc + "/config_ini/exp3_sim.ini --course " +
-                     bad + "/c.txt --out-dir " + bad + "/o");
+  const auto r = run(kBin + "/haptic-simulate --config " + kSrc +
+                     "/config_ini/exp3_sim.ini --course " + bad + "/c.txt --out-dir " + bad + "/o");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("no 'walk' line"), std::string::npos) << r.out;
 }
@@ -561,8 +561,9 @@ TEST(HapticLocalize, ABurstForcedOnTheRepeatingChannelLeavesTheEstimateAsWithout
   // between the gravel and the sand: the burst's rival holds places that fit the feet as
   // well as the truth, and must not move the estimate
   const auto sim = tmpDir("chsim");
-  const auto s = run(kBin + "/haptic-simulate --config " + kSrc + "/config_ini/exp3_sim.ini --course " +
-                     kSrc + "/maps/channel/course.txt --distance 25 --seed 4 --out-dir " + sim);
+  const auto s = run(kBin + "/haptic-simulate --config " + kSrc +
+                     "/config_ini/exp3_sim.ini --course " + kSrc +
+                     "/maps/channel/course.txt --distance 25 --seed 4 --out-dir " + sim);
   ASSERT_EQ(s.code, 0) << s.out;
   std::smatch m;
   const std::string mapsIni = fileBytes(sim + "/map_class.ini");

@@ -744,7 +744,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   m_fit.rivalLogOdds = m_rival ? m_rivalLogOdds : 0;
 }
 
-// --- KLD-sampling, the systematic draw and injection ------------------------------------------------------------
+// --- KLD-sampling, the systematic draw and injection -------------------------------------
 const std::vector<std::size_t>& CHapticPF::systematic(std::size_t n, double u0,
                                                       const std::vector<TChunkMass>* mass)
 {
@@ -1071,11 +1071,10 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
     std::vector<hmcl::kernels::AlignedVector<float>> P(6, hmcl::kernels::AlignedVector<float>(nc));
     for (std::size_t i = 0; i < nc; ++i)
     {
-      const mrpt::poses::CPose3D pose(
-          x[i], y[i],
-          baseHeight(im.marginal ? im.maps.vertical : nullptr, feet, x[i], y[i], yaw[i], zFallback) +
-              m_injectDz,
-          yaw[i], rollPitch[0], rollPitch[1]);
+      const double z =
+          baseHeight(im.marginal ? im.maps.vertical : nullptr, feet, x[i], y[i], yaw[i], zFallback);
+      const mrpt::poses::CPose3D pose(x[i], y[i], z + m_injectDz, yaw[i], rollPitch[0],
+                                      rollPitch[1]);
       const Eigen::Quaterniond q(pose.getRotationMatrix().asEigen());
       const double v[kFields] = {pose.x(), pose.y(), pose.z(), q.w(), q.x(), q.y(), q.z()};
       for (int k = 0; k < kFields; ++k) f[std::size_t(k)][i] = v[k];
@@ -1141,7 +1140,7 @@ void CHapticPF::spawnRival(const StepModel& sm)
   r->m_baseCount = std::max<std::size_t>(1, size());
   m_rival = std::move(r);
   m_rivalLogOdds = std::log(recovery.max_share / (1 - recovery.max_share));
-  m_rivalSteps = m_rivalAbove = 0;
+  m_rivalSteps = 0;
   m_rivalHistory.assign(std::size_t(recovery.hold) + 1, 0.0);
   m_fit.injected = n;
 }
@@ -1161,16 +1160,17 @@ void CHapticPF::testRival(const mrpt::obs::CActionCollection* action,
   if (std::isfinite(lr) || std::isfinite(lt))
     m_rivalLogOdds += std::max(std::isnan(lr) ? 0.0 : lr, -1e6) -
                       std::max(std::isnan(lt) ? 0.0 : lt, -1e6);
-  m_rivalAbove = m_rivalLogOdds >= recovery.accept ? m_rivalAbove + 1 : 0;
-  // the log-odds of the last `hold` + 1 steps: adopted only while still gaining over them (a
-  // stretch where the truth fits badly gives a lead that its end takes back)
-  m_rivalHistory[std::size_t(m_rivalSteps) % m_rivalHistory.size()] = m_rivalLogOdds;
-  const double before =
-      m_rivalSteps > recovery.hold
-          ? m_rivalHistory[std::size_t(m_rivalSteps - recovery.hold) % m_rivalHistory.size()]
-          : -HUGE_VAL;
-  if (m_rivalSteps >= recovery.min_steps && m_rivalAbove >= recovery.hold &&
-      m_rivalLogOdds >= before)
+  // the log-odds of the last `hold` + 1 steps: adopted once the last `hold` are at `accept`
+  // and the rival is still gaining over them (a stretch where the truth fits badly gives a
+  // lead that its end takes back)
+  const std::size_t ring = m_rivalHistory.size(), hold = ring - 1;
+  const auto at = [&](std::size_t stepsAgo)
+  { return m_rivalHistory[(std::size_t(m_rivalSteps) - stepsAgo) % ring]; };
+  m_rivalHistory[std::size_t(m_rivalSteps) % ring] = m_rivalLogOdds;
+  bool held = std::size_t(m_rivalSteps) >= hold;
+  for (std::size_t k = 0; held && k < hold; ++k) held = at(k) >= recovery.accept;
+  const bool gaining = std::size_t(m_rivalSteps) <= hold || m_rivalLogOdds >= at(hold);
+  if (m_rivalSteps >= recovery.min_steps && held && gaining)
   {
     m_fit.adopted = true;
     adoptRival(bestLin);

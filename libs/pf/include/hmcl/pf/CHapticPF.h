@@ -82,9 +82,9 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
  *  stayed at `accept` nats or more for `hold` steps in a row and are no lower than `hold`
  *  steps before (and the test has run at least `min_steps` steps), the rival replaces the
  *  tracked particles; at -`reject` nats, or after `max_steps` steps undecided, it is
- *  dropped, and the tracked particles go on as if no burst had happened. KLD-sampling (the configured one, else
- *  MRPT's defaults) shrinks the rival to the tracked count as its particles agree. No new
- *  burst starts while a rival lives. */
+ *  dropped, and the tracked particles go on as if no burst had happened. KLD-sampling (the
+ *  configured one, else MRPT's defaults) shrinks the rival to the tracked count as its
+ *  particles agree. No new burst starts while a rival lives. */
 struct TRecoveryOptions : public mrpt::config::CLoadableOptions
 {
   bool enabled = false;
@@ -374,8 +374,8 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   /** The recovery burst's rival, its log-odds and the steps it has been tested. */
   std::unique_ptr<CHapticPF> m_rival;
   double m_rivalLogOdds = 0;
-  int m_rivalSteps = 0, m_rivalAbove = 0;  ///< steps tested, the last of them at `accept`
-  std::vector<double> m_rivalHistory;      ///< its log-odds at the last `hold` + 1 steps
+  int m_rivalSteps = 0;                ///< steps tested
+  std::vector<double> m_rivalHistory;  ///< its log-odds at the last `hold` + 1 steps
   bool m_forceBurst = false;
   /** Added to the height of injected particles over the floor under the feet (a rival: the
    *  tracked set's). */
