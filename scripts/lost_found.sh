@@ -23,7 +23,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --seeds) seeds="$2"; shift 2 ;;
     --only) only="$2"; shift 2 ;;
-    --out) out="$2"; shift 2 ;;
+    --out) out="$(realpath -m "$2")"; shift 2 ;;
     --jobs) jobs="$2"; shift 2 ;;
     --tables) tables=1; shift ;;
     --courses) courses="$2"; shift 2 ;;
@@ -161,13 +161,24 @@ if want kidnap; then
       d="$out/kidnap/$c/seed$s"
       echo "loc $d exp3_hlgc.ini recovery --set Recovery.enabled=true"
       echo "loc $d exp3_hlgc.ini norecovery --set Recovery.enabled=false"
+      echo "loc $d exp3_hlgc.ini reference --set Recovery.enabled=false --restart-at 400"
     done; done > "$out/kidnap.jobs"
     locall "$out/kidnap.jobs"
   fi
-  echo "course seed filter under stays excursions mean_err_after particles@400+0,1,2,5,10,20,40,80 min_after injecting_steps"
+  echo "course seed filter under stays excursions/reference joins(max_dist) mean_err_after particles@400+0,1,2,5,10,20,40,80 min_after injecting_steps"
   for c in $kidnap_courses; do for s in $seeds; do
-    for v in recovery norecovery; do echo "$c $s $v $(track "$out/kidnap/$c/seed$s" $v 400)"; done
+    for v in recovery norecovery; do echo "$c $s $v $(track "$out/kidnap/$c/seed$s" $v 400 reference)"; done
   done; done | tee "$out/kidnap.txt"
+  # per course, with recovery: the seeds found (under 0.2 m of the truth for 50 steps) and
+  # joined (within 0.2 m of the reference restarted at the truth after the carry, to the
+  # end) within 100 steps of the carry
+  awk -v n="$(echo $seeds | wc -w)" '$3 == "recovery" {
+      c[$1]; j = $7; sub(/\(.*/, "", j)
+      if ($4 != "-" && $4 + 0 <= 100) u[$1]++
+      if (j != "-" && j + 0 <= 100) jn[$1]++
+      us[$1] = us[$1] " " $4; js[$1] = js[$1] " " j }
+    END { for (k in c) printf "%s: found within 100 steps on %d of %d seeds (%s ), joined the reference on %d (%s )\n",
+          k, u[k], n, us[k], jn[k], js[k] }' "$out/kidnap.txt" | sort | tee -a "$out/kidnap.txt"
   # how often a step fits badly (stats.csv's `surprising`) without recovery, before and after
   # the carry; and, with recovery, the steps after it at which a rival was drawn and adopted
   python3 - "$out" "$kidnap_courses" $seeds <<'EOF' | tee -a "$out/kidnap.txt"

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <regex>
@@ -610,4 +611,68 @@ TEST(HapticLocalize, ABurstForcedOnTheRepeatingChannelLeavesTheEstimateAsWithout
   const auto c = run(base + " --set Recovery.enabled=false --burst-at 200 --out-dir " + off);
   EXPECT_NE(c.code, 0);
   EXPECT_NE(c.out.find("--burst-at"), std::string::npos) << c.out;
+}
+
+namespace
+{
+/** x, y of each pose of a TUM file. */
+std::vector<std::pair<double, double>> tumXY(const std::string& file)
+{
+  std::vector<std::pair<double, double>> xy;
+  std::istringstream in(fileBytes(file));
+  for (std::string l; std::getline(in, l);)
+  {
+    if (l.empty() || l[0] == '#') continue;
+    std::istringstream ls(l);
+    double t, x, y;
+    ls >> t >> x >> y;
+    xy.emplace_back(x, y);
+  }
+  return xy;
+}
+}  // namespace
+
+TEST(HapticLocalize, ARestartAtTheTruthFollowsTheCarriedRobot)
+{
+  // the reference run of a kidnapping: restarted at the true pose after the carry's step,
+  // the filter tracks the carried robot; the same run without it stays lost for a while
+  const auto d = tmpDir("restart");
+  const auto s = run(kBin + "/haptic-simulate --config " + kSrc + "/config_ini/exp3_sim.ini --course " +
+                     kSrc + "/maps/mosaic/course.txt --distance 12 --seed 3 --kidnap-at 100 "
+                     "--kidnap 1.0,0.5,30 --out-dir " + d + "/sim");
+  ASSERT_EQ(s.code, 0) << s.out;
+  const std::string mapsIni = fileBytes(d + "/sim/map_class.ini");
+  std::smatch mx, my;
+  ASSERT_TRUE(std::regex_search(mapsIni, mx, std::regex("x_min += ([-0-9.]+)"))) << mapsIni;
+  ASSERT_TRUE(std::regex_search(mapsIni, my, std::regex("y_min += ([-0-9.]+)"))) << mapsIni;
+  const std::string mo = " --set MAPS_terrainClassGridMap_00_creationOpts.";
+  const std::string base = kBin + "/haptic-localize -q --config " + kSrc +
+                           "/config_ini/exp3_hlgc.ini --rawlog " + d + "/sim/run.rawlog" + mo +
+                           "file=" + d + "/sim/map_class.png" + mo + "class_file=" + d +
+                           "/sim/map_class_classes.png" + mo + "x_min=" + mx[1].str() + mo +
+                           "y_min=" + my[1].str() + " --set Recovery.enabled=false";
+  const auto a = run(base + " --out-dir " + d + "/plain");
+  ASSERT_EQ(a.code, 0) << a.out;
+  const auto b = run(base + " --restart-at 100 --out-dir " + d + "/ref");
+  ASSERT_EQ(b.code, 0) << b.out;
+  const auto gt = tumXY(d + "/ref/ground_truth.tum"), plain = tumXY(d + "/plain/estimate.tum"),
+             ref = tumXY(d + "/ref/estimate.tum");
+  ASSERT_EQ(gt.size(), ref.size());
+  ASSERT_EQ(gt.size(), plain.size());
+  ASSERT_GT(gt.size(), 180u);
+  const auto err = [&](const std::vector<std::pair<double, double>>& e, std::size_t k)
+  { return std::hypot(e[k].first - gt[k].first, e[k].second - gt[k].second); };
+  EXPECT_LT(err(ref, 99), 0.2) << "tracked before the carry";
+  EXPECT_GT(err(ref, 100), 0.5) << "step 100's estimate is the filter's before the restart";
+  EXPECT_LT(err(ref, 101), 0.05) << "restarted at the truth";
+  double eRef = 0, ePlain = 0;
+  for (std::size_t k = 101; k < gt.size(); ++k) eRef += err(ref, k), ePlain += err(plain, k);
+  eRef /= double(gt.size() - 101), ePlain /= double(gt.size() - 101);
+  EXPECT_LT(eRef, 0.1);
+  EXPECT_GT(ePlain, 0.4) << "without the restart the robot stays lost for a while";
+  // best_trajectory.tum keeps one pose a step across the restart
+  EXPECT_EQ(tumXY(d + "/ref/best_trajectory.tum").size(), gt.size());
+  const auto c = run(base + " --restart-at 1,x --out-dir " + d + "/bad");
+  EXPECT_NE(c.code, 0);
+  EXPECT_NE(c.out.find("--restart-at"), std::string::npos) << c.out;
 }

@@ -108,6 +108,8 @@ struct CLocalizeApp::Session
   std::unique_ptr<hmcl::pf::CHapticLocalizer> loc;
 
   TLocalizeResult res;
+  /** X*_k of the steps before the last --restart-at (the restarted filter's past is its own) */
+  std::vector<mrpt::poses::CPose3D> bestBeforeRestart;
   std::unique_ptr<hmcl::eval::TumWriter> estimateTum;
   std::ofstream stats, probesCsv, hypotheses;
   mrpt::poses::CPose3D odo;
@@ -322,6 +324,18 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
         }
   if (std::find(p.bursts.begin(), p.bursts.end(), int(k)) != p.bursts.end()) loc->forceBurst();
   const auto r = loc->step(acts, *s.sf);
+  // a reference run: from the next step on, the filter knows the true pose of this one
+  if (std::find(p.restarts.begin(), p.restarts.end(), int(k)) != p.restarts.end())
+  {
+    if (!truthObs)
+      throw std::runtime_error("--restart-at: step " + std::to_string(k) +
+                               " has no ground truth to restart at");
+    // X*_k so far, one pose for each step up to this one
+    const auto b = loc->bestTrajectory();
+    const std::size_t n = std::min(b.size(), res.estimate.size() + 1 - bestBeforeRestart.size());
+    bestBeforeRestart.insert(bestBeforeRestart.end(), b.end() - long(n), b.end());
+    loc->initialize(truthObs->pose.mean);
+  }
   if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
     odo = odo + a->poseChange.mean;
 
@@ -392,10 +406,16 @@ void CLocalizeApp::Session::finish()
   hypotheses.close();
   if (loc)
   {
-    const auto bestPoses = loc->bestTrajectory();
-    const auto& est = res.estimate;  // one pose a step, at the step's time
+    // one pose a step, at the step's time: the steps before the last restart, then the
+    // last ones of the filter's X*_k
+    auto bestPoses = bestBeforeRestart;
+    const auto b = loc->bestTrajectory();
+    const auto& est = res.estimate;
+    const std::size_t n = std::min(b.size(), est.size() - std::min(est.size(), bestPoses.size()));
+    bestPoses.insert(bestPoses.end(), b.end() - long(n), b.end());
     for (std::size_t k = 0; k < bestPoses.size() && k < est.size(); ++k)
-      res.best.push_back({est[k].t, bestPoses[bestPoses.size() - est.size() + k]});
+      res.best.push_back({est[k].t, bestPoses[bestPoses.size() - std::min(bestPoses.size(),
+                                                                              est.size()) + k]});
   }
   hmcl::eval::save_tum(p.out_dir + "/best_trajectory.tum", res.best);
   hmcl::eval::save_tum(p.out_dir + "/odometry.tum", res.odometry);
@@ -616,6 +636,11 @@ int localize_main(int argc, char** argv)
             "steps (comma list) at which a recovery burst is forced, whatever the lost detector "
             "says: what recovery would do there ([Recovery] enabled)",
             false, "", "K1,K2,...", cmd);
+        TCLAP::ValueArg<std::string> restartAt(
+            "", "restart-at",
+            "steps (comma list) after whose update the filter restarts around their ground-truth "
+            "pose (the [InitialPose] spread): a reference that knows where a carried robot went",
+            false, "", "K1,K2,...", cmd);
         TCLAP::ValueArg<std::string> snaps("", "snapshots",
                                            "steps (comma list, -1 = last) at which to render the "
                                            "particle cloud to OUT/snapshot_<step>.png",
@@ -644,6 +669,7 @@ int localize_main(int argc, char** argv)
         p.overrides = set.getValue();
         p.snapshots = stepList("--snapshots", snaps.getValue());
         p.bursts = stepList("--burst-at", burstAt.getValue());
+        p.restarts = stepList("--restart-at", restartAt.getValue());
         CLocalizeApp app(p);
         app.run(std::cout);
         return 0;

@@ -290,6 +290,15 @@ TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
     r.estimate =
         mrpt::poses::CPose3D(dom->x, dom->y, r.mean.z(), dom->yaw, r.mean.pitch(), r.mean.roll());
   }
+  else if (r.fit.adopted && !r.hypotheses.empty())
+  {
+    // the z-only fallback would carry on from the estimate the test has just rejected:
+    // the adopted set's heaviest mode starts it again
+    const THypothesis& h = r.hypotheses[0];
+    r.fromMode = true;
+    r.estimate =
+        mrpt::poses::CPose3D(h.x, h.y, r.mean.z(), h.yaw, r.mean.pitch(), r.mean.roll());
+  }
   else
   {
     r.zonly = true;

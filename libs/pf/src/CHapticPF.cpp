@@ -70,7 +70,7 @@ void TRecoveryOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c
       c, s,
       {"enabled", "alpha_slow", "alpha_fast", "surprise", "margin", "max_share", "uniform_share",
        "candidates", "warmup", "region", "particles", "accept", "hold", "reject", "min_steps",
-       "max_steps"});
+       "max_steps", "local_share", "local_xy", "local_yaw_deg"});
   const std::string where = "file " + hmcl::common::configFileName(c) + ", section [" + s + "]";
   enabled = c.read_bool(s, "enabled", enabled);
   alpha_slow = readDoubleInRange(c, s, "alpha_slow", alpha_slow, 0.0, 1.0);
@@ -87,6 +87,9 @@ void TRecoveryOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c
   accept = readDoubleInRange(c, s, "accept", accept, 0.0, 1e6);
   hold = int(readDoubleInRange(c, s, "hold", hold, 1, 1e9));
   reject = readDoubleInRange(c, s, "reject", reject, 0.0, 1e6);
+  local_share = readDoubleInRange(c, s, "local_share", local_share, 0.0, 1.0);
+  local_xy = readDoubleInRange(c, s, "local_xy", local_xy, 0.0, 1e3);
+  local_yaw_deg = readDoubleInRange(c, s, "local_yaw_deg", local_yaw_deg, 0.0, 360.0);
   min_steps = int(readDoubleInRange(c, s, "min_steps", min_steps, 1, 1e9));
   max_steps = int(readDoubleInRange(c, s, "max_steps", max_steps, 1, 1e9));
   if (max_steps < min_steps) throw std::runtime_error(where + ": max_steps must be >= min_steps");
@@ -102,6 +105,8 @@ void TRecoveryOptions::dumpToTextStream(std::ostream& o) const
     << "  margin        = " << margin << " of the short-term share over the long-term one\n"
     << "  max_share     = " << max_share
     << " (the rival's prior), uniform_share = " << uniform_share
+    << "\n  local_share   = " << local_share << " drawn around the tracked particles ("
+    << local_xy << " m, " << local_yaw_deg << " deg)"
     << "\n  candidates    = " << candidates << " per injected particle, warmup = " << warmup
     << " steps\n  accept        = " << accept << " nats held " << hold
     << " steps, reject = " << reject
@@ -1012,14 +1017,15 @@ double baseHeight(const hmcl::maps::IVerticalLikelihood* floor, const hmcl::kern
 }
 }  // namespace
 
-void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
+void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n, const CHapticPF* around)
 {
   hmcl::maps::TPoseRegion R = recovery.region ? *recovery.region : sm.maps.extent();
   if (R.x0 > R.x1) return;  // no map knows any place: the slots keep their survivors' copies
-  // the proposals: each (sampler, observation) that proposes anything, and the uniform one
+  // the proposals: each (sampler, observation) that proposes anything, the uniform one and,
+  // with `around`, its particles widened (the tracked set's neighbourhood)
   struct Proposal
   {
-    const hmcl::maps::IPoseSampler* sampler;  ///< nullptr: uniform over R
+    const hmcl::maps::IPoseSampler* sampler;  ///< nullptr: uniform over R, or around
     const mrpt::obs::CObservation* obs;
   };
   std::vector<Proposal> props;
@@ -1029,8 +1035,13 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
         for (const auto& o : *sm.sf)
           if (o && e.sampler->samplePoses(*o, R, 0, 0, nullptr, nullptr, nullptr, nullptr))
             props.push_back({e.sampler, o.get()});
+  const std::size_t nLocal =
+      around && around->size() > 0 ? std::size_t(std::llround(recovery.local_share * double(n)))
+                                   : 0;
   const std::size_t nUniform =
-      props.empty() ? n : std::size_t(std::llround(recovery.uniform_share * double(n)));
+      props.empty() ? n - nLocal
+                    : std::size_t(std::llround(recovery.uniform_share * double(n - nLocal)));
+  const std::size_t nSampled = n - nLocal - nUniform;
   // the candidates are weighed by the step's observations over R, not over the cloud's region
   StepModel im;
   im.maps = sm.maps, im.sf = sm.sf, im.marginal = sm.marginal, im.pw = sm.pw;
@@ -1040,18 +1051,22 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
   const hmcl::kernels::TFeet* feet = im.vertical ? &im.vp.feet : nullptr;
   const double zFallback = m_stats.mean.z();
   std::size_t written = at;
-  const std::size_t nProps = props.size() + 1;
+  const std::size_t nProps = props.size() + 2;
   for (std::size_t p = 0; p < nProps; ++p)
   {
-    const bool uniform = p == props.size();
-    const std::size_t want =
-        uniform ? nUniform
-                : (n - nUniform) / props.size() + (p < (n - nUniform) % props.size() ? 1 : 0);
+    const bool uniform = p == props.size(), local = p == props.size() + 1;
+    const std::size_t want = local     ? nLocal
+                             : uniform ? nUniform
+                                       : nSampled / props.size() +
+                                             (p < nSampled % props.size() ? 1 : 0);
     if (want == 0) continue;
     const std::size_t nc = want * std::size_t(std::max(1, recovery.candidates));
     const uint64_t seed = uint64_t(streamSeed(m_seed, m_step, 0xfffffff0u - uint32_t(p)));
     std::vector<double> x(nc), y(nc), yaw(nc), logq(nc);
-    if (uniform)
+    if (local)
+      around->drawAround(nc, seed, recovery.local_xy, mrpt::DEG2RAD(recovery.local_yaw_deg),
+                         x.data(), y.data(), yaw.data(), logq.data());
+    else if (uniform)
     {
       mrpt::random::CRandomGenerator rng(uint32_t(hmcl::kernels::mix64(seed)));
       const double lq = -std::log((R.x1 - R.x0) * (R.y1 - R.y0) * 2 * M_PI);
@@ -1109,6 +1124,36 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n)
   }
 }
 
+void CHapticPF::drawAround(std::size_t nc, uint64_t seed, double sxy, double syaw, double* x,
+                           double* y, double* yaw, double* logq) const
+{
+  // particles drawn by weight (systematic), each moved by N(0, sxy^2) in x and y and
+  // N(0, syaw^2) in yaw: the proposal is the prior of this part of the burst (logq = 0)
+  const std::size_t N = size();
+  double mx = -HUGE_VAL;
+  for (std::size_t i = 0; i < N; ++i) mx = std::max(mx, m_logw[i]);
+  std::vector<double> cum(N);
+  double sum = 0;
+  for (std::size_t i = 0; i < N; ++i)
+    cum[i] = (sum += std::isfinite(m_logw[i]) ? std::exp(m_logw[i] - mx) : 0.0);
+  mrpt::random::CRandomGenerator rng(uint32_t(hmcl::kernels::mix64(seed)));
+  const double u0 = rng.drawUniform(0.0, 1.0);
+  std::size_t j = 0;
+  for (std::size_t k = 0; k < nc; ++k)
+  {
+    const double u = (double(k) + u0) * sum / double(nc);
+    while (sum > 0 && j + 1 < N && cum[j] <= u) ++j;
+    const std::size_t i = sum > 0 ? j : k * N / nc;
+    const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
+    x[k] = m_f[0][i] + sxy * rng.drawGaussian1D_normalized();
+    y[k] = m_f[1][i] + sxy * rng.drawGaussian1D_normalized();
+    yaw[k] = mrpt::math::wrapToPi(std::atan2(2 * (qw * qz + qx * qy),
+                                             1 - 2 * (qy * qy + qz * qz)) +
+                                  syaw * rng.drawGaussian1D_normalized());
+    logq[k] = 0;
+  }
+}
+
 // --- the recovery burst's rival ----------------------------------------------------------
 void CHapticPF::spawnRival(const StepModel& sm)
 {
@@ -1134,7 +1179,7 @@ void CHapticPF::spawnRival(const StepModel& sm)
   const std::size_t n = std::max(recovery.particles, size());
   r->prepare(n);
   r->m_seed = streamSeed(m_seed, m_step, 0xfffffffdu);
-  r->inject(sm, 0, n);
+  r->inject(sm, 0, n, this);
   r->restart(m_stats.mean);
   r->m_burst = true;  // KLD shrinks it to the tracked count as its particles agree
   r->m_baseCount = std::max<std::size_t>(1, size());

@@ -261,6 +261,45 @@ TEST(Hypotheses, TwoClustersAreTwoModesWithTheirWeightsAndMoments)
   EXPECT_LT(std::sqrt(w[0].cov(2, 2)), 0.07);
 }
 
+TEST(Recovery, TheBurstsLocalPartIsDrawnAroundTheParticlesByWeight)
+{
+  hmcl::pf::CHapticPF pf;
+  mrpt::math::CMatrixDouble66 cov;
+  cov.setIdentity();
+  cov *= 1e-10;
+  pf.resetGaussian(mrpt::poses::CPose3D(), cov, 1000);
+  // a cluster at (1, 1), yaw 0, and one at (4, 2), yaw 2.5, each particle 3 times heavier
+  for (std::size_t i = 0; i < 1000; ++i)
+    pf.setParticle(i, i < 500 ? mrpt::poses::CPose3D(1, 1, 0, 0, 0, 0)
+                              : mrpt::poses::CPose3D(4, 2, 0, 2.5, 0, 0),
+                   i < 500 ? 0.0 : std::log(3.0));
+  const std::size_t n = 40000;
+  std::vector<double> x(n), y(n), yaw(n), q(n, 1.0);
+  pf.drawAround(n, 11, 0.2, 0.1, x.data(), y.data(), yaw.data(), q.data());
+  std::size_t nb = 0;
+  double sa = 0, sa2 = 0, sb = 0, sb2 = 0;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    EXPECT_EQ(q[i], 0.0);
+    if (x[i] > 2.5)
+      ++nb, sb += yaw[i], sb2 += yaw[i] * yaw[i];
+    else
+      sa += x[i], sa2 += x[i] * x[i];
+  }
+  EXPECT_NEAR(double(nb) / n, 0.75, 0.005) << "drawn by weight";
+  const double na = double(n - nb), ma = sa / na, mb = sb / double(nb);
+  EXPECT_NEAR(ma, 1.0, 0.01);
+  EXPECT_NEAR(std::sqrt(sa2 / na - ma * ma), 0.2, 0.01) << "moved by sxy";
+  EXPECT_NEAR(mb, 2.5, 0.01);
+  EXPECT_NEAR(std::sqrt(sb2 / double(nb) - mb * mb), 0.1, 0.005) << "turned by syaw";
+  // its own stream: the same seed, the same draws; another seed, others
+  std::vector<double> x2(n), y2(n), yaw2(n), q2(n);
+  pf.drawAround(n, 11, 0.2, 0.1, x2.data(), y2.data(), yaw2.data(), q2.data());
+  EXPECT_EQ(x, x2);
+  pf.drawAround(n, 12, 0.2, 0.1, x2.data(), y2.data(), yaw2.data(), q2.data());
+  EXPECT_NE(x, x2);
+}
+
 TEST(Hypotheses, AStridedSearchOfALargeCloudKeepsTheModesAndIgnoresTheThreadCount)
 {
   // 200k particles, three clusters of 50 %, 30 % and 20 % of the weight (the last over

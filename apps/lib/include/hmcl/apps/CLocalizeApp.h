@@ -43,6 +43,10 @@ class CLocalizeApp
     /** Steps at which a recovery burst is forced (a false alarm on purpose: what would
      *  recovery do here?); needs [Recovery] enabled. */
     std::vector<int> bursts;
+    /** Steps after whose update the filter restarts around their ground-truth pose (the
+     *  [InitialPose] spread, no offset): a reference run that knows where a carried robot
+     *  went. */
+    std::vector<int> restarts;
     /** "x y z yaw pitch roll" [m, deg]: the initial pose, over the ini's [Initialization]. */
     std::string initial_pose;
     // live input (rawlog empty): listen on HOST:PORT, POSE to reply_to, end after idle_exit

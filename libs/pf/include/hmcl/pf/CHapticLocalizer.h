@@ -93,7 +93,9 @@ struct TStepResult
   std::size_t particles = 0;  ///< after the step (KLD changes it at resamplings)
   /** The particle set's modes after the step, heaviest first (hypotheses.csv). */
   std::vector<THypothesis> hypotheses;
-  bool fromMode = false;  ///< the estimate is the dominant mode's mean (the cloud is wider)
+  /** the estimate is a mode's mean: the dominant one (the cloud is wider), or the heaviest
+   *  at the step that adopted a rival */
+  bool fromMode = false;
   TFitStats fit;          ///< lost detection and injection (TRecoveryOptions)
 };
 

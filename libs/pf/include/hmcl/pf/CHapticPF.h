@@ -93,7 +93,13 @@ struct TRecoveryOptions : public mrpt::config::CLoadableOptions
   double surprise = 3.0;           ///< [spreads of l_k] below its mean: a surprising step
   double margin = 0.15;            ///< short-term share over the long-term one when lost
   double max_share = 0.2;          ///< the rival's prior probability (its log-odds' start)
-  double uniform_share = 0.2;      ///< of the injected
+  double uniform_share = 0.2;      ///< of the injected that are not local
+  /** Of the injected: drawn around the tracked particles, moved by N(0, local_xy^2) in x, y
+   *  and N(0, local_yaw_deg^2) in yaw, so the rival holds the tracked set's neighbourhood
+   *  and wins only where it explains the feet better than both (0: none). */
+  double local_share = 0.5;
+  double local_xy = 1.0;        ///< [m]
+  double local_yaw_deg = 30.0;  ///< [deg]
   int candidates = 4;              ///< drawn per injected particle
   std::size_t particles = 100000;  ///< in the rival when drawn (at least the tracked count)
   int warmup = 10;                 ///< steps after a reset before injecting
@@ -268,6 +274,12 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
     return systematic(n, u0, nullptr);
   }
 
+  /** nc poses (x, y, yaw) around this set's particles drawn by weight (systematic, from a
+   *  stream seeded by `seed`), moved by Gaussian noise of sxy [m] and syaw [rad]: the local
+   *  part of a recovery burst; logq = 0 (the proposal is that part's prior). */
+  void drawAround(std::size_t nc, uint64_t seed, double sxy, double syaw, double* x, double* y,
+                  double* yaw, double* logq) const;
+
   /** The modes of the current particle set, heaviest first. */
   std::vector<THypothesis> hypotheses(const THypothesisOptions& o = {}) const;
 
@@ -370,7 +382,8 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   std::size_t m_baseCount = 0;
   /** Draws `n` new particles from the maps' proposals (and uniformly), importance-resampled
    *  by the step's likelihood, into the arrays from index `at`. */
-  void inject(const StepModel& sm, std::size_t at, std::size_t n);
+  void inject(const StepModel& sm, std::size_t at, std::size_t n,
+              const CHapticPF* around = nullptr);
   /** The recovery burst's rival, its log-odds and the steps it has been tested. */
   std::unique_ptr<CHapticPF> m_rival;
   double m_rivalLogOdds = 0;
