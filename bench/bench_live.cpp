@@ -11,7 +11,8 @@
 //   build/bin/hmcl-bench --benchmark_filter=live
 #include <benchmark/benchmark.h>
 #include <hmcl/apps/CLocalizeApp.h>
-#include <hmcl/apps/step_source.h>
+#include <hmcl/apps/emulator.h>
+#include <hmcl/localize/step_source.h>
 #include <mrpt/system/filesystem.h>
 
 #include <algorithm>
@@ -21,7 +22,7 @@
 
 namespace
 {
-using hmcl::apps::percentile;
+using hmcl::localize::percentile;
 
 void liveLatency(benchmark::State& st)
 {

@@ -6,7 +6,7 @@
 //   lineage_nodes, lag_steps (the ring of recent steps), steps.
 //   build/bin/hmcl-bench --benchmark_filter=walk
 #include <benchmark/benchmark.h>
-#include <hmcl/apps/rawlog_source.h>
+#include <hmcl/localize/rawlog_source.h>
 #include <hmcl/maps/load_maps.h>
 #include <hmcl/pf/CHapticLocalizer.h>
 #include <hmcl/sim/Simulator.h>
@@ -19,9 +19,9 @@
 namespace
 {
 /** The rawlog of an n-hour walk, simulated once per process (seed 1). */
-const std::vector<hmcl::apps::RawlogStep>& walk(int hours)
+const std::vector<hmcl::localize::RawlogStep>& walk(int hours)
 {
-  static std::map<int, std::vector<hmcl::apps::RawlogStep>> cache;
+  static std::map<int, std::vector<hmcl::localize::RawlogStep>> cache;
   auto it = cache.find(hours);
   if (it != cache.end()) return it->second;
   mrpt::config::CConfigFile ini(std::string(HMCL_SOURCE_DIR) + "/config_ini/exp1_sim.ini");
@@ -32,7 +32,7 @@ const std::vector<hmcl::apps::RawlogStep>& walk(int hours)
   o.trial.duration = steps;
   const std::string dir = mrpt::system::getTempFileName() + "_walk" + std::to_string(hours);
   hmcl::sim::Simulator(o, 1).run(dir, nullptr);
-  return cache[hours] = hmcl::apps::read_rawlog(dir + "/run.rawlog");
+  return cache[hours] = hmcl::localize::read_rawlog(dir + "/run.rawlog");
 }
 
 void walkReplay(benchmark::State& st)
@@ -48,7 +48,7 @@ void walkReplay(benchmark::State& st)
   for (auto _ : st)
   {
     hmcl::pf::CHapticLocalizer loc(o, map, 1);
-    const auto gt0 = hmcl::apps::find_pose(*steps.front().sf, "ground_truth");
+    const auto gt0 = hmcl::localize::find_pose(*steps.front().sf, "ground_truth");
     loc.initialize(gt0 ? gt0->pose.mean : mrpt::poses::CPose3D());
     static const mrpt::obs::CActionCollection kNone;
     for (const auto& s : steps) loc.step(s.acts ? *s.acts : kNone, *s.sf);

@@ -12,8 +12,9 @@ elseif(NOT HMCL_BUILD_TESTS)
   return()
 endif()
 
-set(HMCL_RAWLOG_SOURCE ${PROJECT_SOURCE_DIR}/apps/lib/src/rawlog_source.cpp)
-set(HMCL_APPS_INCLUDE ${PROJECT_SOURCE_DIR}/apps/lib/include)
+# the rawlog reader of libs/localize, compiled into the targets (nothing else of the library)
+set(HMCL_RAWLOG_SOURCE ${PROJECT_SOURCE_DIR}/libs/localize/src/rawlog_source.cpp)
+set(HMCL_LOCALIZE_INCLUDE ${PROJECT_SOURCE_DIR}/libs/localize/include)
 
 # hmcl_fuzz_target(NAME <name> MAX_LEN <bytes> SOURCES <extra sources> LIBS <libs>
 #                  [INCLUDES <dirs>])
@@ -39,9 +40,9 @@ function(hmcl_fuzz_target)
 endfunction()
 
 hmcl_fuzz_target(NAME rawlog MAX_LEN 100000 SOURCES ${HMCL_RAWLOG_SOURCE}
-  INCLUDES ${HMCL_APPS_INCLUDE} LIBS hmcl_obs hmcl_common mrpt::io mrpt::serialization)
+  INCLUDES ${HMCL_LOCALIZE_INCLUDE} LIBS hmcl_obs hmcl_common mrpt::io mrpt::serialization)
 hmcl_fuzz_target(NAME obs MAX_LEN 4096 SOURCES ${HMCL_RAWLOG_SOURCE}
-  INCLUDES ${HMCL_APPS_INCLUDE} LIBS hmcl_obs hmcl_common mrpt::io mrpt::serialization)
+  INCLUDES ${HMCL_LOCALIZE_INCLUDE} LIBS hmcl_obs hmcl_common mrpt::io mrpt::serialization)
 hmcl_fuzz_target(NAME maps MAX_LEN 16384 SOURCES map_seeds.cpp
   LIBS hmcl_maps hmcl_common mrpt::io mrpt::serialization)
 hmcl_fuzz_target(NAME hmap MAX_LEN 8192 SOURCES map_seeds.cpp
@@ -55,5 +56,5 @@ hmcl_fuzz_target(NAME dataset MAX_LEN 4096 SOURCES ${PROJECT_SOURCE_DIR}/libs/te
 hmcl_fuzz_target(NAME ini MAX_LEN 8192 LIBS hmcl_common hmcl_maps hmcl_hwdrivers)
 hmcl_fuzz_target(NAME datagram MAX_LEN 1024 SOURCES protocol_seeds.cpp LIBS hmcl_hwdrivers)
 hmcl_fuzz_target(NAME stream MAX_LEN 32768 SOURCES protocol_seeds.cpp ${HMCL_RAWLOG_SOURCE}
-  INCLUDES ${HMCL_APPS_INCLUDE} LIBS hmcl_hwdrivers hmcl_obs hmcl_common mrpt::io
+  INCLUDES ${HMCL_LOCALIZE_INCLUDE} LIBS hmcl_hwdrivers hmcl_obs hmcl_common mrpt::io
   mrpt::serialization)

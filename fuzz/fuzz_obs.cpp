@@ -3,7 +3,7 @@
 // CObservationTerrainClass) as MRPT's archive reads it from a rawlog: serializeFrom, then
 // the description MRPT's tools print (rawlog-edit --info, RawLogViewer), validate(), and
 // for a valid object a write / read round trip that gives the same bytes.
-#include <hmcl/apps/rawlog_source.h>
+#include <hmcl/localize/rawlog_source.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/obs/CObservationTerrainClass.h>
 #include <hmcl/obs/registration.h>
@@ -53,8 +53,8 @@ std::vector<hmcl::fuzz::Seed> hmcl::fuzz::seeds()
   std::vector<Seed> s;
   for (const char* exp : {"exp1_short", "exp3_short"})
   {
-    const auto steps =
-        hmcl::apps::read_rawlog(std::string(HMCL_SOURCE_DIR) + "/rawlogs/" + exp + "/run.rawlog");
+    const auto steps = hmcl::localize::read_rawlog(std::string(HMCL_SOURCE_DIR) + "/rawlogs/" +
+                                                   exp + "/run.rawlog");
     // the first step's contacts and the first with a touchdown signal (cut short: small seeds)
     bool signal = false;
     for (std::size_t k = 0; k < steps.size() && !signal; ++k)

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Target: a rawlog file (plain or gzip) through haptic-localize's reader, read_rawlog, and
 // the per-step checks, validate_step (apps/lib/src/rawlog_source.cpp).
-#include <hmcl/apps/rawlog_source.h>
+#include <hmcl/localize/rawlog_source.h>
 #include <hmcl/obs/registration.h>
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/io/CFileGZOutputStream.h>
@@ -27,7 +27,7 @@ std::string plainBytes(const std::string& relPath)
 /** The first `n` steps of a committed rawlog, uncompressed. */
 std::string firstSteps(const std::string& relPath, std::size_t n)
 {
-  const auto steps = hmcl::apps::read_rawlog(std::string(HMCL_SOURCE_DIR) + "/" + relPath);
+  const auto steps = hmcl::localize::read_rawlog(std::string(HMCL_SOURCE_DIR) + "/" + relPath);
   mrpt::io::CMemoryStream m;
   auto a = mrpt::serialization::archiveFrom(m);
   for (std::size_t k = 0; k < n && k < steps.size(); ++k)
@@ -68,11 +68,11 @@ int hmcl::fuzz::testOneInput(const uint8_t* data, std::size_t size)
   try
   {
     std::ostringstream log;
-    const auto steps = hmcl::apps::read_rawlog(path, &log);
+    const auto steps = hmcl::localize::read_rawlog(path, &log);
     for (std::size_t k = 0; k < steps.size(); ++k)
     {
-      hmcl::apps::validate_step(steps[k], path, k);
-      hmcl::apps::find_pose(*steps[k].sf, "ground_truth");
+      hmcl::localize::validate_step(steps[k], path, k);
+      hmcl::localize::find_pose(*steps[k].sf, "ground_truth");
     }
   }
   catch (const std::exception& e)

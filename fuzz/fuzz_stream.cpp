@@ -5,9 +5,9 @@
 // a rawlog step passes (validate_step), since a live run is recorded as a rawlog.
 // Input: records of a little-endian u16 (bit 15: keep the datagram's CRC as it is, else it
 // is made right; bits 0-14: length) and the datagram.
-#include <hmcl/apps/rawlog_source.h>
 #include <hmcl/hwdrivers/StreamMonitor.h>
 #include <hmcl/hwdrivers/TouchdownSegmenter.h>
+#include <hmcl/localize/rawlog_source.h>
 #include <hmcl/obs/registration.h>
 
 #include "fuzz_common.h"
@@ -88,7 +88,7 @@ int hmcl::fuzz::testOneInput(const uint8_t* data, std::size_t size)
   {
     try
     {
-      hmcl::apps::validate_step({steps[k].acts, steps[k].sf}, "live", k);
+      hmcl::localize::validate_step({steps[k].acts, steps[k].sf}, "live", k);
     }
     catch (const std::exception& e)
     {

@@ -8,8 +8,8 @@ add_library(hmcl_viewer STATIC
   src/viewer_app.cpp)
 target_include_directories(hmcl_viewer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmcl_viewer
-  PUBLIC hmcl_apps mrpt::opengl mrpt::img
-  PRIVATE hmcl_common mrpt::gui hmcl_warnings)
+  PUBLIC hmcl_localize mrpt::opengl mrpt::img
+  PRIVATE hmcl_apps hmcl_common mrpt::gui hmcl_warnings)
 target_include_directories(hmcl_viewer SYSTEM PRIVATE ${HMCL_TCLAP_INCLUDE})
 
 add_executable(haptic-viewer haptic-viewer/main.cpp)

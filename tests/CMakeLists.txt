@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: BSD-3-Clause
-hmcl_add_test(NAME test_e2e SOURCES test_e2e.cpp LIBS hmcl_apps hmcl_obs)
+hmcl_add_test(NAME test_e2e SOURCES test_e2e.cpp LIBS hmcl_localize hmcl_obs)
 add_dependencies(test_e2e haptic-localize haptic-simulate haptic-eval)
 if(HMCL_SANITIZE)
   # MRPT's own programs are not built with the sanitizers: loading our sanitized plugins

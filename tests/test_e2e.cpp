@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // End-to-end tests: the programs on the committed rawlogs and on bad input.
 #include <gtest/gtest.h>
-#include <hmcl/apps/rawlog_source.h>
+#include <hmcl/localize/rawlog_source.h>
 #include <hmcl/obs/registration.h>
 #include <mrpt/io/CFileGZInputStream.h>
 #include <mrpt/io/CFileGZOutputStream.h>
@@ -173,7 +173,7 @@ TEST(RawlogEdit, MrptToolReadsEveryObjectWithOurPlugin)
   // rawlog-edit exits 0 even when it stops early: count the objects it reports.
   if (run("command -v rawlog-edit").code != 0)
     GTEST_SKIP() << "rawlog-edit (mrpt-apps) not installed";
-  const auto steps = hmcl::apps::read_rawlog(kRawlog);
+  const auto steps = hmcl::localize::read_rawlog(kRawlog);
   const auto r = run(hmcl::e2e::kMrptTool + "rawlog-edit -p " + std::string(HMCL_LIB_DIR) +
                      "/libhmcl_obs.so --info -i " + kRawlog);
   ASSERT_EQ(r.code, 0) << r.out;
@@ -265,7 +265,7 @@ TEST(HapticLocalize, GroundTruthBeyondStepZeroChangesNothing)
   // the filter never sees the ground truth: a rawlog with it only at step 0 (for the
   // initial pose) gives the same estimate byte for byte
   const auto d = tmpDir("gt0");
-  auto steps = hmcl::apps::read_rawlog(kRawlog);
+  auto steps = hmcl::localize::read_rawlog(kRawlog);
   {
     mrpt::io::CFileGZOutputStream out(d + "/gt0.rawlog");
     auto arch = mrpt::serialization::archiveFrom(out);
@@ -290,8 +290,8 @@ TEST(HapticLocalize, GroundTruthBeyondStepZeroChangesNothing)
 TEST(HapticLocalize, InitialPoseGivenAsTheFirstGroundTruthGivesTheSameEstimate)
 {
   const auto d = tmpDir("initpose");
-  const auto steps = hmcl::apps::read_rawlog(kRawlog);
-  const auto gt = hmcl::apps::find_pose(*steps.front().sf, "ground_truth");
+  const auto steps = hmcl::localize::read_rawlog(kRawlog);
+  const auto gt = hmcl::localize::find_pose(*steps.front().sf, "ground_truth");
   ASSERT_TRUE(gt);
   const auto& p = gt->pose.mean;
   char pose[256];
@@ -540,9 +540,9 @@ TEST(HapticSimulate, EveryCourseOfMapsIsWalkedAlongItsOwnLoop)
   for (const char* c : {"channel", "sparse", "stairs", "mosaic", "gallery"})
   {
     const auto out = tmpDir(std::string("course_") + c);
-    const auto r = run(kBin + "/haptic-simulate --config " + kSrc +
-                       "/config_ini/exp3_sim.ini --course " + kSrc + "/maps/" + c +
-                       "/course.txt --distance 4 --seed 2 --out-dir " + out);
+    const auto r =
+        run(kBin + "/haptic-simulate --config " + kSrc + "/config_ini/exp3_sim.ini --course " +
+            kSrc + "/maps/" + c + "/course.txt --distance 4 --seed 2 --out-dir " + out);
     ASSERT_EQ(r.code, 0) << c << ": " << r.out;
     EXPECT_TRUE(mrpt::system::fileExists(out + "/map_class.ini")) << c;
     EXPECT_NE(r.out.find("maps/" + std::string(c) + "/course.txt"), std::string::npos) << r.out;
@@ -561,9 +561,9 @@ TEST(HapticLocalize, ABurstForcedOnTheRepeatingChannelLeavesTheEstimateAsWithout
   // between the gravel and the sand: the burst's rival holds places that fit the feet as
   // well as the truth, and must not move the estimate
   const auto sim = tmpDir("chsim");
-  const auto s = run(kBin + "/haptic-simulate --config " + kSrc +
-                     "/config_ini/exp3_sim.ini --course " + kSrc +
-                     "/maps/channel/course.txt --distance 25 --seed 4 --out-dir " + sim);
+  const auto s =
+      run(kBin + "/haptic-simulate --config " + kSrc + "/config_ini/exp3_sim.ini --course " + kSrc +
+          "/maps/channel/course.txt --distance 25 --seed 4 --out-dir " + sim);
   ASSERT_EQ(s.code, 0) << s.out;
   std::smatch m;
   const std::string mapsIni = fileBytes(sim + "/map_class.ini");

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include <hmcl/apps/rawlog_source.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
 #include <hmcl/eval/trajectory.h>
+#include <hmcl/localize/rawlog_source.h>
 #include <hmcl/maps/load_maps.h>
 #include <hmcl/obs/CObservationTerrainClass.h>
 #include <hmcl/pf/CHapticLocalizer.h>
@@ -125,8 +125,8 @@ std::unique_ptr<hmcl::terrain::TerrainClassifier> classifierOf(const hmcl::commo
 /** What the rawlog says of step k: its time, the feet, the touchdown's class estimate (the
  *  classifier's, which replaces the rawlog's, when there is one) and the truth, which leaves
  *  the frame: it never reaches the filter's update. */
-void observe(hmcl::apps::RawlogStep& s, std::size_t k, hmcl::terrain::TerrainClassifier* classifier,
-             TStepView& v)
+void observe(hmcl::localize::RawlogStep& s, std::size_t k,
+             hmcl::terrain::TerrainClassifier* classifier, TStepView& v)
 {
   v.t = double(k);
   if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
@@ -152,7 +152,7 @@ void observe(hmcl::apps::RawlogStep& s, std::size_t k, hmcl::terrain::TerrainCla
         v.classProb = tc->probabilities[f];
         break;
       }
-  if (const auto truth = hmcl::apps::find_pose(*s.sf, "ground_truth"))
+  if (const auto truth = hmcl::localize::find_pose(*s.sf, "ground_truth"))
   {
     v.truth = truth->pose.mean;
     s.sf->eraseByLabel("ground_truth");
@@ -201,9 +201,9 @@ void ViewerRun::load(const TRunOptions& o, std::ostream& log)
     throw std::runtime_error("give --run DIR (a localizer's outputs) or --localize, not both");
   const hmcl::common::IniFile ini(o.config);
   loadMaps(log);
-  auto raw = hmcl::apps::read_rawlog(o.rawlog, &log);
+  auto raw = hmcl::localize::read_rawlog(o.rawlog, &log);
   if (raw.empty()) throw std::runtime_error("rawlog '" + o.rawlog + "' holds no steps");
-  for (std::size_t k = 0; k < raw.size(); ++k) hmcl::apps::validate_step(raw[k], o.rawlog, k);
+  for (std::size_t k = 0; k < raw.size(); ++k) hmcl::localize::validate_step(raw[k], o.rawlog, k);
   const auto classifier = classifierOf(ini);
 
   std::unique_ptr<hmcl::pf::CHapticLocalizer> loc;

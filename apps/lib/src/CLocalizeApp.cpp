@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/CLocalizeApp.h>
 #include <hmcl/apps/apps.h>
-#include <hmcl/apps/rawlog_source.h>
 #include <hmcl/apps/run_program.h>
 #include <hmcl/apps/snapshot.h>
-#include <hmcl/apps/step_source.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
+#include <hmcl/localize/rawlog_source.h>
+#include <hmcl/localize/step_source.h>
 #include <hmcl/maps/BatchLikelihood.h>
 #include <hmcl/maps/CTerrainClassGridMap.h>
 #include <hmcl/maps/load_maps.h>
@@ -124,9 +124,9 @@ struct CLocalizeApp::Session
   /** Classifies a signal that waits for its step (the live source calls it while idle). */
   void preclassify(int foot, mrpt::Clock::time_point onset,
                    const std::vector<hmcl::obs::TFTSample>& signal);
-  void start(const RawlogStep& first, bool live);
-  void startGaussian(const RawlogStep& first, bool live);
-  hmcl::pf::TStepResult step(const RawlogStep& s, std::size_t k, std::size_t total);
+  void start(const hmcl::localize::RawlogStep& first, bool live);
+  void startGaussian(const hmcl::localize::RawlogStep& first, bool live);
+  hmcl::pf::TStepResult step(const hmcl::localize::RawlogStep& s, std::size_t k, std::size_t total);
   void finish();
 };
 
@@ -221,7 +221,7 @@ void CLocalizeApp::Session::preclassify(int foot, mrpt::Clock::time_point onset,
   classifySeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0c).count();
 }
 
-void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
+void CLocalizeApp::Session::start(const hmcl::localize::RawlogStep& first, bool live)
 {
   if (opts.init.mode == hmcl::pf::TInitOptions::Mode::Uniform && p.initial_pose.empty())
   {
@@ -229,7 +229,7 @@ void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
     // for comparison) starts at the ground truth when there is one
     if (!loc) loc = std::make_unique<hmcl::pf::CHapticLocalizer>(opts, maps, p.seed);
     loc->initializeUniform(*first.sf);
-    const auto gt0 = find_pose(*first.sf, "ground_truth");
+    const auto gt0 = hmcl::localize::find_pose(*first.sf, "ground_truth");
     odo = gt0 ? gt0->pose.mean : loc->particles().lastStats().mean;
     log << "Uniform start: " << loc->particles().size() << " particles\n";
   }
@@ -246,7 +246,7 @@ void CLocalizeApp::Session::start(const RawlogStep& first, bool live)
                 "cov_x_yaw,cov_y_yaw\n";
 }
 
-void CLocalizeApp::Session::startGaussian(const RawlogStep& first, bool live)
+void CLocalizeApp::Session::startGaussian(const hmcl::localize::RawlogStep& first, bool live)
 {
   mrpt::poses::CPose3D x0 = opts.init.pose();
   const bool given = !p.initial_pose.empty();
@@ -254,7 +254,7 @@ void CLocalizeApp::Session::startGaussian(const RawlogStep& first, bool live)
     x0 = parsePose(p.initial_pose);
   else if (opts.init.from_ground_truth)
   {
-    auto gt0 = find_pose(*first.sf, "ground_truth");
+    auto gt0 = hmcl::localize::find_pose(*first.sf, "ground_truth");
     if (!gt0)
       throw std::runtime_error("file " + p.config +
                                ", section [Initialization]: from_ground_truth=true but " +
@@ -269,8 +269,8 @@ void CLocalizeApp::Session::startGaussian(const RawlogStep& first, bool live)
   loc->initialize(x0);
 }
 
-hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size_t k,
-                                                  std::size_t total)
+hmcl::pf::TStepResult CLocalizeApp::Session::step(const hmcl::localize::RawlogStep& s,
+                                                  std::size_t k, std::size_t total)
 {
   static const mrpt::obs::CActionCollection kNoMotion;
   const auto& acts = s.acts ? *s.acts : kNoMotion;
@@ -303,7 +303,7 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
     }
   // The ground truth serves initialization and evaluation only: out of the frame before the
   // filter's update, which weighs every observation the frame holds.
-  const auto truthObs = find_pose(*s.sf, "ground_truth");
+  const auto truthObs = hmcl::localize::find_pose(*s.sf, "ground_truth");
   if (truthObs) s.sf->eraseByLabel("ground_truth");
   // classifier diagnostics: argmax against the class map under the true foot
   if (classMap)
@@ -351,7 +351,10 @@ hmcl::pf::TStepResult CLocalizeApp::Session::step(const RawlogStep& s, std::size
         << "," << r.fit.mean << "," << r.fit.sd << "," << int(r.fit.surprising) << "," << r.fit.fast
         << "," << r.fit.slow << "," << r.fit.injected << "," << r.hypotheses.size() << ","
         << int(r.fromMode) << "," << r.fit.rival << "," << r.fit.rivalLogOdds << ","
-        << (r.fit.adopted ? 1 : r.fit.dropped ? -1 : 0) << "\n";
+        << (r.fit.adopted   ? 1
+            : r.fit.dropped ? -1
+                            : 0)
+        << "\n";
   for (std::size_t m = 0; m < r.hypotheses.size(); ++m)
   {
     const auto& h = r.hypotheses[m];
@@ -470,11 +473,11 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
     throw std::runtime_error("--burst-at: recovery is off ([Recovery] enabled = false in " +
                              m_p.config + ")");
 
-  std::unique_ptr<IStepSource> source;
-  LiveStepSource* liveSource = nullptr;
+  std::unique_ptr<hmcl::localize::IStepSource> source;
+  hmcl::localize::LiveStepSource* liveSource = nullptr;
   if (live)
   {
-    TLiveOptions lo;
+    hmcl::localize::TLiveOptions lo;
     lo.listen = hmcl::hwdrivers::Endpoint::parse(m_p.listen, "--listen");
     if (!m_p.reply_to.empty())
       lo.reply_to = hmcl::hwdrivers::Endpoint::parse(m_p.reply_to, "--reply-to");
@@ -500,7 +503,7 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
         if (const auto* b = dynamic_cast<const hmcl::maps::IBatchLikelihood*>(m.get()))
           b->prepareBatch(tc);
     }
-    auto ls = std::make_unique<LiveStepSource>(lo, log);
+    auto ls = std::make_unique<hmcl::localize::LiveStepSource>(lo, log);
     liveSource = ls.get();
     ls->setSignalWork(
         [&s](int foot, mrpt::Clock::time_point onset, const std::vector<hmcl::obs::TFTSample>& sig)
@@ -508,11 +511,11 @@ TLocalizeResult CLocalizeApp::run(std::ostream& log)
     source = std::move(ls);
   }
   else
-    source = std::make_unique<RawlogStepSource>(m_p.rawlog, log);
+    source = std::make_unique<hmcl::localize::RawlogStepSource>(m_p.rawlog, log);
 
   hmcl::common::ProgressLine prog(live ? "live" : "localize", source->total(),
                                   m_p.quiet ? std::clog : std::cerr, m_p.quiet ? 1e9 : 1.0);
-  RawlogStep step;
+  hmcl::localize::RawlogStep step;
   std::size_t k = 0;
   if (!m_p.quiet) source->setWaiting([&]() { prog.update(k, source->status()); });
   try

@@ -1,8 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/apps.h>
-#include <hmcl/apps/rawlog_source.h>
+#include <hmcl/apps/emulator.h>
 #include <hmcl/apps/run_program.h>
-#include <hmcl/apps/step_source.h>
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
 #include <hmcl/eval/trajectory.h>
@@ -10,6 +9,8 @@
 #include <hmcl/hwdrivers/StateStreamGenerator.h>
 #include <hmcl/hwdrivers/UdpSocket.h>
 #include <hmcl/hwdrivers/odometry_cov.h>
+#include <hmcl/localize/rawlog_source.h>
+#include <hmcl/obs/CObservationFootContacts.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/system/filesystem.h>
@@ -39,6 +40,35 @@ std::pair<std::size_t, double> parseStall(const std::string& s)
   return {std::size_t(*step), *secs};
 }
 }  // namespace
+
+std::vector<hmcl::hwdrivers::TEmulatedStep> emulated_steps(const std::string& rawlog)
+{
+  std::vector<hmcl::hwdrivers::TEmulatedStep> out;
+  const auto steps = hmcl::localize::read_rawlog(rawlog);
+  for (std::size_t k = 0; k < steps.size(); ++k)
+  {
+    const auto& s = steps[k];
+    hmcl::localize::validate_step(s, rawlog, k);
+    hmcl::hwdrivers::TEmulatedStep e;
+    auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>();
+    const auto gt = hmcl::localize::find_pose(*s.sf, "ground_truth");
+    const auto od = hmcl::localize::find_pose(*s.sf, "odometry");
+    if (!fc || !gt || !od)
+      throw std::runtime_error("rawlog '" + rawlog + "', step " + std::to_string(k) +
+                               ": the emulator needs foot contacts and the ground_truth and "
+                               "odometry poses (a simulated run)");
+    e.t = mrpt::Clock::toDouble(fc->timestamp);
+    e.truth = gt->pose.mean;
+    e.odometry = od->pose.mean;
+    e.feet = *fc;
+    e.cov.setZero();
+    if (s.acts)
+      if (auto a = s.acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>())
+        e.cov = a->poseChange.cov;
+    out.push_back(std::move(e));
+  }
+  return out;
+}
 
 TEmulatorReport emulate_stream(hmcl::hwdrivers::StateStreamGenerator& gen,
                                const hmcl::hwdrivers::Endpoint& to, const TEmulatorPlan& plan,

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <hmcl/apps/apps.h>
-#include <hmcl/apps/rawlog_source.h>
 #include <hmcl/apps/run_program.h>
 #include <hmcl/common/progress.h>
+#include <hmcl/localize/rawlog_source.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/terrain/TerrainClassifier.h>
 #include <mrpt/3rdparty/tclap/CmdLine.h>
@@ -33,7 +33,7 @@ int terrain_classify_main(int argc, char** argv)
         if (!cmd.parse(argc, argv)) return 2;
         if (threads.getValue() < 0) throw std::runtime_error("--threads must be >= 0");
         hmcl::terrain::TerrainClassifier clf(model.getValue(), threads.getValue());
-        const auto steps = read_rawlog(in.getValue());
+        const auto steps = hmcl::localize::read_rawlog(in.getValue());
         mrpt::io::CFileGZOutputStream f;
         if (!f.open(out.getValue()))
           throw std::runtime_error("cannot write '" + out.getValue() + "'");
@@ -43,7 +43,7 @@ int terrain_classify_main(int argc, char** argv)
         for (std::size_t k = 0; k < steps.size(); ++k)
         {
           progress.update(k);
-          validate_step(steps[k], in.getValue(), k);
+          hmcl::localize::validate_step(steps[k], in.getValue(), k);
           if (auto fc = steps[k].sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
             if (auto tc = clf.classify(*fc))
             {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace hmcl::apps
+namespace hmcl::localize
 {
 /** One step of a rawlog in MRPT's actions + sensory-frame format. */
 struct RawlogStep
@@ -33,4 +33,4 @@ mrpt::obs::CObservationRobotPose::Ptr find_pose(const mrpt::obs::CSensoryFrame& 
  *  and well formed; throws "rawlog F, step k: ...". */
 void validate_step(const RawlogStep& s, const std::string& file, std::size_t k);
 
-}  // namespace hmcl::apps
+}  // namespace hmcl::localize

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include <hmcl/apps/rawlog_source.h>
 #include <hmcl/common/ini.h>
+#include <hmcl/localize/rawlog_source.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <hmcl/obs/CObservationTerrainClass.h>
 #include <hmcl/obs/rawlog_entry.h>
@@ -13,7 +13,7 @@
 #include <ostream>
 #include <stdexcept>
 
-namespace hmcl::apps
+namespace hmcl::localize
 {
 
 std::vector<RawlogStep> read_rawlog(const std::string& file, std::ostream* log)
@@ -129,4 +129,4 @@ void validate_step(const RawlogStep& s, const std::string& file, std::size_t k)
   }
 }
 
-}  // namespace hmcl::apps
+}  // namespace hmcl::localize

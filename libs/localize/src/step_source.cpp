@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
-#include <hmcl/apps/step_source.h>
 #include <hmcl/hwdrivers/odometry_cov.h>
+#include <hmcl/localize/step_source.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <mrpt/io/CMemoryStream.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
@@ -13,7 +13,7 @@
 #include <random>
 #include <sstream>
 
-namespace hmcl::apps
+namespace hmcl::localize
 {
 // --- rawlog ----------------------------------------------------------------------------
 RawlogStepSource::RawlogStepSource(const std::string& file, std::ostream& log)
@@ -29,36 +29,6 @@ bool RawlogStepSource::next(RawlogStep& s)
   if (m_next >= m_steps.size()) return false;
   s = m_steps[m_next++];
   return true;
-}
-
-// --- emulation -------------------------------------------------------------------------
-std::vector<hmcl::hwdrivers::TEmulatedStep> emulated_steps(const std::string& rawlog)
-{
-  std::vector<hmcl::hwdrivers::TEmulatedStep> out;
-  const auto steps = read_rawlog(rawlog);
-  for (std::size_t k = 0; k < steps.size(); ++k)
-  {
-    const auto& s = steps[k];
-    validate_step(s, rawlog, k);
-    hmcl::hwdrivers::TEmulatedStep e;
-    auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>();
-    const auto gt = find_pose(*s.sf, "ground_truth");
-    const auto od = find_pose(*s.sf, "odometry");
-    if (!fc || !gt || !od)
-      throw std::runtime_error("rawlog '" + rawlog + "', step " + std::to_string(k) +
-                               ": the emulator needs foot contacts and the ground_truth and "
-                               "odometry poses (a simulated run)");
-    e.t = mrpt::Clock::toDouble(fc->timestamp);
-    e.truth = gt->pose.mean;
-    e.odometry = od->pose.mean;
-    e.feet = *fc;
-    e.cov.setZero();
-    if (s.acts)
-      if (auto a = s.acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>())
-        e.cov = a->poseChange.cov;
-    out.push_back(std::move(e));
-  }
-  return out;
 }
 
 // --- live ------------------------------------------------------------------------------
@@ -300,4 +270,4 @@ void LiveStepSource::finish(std::ostream& log)
       << percentile(m_latMs, 1.0) << "\n";
 }
 
-}  // namespace hmcl::apps
+}  // namespace hmcl::localize
