@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
 add_library(hmcl_apps STATIC
-  lib/src/CLocalizeApp.cpp
+  lib/src/localize_app.cpp
   lib/src/simulate_app.cpp
   lib/src/eval_app.cpp
   lib/src/run_program.cpp

@@ -10,9 +10,8 @@
 //   receiver and the sender threads beside it); counters p50_ms, p99_ms, max_ms, steps.
 //   build/bin/hmcl-bench --benchmark_filter=live
 #include <benchmark/benchmark.h>
-#include <hmcl/apps/CLocalizeApp.h>
 #include <hmcl/apps/emulator.h>
-#include <hmcl/localize/step_source.h>
+#include <hmcl/localize/LocalizeRun.h>
 #include <mrpt/system/filesystem.h>
 
 #include <algorithm>
@@ -37,13 +36,13 @@ void liveLatency(benchmark::State& st)
       auto probe = hmcl::hwdrivers::UdpSocket::bind({"127.0.0.1", 0});
       port = probe.localPort();
     }
-    hmcl::apps::CLocalizeApp::TParams p;
-    p.config = src + "/config_ini/exp3_hlgc.ini";
+    hmcl::localize::LocalizeRun::TParams p;
+    p.pipeline.config = src + "/config_ini/exp3_hlgc.ini";
     p.listen = "127.0.0.1:" + std::to_string(port);
-    p.out_dir = mrpt::system::getTempFileName() + "_live";
-    p.particles = particles;
-    p.threads = 1;
-    p.overrides = {"TerrainClassifier.threads=1"};
+    p.pipeline.out_dir = mrpt::system::getTempFileName() + "_live";
+    p.pipeline.particles = particles;
+    p.pipeline.threads = 1;
+    p.pipeline.overrides = {"TerrainClassifier.threads=1"};
     p.idle_exit = 1.0;
     p.quiet = true;
     std::thread robot(
@@ -57,10 +56,10 @@ void liveLatency(benchmark::State& st)
           hmcl::apps::emulate_stream(gen, {"127.0.0.1", port}, plan);
         });
     std::ostringstream log;
-    hmcl::apps::TLocalizeResult res;
+    hmcl::localize::TLocalizeResult res;
     try
     {
-      res = hmcl::apps::CLocalizeApp(p).run(log);
+      res = hmcl::localize::LocalizeRun(p).run(log);
     }
     catch (const std::exception& e)
     {

@@ -96,6 +96,14 @@ mrpt::obs::CObservationRobotPose::Ptr find_pose(const mrpt::obs::CSensoryFrame& 
   return nullptr;
 }
 
+std::optional<mrpt::poses::CPose3D> take_ground_truth(mrpt::obs::CSensoryFrame& sf)
+{
+  const auto truth = find_pose(sf, "ground_truth");
+  if (!truth) return std::nullopt;
+  sf.eraseByLabel("ground_truth");
+  return truth->pose.mean;
+}
+
 void validate_step(const RawlogStep& s, const std::string& file, std::size_t k)
 {
   const std::string where = "rawlog '" + file + "', step " + std::to_string(k) + ": ";

@@ -6,6 +6,7 @@
 #include <mrpt/obs/CSensoryFrame.h>
 
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,11 @@ std::vector<RawlogStep> read_rawlog(const std::string& file, std::ostream* log =
 /** The CObservationRobotPose with this sensor label in `sf`, or nullptr. */
 mrpt::obs::CObservationRobotPose::Ptr find_pose(const mrpt::obs::CSensoryFrame& sf,
                                                 const std::string& label);
+
+/** The ground truth of a step: the pose labelled `ground_truth`, taken out of `sf` (the
+ *  filter's update weighs every observation of its frame; the ground truth serves the start
+ *  and the evaluation only). nullopt when the frame has none. */
+std::optional<mrpt::poses::CPose3D> take_ground_truth(mrpt::obs::CSensoryFrame& sf);
 
 /** Checks every value of a step (odometry mean and covariance, foot contacts) is finite
  *  and well formed; throws "rawlog F, step k: ...". */
