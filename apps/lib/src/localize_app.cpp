@@ -95,6 +95,15 @@ struct TLocalizeArgs
       "",
       "K1,K2,...",
       cmd};
+  TCLAP::ValueArg<std::string> restartAt{
+      "",
+      "restart-at",
+      "steps (comma list) after whose update the filter starts again at the step's ground "
+      "truth pose",
+      false,
+      "",
+      "K1,K2,...",
+      cmd};
   TCLAP::ValueArg<std::string> snapshots{
       "",
       "snapshots",
@@ -127,6 +136,7 @@ struct TLocalizeArgs
     pl.threads = threads.getValue();
     pl.initial_pose = initialPose.getValue();
     pl.bursts = stepList("--burst-at", burstAt.getValue());
+    pl.restarts = stepList("--restart-at", restartAt.getValue());
     p.rawlog = rawlog.getValue();
     p.listen = listen.getValue();
     p.reply_to = replyTo.getValue();

@@ -132,10 +132,19 @@ TStepOutcome Pipeline::step(RawlogStep& s, std::size_t k)
   const auto& acts = s.acts ? *s.acts : kNoMotion;
   if (listed(m_p.bursts, k)) m_loc->forceBurst();
   o.r = m_loc->step(acts, *s.sf);
+  if (listed(m_p.restarts, k)) restartAt(k, o.observed.truth);
   if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
     m_odometry = m_odometry + a->poseChange.mean;
   record(k, o);
   return o;
+}
+
+void Pipeline::restartAt(std::size_t k, const std::optional<mrpt::poses::CPose3D>& truth)
+{
+  if (!truth)
+    throw std::runtime_error("--restart-at: step " + std::to_string(k) +
+                             " has no ground truth to restart at");
+  m_loc->initialize(*truth);
 }
 
 void Pipeline::record(std::size_t k, const TStepOutcome& o)

@@ -44,6 +44,9 @@ struct TPipelineParams
   /** Steps at which a recovery burst is forced (a false alarm on purpose: what would
    *  recovery do here?); needs [Recovery] enabled. */
   std::vector<int> bursts;
+  /** Steps after whose update the filter starts again at the step's ground truth (an error
+   *  at a step without one). */
+  std::vector<int> restarts;
 };
 
 /** What a step says before the filter sees it. */
@@ -101,6 +104,7 @@ class Pipeline
   void loadMaps();
   void makeLocalizer();
   void start(const RawlogStep& first);
+  void restartAt(std::size_t k, const std::optional<mrpt::poses::CPose3D>& truth);
   void record(std::size_t k, const TStepOutcome& o);
 
   TPipelineParams m_p;
