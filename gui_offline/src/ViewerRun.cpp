@@ -2,11 +2,12 @@
 #include <hmcl/common/ini.h>
 #include <hmcl/common/progress.h>
 #include <hmcl/eval/trajectory.h>
+#include <hmcl/localize/Pipeline.h>
+#include <hmcl/localize/StartPolicy.h>
 #include <hmcl/localize/rawlog_source.h>
 #include <hmcl/maps/load_maps.h>
 #include <hmcl/obs/CObservationTerrainClass.h>
 #include <hmcl/pf/CHapticLocalizer.h>
-#include <hmcl/terrain/TerrainClassifier.h>
 #include <hmcl/viewer/ViewerRun.h>
 #include <mrpt/obs/CActionRobotMovement3D.h>
 #include <mrpt/system/datetime.h>
@@ -103,45 +104,19 @@ TParticleCloud cloudOf(const hmcl::pf::CHapticPF& pdf, const mrpt::obs::CSensory
   for (double v : l) c.value.push_back(float(std::clamp((v - lo) / span, 0.0, 1.0)));
   return c;
 }
-/** The classifier of the ini's [TerrainClassifier], or none (no section, model = none). */
-std::unique_ptr<hmcl::terrain::TerrainClassifier> classifierOf(const hmcl::common::IniFile& ini)
+/** What the rawlog says of step k once the pipeline has observed it: its time, the feet,
+ *  the touchdown's class estimate (the classifier's, which replaces the rawlog's, when there
+ *  is one) and the truth. */
+void describe(const hmcl::localize::RawlogStep& s, const hmcl::localize::TObservedStep& ob,
+              TStepView& v)
 {
-  if (!ini.sectionExists("TerrainClassifier") ||
-      ini.read_string("TerrainClassifier", "model", "none") == "none")
-    return nullptr;
-  const std::string model = hmcl::common::resolvePath(
-      hmcl::common::configBaseDir(ini), ini.read_string("TerrainClassifier", "model", ""));
-  try
-  {
-    return std::make_unique<hmcl::terrain::TerrainClassifier>(model);
-  }
-  catch (const std::exception& e)
-  {
-    throw std::runtime_error("file " + ini.path() +
-                             ", section [TerrainClassifier], key 'model': " + e.what());
-  }
-}
-
-/** What the rawlog says of step k: its time, the feet, the touchdown's class estimate (the
- *  classifier's, which replaces the rawlog's, when there is one) and the truth, which leaves
- *  the frame: it never reaches the filter's update. */
-void observe(hmcl::localize::RawlogStep& s, std::size_t k,
-             hmcl::terrain::TerrainClassifier* classifier, TStepView& v)
-{
-  v.t = double(k);
+  v.t = ob.t;
+  v.truth = ob.truth;
   if (auto fc = s.sf->getObservationByClass<hmcl::obs::CObservationFootContacts>())
   {
-    v.t = mrpt::Clock::toDouble(fc->timestamp);
     v.feet = fc->feet;
     v.hasFeet = true;
     v.touchdownFoot = fc->touchdownFoot;
-    if (classifier)
-      if (auto tc = classifier->classify(*fc))
-      {
-        while (auto old = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
-          s.sf->eraseByLabel(old->sensorLabel);
-        s.sf->insert(tc);
-      }
   }
   if (auto tc = s.sf->getObservationByClass<hmcl::obs::CObservationTerrainClass>())
     for (std::size_t f = 0; f < hmcl::obs::kNumFeet; ++f)
@@ -152,30 +127,6 @@ void observe(hmcl::localize::RawlogStep& s, std::size_t k,
         v.classProb = tc->probabilities[f];
         break;
       }
-  if (const auto truth = hmcl::localize::find_pose(*s.sf, "ground_truth"))
-  {
-    v.truth = truth->pose.mean;
-    s.sf->eraseByLabel("ground_truth");
-  }
-}
-
-/** The filter's first belief, as haptic-localize forms it from [Initialization]. */
-void startFilter(hmcl::pf::CHapticLocalizer& loc, const hmcl::pf::TLocalizerOptions& lopts,
-                 const mrpt::obs::CSensoryFrame& first,
-                 const std::optional<mrpt::poses::CPose3D>& truth, const TRunOptions& o)
-{
-  if (lopts.init.mode == hmcl::pf::TInitOptions::Mode::Uniform) return loc.initializeUniform(first);
-  mrpt::poses::CPose3D x0 = lopts.init.pose();
-  if (lopts.init.from_ground_truth)
-  {
-    if (!truth)
-      throw std::runtime_error(
-          "file " + o.config +
-          ", section [Initialization]: from_ground_truth=true but step 0 of '" + o.rawlog +
-          "' has no ground_truth pose");
-    x0 = *truth;
-  }
-  loc.initialize(lopts.init.withOffset(x0));
 }
 
 /** What the filter's step gives to draw. */
@@ -194,66 +145,41 @@ void filterStep(const hmcl::pf::TStepResult& r, const hmcl::pf::CHapticPF& pdf,
 }
 }  // namespace
 
+hmcl::localize::TPipelineParams ViewerRun::pipelineParams() const
+{
+  hmcl::localize::TPipelineParams p;
+  p.config = m_o.config;
+  p.maps_ini = m_o.maps_ini;
+  p.program = "haptic-viewer";
+  p.source = m_o.rawlog;
+  p.filter = m_o.localize;
+  p.seed = m_o.seed;
+  p.initial_pose = m_o.initial_pose;
+  return p;
+}
+
 void ViewerRun::load(const TRunOptions& o, std::ostream& log)
 {
   m_o = o;
   if (o.localize && !o.run_dir.empty())
     throw std::runtime_error("give --run DIR (a localizer's outputs) or --localize, not both");
-  const hmcl::common::IniFile ini(o.config);
-  loadMaps(log);
+  if (!o.localize && !o.initial_pose.empty())
+    throw std::runtime_error("--initial-pose is the start of --localize's filter");
+  std::ostream silent(nullptr);
+  hmcl::localize::Pipeline pipeline(pipelineParams(), o.quiet ? silent : log);
+  pipeline.setup();
+  maps = pipeline.maps();
   auto raw = hmcl::localize::read_rawlog(o.rawlog, &log);
   if (raw.empty()) throw std::runtime_error("rawlog '" + o.rawlog + "' holds no steps");
   for (std::size_t k = 0; k < raw.size(); ++k) hmcl::localize::validate_step(raw[k], o.rawlog, k);
-  const auto classifier = classifierOf(ini);
-
-  std::unique_ptr<hmcl::pf::CHapticLocalizer> loc;
-  hmcl::pf::TLocalizerOptions lopts;
+  replay(pipeline, raw);
   if (o.localize)
   {
-    lopts.loadFromConfigFile(ini);
-    loc = std::make_unique<hmcl::pf::CHapticLocalizer>(lopts, maps, o.seed);
-  }
-
-  steps.assign(raw.size(), {});
-  std::optional<mrpt::poses::CPose3D> odo;
-  hmcl::common::ProgressLine prog("localize", raw.size(), std::cerr, o.quiet ? 1e9 : 1.0);
-  static const mrpt::obs::CActionCollection kNoMotion;
-  for (std::size_t k = 0; k < raw.size(); ++k)
-  {
-    auto& s = raw[k];
-    auto& v = steps[k];
-    observe(s, k, classifier.get(), v);
-    hasFeet |= v.hasFeet;
-    hasClasses |= v.classFoot >= 0;
-    hasTruth |= v.truth.has_value();
-    const auto& acts = s.acts ? *s.acts : kNoMotion;
-    // the odometry integrated from the first true pose (the origin without one)
-    if (!odo) odo = v.truth ? *v.truth : mrpt::poses::CPose3D();
-    if (auto a = acts.getActionByClass<mrpt::obs::CActionRobotMovement3D>())
-      *odo = *odo + a->poseChange.mean;
-    v.odometry = *odo;
-    hasOdometry = true;
-    if (!loc) continue;
-    if (k == 0) startFilter(*loc, lopts, *s.sf, v.truth, o);
-    const auto r = loc->step(acts, *s.sf);
-    filterStep(r, loc->particles(), *s.sf, o.max_particles, v);
-    if (!o.quiet)
-    {
-      std::ostringstream ex;
-      ex.setf(std::ios::fixed);
-      ex.precision(3);
-      ex << "ESS " << r.ess << ", std_xy " << r.std_xy << " m";
-      prog.update(k + 1, ex.str());
-    }
-  }
-  if (loc)
-  {
-    if (!o.quiet) prog.finish();
     hasEstimate = hasStats = hasParticles = true;
-    const auto best = loc->bestTrajectory();
-    for (std::size_t k = 0; k < steps.size() && k < best.size(); ++k)
-      steps[k].best = best[best.size() - steps.size() + k];
-    hasBest = best.size() >= steps.size();
+    const auto best = pipeline.finish().best;  // aligned to the last steps
+    for (std::size_t j = 0; j < best.size(); ++j)
+      steps[steps.size() - best.size() + j].best = best[j].pose;
+    hasBest = best.size() == steps.size();
   }
   if (!o.run_dir.empty()) loadRunDir(log);
   computeErrors();
@@ -264,6 +190,47 @@ void ViewerRun::load(const TRunOptions& o, std::ostream& log)
   if (o.localize) t << ", localized in process";
   if (!o.run_dir.empty()) t << ", run " << o.run_dir;
   title = t.str();
+}
+
+void ViewerRun::replay(hmcl::localize::Pipeline& pipeline,
+                       std::vector<hmcl::localize::RawlogStep>& raw)
+{
+  steps.assign(raw.size(), {});
+  // the odometry integrated from the first true pose (else the given one, else the origin)
+  std::optional<mrpt::poses::CPose3D> odo;
+  const mrpt::poses::CPose3D given = m_o.initial_pose.empty()
+                                         ? mrpt::poses::CPose3D()
+                                         : hmcl::localize::parseInitialPose(m_o.initial_pose);
+  hmcl::common::ProgressLine prog("localize", raw.size(), std::cerr, m_o.quiet ? 1e9 : 1.0);
+  for (std::size_t k = 0; k < raw.size(); ++k)
+  {
+    auto& s = raw[k];
+    auto& v = steps[k];
+    hmcl::localize::TStepOutcome out;
+    if (m_o.localize)
+      out = pipeline.step(s, k);
+    else
+      out.observed = pipeline.observe(s, k);
+    describe(s, out.observed, v);
+    hasFeet |= v.hasFeet;
+    hasClasses |= v.classFoot >= 0;
+    hasTruth |= v.truth.has_value();
+    if (!odo) odo = v.truth ? *v.truth : given;
+    if (s.acts)
+      if (auto a = s.acts->getActionByClass<mrpt::obs::CActionRobotMovement3D>())
+        *odo = *odo + a->poseChange.mean;
+    v.odometry = *odo;
+    hasOdometry = true;
+    if (!m_o.localize) continue;
+    filterStep(out.r, pipeline.localizer().particles(), *s.sf, m_o.max_particles, v);
+    if (m_o.quiet) continue;
+    std::ostringstream ex;
+    ex.setf(std::ios::fixed);
+    ex.precision(3);
+    ex << "ESS " << out.r.ess << ", std_xy " << out.r.std_xy << " m";
+    prog.update(k + 1, ex.str());
+  }
+  if (m_o.localize && !m_o.quiet) prog.finish();
 }
 
 void ViewerRun::loadMaps(std::ostream& log)

@@ -499,6 +499,11 @@ int viewer_main(int argc, char** argv)
                                        "--localize: random seed (default 1, as "
                                        "haptic-localize)",
                                        false, 1, "N", cmd);
+        TCLAP::ValueArg<std::string> initialPose(
+            "", "initial-pose",
+            "--localize: the initial pose \"x y z yaw pitch roll\" [m, deg] (as haptic-localize "
+            "--initial-pose: instead of [Initialization]'s pose and offsets)",
+            false, "", "\"X Y Z YAW PITCH ROLL\"", cmd);
         TCLAP::ValueArg<int> maxParticles("", "max-particles",
                                           "--localize: particles drawn per step (an evenly "
                                           "strided subset; default 4000)",
@@ -556,6 +561,7 @@ int viewer_main(int argc, char** argv)
         p.run.localize = localize.getValue();
         p.run.maps_ini = mapsIni.getValue();
         p.run.seed = seed.getValue();
+        p.run.initial_pose = initialPose.getValue();
         p.run.quiet = quiet.getValue();
         if (maxParticles.getValue() < 1) throw std::runtime_error("--max-particles must be >= 1");
         p.run.max_particles = std::size_t(maxParticles.getValue());

@@ -1,18 +1,26 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // haptic-viewer end to end: headless screenshots checked pixel by pixel (the trajectories'
 // and the particles' colours, two steps differ), the window under Xvfb grabbed with xwd,
-// bad input.
+// bad input; --localize against haptic-localize (a misspelt key, --initial-pose).
 #include <gtest/gtest.h>
+#include <hmcl/eval/trajectory.h>
 #include <hmcl/hwdrivers/UdpSocket.h>
 #include <hmcl/hwdrivers/protocol.h>
+#include <hmcl/localize/StartPolicy.h>
+#include <hmcl/localize/rawlog_source.h>
 #include <hmcl/viewer/ViewerRun.h>
 #include <mrpt/img/CImage.h>
 #include <mrpt/img/color_maps.h>
+#include <mrpt/io/CFileGZOutputStream.h>
+#include <mrpt/serialization/CArchive.h>
 #include <mrpt/system/filesystem.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -423,4 +431,125 @@ TEST(ViewerRun, LocalizeReplaysHapticLocalizesRun)
     EXPECT_EQ(a.cloud.x.size(), a.cloud.total < 4000 ? a.cloud.total : 4000u) << k;
   }
   EXPECT_NEAR(inProcess.errEstimate.back(), fromFiles.errEstimate.back(), 1e-5);
+}
+
+namespace
+{
+/** The text after "<program>: error: " on its line of `out` ("" if none). */
+std::string errorOf(const std::string& out, const std::string& program)
+{
+  const std::string tag = program + ": error: ";
+  const auto a = out.find(tag);
+  if (a == std::string::npos) return {};
+  const auto b = out.find('\n', a);
+  return out.substr(a + tag.size(), b == std::string::npos ? b : b - a - tag.size());
+}
+/** `ini` written to DIR/NAME with `from` replaced by `to` and its relative paths made
+ *  absolute (they are relative to config_ini/). */
+std::string editedIni(const std::string& ini, const std::string& from, const std::string& to,
+                      const std::string& file)
+{
+  std::string text = hmcl::e2e::readFile(kSrc + "/config_ini/" + ini);
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  for (std::size_t p; (p = text.find("= ../")) != std::string::npos;)
+    text.replace(p, 5, "= " + kSrc + "/");
+  std::ofstream(file) << text;
+  return file;
+}
+}  // namespace
+
+TEST(HapticViewer, LocalizeRefusesAMisspeltKeyAsHapticLocalizeDoes)
+{
+  const auto d = tmpDir("viewer_keys_ini");
+  const std::string rawlog = " --rawlog " + kSrc + "/rawlogs/exp3_short/run.rawlog";
+  const std::vector<std::array<std::string, 3>> cases = {
+      {"\nmodel = ", "\nmodle = ", "TerrainClassifier"},
+      {"\npowFactor ", "\npowFacter ", "PF_options"},
+      {"\nalpha_slow ", "\nalpha_slwo ", "Recovery"}};
+  for (const auto& [from, to, section] : cases)
+  {
+    const auto ini = editedIni("exp3_hlgc.ini", from, to, d + "/" + section + ".ini");
+    const auto v =
+        run(kViewer + " --config " + ini + rawlog + " --localize -q --screenshot " + d + "/x.png");
+    const auto l =
+        run(kBin + "/haptic-localize --config " + ini + rawlog + " -q --out-dir " + d + "/out");
+    EXPECT_EQ(v.code, 1) << v.out;
+    EXPECT_EQ(l.code, 1) << l.out;
+    const std::string msg = errorOf(l.out, "haptic-localize");
+    const std::string key = to.substr(1, to.find_first_of(" =", 1) - 1);
+    EXPECT_NE(msg.find("file " + ini + ", section [" + section + "]: unknown key '" + key + "'"),
+              std::string::npos)
+        << l.out;
+    EXPECT_NE(msg.find("did you mean"), std::string::npos) << l.out;
+    EXPECT_EQ(errorOf(v.out, "haptic-viewer"), msg) << v.out;
+  }
+  EXPECT_FALSE(mrpt::system::fileExists(d + "/x.png"));
+}
+
+TEST(ViewerRun, InitialPoseWithoutGroundTruthGivesHapticLocalizesEstimate)
+{
+  // a run without ground truth, started at a given pose: the viewer's filter and
+  // haptic-localize's give the same estimate at every step (same seed)
+  const auto d = tmpDir("viewer_initpose");
+  const std::string rawlog = d + "/no_truth.rawlog";
+  auto steps = hmcl::localize::read_rawlog(kSrc + "/rawlogs/exp1_short/run.rawlog");
+  const auto gt = hmcl::localize::find_pose(*steps.front().sf, "ground_truth");
+  ASSERT_TRUE(gt);
+  {
+    mrpt::io::CFileGZOutputStream out(rawlog);
+    auto arch = mrpt::serialization::archiveFrom(out);
+    for (auto& s : steps)
+    {
+      s.sf->eraseByLabel("ground_truth");
+      arch << *s.acts << *s.sf;
+    }
+  }
+  const auto& p = gt->pose.mean;
+  char pose[256];
+  std::snprintf(pose, sizeof pose, "%.17g %.17g %.17g %.17g %.17g %.17g", p.x() + 0.05, p.y(),
+                p.z(), p.yaw() * 180 / M_PI, p.pitch() * 180 / M_PI, p.roll() * 180 / M_PI);
+  const std::string args =
+      " --config " + kSrc + "/config_ini/exp1_hlg.ini --rawlog " + rawlog + " --seed 3 -q";
+  // from_ground_truth = true and no ground truth: the same refusal from both programs
+  const auto noPose = run(kViewer + args + " --localize --screenshot " + d + "/x.png");
+  const auto noPoseLoc = run(kBin + "/haptic-localize" + args + " --out-dir " + d + "/none");
+  EXPECT_EQ(noPose.code, 1) << noPose.out;
+  EXPECT_NE(errorOf(noPoseLoc.out, "haptic-localize").find("--initial-pose"), std::string::npos)
+      << noPoseLoc.out;
+  EXPECT_EQ(errorOf(noPose.out, "haptic-viewer"), errorOf(noPoseLoc.out, "haptic-localize"));
+
+  const auto loc =
+      run(kBin + "/haptic-localize" + args + " --initial-pose \"" + pose + "\" --out-dir " + d);
+  ASSERT_EQ(loc.code, 0) << loc.out;
+  const auto shot = run(kViewer + args + " --localize --initial-pose \"" + pose +
+                        "\" --screenshot " + d + "/v.png --size 640x360");
+  EXPECT_EQ(shot.code, 0) << shot.out;
+  EXPECT_TRUE(mrpt::system::fileExists(d + "/v.png"));
+
+  hmcl::viewer::TRunOptions o;
+  o.config = kSrc + "/config_ini/exp1_hlg.ini";
+  o.rawlog = rawlog;
+  o.localize = true;
+  o.seed = 3;
+  o.initial_pose = pose;
+  o.quiet = true;
+  std::ostringstream log;
+  hmcl::viewer::ViewerRun v;
+  v.load(o, log);
+  const auto est = hmcl::eval::load_tum(d + "/estimate.tum");
+  ASSERT_EQ(v.steps.size(), steps.size());
+  ASSERT_EQ(est.size(), steps.size());
+  EXPECT_FALSE(v.hasTruth);
+  for (std::size_t k = 0; k < est.size(); ++k)
+  {
+    ASSERT_TRUE(v.steps[k].estimate) << k;
+    EXPECT_LT(v.steps[k].estimate->distanceTo(est[k].pose), 2e-6) << k;  // TUM: 6 decimals
+  }
+  // the odometry starts at the given pose
+  EXPECT_LT(v.steps.front().odometry->distanceTo(hmcl::localize::parseInitialPose(pose)), 0.1);
+  // --initial-pose belongs to --localize
+  o.localize = false;
+  EXPECT_THROW(hmcl::viewer::ViewerRun().load(o, log), std::runtime_error);
 }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
+#include <hmcl/localize/Pipeline.h>
 #include <hmcl/obs/CObservationFootContacts.h>
 #include <mrpt/maps/CMultiMetricMap.h>
 #include <mrpt/poses/CPose3D.h>
@@ -70,6 +71,9 @@ struct TRunOptions
   std::string listen;    ///< HOST:PORT of a live localizer's POSE stream (instead of a rawlog)
   bool localize = false;
   uint32_t seed = 1;
+  /** --localize: the filter's initial pose "x y z yaw pitch roll" [m, deg] over the ini's
+   *  [Initialization] (as haptic-localize --initial-pose); empty: none. */
+  std::string initial_pose;
   std::size_t max_particles = 4000;  ///< drawn per step (--localize)
   bool quiet = false;                ///< no progress line
 };
@@ -102,6 +106,9 @@ class ViewerRun
 
  private:
   TRunOptions m_o;
+  hmcl::localize::TPipelineParams pipelineParams() const;
+  /** Every step through the pipeline (observed, or with --localize filtered). */
+  void replay(hmcl::localize::Pipeline& pipeline, std::vector<hmcl::localize::RawlogStep>& raw);
   void loadMaps(std::ostream& log);
   void loadRunDir(std::ostream& log);
   void computeErrors();
