@@ -1,20 +1,21 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// A long simulated walk replayed by the haptic localizer: wall time per walk and the memory
-// of the trajectory ancestry (LineageStore) at the end.
+// A long simulated walk replayed by haptic-localize's pipeline (libs/localize): wall time per
+// walk and the memory of the trajectory ancestry (LineageStore) at the end.
 //   walk/<hours>h/<particles>: Experiment 1's loop (course + flat return), one touchdown
 //   every 1 s, so an hour is 3600 steps; counters: lineage_MB (pool capacity),
 //   lineage_nodes, lag_steps (the ring of recent steps), steps.
 //   build/bin/hmcl-bench --benchmark_filter=walk
 #include <benchmark/benchmark.h>
+#include <hmcl/localize/Pipeline.h>
 #include <hmcl/localize/rawlog_source.h>
-#include <hmcl/maps/load_maps.h>
-#include <hmcl/pf/CHapticLocalizer.h>
 #include <hmcl/sim/Simulator.h>
 #include <mrpt/config/CConfigFile.h>
 #include <mrpt/system/filesystem.h>
 
 #include <map>
 #include <memory>
+#include <sstream>
+#include <vector>
 
 namespace
 {
@@ -39,22 +40,29 @@ void walkReplay(benchmark::State& st)
 {
   const int hours = int(st.range(0));
   const auto& steps = walk(hours);
-  mrpt::config::CConfigFile ini(std::string(HMCL_SOURCE_DIR) + "/config_ini/exp1_hlg.ini");
-  const auto map = hmcl::maps::load_maps(ini);
-  hmcl::pf::TLocalizerOptions o;
-  o.loadFromConfigFile(ini);
-  o.pf.sampleSize = int(st.range(1));
+  // haptic-localize's pipeline (config_ini/exp1_hlg.ini: the start at the first ground truth,
+  // the ground truth kept out of the filter), no output files; its set-up is not timed
+  hmcl::localize::TPipelineParams p;
+  p.config = std::string(HMCL_SOURCE_DIR) + "/config_ini/exp1_hlg.ini";
+  p.source = "walk";
+  p.particles = int(st.range(1));
+  std::ostringstream log;
   std::size_t nodes = 0, live = 0, bytes = 0;
   for (auto _ : st)
   {
-    hmcl::pf::CHapticLocalizer loc(o, map, 1);
-    const auto gt0 = hmcl::localize::find_pose(*steps.front().sf, "ground_truth");
-    loc.initialize(gt0 ? gt0->pose.mean : mrpt::poses::CPose3D());
-    static const mrpt::obs::CActionCollection kNone;
-    for (const auto& s : steps) loc.step(s.acts ? *s.acts : kNone, *s.sf);
-    nodes = loc.particles().lineageNodes();
-    live = loc.particles().lineageWindow().lag();
-    bytes = loc.particles().lineageBytes();
+    st.PauseTiming();
+    hmcl::localize::Pipeline pipeline(p, log);
+    pipeline.setup();
+    // the pipeline takes the ground truth out of each frame: copies of the cached frames
+    std::vector<hmcl::localize::RawlogStep> run;
+    for (const auto& s : steps)
+      run.push_back({s.acts, std::make_shared<mrpt::obs::CSensoryFrame>(*s.sf)});
+    st.ResumeTiming();
+    for (std::size_t k = 0; k < run.size(); ++k) pipeline.step(run[k], k);
+    const auto& pdf = pipeline.localizer().particles();
+    nodes = pdf.lineageNodes();
+    live = pdf.lineageWindow().lag();
+    bytes = pdf.lineageBytes();
   }
   st.counters["steps"] = double(steps.size());
   st.counters["lineage_nodes"] = double(nodes);

@@ -12,7 +12,8 @@ elseif(NOT HMCL_BUILD_TESTS)
   return()
 endif()
 
-# the rawlog reader of libs/localize, compiled into the targets (nothing else of the library)
+# the rawlog reader and the ini reading of libs/localize, compiled into the targets (nothing
+# else of the library, which links libtorch)
 set(HMCL_RAWLOG_SOURCE ${PROJECT_SOURCE_DIR}/libs/localize/src/rawlog_source.cpp)
 set(HMCL_LOCALIZE_INCLUDE ${PROJECT_SOURCE_DIR}/libs/localize/include)
 
@@ -53,7 +54,9 @@ hmcl_fuzz_target(NAME course MAX_LEN 4096 SOURCES ${PROJECT_SOURCE_DIR}/libs/sim
   INCLUDES ${PROJECT_SOURCE_DIR}/libs/sim/include LIBS hmcl_maps mrpt::random)
 hmcl_fuzz_target(NAME dataset MAX_LEN 4096 SOURCES ${PROJECT_SOURCE_DIR}/libs/terrain/src/dataset.cpp
   INCLUDES ${PROJECT_SOURCE_DIR}/libs/terrain/include)
-hmcl_fuzz_target(NAME ini MAX_LEN 8192 LIBS hmcl_common hmcl_maps hmcl_hwdrivers)
+hmcl_fuzz_target(NAME ini MAX_LEN 8192
+  SOURCES ${PROJECT_SOURCE_DIR}/libs/localize/src/LocalizeConfig.cpp
+  INCLUDES ${HMCL_LOCALIZE_INCLUDE} LIBS hmcl_common hmcl_maps hmcl_hwdrivers hmcl_pf hmcl_eval)
 hmcl_fuzz_target(NAME datagram MAX_LEN 1024 SOURCES protocol_seeds.cpp LIBS hmcl_hwdrivers)
 hmcl_fuzz_target(NAME stream MAX_LEN 32768 SOURCES protocol_seeds.cpp ${HMCL_RAWLOG_SOURCE}
   INCLUDES ${HMCL_LOCALIZE_INCLUDE} LIBS hmcl_hwdrivers hmcl_obs hmcl_common mrpt::io

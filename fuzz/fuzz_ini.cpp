@@ -2,10 +2,13 @@
 // Target: an ini file through the strict reading of libs/common (IniFile with
 // `Section.key=value` overrides, checkKnownKeys, readDoubleInRange, parseInteger,
 // parseNumber, errorMessage) and the option structs of the libraries built here (the maps'
-// likelihood options, the live path's segmenter options), each over every section.
+// likelihood options, the live path's segmenter options), each over every section, and the
+// localization pipeline's reading of the whole file (TLocalizeConfig: the filter's sections,
+// [TerrainClassifier], [Evaluation], [LiveInput]).
 // A bundle (fuzz_common.h): the ini, then files whose contents are overrides.
 #include <hmcl/common/ini.h>
 #include <hmcl/hwdrivers/TouchdownSegmenter.h>
+#include <hmcl/localize/LocalizeConfig.h>
 #include <hmcl/maps/CContactPointCloudMap.h>
 #include <hmcl/maps/CElevationGridMap.h>
 #include <hmcl/maps/CTerrainClassGridMap.h>
@@ -93,6 +96,7 @@ int hmcl::fuzz::testOneInput(const uint8_t* data, std::size_t size)
                 [&] { hmcl::maps::TPointCloudLikelihoodOptions().loadFromConfigFile(*ini, s); });
     expectClear(path, [&] { hmcl::hwdrivers::TSegmenterOptions().loadFromConfigFile(*ini, s); });
   }
+  expectClear(path, [&] { hmcl::localize::TLocalizeConfig().load(path, overrides, true); });
   // an MRPT exception's text as errorMessage unpacks it, and any other text unchanged
   const std::string text(b.first.substr(0, 4096));
   if (hmcl::common::errorMessage(std::runtime_error(text)).size() > text.size())
