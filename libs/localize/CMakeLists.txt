@@ -19,3 +19,9 @@ target_link_libraries(hmcl_localize
   PUBLIC hmcl_pf hmcl_maps hmcl_eval hmcl_hwdrivers hmcl_obs hmcl_common mrpt::obs mrpt::poses
   mrpt::maps
   PRIVATE hmcl_terrain mrpt::io mrpt::serialization hmcl_warnings)
+
+if(HMCL_BUILD_TESTS)
+  hmcl_add_test(NAME test_localize
+    SOURCES tests/test_config.cpp tests/test_outputs.cpp tests/test_pipeline.cpp
+    LIBS hmcl_localize mrpt::system)
+endif()

@@ -32,7 +32,7 @@ struct THypothesisRecord
   const hmcl::pf::THypothesis& h;
 };
 
-/** A run's files in its output directory (doc/formats.md): per step estimate.tum, stats.csv,
+/** A run's files in its output directory: per step estimate.tum, stats.csv,
  *  hypotheses.csv and, from the first probing contact, probes.csv; at the end
  *  best_trajectory.tum, odometry.tum and, with ground truth, ground_truth.tum and ate.json. */
 class OutputWriter
