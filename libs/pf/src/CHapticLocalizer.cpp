@@ -296,8 +296,7 @@ TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
     // the adopted set's heaviest mode starts it again
     const THypothesis& h = r.hypotheses[0];
     r.fromMode = true;
-    r.estimate =
-        mrpt::poses::CPose3D(h.x, h.y, r.mean.z(), h.yaw, r.mean.pitch(), r.mean.roll());
+    r.estimate = mrpt::poses::CPose3D(h.x, h.y, r.mean.z(), h.yaw, r.mean.pitch(), r.mean.roll());
   }
   else
   {

@@ -105,13 +105,12 @@ void TRecoveryOptions::dumpToTextStream(std::ostream& o) const
     << "  margin        = " << margin << " of the short-term share over the long-term one\n"
     << "  max_share     = " << max_share
     << " (the rival's prior), uniform_share = " << uniform_share
-    << "\n  local_share   = " << local_share << " drawn around the tracked particles ("
-    << local_xy << " m, " << local_yaw_deg << " deg)"
+    << "\n  local_share   = " << local_share << " drawn around the tracked particles (" << local_xy
+    << " m, " << local_yaw_deg << " deg)"
     << "\n  candidates    = " << candidates << " per injected particle, warmup = " << warmup
     << " steps\n  accept        = " << accept << " nats held " << hold
-    << " steps, reject = " << reject
-    << " nats, min_steps = " << min_steps << ", max_steps = " << max_steps
-    << " (the rival's sequential test)\n  region        = ";
+    << " steps, reject = " << reject << " nats, min_steps = " << min_steps
+    << ", max_steps = " << max_steps << " (the rival's sequential test)\n  region        = ";
   if (region)
     o << "[" << region->x0 << ", " << region->x1 << "] x [" << region->y0 << ", " << region->y1
       << "] m\n";
@@ -740,8 +739,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   else
     extendLineage();
   const LineageStore::Id bestLin = N > 0 ? m_lin[best] : LineageStore::kNone;
-  if (kld || m_burst || m_ownResampling)
-    resampleAtEnd(PF_options.BETA, wantMass ? &mass : nullptr);
+  if (kld || m_burst || m_ownResampling) resampleAtEnd(PF_options.BETA, wantMass ? &mass : nullptr);
   if (m_burst && m_logw.size() <= m_baseCount) m_burst = false;
   if (m_rival) testRival(action, observation, PF_options, bestLin);
   if (m_fit.burst) spawnRival(sm);
@@ -1015,6 +1013,29 @@ double baseHeight(const hmcl::maps::IVerticalLikelihood* floor, const hmcl::kern
   double h;
   return floor->floorHeight(x, y, h) ? h - meanFootZ : fallback;
 }
+
+/** `want` systematic draws at offset u0 in [0, 1) from the linear weights exp(lw - max)
+ *  (a non-finite lw weighs 0): indices in increasing order, spread evenly over all when no
+ *  weight is positive. */
+std::vector<std::size_t> systematicIndices(const double* lw, std::size_t n, std::size_t want,
+                                           double u0)
+{
+  double mx = -HUGE_VAL;
+  for (std::size_t i = 0; i < n; ++i) mx = std::max(mx, lw[i]);
+  std::vector<double> cum(n);
+  double sum = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    cum[i] = (sum += std::isfinite(lw[i]) ? std::exp(lw[i] - mx) : 0.0);
+  std::vector<std::size_t> idx(want);
+  std::size_t j = 0;
+  for (std::size_t k = 0; k < want; ++k)
+  {
+    const double u = sum > 0 ? (double(k) + u0) * sum / double(want) : 0;
+    while (sum > 0 && j + 1 < n && cum[j] <= u) ++j;
+    idx[k] = sum > 0 ? j : std::min(n - 1, k * n / want);
+  }
+  return idx;
+}
 }  // namespace
 
 void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n, const CHapticPF* around)
@@ -1035,9 +1056,9 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n, const
         for (const auto& o : *sm.sf)
           if (o && e.sampler->samplePoses(*o, R, 0, 0, nullptr, nullptr, nullptr, nullptr))
             props.push_back({e.sampler, o.get()});
-  const std::size_t nLocal =
-      around && around->size() > 0 ? std::size_t(std::llround(recovery.local_share * double(n)))
-                                   : 0;
+  const std::size_t nLocal = around && around->size() > 0
+                                 ? std::size_t(std::llround(recovery.local_share * double(n)))
+                                 : 0;
   const std::size_t nUniform =
       props.empty() ? n - nLocal
                     : std::size_t(std::llround(recovery.uniform_share * double(n - nLocal)));
@@ -1055,10 +1076,10 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n, const
   for (std::size_t p = 0; p < nProps; ++p)
   {
     const bool uniform = p == props.size(), local = p == props.size() + 1;
-    const std::size_t want = local     ? nLocal
-                             : uniform ? nUniform
-                                       : nSampled / props.size() +
-                                             (p < nSampled % props.size() ? 1 : 0);
+    const std::size_t want = local ? nLocal
+                             : uniform
+                                 ? nUniform
+                                 : nSampled / props.size() + (p < nSampled % props.size() ? 1 : 0);
     if (want == 0) continue;
     const std::size_t nc = want * std::size_t(std::max(1, recovery.candidates));
     const uint64_t seed = uint64_t(streamSeed(m_seed, m_step, 0xfffffff0u - uint32_t(p)));
@@ -1103,20 +1124,12 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n, const
                           P[3].data(), P[4].data(), P[5].data()};
     im.weigh(s, Pp, lw.data(), nc, scratch.data());
     // importance weights L / q, then `want` systematic draws
-    double mx = -HUGE_VAL;
-    for (std::size_t i = 0; i < nc; ++i) mx = std::max(mx, lw[i] -= logq[i]);
-    std::vector<double> cum(nc);
-    double sum = 0;
-    for (std::size_t i = 0; i < nc; ++i)
-      cum[i] = (sum += std::isfinite(lw[i]) ? std::exp(lw[i] - mx) : 0.0);
+    for (std::size_t i = 0; i < nc; ++i) lw[i] -= logq[i];
     mrpt::random::CRandomGenerator rng(uint32_t(hmcl::kernels::mix64(seed + 1)));
-    const double u0 = rng.drawUniform(0.0, 1.0);
-    std::size_t j = 0;
+    const auto idx = systematicIndices(lw.data(), nc, want, rng.drawUniform(0.0, 1.0));
     for (std::size_t k = 0; k < want && written < at + n; ++k, ++written)
     {
-      const double u = sum > 0 ? (double(k) + u0) * sum / double(want) : 0;
-      while (sum > 0 && j + 1 < nc && cum[j] <= u) ++j;
-      const std::size_t src = sum > 0 ? j : std::min(nc - 1, k * nc / want);
+      const std::size_t src = idx[k];
       for (int q = 0; q < kFields; ++q) m_f[q][written] = f[std::size_t(q)][src];
       for (int q = 0; q < 6; ++q) m_P[q][written] = P[std::size_t(q)][src];
       m_logw[written] = 0;
@@ -1129,26 +1142,15 @@ void CHapticPF::drawAround(std::size_t nc, uint64_t seed, double sxy, double sya
 {
   // particles drawn by weight (systematic), each moved by N(0, sxy^2) in x and y and
   // N(0, syaw^2) in yaw: the proposal is the prior of this part of the burst (logq = 0)
-  const std::size_t N = size();
-  double mx = -HUGE_VAL;
-  for (std::size_t i = 0; i < N; ++i) mx = std::max(mx, m_logw[i]);
-  std::vector<double> cum(N);
-  double sum = 0;
-  for (std::size_t i = 0; i < N; ++i)
-    cum[i] = (sum += std::isfinite(m_logw[i]) ? std::exp(m_logw[i] - mx) : 0.0);
   mrpt::random::CRandomGenerator rng(uint32_t(hmcl::kernels::mix64(seed)));
-  const double u0 = rng.drawUniform(0.0, 1.0);
-  std::size_t j = 0;
+  const auto idx = systematicIndices(m_logw.data(), size(), nc, rng.drawUniform(0.0, 1.0));
   for (std::size_t k = 0; k < nc; ++k)
   {
-    const double u = (double(k) + u0) * sum / double(nc);
-    while (sum > 0 && j + 1 < N && cum[j] <= u) ++j;
-    const std::size_t i = sum > 0 ? j : k * N / nc;
+    const std::size_t i = idx[k];
     const double qw = m_f[3][i], qx = m_f[4][i], qy = m_f[5][i], qz = m_f[6][i];
     x[k] = m_f[0][i] + sxy * rng.drawGaussian1D_normalized();
     y[k] = m_f[1][i] + sxy * rng.drawGaussian1D_normalized();
-    yaw[k] = mrpt::math::wrapToPi(std::atan2(2 * (qw * qz + qx * qy),
-                                             1 - 2 * (qy * qy + qz * qz)) +
+    yaw[k] = mrpt::math::wrapToPi(std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz)) +
                                   syaw * rng.drawGaussian1D_normalized());
     logq[k] = 0;
   }
@@ -1203,8 +1205,8 @@ void CHapticPF::testRival(const mrpt::obs::CActionCollection* action,
   // the log Bayes factor of this step's observations: l_k under each predicted set
   const double lr = m_rival->m_fit.logLik, lt = m_fit.logLik;
   if (std::isfinite(lr) || std::isfinite(lt))
-    m_rivalLogOdds += std::max(std::isnan(lr) ? 0.0 : lr, -1e6) -
-                      std::max(std::isnan(lt) ? 0.0 : lt, -1e6);
+    m_rivalLogOdds +=
+        std::max(std::isnan(lr) ? 0.0 : lr, -1e6) - std::max(std::isnan(lt) ? 0.0 : lt, -1e6);
   // the log-odds of the last `hold` + 1 steps: adopted once the last `hold` are at `accept`
   // and the rival is still gaining over them (a stretch where the truth fits badly gives a
   // lead that its end takes back)

@@ -270,9 +270,10 @@ TEST(Recovery, TheBurstsLocalPartIsDrawnAroundTheParticlesByWeight)
   pf.resetGaussian(mrpt::poses::CPose3D(), cov, 1000);
   // a cluster at (1, 1), yaw 0, and one at (4, 2), yaw 2.5, each particle 3 times heavier
   for (std::size_t i = 0; i < 1000; ++i)
-    pf.setParticle(i, i < 500 ? mrpt::poses::CPose3D(1, 1, 0, 0, 0, 0)
-                              : mrpt::poses::CPose3D(4, 2, 0, 2.5, 0, 0),
-                   i < 500 ? 0.0 : std::log(3.0));
+    pf.setParticle(
+        i,
+        i < 500 ? mrpt::poses::CPose3D(1, 1, 0, 0, 0, 0) : mrpt::poses::CPose3D(4, 2, 0, 2.5, 0, 0),
+        i < 500 ? 0.0 : std::log(3.0));
   const std::size_t n = 40000;
   std::vector<double> x(n), y(n), yaw(n), q(n, 1.0);
   pf.drawAround(n, 11, 0.2, 0.1, x.data(), y.data(), yaw.data(), q.data());

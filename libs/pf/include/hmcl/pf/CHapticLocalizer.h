@@ -96,7 +96,7 @@ struct TStepResult
   /** the estimate is a mode's mean: the dominant one (the cloud is wider), or the heaviest
    *  at the step that adopted a rival */
   bool fromMode = false;
-  TFitStats fit;          ///< lost detection and injection (TRecoveryOptions)
+  TFitStats fit;  ///< lost detection and injection (TRecoveryOptions)
 };
 
 /** The haptic localizer: a CHapticPF run by mrpt::bayes::CParticleFilter, plus the

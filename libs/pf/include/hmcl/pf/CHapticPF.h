@@ -88,18 +88,18 @@ struct TMotionModelOptions : public mrpt::config::CLoadableOptions
 struct TRecoveryOptions : public mrpt::config::CLoadableOptions
 {
   bool enabled = false;
-  double alpha_slow = 0.01;        ///< per step: l_k's mean and spread, the long-term share
-  double alpha_fast = 0.05;        ///< per step: the short-term share of surprising steps
-  double surprise = 3.0;           ///< [spreads of l_k] below its mean: a surprising step
-  double margin = 0.15;            ///< short-term share over the long-term one when lost
-  double max_share = 0.2;          ///< the rival's prior probability (its log-odds' start)
-  double uniform_share = 0.2;      ///< of the injected that are not local
+  double alpha_slow = 0.01;    ///< per step: l_k's mean and spread, the long-term share
+  double alpha_fast = 0.05;    ///< per step: the short-term share of surprising steps
+  double surprise = 3.0;       ///< [spreads of l_k] below its mean: a surprising step
+  double margin = 0.15;        ///< short-term share over the long-term one when lost
+  double max_share = 0.2;      ///< the rival's prior probability (its log-odds' start)
+  double uniform_share = 0.2;  ///< of the injected that are not local
   /** Of the injected: drawn around the tracked particles, moved by N(0, local_xy^2) in x, y
    *  and N(0, local_yaw_deg^2) in yaw, so the rival holds the tracked set's neighbourhood
    *  and wins only where it explains the feet better than both (0: none). */
   double local_share = 0.5;
-  double local_xy = 1.0;        ///< [m]
-  double local_yaw_deg = 30.0;  ///< [deg]
+  double local_xy = 1.0;           ///< [m]
+  double local_yaw_deg = 30.0;     ///< [deg]
   int candidates = 4;              ///< drawn per injected particle
   std::size_t particles = 100000;  ///< in the rival when drawn (at least the tracked count)
   int warmup = 10;                 ///< steps after a reset before injecting

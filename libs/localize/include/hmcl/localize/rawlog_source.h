@@ -6,10 +6,11 @@
 #include <mrpt/obs/CSensoryFrame.h>
 
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
-namespace hmcl::apps
+namespace hmcl::localize
 {
 /** One step of a rawlog in MRPT's actions + sensory-frame format. */
 struct RawlogStep
@@ -29,8 +30,13 @@ std::vector<RawlogStep> read_rawlog(const std::string& file, std::ostream* log =
 mrpt::obs::CObservationRobotPose::Ptr find_pose(const mrpt::obs::CSensoryFrame& sf,
                                                 const std::string& label);
 
+/** The ground truth of a step: the pose labelled `ground_truth`, taken out of `sf` (the
+ *  filter's update weighs every observation of its frame; the ground truth serves the start
+ *  and the evaluation only). nullopt when the frame has none. */
+std::optional<mrpt::poses::CPose3D> take_ground_truth(mrpt::obs::CSensoryFrame& sf);
+
 /** Checks every value of a step (odometry mean and covariance, foot contacts) is finite
  *  and well formed; throws "rawlog F, step k: ...". */
 void validate_step(const RawlogStep& s, const std::string& file, std::size_t k);
 
-}  // namespace hmcl::apps
+}  // namespace hmcl::localize
