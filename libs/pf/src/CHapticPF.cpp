@@ -307,7 +307,7 @@ void CHapticPF::restart(const mrpt::poses::CPose3D& mean)
   m_boxValid = false;
   m_logMass = std::log(double(N));
   m_fit = TFitStats();
-  m_fitSteps = 0;
+  m_lost.reset();
   m_burst = false;
   m_baseCount = kld ? std::max<std::size_t>(1, kld->KLD_minSampleSize) : N;
 }
@@ -695,36 +695,12 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   {
     m_fit.logLik = logMass - m_logMass;
     const double l = std::max(m_fit.logLik, -1e6);  // a cloud off every map: finite
-    // the averages start as running means (1/k) until 1/k falls below their alpha
-    const double k = double(++m_fitSteps);
-    const double as = std::max(recovery.alpha_slow, 1 / k),
-                 af = std::max(recovery.alpha_fast, 1 / k);
-    m_fit.mean = m_fitMean, m_fit.sd = std::sqrt(m_fitVar);
-    m_fit.surprising = k > 1 && l < m_fitMean - recovery.surprise * m_fit.sd;
-    if (k == 1)
-      m_fitMean = l, m_fitVar = 0, m_fit.slow = m_fit.fast = 0;
-    else
+    m_fit.mean = m_lost.mean(), m_fit.sd = m_lost.sd();
+    m_fit.surprising = m_lost.update(l, recovery);
+    if (recovery.enabled && !m_burst && !m_rival && (m_lost.lost(recovery) || m_forceBurst))
     {
-      // after the warm-up the mean and spread learn from each step's deviation winsorized at
-      // `surprise` spreads: a run of misfits (a lost cloud) cannot widen the spread until
-      // nothing is surprising any more
-      const double bad = m_fit.surprising ? 1 : 0, lim = recovery.surprise * m_fit.sd,
-                   d = m_fitSteps > uint32_t(recovery.warmup) && lim > 0
-                           ? std::clamp(l - m_fitMean, -lim, lim)
-                           : l - m_fitMean;
-      m_fit.slow += as * (bad - m_fit.slow);
-      m_fit.fast += af * (bad - m_fit.fast);
-      m_fitMean += as * d;
-      m_fitVar = (1 - as) * (m_fitVar + as * d * d);
-    }
-    const bool lost =
-        m_fitSteps > uint32_t(recovery.warmup) && m_fit.fast - m_fit.slow > recovery.margin;
-    if (recovery.enabled && !m_burst && !m_rival && (lost || m_forceBurst))
-    {
-      // a burst, and the short-term share back to the long-term one (as nav2 AMCL resets
-      // its averages after injecting): another burst waits for new surprising steps
-      m_fit.burst = true;
-      m_fit.fast = m_fit.slow;
+      m_fit.burst = true;  // and the detector settles: another burst waits for new misfits
+      m_lost.settle();
     }
   }
   else
@@ -732,6 +708,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     m_fit.logLik = std::numeric_limits<double>::quiet_NaN();
     m_fit.surprising = false;
   }
+  m_fit.slow = m_lost.slow(), m_fit.fast = m_lost.fast();
   m_logMass = logMass;
   m_forceBurst = false;
   if (ring)
@@ -1227,7 +1204,7 @@ void CHapticPF::testRival(const mrpt::obs::CActionCollection* action,
     m_fit.dropped = true;
     m_rival.reset();
   }
-  if (m_fit.adopted || m_fit.dropped) m_fit.fast = m_fit.slow;
+  if (m_fit.adopted || m_fit.dropped) m_lost.settle(), m_fit.fast = m_lost.fast();
 }
 
 void CHapticPF::adoptRival(LineageStore::Id bestLin)

@@ -4,6 +4,7 @@
 #include <hmcl/maps/BatchLikelihood.h>
 #include <hmcl/obs/increment_cov.h>
 #include <hmcl/pf/LineageStore.h>
+#include <hmcl/pf/LostDetector.h>
 #include <mrpt/bayes/CParticleFilter.h>
 #include <mrpt/bayes/CParticleFilterCapable.h>
 #include <mrpt/config/CLoadableOptions.h>
@@ -341,8 +342,7 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
   /** Step 0 of the particles just written: lineage, statistics, fit. */
   void restart(const mrpt::poses::CPose3D& mean);
   TFitStats m_fit;
-  uint32_t m_fitSteps = 0;
-  double m_fitMean = 0, m_fitVar = 0;  ///< l_k's long-term mean and variance
+  LostDetector m_lost;
   /** One step's weighing, as the chunk loop does it, for other poses (new particles). */
   struct StepModel;
   /** A chunk's (kChunk particles') largest log-weight and the sum of exp(logw - that),
