@@ -3,7 +3,8 @@ add_library(hmcl_pf STATIC
   src/CHapticPF.cpp
   src/CHapticLocalizer.cpp
   src/LineageStore.cpp
-  src/LostDetector.cpp)
+  src/LostDetector.cpp
+  src/MotionModel.cpp)
 add_library(hmcl::pf ALIAS hmcl_pf)
 target_include_directories(hmcl_pf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmcl_pf
@@ -12,6 +13,7 @@ target_link_libraries(hmcl_pf
 
 if(HMCL_BUILD_TESTS)
   hmcl_add_test(NAME test_pf SOURCES tests/test_pf.cpp LIBS hmcl_pf hmcl_maps)
+  hmcl_add_test(NAME test_motion_model SOURCES tests/test_motion_model.cpp LIBS hmcl_pf)
   hmcl_add_test(NAME test_lost_detector SOURCES tests/test_lost_detector.cpp LIBS hmcl_pf)
   hmcl_add_test(NAME test_lost_found SOURCES tests/test_lost_found.cpp LIBS hmcl_pf hmcl_maps hmcl_common)
 endif()

@@ -27,41 +27,6 @@
 
 namespace hmcl::pf
 {
-namespace
-{
-using VerticalModel = TMotionModelOptions::VerticalModel;
-const hmcl::common::TEnumName<VerticalModel> kVerticalNames[] = {
-    {VerticalModel::Sampled, "sampled"}, {VerticalModel::Marginalized, "marginalized"}};
-}  // namespace
-
-void TMotionModelOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
-                                             const std::string& s)
-{
-  using hmcl::common::readDoubleInRange;
-  hmcl::common::checkKnownKeys(c, s,
-                               {"cov_scale", "extra_std_xy", "extra_std_z", "extra_std_yaw_deg",
-                                "extra_std_rollpitch_deg", "vertical"});
-  cov_scale = readDoubleInRange(c, s, "cov_scale", cov_scale, 0.0, 1e6);
-  extra_std_xy = readDoubleInRange(c, s, "extra_std_xy", extra_std_xy, 0.0, 10.0);
-  extra_std_z = readDoubleInRange(c, s, "extra_std_z", extra_std_z, 0.0, 10.0);
-  extra_std_yaw_deg = readDoubleInRange(c, s, "extra_std_yaw_deg", extra_std_yaw_deg, 0.0, 180.0);
-  extra_std_rollpitch_deg =
-      readDoubleInRange(c, s, "extra_std_rollpitch_deg", extra_std_rollpitch_deg, 0.0, 180.0);
-  vertical = hmcl::common::enumValue(
-      c.read_string(s, "vertical", enumName(vertical, kVerticalNames)), kVerticalNames, "vertical",
-      "file " + hmcl::common::configFileName(c) + ", section [" + s + "]");
-}
-
-void TMotionModelOptions::dumpToTextStream(std::ostream& o) const
-{
-  o << "  cov_scale               = " << cov_scale << "\n"
-    << "  extra_std_xy            = " << extra_std_xy << " m/step\n"
-    << "  extra_std_z             = " << extra_std_z << " m/step\n"
-    << "  extra_std_yaw_deg       = " << extra_std_yaw_deg << " deg/step\n"
-    << "  extra_std_rollpitch_deg = " << extra_std_rollpitch_deg << " deg/step\n"
-    << "  vertical                = " << hmcl::common::enumName(vertical, kVerticalNames) << "\n";
-}
-
 void TRecoveryOptions::loadFromConfigFile(const mrpt::config::CConfigFileBase& c,
                                           const std::string& s)
 {
@@ -156,30 +121,6 @@ uint32_t streamSeed(uint32_t seed, uint32_t step, uint32_t chunk)
 {
   return uint32_t(hmcl::kernels::mix64((uint64_t(seed) << 32 | step) * 0x9E3779B97F4A7C15ull +
                                        chunk * 0xBF58476D1CE4E5B9ull));
-}
-
-/** Lower Cholesky factor of a PSD matrix (tiny jitter when it is only semi-definite). */
-template <class Matrix>
-Matrix choleskyL(const Matrix& C)
-{
-  Eigen::LLT<Matrix> llt(C);
-  if (llt.info() == Eigen::Success) return llt.matrixL();
-  Matrix J = C;
-  J.diagonal().array() += 1e-12 + 1e-9 * C.diagonal().cwiseAbs().maxCoeff();
-  llt.compute(J);
-  if (llt.info() != Eigen::Success)
-    throw std::runtime_error("motion model: odometry covariance is not positive semi-definite");
-  return llt.matrixL();
-}
-
-/** Removes z, rx, ry (tangent 2, 3, 4) from a covariance: they are marginalized. */
-void dropVertical(Eigen::Matrix<double, 6, 6>& C)
-{
-  for (int i : {2, 3, 4})
-  {
-    C.row(i).setZero();
-    C.col(i).setZero();
-  }
 }
 
 void sampleTangent(mrpt::random::CRandomGenerator& rng, const Eigen::Matrix<double, 6, 6>& L,
@@ -518,55 +459,14 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   const bool ownParents = !m_resampled;
   m_resampled = false;
   m_essValid = m_extremaValid = false;
-  // --- odometry increment and its covariance in the tangent space -----------------------
-  mrpt::obs::CActionRobotMovement3D::Ptr act;
-  if (action) act = action->getActionByClass<mrpt::obs::CActionRobotMovement3D>();
-  mrpt::poses::CPose3D delta;
-  Eigen::Matrix<double, 6, 6> C = Eigen::Matrix<double, 6, 6>::Zero();
-  if (act)
-  {
-    delta = act->poseChange.mean;
-    C = covToTangent(act->poseChange.cov, delta).asEigen() * motion.cov_scale;
-  }
-  const double d2r = M_PI / 180.0;
-  C(0, 0) += motion.extra_std_xy * motion.extra_std_xy;
-  C(1, 1) += motion.extra_std_xy * motion.extra_std_xy;
-  C(2, 2) += motion.extra_std_z * motion.extra_std_z;
-  C(3, 3) += std::pow(motion.extra_std_rollpitch_deg * d2r, 2);
-  C(4, 4) += std::pow(motion.extra_std_rollpitch_deg * d2r, 2);
-  C(5, 5) += std::pow(motion.extra_std_yaw_deg * d2r, 2);
-
+  // --- the odometry increment and its noise, the step's weighing -------------------------
   StepModel sm;
   sm.maps = hmcl::maps::mapSet(map);
   sm.sf = observation;
   sm.marginal = marginalizes(sm.maps);
   sm.pw = PF_options.powFactor;
-  // Marginalized: z/rx/ry noise (tangent 2, 3, 4) goes into each particle's Gaussian.
-  double Q[3] = {0, 0, 0};
-  if (sm.marginal)
-  {
-    Q[0] = C(2, 2);
-    Q[1] = Q[2] = 0.5 * (C(3, 3) + C(4, 4));
-    dropVertical(C);
-  }
-  // the prediction: delta, and the Cholesky factor over the dimensions with noise
-  hmcl::kernels::TPredictParams pp;
-  {
-    const auto& Rd = delta.getRotationMatrix();
-    for (int k = 0; k < 9; ++k) pp.Rd[k] = Rd(k / 3, k % 3);
-    pp.td[0] = delta.x(), pp.td[1] = delta.y(), pp.td[2] = delta.z();
-    for (int d = 0; d < 6; ++d)
-      if (C(d, d) > 0) pp.dims[pp.ndims++] = d;
-    if (pp.ndims > 0)
-    {
-      Eigen::MatrixXd Cs(pp.ndims, pp.ndims);
-      for (int a = 0; a < pp.ndims; ++a)
-        for (int b = 0; b < pp.ndims; ++b) Cs(a, b) = C(pp.dims[a], pp.dims[b]);
-      const Eigen::MatrixXd L = choleskyL(Cs);
-      for (int a = 0; a < pp.ndims; ++a)
-        for (int b = 0; b <= a; ++b) pp.L[a][b] = L(a, b);
-    }
-  }
+  const TStepMotion mo = stepMotion(action, motion, sm.marginal);
+  const hmcl::kernels::TPredictParams& pp = mo.pp;
   // The region where every predicted base falls: the cloud's box grown by the increment and
   // the largest translation noise (the normals are truncated at 5.77 sigma:
   // hmcl::kernels::drawNormals). A tiled map weighs the cloud in a dense window of it.
@@ -586,7 +486,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     sm.region =
         hmcl::maps::TPoseRegion{m_box[0] - grow, m_box[1] + grow, m_box[2] - grow, m_box[3] + grow};
   }
-  sm.prepare(Q);
+  sm.prepare(mo.Q);
 
   // --- the per-particle work, in chunks of kChunk particles: each chunk draws from its own
   // stream, seeded by (seed, step, chunk), and its statistics are merged in chunk order, so

@@ -5,6 +5,7 @@
 #include <hmcl/obs/increment_cov.h>
 #include <hmcl/pf/LineageStore.h>
 #include <hmcl/pf/LostDetector.h>
+#include <hmcl/pf/MotionModel.h>
 #include <mrpt/bayes/CParticleFilter.h>
 #include <mrpt/bayes/CParticleFilterCapable.h>
 #include <mrpt/config/CLoadableOptions.h>
@@ -27,38 +28,6 @@
 
 namespace hmcl::pf
 {
-/** Prediction x_k^i ~ N(dx_k * x_{k-1}^i, Sigma_k) (paper eq. 1), sampled in the SE(3)
- *  tangent space: x_k = x_{k-1} (+) dx_k (+) Exp(eps), eps ~ N(0, Sigma'), where Sigma'
- *  is the action's 6x6 covariance (MRPT order x y z yaw pitch roll, mapped to the
- *  tangent order x y z rx ry rz) scaled by `cov_scale`, plus the extra std's below. */
-struct TMotionModelOptions : public mrpt::config::CLoadableOptions
-{
-  double cov_scale = 1.0;                 ///< multiplies the odometry covariance
-  double extra_std_xy = 0.0;              ///< [m] per step, added in quadrature
-  double extra_std_z = 0.0;               ///< [m] per step
-  double extra_std_yaw_deg = 0.0;         ///< [deg] per step
-  double extra_std_rollpitch_deg = 0.05;  ///< [deg] per step: small roll/pitch noise
-  /** How the components the standing feet observe (z, roll, pitch) are handled
-   *  (doc/filter.md):
-   *  - Sampled: sampled from the odometry like x, y, yaw and weighted by the elevation
-   *    map's likelihood (the plain eq. 1 proposal).
-   *  - Marginalized (default): Rao-Blackwellized. Each particle keeps a Gaussian over
-   *    its vertical components, predicted with the odometry and updated by a Kalman
-   *    step on the linearized foot heights; the particle is weighted by the marginal
-   *    likelihood of the feet (rho floor applied by gating each foot). Weights then no
-   *    longer vary with each particle's own vertical noise, so resampling stops
-   *    selecting on it and stops collapsing x, y, yaw on featureless ground. */
-  enum class VerticalModel : uint8_t
-  {
-    Sampled = 0,
-    Marginalized = 1
-  };
-  VerticalModel vertical = VerticalModel::Marginalized;
-
-  void loadFromConfigFile(const mrpt::config::CConfigFileBase& c, const std::string& s) override;
-  void dumpToTextStream(std::ostream& out) const override;
-};
-
 /** Lost detection and recovery. l_k, the log of the mean observation likelihood of a step
  *  under the predicted cloud, has a long-term mean and spread (exponential averages with
  *  `alpha_slow`). A step is surprising when l_k falls more than `surprise` spreads below
