@@ -4,7 +4,8 @@ add_library(hmcl_pf STATIC
   src/CHapticLocalizer.cpp
   src/LineageStore.cpp
   src/LostDetector.cpp
-  src/MotionModel.cpp)
+  src/MotionModel.cpp
+  src/RivalTest.cpp)
 add_library(hmcl::pf ALIAS hmcl_pf)
 target_include_directories(hmcl_pf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(hmcl_pf
@@ -14,6 +15,7 @@ target_link_libraries(hmcl_pf
 if(HMCL_BUILD_TESTS)
   hmcl_add_test(NAME test_pf SOURCES tests/test_pf.cpp LIBS hmcl_pf hmcl_maps)
   hmcl_add_test(NAME test_motion_model SOURCES tests/test_motion_model.cpp LIBS hmcl_pf)
+  hmcl_add_test(NAME test_rival_test SOURCES tests/test_rival_test.cpp LIBS hmcl_pf)
   hmcl_add_test(NAME test_lost_detector SOURCES tests/test_lost_detector.cpp LIBS hmcl_pf)
   hmcl_add_test(NAME test_lost_found SOURCES tests/test_lost_found.cpp LIBS hmcl_pf hmcl_maps hmcl_common)
 endif()

@@ -621,7 +621,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   if (m_rival) testRival(action, observation, PF_options, bestLin);
   if (m_fit.burst) spawnRival(sm);
   m_fit.rival = m_rival ? m_rival->size() : 0;
-  m_fit.rivalLogOdds = m_rival ? m_rivalLogOdds : 0;
+  m_fit.rivalLogOdds = m_rival ? m_rivalTest.logOdds() : 0;
 }
 
 // --- KLD-sampling, the systematic draw and injection -------------------------------------
@@ -1063,9 +1063,7 @@ void CHapticPF::spawnRival(const StepModel& sm)
   r->m_burst = true;  // KLD shrinks it to the tracked count as its particles agree
   r->m_baseCount = std::max<std::size_t>(1, size());
   m_rival = std::move(r);
-  m_rivalLogOdds = std::log(recovery.max_share / (1 - recovery.max_share));
-  m_rivalSteps = 0;
-  m_rivalHistory.assign(std::size_t(recovery.hold) + 1, 0.0);
+  m_rivalTest.start(recovery);
   m_fit.injected = n;
 }
 
@@ -1078,28 +1076,14 @@ void CHapticPF::testRival(const mrpt::obs::CActionCollection* action,
   // (its resampling from its own stream: resampleAtEnd)
   m_rival->prediction_and_update_pfStandardProposal(action, observation, opts);
   m_rival->normalizeWeights();
-  ++m_rivalSteps;
   // the log Bayes factor of this step's observations: l_k under each predicted set
-  const double lr = m_rival->m_fit.logLik, lt = m_fit.logLik;
-  if (std::isfinite(lr) || std::isfinite(lt))
-    m_rivalLogOdds +=
-        std::max(std::isnan(lr) ? 0.0 : lr, -1e6) - std::max(std::isnan(lt) ? 0.0 : lt, -1e6);
-  // the log-odds of the last `hold` + 1 steps: adopted once the last `hold` are at `accept`
-  // and the rival is still gaining over them (a stretch where the truth fits badly gives a
-  // lead that its end takes back)
-  const std::size_t ring = m_rivalHistory.size(), hold = ring - 1;
-  const auto at = [&](std::size_t stepsAgo)
-  { return m_rivalHistory[(std::size_t(m_rivalSteps) - stepsAgo) % ring]; };
-  m_rivalHistory[std::size_t(m_rivalSteps) % ring] = m_rivalLogOdds;
-  bool held = std::size_t(m_rivalSteps) >= hold;
-  for (std::size_t k = 0; held && k < hold; ++k) held = at(k) >= recovery.accept;
-  const bool gaining = std::size_t(m_rivalSteps) <= hold || m_rivalLogOdds >= at(hold);
-  if (m_rivalSteps >= recovery.min_steps && held && gaining)
+  const auto v = m_rivalTest.step(m_rival->m_fit.logLik, m_fit.logLik, recovery);
+  if (v == RivalTest::Verdict::Adopt)
   {
     m_fit.adopted = true;
     adoptRival(bestLin);
   }
-  else if (m_rivalLogOdds <= -recovery.reject || m_rivalSteps >= recovery.max_steps)
+  else if (v == RivalTest::Verdict::Drop)
   {
     m_fit.dropped = true;
     m_rival.reset();

@@ -6,6 +6,7 @@
 #include <hmcl/pf/LineageStore.h>
 #include <hmcl/pf/LostDetector.h>
 #include <hmcl/pf/MotionModel.h>
+#include <hmcl/pf/RivalTest.h>
 #include <mrpt/bayes/CParticleFilter.h>
 #include <mrpt/bayes/CParticleFilterCapable.h>
 #include <mrpt/config/CLoadableOptions.h>
@@ -353,11 +354,9 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
    *  by the step's likelihood, into the arrays from index `at`. */
   void inject(const StepModel& sm, std::size_t at, std::size_t n,
               const CHapticPF* around = nullptr);
-  /** The recovery burst's rival, its log-odds and the steps it has been tested. */
+  /** The recovery burst's rival and its sequential test. */
   std::unique_ptr<CHapticPF> m_rival;
-  double m_rivalLogOdds = 0;
-  int m_rivalSteps = 0;                ///< steps tested
-  std::vector<double> m_rivalHistory;  ///< its log-odds at the last `hold` + 1 steps
+  RivalTest m_rivalTest;
   bool m_forceBurst = false;
   /** Added to the height of injected particles over the floor under the feet (a rival: the
    *  tracked set's). */
