@@ -441,6 +441,55 @@ bool CHapticPF::marginalizes(const hmcl::maps::TMapSet& maps) const
   return maps.vertical && motion.vertical == TMotionModelOptions::VerticalModel::Marginalized;
 }
 
+std::size_t CHapticPF::mergeStepStats(const std::vector<hmcl::kernels::TMoments>& chunkMoments,
+                                      const std::vector<std::array<double, 4>>& chunkBox,
+                                      hmcl::kernels::TMoments& m)
+{
+  // merged in chunk order: the same sums on any thread count
+  const std::size_t N = m_logw.size(), nChunks = chunkMoments.size();
+  std::size_t best = 0;
+  for (std::size_t c = 0; c < nChunks; ++c)
+  {
+    m.merge(chunkMoments[c]);
+    const std::size_t b = c * kChunk + chunkMoments[c].best;
+    if (m_logw[b] > m_logw[best]) best = b;
+    const auto& bx = chunkBox[c];
+    if (c == 0)
+      std::copy(bx.begin(), bx.end(), m_box);
+    else
+      m_box[0] = std::min(m_box[0], bx[0]), m_box[1] = std::max(m_box[1], bx[1]),
+      m_box[2] = std::min(m_box[2], bx[2]), m_box[3] = std::max(m_box[3], bx[3]);
+  }
+  m_boxValid = N > 0;
+  TParticleStats& st = m_stats;
+  st.best = best;
+  const double dN = double(N);
+  st.ess = m.sw2 > 0 ? m.sw * m.sw / (m.sw2 * dN) : 0.0;
+  st.weightsVariance = N > 1 ? (m.sw2 - m.sw * m.sw / dN) / (dN - 1) : 0.0;
+  if (m.sw > 0)
+  {
+    const double mx = m.sx / m.sw, my = m.sy / m.sw, mz = m.sz / m.sw;
+    st.var_x = std::max(0.0, m.sxx / m.sw - mx * mx);
+    st.var_y = std::max(0.0, m.syy / m.sw - my * my);
+    st.var_z = std::max(0.0, m.szz / m.sw - mz * mz);
+    mrpt::math::CMatrixDouble33 Rm;
+    for (int k = 0; k < 9; ++k) Rm(k / 3, k % 3) = m.sR[k] / m.sw;
+    mrpt::poses::SO_average<3> ravg;
+    ravg.append(Rm);
+    const double t[3] = {m_ref[0] + mx, m_ref[1] + my, m_ref[2] + mz};
+    st.mean = mrpt::poses::CPose3D(ravg.get_average(),
+                                   mrpt::math::CVectorFixedDouble<3>({t[0], t[1], t[2]}));
+    const double rbar = std::min(1.0, std::hypot(m.scos, m.ssin) / m.sw);
+    st.std_yaw = rbar > 0 ? std::sqrt(-2.0 * std::log(rbar)) : M_PI;
+    m_ref[0] = t[0], m_ref[1] = t[1], m_ref[2] = t[2];
+  }
+  m_ess = st.ess;
+  m_essValid = true;
+  m_maxLogW = m.maxLogW, m_minLogW = m.minLogW;
+  m_extremaValid = N > 0;
+  return best;
+}
+
 void CHapticPF::prediction_and_update_pfStandardProposal(
     const mrpt::obs::CActionCollection* action, const mrpt::obs::CSensoryFrame* observation,
     const mrpt::bayes::CParticleFilter::TParticleFilterOptions& PF_options)
@@ -546,46 +595,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   }
   // --- the step's statistics, merged in chunk order ----------------------------------------
   hmcl::kernels::TMoments m;
-  std::size_t best = 0;
-  for (std::size_t c = 0; c < nChunks; ++c)
-  {
-    m.merge(chunkMoments[c]);
-    const std::size_t b = c * kChunk + chunkMoments[c].best;
-    if (m_logw[b] > m_logw[best]) best = b;
-    const auto& bx = chunkBox[c];
-    if (c == 0)
-      std::copy(bx.begin(), bx.end(), m_box);
-    else
-      m_box[0] = std::min(m_box[0], bx[0]), m_box[1] = std::max(m_box[1], bx[1]),
-      m_box[2] = std::min(m_box[2], bx[2]), m_box[3] = std::max(m_box[3], bx[3]);
-  }
-  m_boxValid = N > 0;
-  TParticleStats& st = m_stats;
-  st.best = best;
-  const double dN = double(N);
-  st.ess = m.sw2 > 0 ? m.sw * m.sw / (m.sw2 * dN) : 0.0;
-  st.weightsVariance = N > 1 ? (m.sw2 - m.sw * m.sw / dN) / (dN - 1) : 0.0;
-  if (m.sw > 0)
-  {
-    const double mx = m.sx / m.sw, my = m.sy / m.sw, mz = m.sz / m.sw;
-    st.var_x = std::max(0.0, m.sxx / m.sw - mx * mx);
-    st.var_y = std::max(0.0, m.syy / m.sw - my * my);
-    st.var_z = std::max(0.0, m.szz / m.sw - mz * mz);
-    mrpt::math::CMatrixDouble33 Rm;
-    for (int k = 0; k < 9; ++k) Rm(k / 3, k % 3) = m.sR[k] / m.sw;
-    mrpt::poses::SO_average<3> ravg;
-    ravg.append(Rm);
-    const double t[3] = {m_ref[0] + mx, m_ref[1] + my, m_ref[2] + mz};
-    st.mean = mrpt::poses::CPose3D(ravg.get_average(),
-                                   mrpt::math::CVectorFixedDouble<3>({t[0], t[1], t[2]}));
-    const double rbar = std::min(1.0, std::hypot(m.scos, m.ssin) / m.sw);
-    st.std_yaw = rbar > 0 ? std::sqrt(-2.0 * std::log(rbar)) : M_PI;
-    m_ref[0] = t[0], m_ref[1] = t[1], m_ref[2] = t[2];
-  }
-  m_ess = st.ess;
-  m_essValid = true;
-  m_maxLogW = m.maxLogW, m_minLogW = m.minLogW;
-  m_extremaValid = N > 0;
+  const std::size_t best = mergeStepStats(chunkMoments, chunkBox, m);
   // --- how well the step's observations fit the cloud: l_k = log sum_i w_i p(z | x_i) over
   // the normalized prior weights ------------------------------------------------------------
   const double logMass = N > 0 && m.sw > 0 ? m.maxLogW + std::log(m.sw) : -HUGE_VAL;

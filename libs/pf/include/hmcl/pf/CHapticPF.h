@@ -20,6 +20,7 @@
 #include <mrpt/slam/TKLDParams.h>
 
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -405,6 +406,13 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
    *  unreachable nodes when the pool has grown by half since the last collection. (With a
    *  lag the chunk loop writes the ring.) */
   void extendLineage();
+  /** The step's statistics from its chunks' moments and boxes, merged in chunk order into
+   *  `m`: m_stats (ESS, the weights' variance, the weighted mean and spreads), the cloud's
+   *  box, the extrema, the reference point moved to the mean. Returns the most likely
+   *  particle. */
+  std::size_t mergeStepStats(const std::vector<hmcl::kernels::TMoments>& chunkMoments,
+                             const std::vector<std::array<double, 4>>& chunkBox,
+                             hmcl::kernels::TMoments& m);
 };
 
 }  // namespace hmcl::pf
