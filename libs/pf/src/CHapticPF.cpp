@@ -441,6 +441,79 @@ bool CHapticPF::marginalizes(const hmcl::maps::TMapSet& maps) const
   return maps.vertical && motion.vertical == TMotionModelOptions::VerticalModel::Marginalized;
 }
 
+void CHapticPF::growRegion(const hmcl::kernels::TPredictParams& pp, StepModel& sm)
+{
+  // The region where every predicted base falls: the cloud's box grown by the increment and
+  // the largest translation noise (the normals are truncated at 5.77 sigma:
+  // hmcl::kernels::drawNormals). A tiled map weighs the cloud in a dense window of it.
+  if (!m_f[0].empty())
+  {
+    if (!m_boxValid)
+    {
+      hmcl::kernels::range(m_f[0].size(), m_f[0].data(), m_box[0], m_box[1]);
+      hmcl::kernels::range(m_f[1].size(), m_f[1].data(), m_box[2], m_box[3]);
+    }
+    double noise = 0;
+    for (int a = 0; a < pp.ndims; ++a)
+      if (pp.dims[a] < 3)
+        for (int b = 0; b <= a; ++b) noise += 5.77 * std::abs(pp.L[a][b]);
+    const double grow =
+        std::sqrt(pp.td[0] * pp.td[0] + pp.td[1] * pp.td[1] + pp.td[2] * pp.td[2]) + noise;
+    sm.region =
+        hmcl::maps::TPoseRegion{m_box[0] - grow, m_box[1] + grow, m_box[2] - grow, m_box[3] + grow};
+  }
+}
+
+void CHapticPF::predictAndWeigh(const StepModel& sm, const hmcl::kernels::TPredictParams& pp,
+                                double shift, LineageWindow::Node* ring,
+                                std::vector<hmcl::kernels::TMoments>& chunkMoments,
+                                std::vector<std::array<double, 4>>& chunkBox,
+                                std::vector<TChunkMass>& mass)
+{
+  const std::size_t N = m_logw.size();
+  const bool wantMass = !mass.empty();
+  const long nc = long(chunkMoments.size());
+#pragma omp parallel num_threads(threads)
+  {
+    hmcl::kernels::AlignedVector<float> normals(6 * kChunk);
+    hmcl::kernels::AlignedVector<double> lik(kChunk), w(kChunk);
+    // guided: contiguous runs of chunks (halving), so that a thread whose core the machine
+    // gives less time takes fewer (static halves waited for it; chunk by chunk, as dynamic
+    // hands them out, was slower: neighbouring chunks on different cores)
+#pragma omp for schedule(guided)
+    for (long cl = 0; cl < nc; ++cl)
+    {
+      const std::size_t c = std::size_t(cl), off = c * kChunk, n = std::min(N - off, kChunk);
+      const hmcl::kernels::TPoseSoA s{m_f[0].data() + off, m_f[1].data() + off, m_f[2].data() + off,
+                                      m_f[3].data() + off, m_f[4].data() + off, m_f[5].data() + off,
+                                      m_f[6].data() + off};
+      double* logw = m_logw.data() + off;
+      // the last normalization's shift, applied here (l + (-max): exactly l - max)
+      if (shift != 0)
+        for (std::size_t i = 0; i < n; ++i) logw[i] += shift;
+      if (pp.ndims > 0)
+      {
+        // one stream per (seed, step, chunk) (the 32-bit seed placed as it was for
+        // cv::RNG's state; drawNormals mixes it again per lane, the draws depend on it)
+        hmcl::kernels::drawNormals(
+            uint64_t(streamSeed(m_seed, m_step, uint32_t(c))) << 32 | 0x5eedu,
+            std::size_t(pp.ndims) * n, normals.data());
+      }
+      hmcl::kernels::predict(pp, normals.data(), n, s);
+      auto& bx = chunkBox[c];
+      hmcl::kernels::range(n, s.x, bx[0], bx[1]);
+      hmcl::kernels::range(n, s.y, bx[2], bx[3]);
+      float* const P[6] = {m_P[0].data() + off, m_P[1].data() + off, m_P[2].data() + off,
+                           m_P[3].data() + off, m_P[4].data() + off, m_P[5].data() + off};
+      sm.weigh(s, P, logw, n, lik.data());
+      chunkMoments[c] = hmcl::kernels::moments(n, logw, s, m_ref, w.data());
+      // (w: exp(logw - the chunk's largest), as chunkSum computes it)
+      if (wantMass) mass[c] = {chunkMoments[c].maxLogW, sumInOrder(n, w.data())};
+      if (ring) hmcl::kernels::packPoses(n, s, m_lin.data() + off, uint32_t(off), ring + off);
+    }
+  }
+}
+
 std::size_t CHapticPF::mergeStepStats(const std::vector<hmcl::kernels::TMoments>& chunkMoments,
                                       const std::vector<std::array<double, 4>>& chunkBox,
                                       hmcl::kernels::TMoments& m)
@@ -516,25 +589,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   sm.pw = PF_options.powFactor;
   const TStepMotion mo = stepMotion(action, motion, sm.marginal);
   const hmcl::kernels::TPredictParams& pp = mo.pp;
-  // The region where every predicted base falls: the cloud's box grown by the increment and
-  // the largest translation noise (the normals are truncated at 5.77 sigma:
-  // hmcl::kernels::drawNormals). A tiled map weighs the cloud in a dense window of it.
-  if (!m_f[0].empty())
-  {
-    if (!m_boxValid)
-    {
-      hmcl::kernels::range(m_f[0].size(), m_f[0].data(), m_box[0], m_box[1]);
-      hmcl::kernels::range(m_f[1].size(), m_f[1].data(), m_box[2], m_box[3]);
-    }
-    double noise = 0;
-    for (int a = 0; a < pp.ndims; ++a)
-      if (pp.dims[a] < 3)
-        for (int b = 0; b <= a; ++b) noise += 5.77 * std::abs(pp.L[a][b]);
-    const double grow =
-        std::sqrt(pp.td[0] * pp.td[0] + pp.td[1] * pp.td[1] + pp.td[2] * pp.td[2]) + noise;
-    sm.region =
-        hmcl::maps::TPoseRegion{m_box[0] - grow, m_box[1] + grow, m_box[2] - grow, m_box[3] + grow};
-  }
+  growRegion(pp, sm);
   sm.prepare(mo.Q);
 
   // --- the per-particle work, in chunks of kChunk particles: each chunk draws from its own
@@ -553,46 +608,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   // with them (still in cache), and the slot is committed after the statistics
   LineageWindow::Node* const ring = lineageLag > 0 ? m_window.open(N) : nullptr;
   static_assert(sizeof(LineageWindow::Node) == 32 && sizeof(LineageStore::Id) == 4);
-  const long nc = long(nChunks);
-#pragma omp parallel num_threads(threads)
-  {
-    hmcl::kernels::AlignedVector<float> normals(6 * kChunk);
-    hmcl::kernels::AlignedVector<double> lik(kChunk), w(kChunk);
-    // guided: contiguous runs of chunks (halving), so that a thread whose core the machine
-    // gives less time takes fewer (static halves waited for it; chunk by chunk, as dynamic
-    // hands them out, was slower: neighbouring chunks on different cores)
-#pragma omp for schedule(guided)
-    for (long cl = 0; cl < nc; ++cl)
-    {
-      const std::size_t c = std::size_t(cl), off = c * kChunk, n = std::min(N - off, kChunk);
-      const hmcl::kernels::TPoseSoA s{m_f[0].data() + off, m_f[1].data() + off, m_f[2].data() + off,
-                                      m_f[3].data() + off, m_f[4].data() + off, m_f[5].data() + off,
-                                      m_f[6].data() + off};
-      double* logw = m_logw.data() + off;
-      // the last normalization's shift, applied here (l + (-max): exactly l - max)
-      if (shift != 0)
-        for (std::size_t i = 0; i < n; ++i) logw[i] += shift;
-      if (pp.ndims > 0)
-      {
-        // one stream per (seed, step, chunk) (the 32-bit seed placed as it was for
-        // cv::RNG's state; drawNormals mixes it again per lane, the draws depend on it)
-        hmcl::kernels::drawNormals(
-            uint64_t(streamSeed(m_seed, m_step, uint32_t(c))) << 32 | 0x5eedu,
-            std::size_t(pp.ndims) * n, normals.data());
-      }
-      hmcl::kernels::predict(pp, normals.data(), n, s);
-      auto& bx = chunkBox[c];
-      hmcl::kernels::range(n, s.x, bx[0], bx[1]);
-      hmcl::kernels::range(n, s.y, bx[2], bx[3]);
-      float* const P[6] = {m_P[0].data() + off, m_P[1].data() + off, m_P[2].data() + off,
-                           m_P[3].data() + off, m_P[4].data() + off, m_P[5].data() + off};
-      sm.weigh(s, P, logw, n, lik.data());
-      chunkMoments[c] = hmcl::kernels::moments(n, logw, s, m_ref, w.data());
-      // (w: exp(logw - the chunk's largest), as chunkSum computes it)
-      if (wantMass) mass[c] = {chunkMoments[c].maxLogW, sumInOrder(n, w.data())};
-      if (ring) hmcl::kernels::packPoses(n, s, m_lin.data() + off, uint32_t(off), ring + off);
-    }
-  }
+  predictAndWeigh(sm, pp, shift, ring, chunkMoments, chunkBox, mass);
   // --- the step's statistics, merged in chunk order ----------------------------------------
   hmcl::kernels::TMoments m;
   const std::size_t best = mergeStepStats(chunkMoments, chunkBox, m);

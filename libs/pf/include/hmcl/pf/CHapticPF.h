@@ -406,6 +406,17 @@ class CHapticPF : public mrpt::bayes::CParticleFilterCapable
    *  unreachable nodes when the pool has grown by half since the last collection. (With a
    *  lag the chunk loop writes the ring.) */
   void extendLineage();
+  /** sm.region: where every predicted base falls, the cloud's box (m_box, computed when
+   *  stale) grown by the increment and the largest translation noise of `pp`. */
+  void growRegion(const hmcl::kernels::TPredictParams& pp, StepModel& sm);
+  /** The per-particle work of a step, in chunks of kChunk particles (OpenMP): the last
+   *  normalization's `shift` applied, the prediction by `pp` from each chunk's own stream
+   *  (seed, step, chunk), the weighing by `sm`, each chunk's moments, x-y box and (when
+   *  `mass` is not empty) mass, and its poses and parents in the lineage ring's slot. */
+  void predictAndWeigh(const StepModel& sm, const hmcl::kernels::TPredictParams& pp, double shift,
+                       LineageWindow::Node* ring,
+                       std::vector<hmcl::kernels::TMoments>& chunkMoments,
+                       std::vector<std::array<double, 4>>& chunkBox, std::vector<TChunkMass>& mass);
   /** The step's statistics from its chunks' moments and boxes, merged in chunk order into
    *  `m`: m_stats (ESS, the weights' variance, the weighted mean and spreads), the cloud's
    *  box, the extrema, the reference point moved to the mean. Returns the most likely
