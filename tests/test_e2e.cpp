@@ -677,4 +677,8 @@ TEST(HapticLocalize, ARestartAtTheTruthFollowsTheCarriedRobot)
   const auto c = run(base + " --restart-at 1,x --out-dir " + d + "/bad");
   EXPECT_NE(c.code, 0);
   EXPECT_NE(c.out.find("--restart-at"), std::string::npos) << c.out;
+  // -1 (the last step, for --snapshots) is no step to restart at
+  const auto e = run(base + " --restart-at -1 --out-dir " + d + "/bad");
+  EXPECT_NE(e.code, 0);
+  EXPECT_NE(e.out.find("'-1' is not a step number"), std::string::npos) << e.out;
 }

@@ -17,16 +17,19 @@ namespace hmcl::apps
 {
 namespace
 {
-/** `v`, a comma list of step numbers given to option `opt` (empty: none). */
-std::vector<int> stepList(const std::string& opt, const std::string& v)
+/** `v`, a comma list of step numbers given to option `opt` (empty: none); -1, the last
+ *  step, where `lastAllowed`. */
+std::vector<int> stepList(const std::string& opt, const std::string& v, bool lastAllowed = false)
 {
   std::vector<int> out;
   std::istringstream ss(v);
   std::string tok;
   while (std::getline(ss, tok, ','))
   {
-    const auto k = hmcl::common::parseInteger(tok, -1, 1 << 30);
-    if (!k) throw std::runtime_error(opt + ": '" + tok + "' is not a step number");
+    const auto k = hmcl::common::parseInteger(tok, lastAllowed ? -1 : 0, 1 << 30);
+    if (!k)
+      throw std::runtime_error(opt + ": '" + tok + "' is not a step number" +
+                               (lastAllowed ? " (or -1, the last)" : ""));
     out.push_back(int(*k));
   }
   return out;
@@ -211,7 +214,7 @@ int localize(int argc, char** argv)
   TLocalizeArgs args;
   if (!args.cmd.parse(argc, argv)) return 2;  // MRPT's TCLAP prints the error and returns false
   const auto p = args.params();
-  const auto snapshots = stepList("--snapshots", args.snapshots.getValue());
+  const auto snapshots = stepList("--snapshots", args.snapshots.getValue(), true);
   const auto res = hmcl::localize::LocalizeRun(p).run(
       std::cout, snapshotHook(snapshots, p.pipeline.out_dir, std::cout));
   if (res.steps > 0) printSummary(res, p.pipeline.out_dir, std::cout);
