@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 add_library(hmcl_pf STATIC
   src/CHapticPF.cpp
+  src/CHapticPF_hypotheses.cpp
   src/CHapticLocalizer.cpp
   src/LineageStore.cpp
   src/LostDetector.cpp
