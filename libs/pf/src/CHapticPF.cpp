@@ -222,6 +222,7 @@ void CHapticPF::resetGaussian(const mrpt::poses::CPose3D& mean,
 void CHapticPF::restart(const mrpt::poses::CPose3D& mean)
 {
   const std::size_t N = m_logw.size();
+  m_rival.reset();  // a rival of the particles before the start has nothing to test against
   m_step = 0;
   m_resampled = false;
   m_lineage.clear();
@@ -986,8 +987,14 @@ void CHapticPF::inject(const StepModel& sm, std::size_t at, std::size_t n, const
     const uint64_t seed = uint64_t(streamSeed(m_seed, m_step, 0xfffffff0u - uint32_t(p)));
     std::vector<double> x(nc), y(nc), yaw(nc), logq(nc);
     if (local)
+    {
       around->drawAround(nc, seed, recovery.local_xy, mrpt::DEG2RAD(recovery.local_yaw_deg),
                          x.data(), y.data(), yaw.data(), logq.data());
+      // a region given for the new particles holds them (q = infinity outside: not drawn)
+      if (recovery.region)
+        for (std::size_t i = 0; i < nc; ++i)
+          if (!(x[i] >= R.x0 && x[i] <= R.x1 && y[i] >= R.y0 && y[i] <= R.y1)) logq[i] = HUGE_VAL;
+    }
     else if (uniform)
     {
       mrpt::random::CRandomGenerator rng(uint32_t(hmcl::kernels::mix64(seed)));

@@ -610,6 +610,30 @@ TEST(Recovery, AForcedFalseAlarmOnARepeatingChannelLeavesTheEstimateWhereItWas)
     ASSERT_EQ(on[k].asTPose(), off[k].asTPose()) << "step " << k << ": the estimate moved";
 }
 
+TEST(Recovery, AStartDropsTheRivalOfTheParticlesBeforeIt)
+{
+  // a rival drawn at step 120 and the filter started again at the truth at step 122: the
+  // rival is gone (it tested the particles before the start), and a later burst draws anew
+  const auto mm = channelCourse();
+  const auto& map = static_cast<const CTerrainClassGridMap&>(*mm->maps[0]);
+  TWalk w = channelWalk();
+  w.burstAt = 120;
+  hmcl::pf::CHapticLocalizer b(channelOptions(true), mm, 3);
+  std::size_t rivalAt121 = 0, rivalAt123 = 1, burstsAfter = 0;
+  w.onStep = [&](int k, const hmcl::pf::TStepResult& r, const mrpt::poses::CPose3D& truth)
+  {
+    if (k == 121) rivalAt121 = r.fit.rival;
+    if (k == 122) b.initialize(truth);
+    if (k == 123) rivalAt123 = r.fit.rival;
+    if (k == 150) b.forceBurst();
+    if (k >= 150) burstsAfter += r.fit.burst;
+  };
+  walk(b, map, 160, w);
+  EXPECT_GT(rivalAt121, 0u) << "the burst drew a rival";
+  EXPECT_EQ(rivalAt123, 0u) << "the start dropped it";
+  EXPECT_EQ(burstsAfter, 1u) << "a new burst is not held back by the old rival";
+}
+
 TEST(Recovery, AKidnappedRobotOnTheRepeatingChannelIsFoundAgain)
 {
   // carried at the same place as the false alarm above: the rival must win its test there
