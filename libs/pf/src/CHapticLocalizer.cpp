@@ -277,26 +277,21 @@ TStepResult CHapticLocalizer::step(const mrpt::obs::CActionCollection& acts,
   }
   else
     r.hypotheses = m_pdf.hypotheses();
-  const THypothesis* dom = !r.hypotheses.empty() &&
-                                   r.hypotheses[0].weight >= m_opts.estimate.dominant_mode_weight &&
-                                   r.hypotheses[0].stdXY() <= m_opts.estimate.zonly_xy_std
-                               ? &r.hypotheses[0]
-                               : nullptr;
+  // a wide cloud reports its heaviest mode's mean where that dominates and is compact, and
+  // at the step that adopted a rival, where the z-only fallback would carry on from the
+  // estimate the test has just rejected
+  const bool dominant = !r.hypotheses.empty() &&
+                        r.hypotheses[0].weight >= m_opts.estimate.dominant_mode_weight &&
+                        r.hypotheses[0].stdXY() <= m_opts.estimate.zonly_xy_std;
+  const THypothesis* mode =
+      !r.hypotheses.empty() && (dominant || r.fit.adopted) ? &r.hypotheses[0] : nullptr;
   if (r.std_xy <= m_opts.estimate.zonly_xy_std)
     r.estimate = r.mean;
-  else if (dom)
+  else if (mode)
   {
     r.fromMode = true;
-    r.estimate =
-        mrpt::poses::CPose3D(dom->x, dom->y, r.mean.z(), dom->yaw, r.mean.pitch(), r.mean.roll());
-  }
-  else if (r.fit.adopted && !r.hypotheses.empty())
-  {
-    // the z-only fallback would carry on from the estimate the test has just rejected:
-    // the adopted set's heaviest mode starts it again
-    const THypothesis& h = r.hypotheses[0];
-    r.fromMode = true;
-    r.estimate = mrpt::poses::CPose3D(h.x, h.y, r.mean.z(), h.yaw, r.mean.pitch(), r.mean.roll());
+    r.estimate = mrpt::poses::CPose3D(mode->x, mode->y, r.mean.z(), mode->yaw, r.mean.pitch(),
+                                      r.mean.roll());
   }
   else
   {

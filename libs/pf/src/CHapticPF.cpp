@@ -633,7 +633,6 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
     m_fit.logLik = std::numeric_limits<double>::quiet_NaN();
     m_fit.surprising = false;
   }
-  m_fit.slow = m_lost.slow(), m_fit.fast = m_lost.fast();
   m_logMass = logMass;
   m_forceBurst = false;
   if (ring)
@@ -645,6 +644,7 @@ void CHapticPF::prediction_and_update_pfStandardProposal(
   if (m_burst && m_logw.size() <= m_baseCount) m_burst = false;
   if (m_rival) testRival(action, observation, PF_options, bestLin);
   if (m_fit.burst) spawnRival(sm);
+  m_fit.slow = m_lost.slow(), m_fit.fast = m_lost.fast();
   m_fit.rival = m_rival ? m_rival->size() : 0;
   m_fit.rivalLogOdds = m_rival ? m_rivalTest.logOdds() : 0;
 }
@@ -1119,7 +1119,7 @@ void CHapticPF::testRival(const mrpt::obs::CActionCollection* action,
     m_fit.dropped = true;
     m_rival.reset();
   }
-  if (m_fit.adopted || m_fit.dropped) m_lost.settle(), m_fit.fast = m_lost.fast();
+  if (v != RivalTest::Verdict::Undecided) m_lost.settle();
 }
 
 void CHapticPF::adoptRival(LineageStore::Id bestLin)
