@@ -16,6 +16,7 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <stdexcept>
 
 #include "e2e_util.h"
 
@@ -556,6 +557,27 @@ TEST(HapticSimulate, EveryCourseOfMapsIsWalkedAlongItsOwnLoop)
   EXPECT_NE(r.out.find("no 'walk' line"), std::string::npos) << r.out;
 }
 
+namespace
+{
+/** --set arguments that swap the shipped ini's class map for the survey haptic-simulate
+ *  wrote in `sim` (its files and origin; the shipped likelihood options stay). */
+std::string surveyedMapArgs(const std::string& sim)
+{
+  const std::string ini = fileBytes(sim + "/map_class.ini");
+  const std::string mo = " --set MAPS_terrainClassGridMap_00_creationOpts.";
+  std::string args =
+      mo + "file=" + sim + "/map_class.png" + mo + "class_file=" + sim + "/map_class_classes.png";
+  for (const char* k : {"x_min", "y_min"})
+  {
+    std::smatch m;
+    if (!std::regex_search(ini, m, std::regex(std::string(k) + " += ([-0-9.]+)")))
+      throw std::runtime_error(sim + "/map_class.ini has no " + k);
+    args += mo + k + "=" + m[1].str();
+  }
+  return args;
+}
+}  // namespace
+
 TEST(HapticLocalize, ABurstForcedOnTheRepeatingChannelLeavesTheEstimateAsWithoutRecovery)
 {
   // 25 m of maps/channel; at step 200 (x ~ 14 m) the robot walks among grates 2.5 m apart,
@@ -566,14 +588,9 @@ TEST(HapticLocalize, ABurstForcedOnTheRepeatingChannelLeavesTheEstimateAsWithout
       run(kBin + "/haptic-simulate --config " + kSrc + "/config_ini/exp3_sim.ini --course " + kSrc +
           "/maps/channel/course.txt --distance 25 --seed 4 --out-dir " + sim);
   ASSERT_EQ(s.code, 0) << s.out;
-  std::smatch m;
-  const std::string mapsIni = fileBytes(sim + "/map_class.ini");
-  ASSERT_TRUE(std::regex_search(mapsIni, m, std::regex("y_min += ([-0-9.]+)"))) << mapsIni;
-  const std::string mo = " --set MAPS_terrainClassGridMap_00_creationOpts.";
-  const std::string maps = mo + "file=" + sim + "/map_class.png" + mo + "class_file=" + sim +
-                           "/map_class_classes.png" + mo + "y_min=" + m[1].str();
   const std::string base = kBin + "/haptic-localize -q --config " + kSrc +
-                           "/config_ini/exp3_hlgc.ini --rawlog " + sim + "/run.rawlog" + maps;
+                           "/config_ini/exp3_hlgc.ini --rawlog " + sim + "/run.rawlog" +
+                           surveyedMapArgs(sim);
   const auto off = tmpDir("choff"), on = tmpDir("chon");
   const auto a = run(base + " --set Recovery.enabled=false --out-dir " + off);
   ASSERT_EQ(a.code, 0) << a.out;
@@ -643,16 +660,9 @@ TEST(HapticLocalize, ARestartAtTheTruthFollowsTheCarriedRobot)
           "--kidnap 1.0,0.5,30 --out-dir " +
           d + "/sim");
   ASSERT_EQ(s.code, 0) << s.out;
-  const std::string mapsIni = fileBytes(d + "/sim/map_class.ini");
-  std::smatch mx, my;
-  ASSERT_TRUE(std::regex_search(mapsIni, mx, std::regex("x_min += ([-0-9.]+)"))) << mapsIni;
-  ASSERT_TRUE(std::regex_search(mapsIni, my, std::regex("y_min += ([-0-9.]+)"))) << mapsIni;
-  const std::string mo = " --set MAPS_terrainClassGridMap_00_creationOpts.";
   const std::string base = kBin + "/haptic-localize -q --config " + kSrc +
-                           "/config_ini/exp3_hlgc.ini --rawlog " + d + "/sim/run.rawlog" + mo +
-                           "file=" + d + "/sim/map_class.png" + mo + "class_file=" + d +
-                           "/sim/map_class_classes.png" + mo + "x_min=" + mx[1].str() + mo +
-                           "y_min=" + my[1].str() + " --set Recovery.enabled=false";
+                           "/config_ini/exp3_hlgc.ini --rawlog " + d + "/sim/run.rawlog" +
+                           surveyedMapArgs(d + "/sim") + " --set Recovery.enabled=false";
   const auto a = run(base + " --out-dir " + d + "/plain");
   ASSERT_EQ(a.code, 0) << a.out;
   const auto b = run(base + " --restart-at 100 --out-dir " + d + "/ref");
