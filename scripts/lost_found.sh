@@ -7,7 +7,9 @@
 #          under 20 cm, and the particle count over time;
 #  kidnap: carried at step 400 by (1.0 m, 0.5 m, 30 deg), HL-GC with and without recovery, on
 #          Experiment 3 trial 1 and the courses of KIDNAP_COURSES: the step from which the
-#          error stays under 20 cm again;
+#          error stays under 20 cm again, and the one from which the estimate stays within
+#          20 cm of the reference (the run restarted at the truth after the carry:
+#          haptic-localize --restart-at 400);
 #  normal: every course of COURSES (Experiments 1 and 3, trial 1; the courses of maps/ walked
 #          100 m by the Experiment 3 robot), HL-G and HL-GC (Experiment 1: HL-G), recovery
 #          on against off: mean ATE, bursts (false alarms) per 1000 steps, rivals adopted.
